@@ -6,6 +6,7 @@
 mod args;
 mod commands;
 mod error;
+mod interrupt;
 mod parse;
 mod table;
 
@@ -48,6 +49,7 @@ fn run(cli: Cli, out: &mut dyn Write) -> Result<Outcome, CliError> {
 }
 
 fn main() -> ExitCode {
+    interrupt::install();
     let cli = Cli::parse();
     let stdout = std::io::stdout();
     let mut out = stdout.lock();

@@ -1,8 +1,7 @@
 //! `pioneer-arm emulate`: a simulated arm controller on a pseudo-terminal.
 
 use std::io::Write;
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::Ordering;
 use std::time::Duration;
 
 use arm::Arm;
@@ -63,11 +62,8 @@ pub(crate) fn run(arm: &Arm, a: &EmulateArgs, out: &mut dyn Write) -> Result<Out
     )?;
     writeln!(out, "Ctrl-C stops the emulator.")?;
     out.flush()?;
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = Arc::clone(&stop);
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
-    }
+    // Ctrl-C, SIGTERM and SIGHUP raise this flag: the arm is stopped in order.
+    let stop = crate::interrupt::stop_flag();
     let deadline = a
         .seconds
         .map(|s| std::time::Instant::now() + Duration::from_secs_f64(s.max(0.0)));

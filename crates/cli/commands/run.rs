@@ -2,8 +2,6 @@
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
-use std::sync::Arc;
-use std::sync::atomic::{AtomicBool, Ordering};
 
 use arm::Arm;
 use executor::arcos::StatusLayout;
@@ -145,12 +143,8 @@ pub(crate) fn run(
         port: port_path.clone(),
         reason: e.to_string(),
     })?;
-    let stop = Arc::new(AtomicBool::new(false));
-    {
-        let stop = Arc::clone(&stop);
-        // A second handler cannot be installed (tests run several); the first one stays.
-        let _ = ctrlc::set_handler(move || stop.store(true, Ordering::SeqCst));
-    }
+    // Ctrl-C, SIGTERM and SIGHUP raise this flag: the arm is stopped in order.
+    let stop = crate::interrupt::stop_flag();
     let bar = indicatif::ProgressBar::new(program.keyframes.len() as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:30} keyframe {pos}/{len}  {msg}")

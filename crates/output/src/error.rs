@@ -1,0 +1,37 @@
+//! Why an output could not be written.
+
+use std::path::PathBuf;
+
+/// An output file that could not be staged or put in place. Every variant names the
+/// destination the user asked for, never a staging path.
+#[derive(Debug, thiserror::Error)]
+pub enum OutputError {
+    /// An ancestor of the destination exists and is not a directory.
+    #[error("cannot write {path}: {ancestor} is not a directory")]
+    NotADirectory {
+        /// The destination.
+        path: PathBuf,
+        /// The ancestor that is a regular file (or other non-directory).
+        ancestor: PathBuf,
+    },
+    /// The destination is an existing directory.
+    #[error("cannot write {path}: it is a directory")]
+    IsADirectory {
+        /// The destination.
+        path: PathBuf,
+    },
+    /// The destination has no file name (`..`, `/`, empty).
+    #[error("cannot write {path}: not a file path")]
+    NotAFile {
+        /// The destination.
+        path: PathBuf,
+    },
+    /// An I/O operation failed.
+    #[error("cannot write {path}: {source}")]
+    Io {
+        /// The destination.
+        path: PathBuf,
+        /// The error of the operating system.
+        source: std::io::Error,
+    },
+}
