@@ -192,6 +192,9 @@ pub struct Staging {
     /// The staging directory, made with the first staged file.
     root: Option<PathBuf>,
     entries: Vec<Entry>,
+    /// Staged directories (destination, destination made absolute, staged): every file
+    /// written below the staged one lands below the destination.
+    dirs: Vec<Entry>,
 }
 
 impl Staging {
@@ -209,15 +212,7 @@ impl Staging {
         if let Some(e) = self.entries.iter().find(|e| e.abs == abs) {
             return Ok(e.staged.clone());
         }
-        let root = match &self.root {
-            Some(r) => r.clone(),
-            None => {
-                let r = make_root(dest)?;
-                self.root = Some(r.clone());
-                r
-            }
-        };
-        let staged = root.join(abs.strip_prefix("/").unwrap_or(&abs));
+        let staged = self.mirror(dest, &abs)?;
         if let Some(dir) = staged.parent() {
             fs::create_dir_all(dir).map_err(io(dest))?;
         }
@@ -229,15 +224,74 @@ impl Staging {
         Ok(staged)
     }
 
+    /// Stages the directory `dest`: returns a directory (it exists) below which writers
+    /// may write any files; at the commit each of them lands at the same relative path
+    /// below `dest`. Files already below `dest` that are not written stay as they are.
+    pub fn dir(&mut self, dest: &Path) -> Result<PathBuf, OutputError> {
+        if dest.exists() && !dest.is_dir() {
+            return Err(OutputError::NotADirectory {
+                path: dest.to_path_buf(),
+                ancestor: dest.to_path_buf(),
+            });
+        }
+        // The check of the nearest existing ancestor, as for a file inside it.
+        nearest_existing_dir(&dest.join("x"))?;
+        let abs = absolute(dest)?;
+        if let Some(e) = self.dirs.iter().find(|e| e.abs == abs) {
+            return Ok(e.staged.clone());
+        }
+        let staged = self.mirror(dest, &abs)?;
+        fs::create_dir_all(&staged).map_err(io(dest))?;
+        self.dirs.push(Entry {
+            dest: dest.to_path_buf(),
+            abs,
+            staged: staged.clone(),
+        });
+        Ok(staged)
+    }
+
+    /// Where `abs` is staged (the staging directory is made with the first call).
+    fn mirror(&mut self, dest: &Path, abs: &Path) -> Result<PathBuf, OutputError> {
+        let root = match &self.root {
+            Some(r) => r.clone(),
+            None => {
+                let r = make_root(dest)?;
+                self.root = Some(r.clone());
+                r
+            }
+        };
+        Ok(root.join(abs.strip_prefix("/").unwrap_or(abs)))
+    }
+
+    /// The destination of a staged path (a staged file, or a path below a staged
+    /// directory), for messages and lists of written files.
+    pub fn destination_of(&self, staged: &Path) -> Option<PathBuf> {
+        if let Some(e) = self.entries.iter().find(|e| e.staged == staged) {
+            return Some(e.dest.clone());
+        }
+        self.dirs.iter().find_map(|e| {
+            let rel = staged.strip_prefix(&e.staged).ok()?;
+            Some(if rel.as_os_str().is_empty() {
+                e.dest.clone()
+            } else {
+                e.dest.join(rel)
+            })
+        })
+    }
+
+    /// `text` (an error message of a writer) with every staged path replaced by its
+    /// absolute destination, so that messages never name the staging directory.
+    pub fn unstage_message(&self, text: &str) -> String {
+        match &self.root {
+            Some(root) => text.replace(&root.display().to_string(), ""),
+            None => text.to_string(),
+        }
+    }
+
     /// Stages `dest` with these bytes.
     pub fn write(&mut self, dest: &Path, bytes: &[u8]) -> Result<(), OutputError> {
         let staged = self.path(dest)?;
         fs::write(&staged, bytes).map_err(io(dest))
-    }
-
-    /// The destinations staged so far, in the order they were staged.
-    pub fn destinations(&self) -> impl Iterator<Item = &Path> {
-        self.entries.iter().map(|e| e.dest.as_path())
     }
 
     /// Puts every staged file in place and returns the destinations, in the order they
@@ -247,7 +301,23 @@ impl Staging {
     /// directory that exists do not fail for want of space). On an error before the
     /// renames, nothing outside the staging directory has changed.
     pub fn commit(mut self) -> Result<Vec<PathBuf>, OutputError> {
-        let entries = std::mem::take(&mut self.entries);
+        let mut entries = std::mem::take(&mut self.entries);
+        for d in std::mem::take(&mut self.dirs) {
+            let mut files = Vec::new();
+            walk(&d.staged, &mut files).map_err(io(&d.dest))?;
+            files.sort();
+            for staged in files {
+                let rel = staged.strip_prefix(&d.staged).unwrap_or(&staged);
+                if entries.iter().any(|e| e.staged == staged) {
+                    continue;
+                }
+                entries.push(Entry {
+                    dest: d.dest.join(rel),
+                    abs: d.abs.join(rel),
+                    staged,
+                });
+            }
+        }
         let mut created = Vec::new();
         let mut moves: Vec<(PathBuf, &Entry)> = Vec::with_capacity(entries.len());
         let prepared = (|| {
@@ -333,6 +403,20 @@ fn same_file_system(a: &Path, b: &Path) -> bool {
 #[cfg(not(unix))]
 fn same_file_system(_: &Path, _: &Path) -> bool {
     false
+}
+
+/// Every file below `dir`.
+fn walk(dir: &Path, files: &mut Vec<PathBuf>) -> std::io::Result<()> {
+    for e in fs::read_dir(dir)? {
+        let e = e?;
+        let p = e.path();
+        if e.file_type()?.is_dir() {
+            walk(&p, files)?;
+        } else {
+            files.push(p);
+        }
+    }
+    Ok(())
 }
 
 fn copy_synced(from: &Path, to: &Path) -> std::io::Result<()> {

@@ -86,6 +86,44 @@ fn a_dropped_staging_leaves_the_tree_byte_identical() {
 }
 
 #[test]
+fn a_staged_directory_lands_file_by_file_beside_what_is_there() {
+    let dir = scratch("dir");
+    fs::create_dir_all(dir.join("report")).unwrap();
+    fs::write(dir.join("report/keep.txt"), b"keep").unwrap();
+    fs::write(dir.join("report/index.html"), b"old").unwrap();
+    let mut out = Staging::new();
+    let staged = out.dir(&dir.join("report")).unwrap();
+    fs::write(staged.join("index.html"), b"new").unwrap();
+    fs::create_dir_all(staged.join("charts")).unwrap();
+    fs::write(staged.join("charts/a.png"), b"png").unwrap();
+    assert_eq!(
+        out.destination_of(&staged.join("charts/a.png")),
+        Some(dir.join("report/charts/a.png"))
+    );
+    let msg = out.unstage_message(&format!("cannot draw {}", staged.join("x.png").display()));
+    assert_eq!(msg, format!("cannot draw {}", dir.join("report/x.png").display()));
+    assert_eq!(fs::read(dir.join("report/index.html")).unwrap(), b"old");
+    let mut written = out.commit().unwrap();
+    written.sort();
+    assert_eq!(
+        written,
+        vec![dir.join("report/charts/a.png"), dir.join("report/index.html")]
+    );
+    assert_eq!(fs::read(dir.join("report/keep.txt")).unwrap(), b"keep");
+    assert_eq!(fs::read(dir.join("report/index.html")).unwrap(), b"new");
+    // A directory that is a file is refused.
+    assert!(matches!(
+        Staging::new().dir(&dir.join("report/keep.txt")),
+        Err(OutputError::NotADirectory { .. })
+    ));
+    assert!(matches!(
+        Staging::new().dir(&dir.join("report/keep.txt/sub")),
+        Err(OutputError::NotADirectory { .. })
+    ));
+    fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
 fn relative_paths_between_staged_files_are_those_of_their_destinations() {
     let dir = scratch("relative");
     let mut out = Staging::new();

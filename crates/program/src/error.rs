@@ -34,6 +34,15 @@ pub enum ProgramError {
         /// The I/O error.
         source: std::io::Error,
     },
+    /// The file could not be written (the message names the file and why); an existing
+    /// file is as it was.
+    #[error("{reason}")]
+    Write {
+        /// The file.
+        file: String,
+        /// What went wrong, with the path.
+        reason: String,
+    },
     /// The file is not a valid program; every fault found is listed.
     #[error("{file}: {} fault(s):\n{}", faults.len(), list(file, faults))]
     Invalid {

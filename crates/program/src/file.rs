@@ -8,6 +8,15 @@ use crate::{Fault, Keyframe, Program, ProgramError};
 pub const MAGIC: &str = "# pioneer-arm program v1";
 /// The column header, exactly.
 pub const HEADER: &str = "time_s,base,shoulder,elbow,wrist_roll,wrist_pitch,gripper,label";
+/// The key of the framing line just before the header: how many keyframes follow.
+pub const COUNT_KEY: &str = "keyframes";
+/// The last line of every program file written by [`Program::to_csv`]. With the keyframe
+/// count before the header it lets a reader refuse a truncated file (a full disk, a copy
+/// cut short); to a reader of version 1 files both are comments.
+pub const END: &str = "# end of program";
+/// The longest program [s]: a day. Longer times are refused, so that sampling and
+/// animating a program stays bounded.
+pub const MAX_DURATION_S: f64 = 86_400.0;
 const COLUMNS: usize = 8;
 
 /// Speeds may exceed the limit by this factor before a fault (float rounding only).
@@ -30,8 +39,10 @@ fn parse_time(text: &str) -> Result<u64, String> {
     if !t.is_finite() || t < 0.0 {
         return Err(format!("{text:?} must be a finite time ≥ 0"));
     }
-    if t > 1e9 {
-        return Err(format!("{text:?} is longer than any program can run"));
+    if t > MAX_DURATION_S {
+        return Err(format!(
+            "{text:?} is later than the longest program ({MAX_DURATION_S} s, a day)"
+        ));
     }
     let ms = (t * 1000.0).round();
     let text = text.trim();
@@ -60,7 +71,8 @@ impl Program {
             .iter()
             .filter(|(i, _)| *i <= index)
             .count();
-        1 + self.preamble.len() + 1 + index + comments + 1
+        // Magic, preamble, the keyframe count, the header, then rows and comments.
+        1 + self.preamble.len() + 1 + 1 + index + comments + 1
     }
 
     /// Reads a program and validates it against `arm` (see [`Program::validate`]).
@@ -194,6 +206,7 @@ impl Program {
             out.push_str(l);
             out.push('\n');
         }
+        out.push_str(&format!("# {COUNT_KEY}: {}\n", self.keyframes.len()));
         out.push_str(HEADER);
         out.push('\n');
         let mut comments = self.body_comments.iter().peekable();
@@ -215,18 +228,34 @@ impl Program {
             out.push_str(c);
             out.push('\n');
         }
+        out.push_str(END);
+        out.push('\n');
         out
     }
 
+    /// The file text, after validating the program against `arm`.
+    pub fn checked_csv(&self, arm: &Arm, file: &str) -> Result<String, ProgramError> {
+        let faults = self.validate(arm);
+        if faults.is_empty() {
+            Ok(self.to_csv())
+        } else {
+            Err(ProgramError::Invalid {
+                file: file.to_string(),
+                faults,
+            })
+        }
+    }
+
     /// Writes the program to `path` after validating it against `arm`; nothing is written
-    /// when it is invalid.
+    /// when it is invalid. The write is atomic (a temporary file in the same directory,
+    /// renamed over `path`): on any failure an existing `path` is as it was.
     pub fn write(&self, path: &std::path::Path, arm: &Arm) -> Result<(), ProgramError> {
         let file = path.display().to_string();
-        let faults = self.validate(arm);
-        if !faults.is_empty() {
-            return Err(ProgramError::Invalid { file, faults });
-        }
-        std::fs::write(path, self.to_csv()).map_err(|source| ProgramError::Io { file, source })
+        let text = self.checked_csv(arm, &file)?;
+        output::write_atomic(path, text.as_bytes()).map_err(|e| ProgramError::Write {
+            file,
+            reason: e.to_string(),
+        })
     }
 }
 
@@ -269,6 +298,12 @@ fn parse_syntax(text: &str) -> (Program, Vec<usize>, Vec<Fault>) {
         program.preamble.push(strip(l));
     }
     let header_line = 2 + program.preamble.len();
+    // The framing of files written since the keyframe count was added: the count is the
+    // last preamble line and the end marker the last line (checked below).
+    let declared = program.preamble.last().and_then(|l| declared_count(l));
+    if declared.is_some() {
+        program.preamble.pop();
+    }
     match lines.next() {
         Some((_, l)) if strip(l) == HEADER => {}
         Some((_, l)) => {
@@ -404,8 +439,48 @@ fn parse_syntax(text: &str) -> (Program, Vec<usize>, Vec<Fault>) {
             lines_of.push(line);
         }
     }
+    // The end marker is framing, not a comment of the program.
+    let ended = program
+        .body_comments
+        .last()
+        .is_some_and(|(at, c)| *at == program.keyframes.len() && c.trim_end() == END);
+    if ended {
+        program.body_comments.pop();
+    }
+    if let Some(count) = declared {
+        let last_line = text.lines().count().max(1);
+        if !ended {
+            faults.push(fault(
+                last_line,
+                None,
+                format!(
+                    "the file is truncated: it does not end with {END:?} \
+                     ({} of the {count} keyframes it declares were read)",
+                    program.keyframes.len()
+                ),
+            ));
+        } else if faults.is_empty() && count != program.keyframes.len() {
+            faults.push(fault(
+                header_line - 1,
+                Some(COUNT_KEY),
+                format!(
+                    "the file declares {count} keyframes but holds {}",
+                    program.keyframes.len()
+                ),
+            ));
+        }
+    }
     if program.keyframes.is_empty() && faults.is_empty() {
         faults.push(fault(header_line, None, "the program has no keyframes"));
     }
     (program, lines_of, faults)
+}
+
+/// The keyframe count of a framing line `# keyframes: N`.
+fn declared_count(line: &str) -> Option<usize> {
+    let (k, v) = line.strip_prefix('#')?.split_once(':')?;
+    if k.trim() != COUNT_KEY {
+        return None;
+    }
+    v.trim().parse().ok()
 }

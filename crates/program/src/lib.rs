@@ -9,13 +9,22 @@
 //! # arm: Pioneer Arm (nominal)
 //! # arm-hash: fnv1a64:…
 //! # generator: pioneer-arm pick-place programs/stacking.toml
+//! # keyframes: 3
 //! time_s,base,shoulder,elbow,wrist_roll,wrist_pitch,gripper,label
 //! 0.000,127,127,127,127,127,127,home
 //! 1.250,100,180,210,127,60,235,red: above pick
 //! 1.850,100,190,214,127,55,235,red: down to pick [line]
+//! # end of program
 //! ```
 //!
-//! Times are seconds with millisecond resolution, strictly increasing. A label may end in
+//! The `# keyframes: N` line just before the header and the `# end of program` line at
+//! the end frame the file: a file that declares a count must end with the marker and hold
+//! that many keyframes, so a truncated file (a full disk, a copy cut short) is refused.
+//! Both are comments to a reader of version 1, and files without them (written before
+//! they were added) are read as before.
+//!
+//! Times are seconds with millisecond resolution, strictly increasing, at most
+//! [`MAX_DURATION_S`] (a day). A label may end in
 //! a segment constraint that the simulator checks for the move that ends at its keyframe:
 //! `[line]` (a straight line, consecutive tagged moves forming one line) or `[above Z]`
 //! (the tool stays at or above height Z \[m\]). Comment lines start with `#`.
@@ -30,7 +39,7 @@ mod trace;
 pub use check::{AboveCheck, Checks, LineCheck, distance_to_segment};
 pub use constraint::Constraint;
 pub use error::{Fault, ProgramError};
-pub use file::{HEADER, MAGIC};
+pub use file::{COUNT_KEY, END, HEADER, MAGIC, MAX_DURATION_S};
 pub use hash::arm_hash;
 pub use trace::{Sample, Trace};
 

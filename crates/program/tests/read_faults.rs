@@ -792,6 +792,7 @@ fn mutated_example_programs_never_panic_and_faults_stay_located() {
                             field == "time_s"
                                 || field == "header"
                                 || field == "label"
+                                || field == "keyframes"
                                 || names.contains(&field.as_str()),
                             "case {case}: unknown field {field:?}"
                         );

@@ -8,7 +8,7 @@
 use std::path::Path;
 
 use arm::{Arm, SERVO_COUNT, Ticks};
-use program::{HEADER, Keyframe, MAGIC, Program, ProgramError};
+use program::{END, HEADER, Keyframe, MAGIC, Program, ProgramError};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
@@ -204,9 +204,11 @@ fn random_program(rng: &mut StdRng, arm: &Arm, grid_ms: u64) -> Program {
 fn keyframe_lines(text: &str, preamble: usize) -> Vec<usize> {
     let lines: Vec<&str> = text.split('\n').collect();
     assert_eq!(lines[0], MAGIC);
-    assert_eq!(lines[1 + preamble], HEADER);
+    assert!(lines[1 + preamble].starts_with("# keyframes: "), "{text}");
+    assert_eq!(lines[2 + preamble], HEADER);
     assert_eq!(lines.last(), Some(&""), "the text ends with a line break");
-    (2 + preamble..lines.len() - 1)
+    assert_eq!(lines[lines.len() - 2], END, "the text ends with the end marker");
+    (3 + preamble..lines.len() - 1)
         .filter(|&i| !lines[i].starts_with('#'))
         .map(|i| i + 1)
         .collect()
