@@ -192,11 +192,41 @@ fn bad_description_files_exit_2_naming_file_line_and_key() {
     let nominal = arm::NOMINAL_TOML;
     // (replace this, with that, expected key, expected words)
     let cases = [
+        ("l_cl1 = 0.16", "l_cl1 = -0.16", "geometry.l_cl1", "above 0"),
+        // A 1000 m upper arm made `workspace` try to allocate 400 GB and abort.
         (
             "l_cl1 = 0.16",
-            "l_cl1 = -0.16",
+            "l_cl1 = 1000.0",
             "geometry.l_cl1",
-            "positive",
+            "at most 1 m",
+        ),
+        // A name with a newline made pick-place and weld write programs their own reader
+        // rejects.
+        (
+            "name = \"Pioneer Arm (nominal)\"",
+            "name = \"two\\nlines\"",
+            "name",
+            "one line",
+        ),
+        // A closed gap at or above the open gap made "close" command the gripper open.
+        (
+            "gap_closed_m = 0.0",
+            "gap_closed_m = 0.05",
+            "servo.gripper.gap_closed_m",
+            "smaller than gap_open_m",
+        ),
+        // angle_at_center_deg = 1e308 was accepted; pick-place then missed by 485 mm.
+        (
+            "angle_at_center_deg = 0.0",
+            "angle_at_center_deg = 1e308",
+            "angle_at_center_deg",
+            "[-180, 180]",
+        ),
+        (
+            "max_speed_ticks_per_s = 100.0",
+            "max_speed_ticks_per_s = 1e308",
+            "max_speed_ticks_per_s",
+            "(0, 1000]",
         ),
         (
             "r_sk1 = 0.06875",

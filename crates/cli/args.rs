@@ -68,7 +68,7 @@ pub(crate) enum Command {
 #[derive(Debug, Clone, Args)]
 pub(crate) struct MapArgs {
     /// Cell size in r and z (`5mm`, `0.5cm`, `0.005` = metres).
-    #[arg(long, default_value = "5mm")]
+    #[arg(long, default_value = "5mm", allow_hyphen_values = true)]
     pub resolution: String,
 
     /// Approach directions per cell (a Fibonacci sphere).
@@ -76,7 +76,7 @@ pub(crate) struct MapArgs {
     pub directions: usize,
 
     /// Step of the roll-0 pitch sweep [deg].
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 2.0)]
     pub pitch_step: f64,
 
     /// A scene file (TOML): `mounting_plane = true|false` and `[[box]]` tables with
@@ -136,7 +136,11 @@ pub(crate) struct LimitsArgs {
 
     /// A changed limit, `JOINT.min=VALUE` or `JOINT.max=VALUE` (joints: base, shoulder,
     /// elbow, wrist_roll, wrist_pitch); ticks, or degrees with --deg. Repeatable.
-    #[arg(long = "set", value_name = "JOINT.BOUND=VALUE")]
+    #[arg(
+        long = "set",
+        value_name = "JOINT.BOUND=VALUE",
+        allow_hyphen_values = true
+    )]
     pub set: Vec<String>,
 
     /// The --set values are model angles in degrees.
@@ -279,7 +283,7 @@ pub(crate) struct SimulateArgs {
     pub program: PathBuf,
 
     /// Sampling rate [Hz].
-    #[arg(long, default_value_t = 100.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 100.0)]
     pub rate: f64,
 
     /// Where the charts go; default: reports/<program name>/.
@@ -310,11 +314,11 @@ pub(crate) struct AnimateArgs {
 
     /// Frames per second of playback (GIF delays are whole 1/100 s: the delay used is
     /// round(100/fps) cs); at most 50.
-    #[arg(long, default_value_t = 25.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 25.0)]
     pub fps: f64,
 
     /// Playback speed: program seconds per second of playback.
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1.0)]
     pub speed: f64,
 
     /// The GIF to write; default: reports/<program name>/animation.gif.
@@ -346,7 +350,7 @@ pub(crate) struct DemoArgs {
     pub out: PathBuf,
 
     /// Playback speed of the animations (2 = twice as fast as the programs).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1.0)]
     pub speed: f64,
 }
 
@@ -369,7 +373,7 @@ pub(crate) struct ReportArgs {
     pub out: Option<PathBuf>,
 
     /// Playback speed of the animation (2 = twice as fast as the program).
-    #[arg(long, default_value_t = 1.0)]
+    #[arg(long, allow_negative_numbers = true, default_value_t = 1.0)]
     pub speed: f64,
 }
 

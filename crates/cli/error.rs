@@ -50,6 +50,13 @@ pub(crate) enum CliError {
         path: PathBuf,
         source: std::io::Error,
     },
+    /// An output file could not be staged or put in place (the message names it); every
+    /// existing file is as it was.
+    #[error("{0}")]
+    Write(#[from] output::OutputError),
+    /// A writer failed on a staged file (the message names the destination).
+    #[error("{0}")]
+    Staged(String),
     /// Writing the output failed.
     #[error("cannot write output: {0}")]
     Output(#[from] std::io::Error),
@@ -62,7 +69,7 @@ impl CliError {
     pub(crate) fn exit_code(&self) -> u8 {
         match self {
             // The job is valid, but the arm cannot do it: no solution.
-            CliError::Weld(_) => 1,
+            CliError::Weld(_) | CliError::Plan(_) => 1,
             _ => 2,
         }
     }

@@ -7,6 +7,7 @@ mod args;
 mod commands;
 mod error;
 mod interrupt;
+mod outputs;
 mod parse;
 mod table;
 

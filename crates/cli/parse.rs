@@ -109,3 +109,38 @@ pub(crate) fn number_list(flag: &'static str, text: &str) -> Result<Vec<f64>, Cl
         })
         .collect()
 }
+
+/// `values`, each within ±`max_abs` (in the flag's unit, named by `unit`): a bound from
+/// what the arm can do, so that no computation meets an absurd magnitude.
+pub(crate) fn within<const N: usize>(
+    flag: &'static str,
+    values: [f64; N],
+    max_abs: f64,
+    unit: &str,
+) -> Result<[f64; N], CliError> {
+    match values.iter().find(|v| v.abs() > max_abs) {
+        Some(v) => Err(CliError::BadArgument {
+            flag,
+            reason: format!("{v} is outside ±{max_abs} {unit}"),
+        }),
+        None => Ok(values),
+    }
+}
+
+/// A direction given as three comma-separated numbers, normalised. It is scaled by its
+/// largest component first, so that neither `0,0,-1e155` (whose squares overflow) nor
+/// `0,0,1e-320` (whose squares vanish) loses its direction; the zero vector is refused.
+pub(crate) fn direction(
+    flag: &'static str,
+    text: &str,
+) -> Result<nalgebra::UnitVector3<f64>, CliError> {
+    let v = nalgebra::Vector3::from(numbers::<3>(flag, text)?);
+    let scale = v.amax();
+    if scale == 0.0 {
+        return Err(CliError::BadArgument {
+            flag,
+            reason: "the direction must not be the zero vector".to_string(),
+        });
+    }
+    Ok(nalgebra::Unit::new_normalize(v / scale))
+}

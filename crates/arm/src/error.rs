@@ -48,12 +48,28 @@ pub enum DescriptionErrorKind {
     /// `sign` is neither +1 nor −1.
     #[error("sign must be 1 or -1, got {0}")]
     BadSign(i64),
-    /// A speed that is not positive.
-    #[error("max_speed_ticks_per_s must be positive, got {0}")]
+    /// A speed that is not positive, or faster than the servos step (1 tick per ms).
+    #[error(
+        "max_speed_ticks_per_s must be in (0, 1000] (the servers step at most one tick per ms), got {0}"
+    )]
     BadSpeed(f64),
     /// The name is empty.
     #[error("name must not be empty")]
     EmptyName,
+    /// The name cannot stand on one line of a program's metadata.
+    #[error("name {0}")]
+    BadName(&'static str),
+    /// The model angle at the centre tick is not an angle in [−180°, 180°].
+    #[error("angle_at_center_deg must be in [-180, 180], got {0}")]
+    BadAngle(f64),
+    /// The gripper's closed gap is not narrower than its open gap.
+    #[error("gap_closed_m {closed} must be smaller than gap_open_m {open}")]
+    BadGaps {
+        /// The closed gap \[m\].
+        closed: f64,
+        /// The open gap \[m\].
+        open: f64,
+    },
 }
 
 /// An error in an arm description, with where it is.

@@ -57,7 +57,7 @@ fn modified_arm() -> Arm {
         l_cl2: 0.0,
         l_cl3: 0.15,
         l_cl4: 1e-7,
-        l_pr: 12.5,
+        l_pr: 0.999_999_999_999,
     };
     let mut joints = n.joints;
     for (i, j) in joints.iter_mut().enumerate() {
@@ -67,7 +67,7 @@ fn modified_arm() -> Arm {
         j.servo.max = 250 - i as u8;
         j.servo.center = 100 + i as u8;
         j.servo.home = 200;
-        j.servo.max_speed_ticks_per_s = [33.3, 1e-3, 1e6, 0.1 + 0.2, 7.0][i];
+        j.servo.max_speed_ticks_per_s = [33.3, 1e-3, 1e3, 0.1 + 0.2, 7.0][i];
     }
     let mut gripper = n.gripper;
     gripper.servo.min = 0;
@@ -75,8 +75,9 @@ fn modified_arm() -> Arm {
     gripper.servo.home = 0;
     gripper.gap_closed_m = 0.001;
     gripper.gap_open_m = 0.0799;
-    // Quotes, a backslash, a tab, a newline, DEL and non-ASCII: all must be escaped.
-    let name = "Arm \"B\" \\ lab\t2\nČ\u{7f} robot".to_string();
+    // Quotes, a backslash and non-ASCII: all must be escaped or kept. (Control
+    // characters are refused: the name is one line of every program's metadata.)
+    let name = "Arm \"B\" \\ lab 2 Č robot".to_string();
     Arm::new(name, geometry, joints, gripper)
 }
 
@@ -100,9 +101,9 @@ fn random_arms_round_trip_through_toml() {
         let geometry = Geometry {
             r_sk1: len(),
             h_sk1: len(),
-            l_cl1: len() + 1e-3,
+            l_cl1: len() * 0.99 + 1e-3,
             l_cl2: len(),
-            l_cl3: len() + 1e-3,
+            l_cl3: len() * 0.99 + 1e-3,
             l_cl4: len(),
             l_pr: len(),
         };
@@ -118,7 +119,7 @@ fn random_arms_round_trip_through_toml() {
             j.sign = if rng.random() { 1 } else { -1 };
         }
         let mut gripper = n.gripper;
-        gripper.gap_open_m = rng.random_range(0.0..0.2);
+        gripper.gap_open_m = rng.random_range(0.001..0.2);
         let arm = Arm::new(format!("arm {case}"), geometry, joints, gripper);
         let text = arm.to_toml();
         let back = Arm::from_toml_str(&text, FILE)
@@ -318,11 +319,61 @@ fn assert_rejected(section: &str, key: &str, value: &str, kind: impl Fn(&Kind) -
 }
 
 #[test]
+fn lengths_beyond_any_arm_of_this_kind_are_rejected() {
+    // A 1000 m upper arm was accepted, and `workspace` then tried to allocate 400 GB.
+    for key in ["r_sk1", "h_sk1", "l_cl1", "l_cl2", "l_cl3", "l_cl4", "l_pr"] {
+        assert_rejected(
+            "geometry",
+            key,
+            "1000.0",
+            |k| matches!(k, Kind::BadLength { value, .. } if *value == 1000.0),
+        );
+    }
+    assert_rejected(
+        "servo.gripper",
+        "gap_open_m",
+        "0.5",
+        |k| matches!(k, Kind::BadLength { value, .. } if *value == 0.5),
+    );
+}
+
+#[test]
+fn names_with_control_characters_are_rejected() {
+    // A name with a newline was accepted; pick-place and weld then wrote programs their
+    // own reader rejects.
+    for name in ["\"two\\nlines\"", "\"tab\\there\"", "\"del\\u007f\""] {
+        assert_rejected("", "name", name, |k| matches!(k, Kind::BadName(_)));
+    }
+    assert_rejected("", "name", &format!("\"{}\"", "x".repeat(201)), |k| {
+        matches!(k, Kind::BadName(_))
+    });
+}
+
+#[test]
+fn impossible_gripper_gaps_angles_and_speeds_are_rejected() {
+    // gap_closed_m >= gap_open_m made the "close" keyframes command the gripper open.
+    assert_rejected("servo.gripper", "gap_closed_m", "0.05", |k| {
+        matches!(k, Kind::BadGaps { .. })
+    });
+    // angle_at_center_deg = 1e308 was accepted; pick-place then missed by 485 mm.
+    for v in ["1e308", "181.0", "-180.5"] {
+        assert_rejected("servo.base", "angle_at_center_deg", v, |k| {
+            matches!(k, Kind::BadAngle(_))
+        });
+    }
+    for v in ["1e308", "1000.5", "0.0"] {
+        assert_rejected("servo.elbow", "max_speed_ticks_per_s", v, |k| {
+            matches!(k, Kind::BadSpeed(_))
+        });
+    }
+}
+
+#[test]
 fn negative_lengths_are_rejected() {
     for key in ["r_sk1", "h_sk1", "l_cl2", "l_cl3", "l_cl4", "l_pr"] {
         assert_rejected("geometry", key, "-0.01", |k| {
             matches!(k, Kind::BadLength { value, expected }
-                if *value == -0.01 && *expected == "zero or positive")
+                if *value == -0.01 && *expected == "from 0 to 1 m")
         });
     }
 }
@@ -332,7 +383,7 @@ fn zero_upper_arm_and_zero_forearm_are_rejected() {
     for value in ["0.0", "-0.16"] {
         assert_rejected("geometry", "l_cl1", value, |k| {
             matches!(k, Kind::BadLength { value: v, expected }
-                if *v == value.parse::<f64>().unwrap() && *expected == "positive")
+                if *v == value.parse::<f64>().unwrap() && *expected == "above 0 and at most 1 m")
         });
     }
     // l_cl2 and l_cl3 may each be 0, but not both: the forearm would vanish. The error

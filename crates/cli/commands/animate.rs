@@ -14,6 +14,7 @@ use report::{AnimationOptions, CarriedObject, Overlay, View};
 use crate::Outcome;
 use crate::args::{AnimateArgs, ViewArg};
 use crate::error::CliError;
+use crate::outputs::Outputs;
 
 fn stem(path: &Path) -> String {
     path.file_stem().map_or_else(
@@ -149,18 +150,37 @@ pub(crate) fn run(
     };
     let gif = gif_path(a);
     let strip = strip_path(a, &gif);
+    // The GIF and the strip land together, or not at all.
+    let mut outputs = Outputs::new();
+    let staged_gif = outputs.file(&gif)?;
+    let staged_strip = outputs.file(&strip)?;
 
     let bar = frame_bar("rendering");
     let started = std::time::Instant::now();
-    let animation =
-        report::animate_gif_with_progress(arm, &program, &overlay, &opts, &gif, &|done, all| {
+    let animation = report::animate_gif_with_progress(
+        arm,
+        &program,
+        &overlay,
+        &opts,
+        &staged_gif,
+        &|done, all| {
             bar.set_length(all as u64);
             bar.set_position(done as u64);
-        });
+        },
+    );
     bar.finish_and_clear();
-    let animation = animation?;
+    let mut animation = outputs.check(animation)?;
     let render_s = started.elapsed().as_secs_f64();
-    let keys = report::key_frame_strip(arm, &program, &overlay, &opts, &strip)?;
+    let mut keys = outputs.check(report::key_frame_strip(
+        arm,
+        &program,
+        &overlay,
+        &opts,
+        &staged_strip,
+    ))?;
+    outputs.commit()?;
+    animation.file = gif;
+    keys.file = strip;
 
     if json {
         let doc = serde_json::json!({

@@ -10,6 +10,9 @@ use crate::args::CalibrateArgs;
 use crate::error::CliError;
 
 pub(crate) fn run(arm: &Arm, a: &CalibrateArgs, out: &mut dyn Write) -> Result<Outcome, CliError> {
+    if let Some(path) = &a.output {
+        output::check_destination(path)?;
+    }
     let mut port = executor::link::open(&a.port, a.baud).map_err(|e| CliError::Port {
         port: a.port.clone(),
         reason: e.to_string(),
@@ -24,7 +27,7 @@ pub(crate) fn run(arm: &Arm, a: &CalibrateArgs, out: &mut dyn Write) -> Result<O
     let text = calibrated.to_toml();
     match &a.output {
         Some(path) => {
-            std::fs::write(path, &text).map_err(CliError::Output)?;
+            output::write_atomic(path, text.as_bytes())?;
             writeln!(out, "wrote {} (firmware {})", path.display(), info.version)?;
         }
         None => write!(out, "{text}")?,

@@ -16,6 +16,7 @@ use crate::args::{DemoArgs, WorkspaceArgs};
 use crate::commands::report::{Job, Page, animation_options, page};
 use crate::commands::workspace;
 use crate::error::CliError;
+use crate::outputs::Outputs;
 
 /// The example jobs, embedded so that the demo runs from any directory.
 const STACKING: &str = include_str!("../../../programs/stacking.toml");
@@ -59,6 +60,9 @@ pub(crate) fn run(
         )
         .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
+    // Every page, chart and animation lands together, or not at all.
+    let mut outputs = Outputs::new();
+    let out_dir = outputs.dir(&a.out)?;
     let mut pages: Vec<Page> = Vec::new();
     for (k, job) in jobs()?.into_iter().enumerate() {
         bar.set_prefix(format!("[{}/{STEPS}]", k + 1));
@@ -70,7 +74,7 @@ pub(crate) fn run(
         let p = page(
             arm,
             job,
-            &a.out.join(&name),
+            &out_dir.join(&name),
             &opts,
             &|m| bar.set_message(m.to_string()),
             &|done, all| {
@@ -78,31 +82,34 @@ pub(crate) fn run(
                 bar.set_position(done as u64);
             },
         );
-        let p = match p {
+        let mut p = match outputs.check(p) {
             Ok(p) => p,
             Err(e) => {
                 bar.finish_and_clear();
                 return Err(e);
             }
         };
+        p.index = outputs.dest(&p.index);
         pages.push(p);
     }
     bar.set_prefix(format!("[4/{STEPS}]"));
     bar.set_message("workspace report");
     bar.set_length(0);
     let ws_dir = a.out.join("workspace");
+    // The workspace command stages its own files into the demo's staged directory.
     let ws_args = WorkspaceArgs {
         map: a.map.clone(),
         heights: "0.02,0.1,0.2".to_string(),
-        out: ws_dir.clone(),
+        out: out_dir.join("workspace"),
     };
     let mut ws_json = Vec::new();
     let ws = bar.suspend(|| workspace::run(arm, &ws_args, true, &mut ws_json));
-    if let Err(e) = ws {
+    if let Err(e) = outputs.check(ws) {
         bar.finish_and_clear();
         return Err(e);
     }
-    let ws: serde_json::Value = serde_json::from_slice(&ws_json)?;
+    let ws_json = outputs.unstage(&String::from_utf8_lossy(&ws_json));
+    let ws: serde_json::Value = serde_json::from_str(&ws_json)?;
     bar.set_prefix(format!("[5/{STEPS}]"));
     bar.set_message("index");
     let number = |k: &str| {
@@ -155,10 +162,11 @@ pub(crate) fn run(
             ],
             sections,
         },
-        &a.out,
+        &out_dir,
     );
     bar.finish_and_clear();
-    let index = index?;
+    let index = outputs.dest(&outputs.check(index)?);
+    outputs.commit()?;
     if json {
         let doc = serde_json::json!({
             "index": index.display().to_string(),

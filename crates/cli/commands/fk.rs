@@ -61,8 +61,11 @@ pub(crate) fn run(
         (arm.angles_from_ticks(&t), t)
     } else {
         let mut v = parse::numbers::<JOINT_COUNT>("--joints", &a.joints)?;
+        // Joint angles within a turn either way (the servos reach about ±100°).
         if a.deg {
-            v = v.map(f64::to_radians);
+            v = parse::within("--joints", v, 360.0, "deg")?.map(f64::to_radians);
+        } else {
+            v = parse::within("--joints", v, std::f64::consts::TAU, "rad")?;
         }
         (v, arm.nearest_ticks(&v))
     };

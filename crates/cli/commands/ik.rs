@@ -3,7 +3,7 @@
 use std::io::Write;
 
 use arm::{Arm, IkSolution, IkStatus, Quantized, Reach};
-use nalgebra::{Unit, Vector3};
+use nalgebra::Vector3;
 use serde::Serialize;
 
 use crate::Outcome;
@@ -66,22 +66,20 @@ pub(crate) fn run(
     json: bool,
     out: &mut dyn Write,
 ) -> Result<Outcome, CliError> {
-    let target = Vector3::from(parse::numbers::<3>("--target", &a.target)?);
+    let target = Vector3::from(parse::within(
+        "--target",
+        parse::numbers::<3>("--target", &a.target)?,
+        10.0,
+        "m",
+    )?);
     let (sols, pitch, approach) = match (&a.pitch, &a.approach) {
         (Some(p), None) => {
-            let phi = parse::number("--pitch", p)?.to_radians();
+            let [deg] = parse::within("--pitch", [parse::number("--pitch", p)?], 360.0, "deg")?;
+            let phi = deg.to_radians();
             (arm.ik_pitch(&target, phi), Some(phi), None)
         }
         (None, Some(ap)) => {
-            let v = Vector3::from(parse::numbers::<3>("--approach", ap)?);
-            let n = v.norm();
-            if n < 1e-12 {
-                return Err(CliError::BadArgument {
-                    flag: "--approach",
-                    reason: "the direction must not be the zero vector".to_string(),
-                });
-            }
-            let u = Unit::new_normalize(v);
+            let u = parse::direction("--approach", ap)?;
             (arm.ik_approach(&target, &u), None, Some(u))
         }
         _ => {

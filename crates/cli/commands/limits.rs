@@ -12,6 +12,7 @@ use crate::Outcome;
 use crate::args::LimitsArgs;
 use crate::commands::workspace::{compute, map_spec};
 use crate::error::CliError;
+use crate::outputs::Outputs;
 use crate::table::{Table, f};
 
 fn parse_change(arm: &Arm, text: &str, deg: bool) -> Result<LimitChange, CliError> {
@@ -224,11 +225,14 @@ pub(crate) fn run(
         Vec::new()
     };
     let job_lines = check_tasks(arm, &after_arm, a)?;
-    let [png, _] = render_heatmap(
+    // The overlay and the page land together, or not at all.
+    let mut outputs = Outputs::new();
+    let dir = outputs.dir(&a.out)?;
+    let [png, _] = outputs.check(render_heatmap(
         &overlay(&before, &after),
-        &a.out.join("limits-overlay"),
+        &dir.join("limits-overlay"),
         (900, 800),
-    )?;
+    ))?;
     let mut rows = Table::new(["limit", "relaxed by [ticks]", "volume gained [cm³/tick]"]);
     for s in &sens {
         rows.row([
@@ -272,7 +276,9 @@ pub(crate) fn run(
             links: Vec::new(),
         }],
     };
-    let index = report::write_index(&page, &a.out)?;
+    let index = outputs.check(report::write_index(&page, &dir))?;
+    let index = outputs.dest(&index);
+    outputs.commit()?;
     if json {
         let doc = serde_json::json!({
             "changes": a.set,

@@ -9,6 +9,7 @@ use planning::pick_place::{self, Task};
 use crate::Outcome;
 use crate::args::PickPlaceArgs;
 use crate::error::CliError;
+use crate::outputs::Outputs;
 use crate::table::{Table, f};
 
 /// The file name of a path, for metadata that must not depend on where it was run.
@@ -39,7 +40,9 @@ pub(crate) fn run(
     let task = Task::from_toml_str(&text, &a.task.display().to_string())?;
     let plan = pick_place::plan(&task, arm, &file_name(&a.task))?;
     let path = output_path(a);
-    plan.program.write(&path, arm)?;
+    let mut outputs = Outputs::new();
+    outputs.program(&plan.program, &path, arm)?;
+    outputs.commit()?;
     let s = &plan.summary;
     if json {
         let doc = serde_json::json!({

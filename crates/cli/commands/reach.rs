@@ -3,7 +3,7 @@
 use std::io::Write;
 
 use arm::Arm;
-use nalgebra::{Unit, Vector3};
+use nalgebra::Vector3;
 use planning::workspace::Map;
 
 use crate::Outcome;
@@ -17,19 +17,15 @@ pub(crate) fn run(
     json: bool,
     out: &mut dyn Write,
 ) -> Result<Outcome, CliError> {
-    let p = Vector3::from(parse::numbers::<3>("--point", &a.point)?);
+    let p = Vector3::from(parse::within(
+        "--point",
+        parse::numbers::<3>("--point", &a.point)?,
+        10.0,
+        "m",
+    )?);
     let approach = match &a.approach {
         None => None,
-        Some(t) => {
-            let v = Vector3::from(parse::numbers::<3>("--approach", t)?);
-            if v.norm() < 1e-12 {
-                return Err(CliError::BadArgument {
-                    flag: "--approach",
-                    reason: "the direction must not be the zero vector".to_string(),
-                });
-            }
-            Some(Unit::new_normalize(v))
-        }
+        Some(t) => Some(parse::direction("--approach", t)?),
     };
     let text = std::fs::read_to_string(&a.map).map_err(|source| CliError::ReadInput {
         path: a.map.clone(),

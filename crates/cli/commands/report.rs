@@ -14,6 +14,7 @@ use crate::Outcome;
 use crate::args::ReportArgs;
 use crate::commands::{animate, weld, weld_charts};
 use crate::error::CliError;
+use crate::outputs::Outputs;
 
 /// The chart size \[px\].
 const SIZE: (u32, u32) = (1000, 600);
@@ -46,7 +47,8 @@ fn rel(dir: &Path, p: &Path) -> PathBuf {
 }
 
 /// Plans (when needed), simulates, charts and animates `job` into `dir`, and writes
-/// `dir/index.html`. `progress(message)` is told each step; `frames(done, all)` the
+/// `dir/index.html`. `dir` is a staged directory (see `outputs`): it exists, and what
+/// lands in it is committed by the caller. `progress(message)` is told each step; `frames(done, all)` the
 /// animation's progress.
 pub(crate) fn page(
     arm: &Arm,
@@ -120,10 +122,6 @@ pub(crate) fn page(
                 ),
             ));
             // The program first: it is validated as it is written, before any chart.
-            std::fs::create_dir_all(dir).map_err(|source| CliError::WriteOutput {
-                path: dir.to_path_buf(),
-                source,
-            })?;
             plan.program.write(&program_path, arm)?;
             progress(&format!("{}: weld charts", job.name));
             let files = weld_charts::write(arm, &job, &plan, None, dir)?;
@@ -146,10 +144,6 @@ pub(crate) fn page(
         }
         Job::Program(p, name) => (name, p, Overlay::default()),
     };
-    std::fs::create_dir_all(dir).map_err(|source| CliError::WriteOutput {
-        path: dir.to_path_buf(),
-        source,
-    })?;
     program.write(&program_path, arm)?;
     progress(&format!("{name}: simulating"));
     let trace = Trace::sample(&program, arm, 100.0);
@@ -287,11 +281,14 @@ pub(crate) fn run(
         .clone()
         .unwrap_or_else(|| PathBuf::from("reports").join(&name));
     let opts = animation_options(a.speed)?;
+    // The program, the charts, the animation and the page land together, or not at all.
+    let mut outputs = Outputs::new();
+    let staged = outputs.dir(&dir)?;
     let bar = animate::frame_bar("");
     let page = page(
         arm,
         job,
-        &dir,
+        &staged,
         &opts,
         &|m| bar.set_message(m.to_string()),
         &|done, all| {
@@ -300,7 +297,9 @@ pub(crate) fn run(
         },
     );
     bar.finish_and_clear();
-    let page = page?;
+    let mut page = outputs.check(page)?;
+    page.index = outputs.dest(&page.index);
+    outputs.commit()?;
     if json {
         let doc = serde_json::json!({
             "name": page.name,

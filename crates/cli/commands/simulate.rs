@@ -9,9 +9,14 @@ use program::{Checks, Program, Trace};
 use crate::Outcome;
 use crate::args::SimulateArgs;
 use crate::error::CliError;
+use crate::outputs::Outputs;
 
 /// The chart size \[px\].
 const SIZE: (u32, u32) = (1000, 600);
+/// The slowest sampling rate \[Hz\].
+const MIN_RATE_HZ: f64 = 0.001;
+/// The fastest sampling rate \[Hz\]: the servos step at most once a millisecond.
+const MAX_RATE_HZ: f64 = 1000.0;
 
 fn stem(path: &Path) -> String {
     path.file_stem().map_or_else(
@@ -26,11 +31,11 @@ pub(crate) fn run(
     json: bool,
     out: &mut dyn Write,
 ) -> Result<Outcome, CliError> {
-    if a.rate.is_nan() || a.rate <= 0.0 || a.rate.is_infinite() {
+    if !(a.rate >= MIN_RATE_HZ && a.rate <= MAX_RATE_HZ) {
         return Err(CliError::BadArgument {
             flag: "--rate",
             reason: format!(
-                "the sampling rate must be a positive number of Hz, got {}",
+                "the sampling rate must be from {MIN_RATE_HZ} to {MAX_RATE_HZ} Hz (one sample per servo step at most), got {}",
                 a.rate
             ),
         });
@@ -46,6 +51,7 @@ pub(crate) fn run(
             arm.name
         );
     }
+    let rate_hz = Trace::rate_for(&program, a.rate);
     let trace = Trace::sample(&program, arm, a.rate);
     let checks = Checks::measure(&program, &trace);
     let name = stem(&a.program);
@@ -54,6 +60,9 @@ pub(crate) fn run(
         .clone()
         .unwrap_or_else(|| PathBuf::from("reports").join(&name));
     let title = program.meta("task").unwrap_or(&name).to_string();
+    // The charts land together, or not at all.
+    let mut outputs = Outputs::new();
+    let staged = outputs.dir(&dir)?;
     let mut files = Vec::new();
     for (file, chart) in [
         ("inputs", report::inputs_chart(&program, &title)),
@@ -63,8 +72,10 @@ pub(crate) fn run(
         ),
         ("path-top", report::top_view_chart(&trace, &program, &title)),
     ] {
-        files.extend(report::render(&chart, &dir.join(file), SIZE)?);
+        let drawn = outputs.check(report::render(&chart, &staged.join(file), SIZE))?;
+        files.extend(drawn.iter().map(|f| outputs.dest(f)));
     }
+    outputs.commit()?;
     let tolerance: Option<f64> = program
         .meta("line-tolerance-m")
         .and_then(|v| v.parse().ok());
@@ -84,7 +95,7 @@ pub(crate) fn run(
             "program": a.program.display().to_string(),
             "duration_s": program.duration_s(),
             "samples": trace.samples.len(),
-            "rate_hz": a.rate,
+            "rate_hz": rate_hz,
             "path_length_m": trace.path_length_m(),
             "lines": checks.lines.iter().map(|l| serde_json::json!({"label": l.label, "from_keyframe": l.from_keyframe, "to_keyframe": l.to_keyframe, "max_deviation_m": l.max_deviation_m})).collect::<Vec<_>>(),
             "line_tolerance_m": tolerance,
@@ -101,9 +112,17 @@ pub(crate) fn run(
         a.program.display(),
         program.keyframes.len(),
         program.duration_s(),
-        a.rate,
+        rate_hz,
         trace.samples.len()
     )?;
+    if rate_hz < a.rate {
+        writeln!(
+            out,
+            "note: sampled at {rate_hz:.4} Hz instead of {} Hz, to stay within {} samples",
+            a.rate,
+            program::MAX_GRID_SAMPLES
+        )?;
+    }
     writeln!(out, "tool path length: {:.4} m", trace.path_length_m())?;
     match worst {
         Some(w) => writeln!(

@@ -13,10 +13,7 @@ pub(crate) fn run(arm: &Arm, a: &UrdfArgs, out: &mut dyn Write) -> Result<Outcom
     let text = arm.to_urdf();
     match &a.output {
         Some(path) => {
-            std::fs::write(path, &text).map_err(|source| CliError::WriteOutput {
-                path: path.clone(),
-                source,
-            })?;
+            output::write_atomic(path, text.as_bytes())?;
             writeln!(out, "wrote {}", path.display())?;
         }
         None => write!(out, "{text}")?,

@@ -11,6 +11,7 @@ use crate::Outcome;
 use crate::args::WeldArgs;
 use crate::commands::weld_charts;
 use crate::error::CliError;
+use crate::outputs::Outputs;
 use crate::table::{Table, f};
 
 fn file_name(p: &Path) -> String {
@@ -56,16 +57,21 @@ pub(crate) fn run(
         .output
         .clone()
         .unwrap_or_else(|| a.job.with_extension("csv"));
-    plan.program.write(&path, arm)?;
     let dir = a
         .out
         .clone()
         .unwrap_or_else(|| PathBuf::from("reports").join(&job.name));
+    // The program and the charts land together, or not at all.
+    let mut outputs = Outputs::new();
+    outputs.program(&plan.program, &path, arm)?;
     let files = if a.no_charts {
         Vec::new()
     } else {
-        weld_charts::write(arm, &job, &plan, a.fig11_point, &dir)?
+        let staged = outputs.dir(&dir)?;
+        let files = outputs.check(weld_charts::write(arm, &job, &plan, a.fig11_point, &staged))?;
+        files.iter().map(|f| outputs.dest(f)).collect()
     };
+    outputs.commit()?;
     if json {
         let doc = serde_json::json!({
             "program": path.display().to_string(),

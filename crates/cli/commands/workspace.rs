@@ -1,15 +1,15 @@
 //! `pioneer-arm workspace`: the reachability and orientation map, its charts and report.
 
 use std::io::Write;
-use std::path::Path;
 
 use arm::Arm;
-use planning::workspace::{BoxObstacle, Map, MapSpec, Obstacles};
+use planning::workspace::{BoxObstacle, Map, MapError, MapSpec, Obstacles};
 use serde::Deserialize;
 
 use crate::Outcome;
 use crate::args::{MapArgs, WorkspaceArgs};
 use crate::error::CliError;
+use crate::outputs::Outputs;
 use crate::parse;
 
 #[derive(Deserialize)]
@@ -65,10 +65,10 @@ pub(crate) fn map_spec(a: &MapArgs) -> Result<MapSpec, CliError> {
             reason: "at least one direction is needed".to_string(),
         });
     }
-    if !(a.pitch_step > 0.0 && a.pitch_step <= 90.0) {
+    if !(a.pitch_step >= 0.1 && a.pitch_step <= 90.0) {
         return Err(CliError::BadArgument {
             flag: "--pitch-step",
-            reason: format!("must be in (0, 90] degrees, got {}", a.pitch_step),
+            reason: format!("must be in [0.1, 90] degrees, got {}", a.pitch_step),
         });
     }
     let mut obstacles = Obstacles {
@@ -93,12 +93,14 @@ pub(crate) fn map_spec(a: &MapArgs) -> Result<MapSpec, CliError> {
             .boxes
             .push(make_box("--deck", [v[0], v[1], v[2]], [v[3], v[4], v[5]])?);
     }
-    Ok(MapSpec {
+    let spec = MapSpec {
         resolution_m,
         directions: a.directions,
         pitch_step_rad: a.pitch_step.to_radians(),
         obstacles,
-    })
+    };
+    spec.check().map_err(map_error)?;
+    Ok(spec)
 }
 
 /// Computes a map with a progress bar on standard error.
@@ -114,21 +116,22 @@ pub(crate) fn compute(arm: &Arm, spec: &MapSpec, what: &str) -> Result<Map, CliE
     let approx = ((reach / spec.resolution_m).ceil() + 1.0)
         * ((2.0 * (g.l_cl1 + g.forearm() + g.hand()) / spec.resolution_m).ceil() + 2.0);
     bar.set_length(approx as u64);
-    let map = Map::compute_with_progress(arm, spec, &|| bar.inc(1)).map_err(|e| {
-        CliError::BadArgument {
-            flag: "--resolution/--directions",
-            reason: e.to_string(),
-        }
-    })?;
+    let map = Map::compute_with_progress(arm, spec, &|| bar.inc(1));
     bar.finish_and_clear();
-    Ok(map)
+    map.map_err(map_error)
 }
 
-fn write_file(path: &Path, text: &str) -> Result<(), CliError> {
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(CliError::Output)?;
+/// A map that cannot be computed, as the flag that asked for it.
+pub(crate) fn map_error(e: MapError) -> CliError {
+    let flag = match e {
+        MapError::BadResolution(_) | MapError::TooManyCells { .. } => "--resolution",
+        MapError::NoDirections(_) => "--directions",
+        MapError::BadPitchStep(_) => "--pitch-step",
+    };
+    CliError::BadArgument {
+        flag,
+        reason: e.to_string(),
     }
-    std::fs::write(path, text).map_err(CliError::Output)
 }
 
 pub(crate) fn run(
@@ -152,29 +155,32 @@ pub(crate) fn run(
             directions: spec.directions.min(100),
             ..spec.clone()
         };
-        Some(
-            planning::workspace::VoxelMap::compute(arm, &vspec).map_err(|e| {
-                CliError::BadArgument {
-                    flag: "--resolution",
-                    reason: e.to_string(),
-                }
-            })?,
-        )
+        Some(planning::workspace::VoxelMap::compute(arm, &vspec).map_err(map_error)?)
     };
+    // The map, the charts and the page land together, or not at all.
+    let mut outputs = Outputs::new();
+    let dir = outputs.dir(&a.out)?;
     let map_path = a.out.join("reach-map.txt");
-    write_file(&map_path, &map.to_text(&arm.name, &program::arm_hash(arm)))?;
-    let charts =
-        crate::commands::workspace_charts::render(arm, &map, voxels.as_ref(), &heights, &a.out)?;
+    outputs.text(&map_path, &map.to_text(&arm.name, &program::arm_hash(arm)))?;
+    let charts = outputs.check(crate::commands::workspace_charts::render(
+        arm,
+        &map,
+        voxels.as_ref(),
+        &heights,
+        &dir,
+    ))?;
     let s = map.summary();
-    let index = crate::commands::workspace_charts::index_html(
+    let index = outputs.check(crate::commands::workspace_charts::index_html(
         arm,
         &map,
         voxels.as_ref(),
         &s,
         &charts,
-        &a.out,
+        &dir,
         compute_s,
-    )?;
+    ))?;
+    let index = outputs.dest(&index);
+    outputs.commit()?;
     let voxel_numbers = voxels.as_ref().map(|v| {
         (
             v.volume_and_mean_index(),

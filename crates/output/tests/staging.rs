@@ -101,13 +101,19 @@ fn a_staged_directory_lands_file_by_file_beside_what_is_there() {
         Some(dir.join("report/charts/a.png"))
     );
     let msg = out.unstage_message(&format!("cannot draw {}", staged.join("x.png").display()));
-    assert_eq!(msg, format!("cannot draw {}", dir.join("report/x.png").display()));
+    assert_eq!(
+        msg,
+        format!("cannot draw {}", dir.join("report/x.png").display())
+    );
     assert_eq!(fs::read(dir.join("report/index.html")).unwrap(), b"old");
     let mut written = out.commit().unwrap();
     written.sort();
     assert_eq!(
         written,
-        vec![dir.join("report/charts/a.png"), dir.join("report/index.html")]
+        vec![
+            dir.join("report/charts/a.png"),
+            dir.join("report/index.html")
+        ]
     );
     assert_eq!(fs::read(dir.join("report/keep.txt")).unwrap(), b"keep");
     assert_eq!(fs::read(dir.join("report/index.html")).unwrap(), b"new");

@@ -63,15 +63,30 @@ impl Checks {
     /// Measures `trace` (sampled from `program`) against the program's label constraints.
     pub fn measure(program: &Program, trace: &Trace) -> Checks {
         let k = &program.keyframes;
-        // Tool point at each keyframe: the sample at its time (the trace includes them).
+        let samples = &trace.samples;
+        // One pass over the samples (they are in time order, their segments
+        // non-decreasing): the first sample of each segment, and the tool point at each
+        // keyframe (the sample at its time; the trace includes them). Linear in samples
+        // plus keyframes, whatever the spacing.
+        let mut first_of = vec![samples.len(); k.len() + 1];
         let mut at_key = vec![None; k.len()];
-        for s in &trace.samples {
-            if let Some(i) = k.iter().position(|f| (f.time_s - s.time_s).abs() < 1e-9)
-                && at_key[i].is_none()
+        for (j, s) in samples.iter().enumerate() {
+            if s.segment < first_of.len() && first_of[s.segment] == samples.len() {
+                first_of[s.segment] = j;
+            }
+            if let Some(f) = k.get(s.segment)
+                && (f.time_s - s.time_s).abs() < 1e-9
+                && at_key[s.segment].is_none()
             {
-                at_key[i] = Some(s.base_p_tool);
+                at_key[s.segment] = Some(s.base_p_tool);
             }
         }
+        // Segments that hold no sample start where the next one does.
+        for i in (0..k.len()).rev() {
+            first_of[i] = first_of[i].min(first_of[i + 1]);
+        }
+        // The samples of segments a..=b (a ≥ 1).
+        let segments = |a: usize, b: usize| &samples[first_of[a]..first_of[(b + 1).min(k.len())]];
         let mut lines = Vec::new();
         let mut above = Vec::new();
         let mut i = 1;
@@ -84,10 +99,8 @@ impl Checks {
                         end += 1;
                     }
                     if let (Some(a), Some(b)) = (at_key[start], at_key[end]) {
-                        let dev = trace
-                            .samples
+                        let dev = segments(start + 1, end)
                             .iter()
-                            .filter(|s| s.segment > start && s.segment <= end)
                             .map(|s| distance_to_segment(&s.base_p_tool, &a, &b))
                             .fold(0.0, f64::max);
                         lines.push(LineCheck {
@@ -101,12 +114,10 @@ impl Checks {
                 }
                 Some(Constraint::Above { z_m }) => {
                     // The move from keyframe i − 1 (its start included) to keyframe i.
-                    let start = k[i - 1].time_s;
-                    let lowest = trace
-                        .samples
+                    let lowest = segments(i, i)
                         .iter()
-                        .filter(|s| s.segment == i || (s.time_s - start).abs() < 1e-9)
                         .map(|s| s.base_p_tool.z)
+                        .chain(at_key[i - 1].map(|p| p.z))
                         .fold(f64::INFINITY, f64::min);
                     above.push(AboveCheck {
                         label: k[i].label.clone(),

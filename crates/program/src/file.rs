@@ -14,9 +14,9 @@ pub const COUNT_KEY: &str = "keyframes";
 /// count before the header it lets a reader refuse a truncated file (a full disk, a copy
 /// cut short); to a reader of version 1 files both are comments.
 pub const END: &str = "# end of program";
-/// The longest program [s]: a day. Longer times are refused, so that sampling and
-/// animating a program stays bounded.
-pub const MAX_DURATION_S: f64 = 86_400.0;
+/// The longest program [s]: a week. Later times are refused, so that every tool that
+/// walks a program in time (sampling, animation, the executor's schedule) stays bounded.
+pub const MAX_DURATION_S: f64 = 604_800.0;
 const COLUMNS: usize = 8;
 
 /// Speeds may exceed the limit by this factor before a fault (float rounding only).
@@ -41,7 +41,7 @@ fn parse_time(text: &str) -> Result<u64, String> {
     }
     if t > MAX_DURATION_S {
         return Err(format!(
-            "{text:?} is later than the longest program ({MAX_DURATION_S} s, a day)"
+            "{text:?} is later than the longest program ({MAX_DURATION_S} s, a week)"
         ));
     }
     let ms = (t * 1000.0).round();

@@ -24,7 +24,7 @@
 //! they were added) are read as before.
 //!
 //! Times are seconds with millisecond resolution, strictly increasing, at most
-//! [`MAX_DURATION_S`] (a day). A label may end in
+//! [`MAX_DURATION_S`] (a week). A label may end in
 //! a segment constraint that the simulator checks for the move that ends at its keyframe:
 //! `[line]` (a straight line, consecutive tagged moves forming one line) or `[above Z]`
 //! (the tool stays at or above height Z \[m\]). Comment lines start with `#`.
@@ -41,7 +41,7 @@ pub use constraint::Constraint;
 pub use error::{Fault, ProgramError};
 pub use file::{COUNT_KEY, END, HEADER, MAGIC, MAX_DURATION_S};
 pub use hash::arm_hash;
-pub use trace::{Sample, Trace};
+pub use trace::{MAX_GRID_SAMPLES, Sample, Trace};
 
 use arm::{SERVO_COUNT, Ticks};
 

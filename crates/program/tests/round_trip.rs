@@ -207,7 +207,11 @@ fn keyframe_lines(text: &str, preamble: usize) -> Vec<usize> {
     assert!(lines[1 + preamble].starts_with("# keyframes: "), "{text}");
     assert_eq!(lines[2 + preamble], HEADER);
     assert_eq!(lines.last(), Some(&""), "the text ends with a line break");
-    assert_eq!(lines[lines.len() - 2], END, "the text ends with the end marker");
+    assert_eq!(
+        lines[lines.len() - 2],
+        END,
+        "the text ends with the end marker"
+    );
     (3 + preamble..lines.len() - 1)
         .filter(|&i| !lines[i].starts_with('#'))
         .map(|i| i + 1)

@@ -11,7 +11,10 @@ use arm::Arm;
 use program::{END, Program, ProgramError};
 
 fn stacking() -> String {
-    let path = Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/../../programs/stacking.csv"));
+    let path = Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../programs/stacking.csv"
+    ));
     let text = std::fs::read_to_string(path).unwrap();
     // The committed file may predate the framing: write it framed.
     Program::parse(&text, "stacking.csv", &Arm::nominal())
@@ -54,7 +57,9 @@ fn a_cut_file_names_the_truncation_and_the_counts() {
     // Cut after a whole row, as a full disk does at a block boundary.
     let rows: Vec<&str> = text.split_inclusive('\n').collect();
     let cut: String = rows[..rows.len() / 2].concat();
-    let err = Program::parse(&cut, "out.csv", &arm).unwrap_err().to_string();
+    let err = Program::parse(&cut, "out.csv", &arm)
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("out.csv"), "{err}");
     assert!(err.contains("truncated"), "{err}");
     assert!(err.contains("of the 38 keyframes it declares"), "{err}");
@@ -64,7 +69,9 @@ fn a_cut_file_names_the_truncation_and_the_counts() {
 fn a_count_that_does_not_match_the_rows_is_refused() {
     let arm = Arm::nominal();
     let text = stacking().replace("# keyframes: 38\n", "# keyframes: 39\n");
-    let err = Program::parse(&text, "p.csv", &arm).unwrap_err().to_string();
+    let err = Program::parse(&text, "p.csv", &arm)
+        .unwrap_err()
+        .to_string();
     assert!(err.contains("declares 39 keyframes but holds 38"), "{err}");
     // A dropped row with the count and the marker intact.
     let text = stacking();
@@ -84,7 +91,10 @@ fn a_file_without_the_framing_reads_as_before() {
         .split_inclusive('\n')
         .filter(|l| !l.starts_with("# keyframes:") && !l.starts_with(END))
         .collect();
-    assert_eq!(legacy.len() + "# keyframes: 38\n".len() + END.len() + 1, text.len());
+    assert_eq!(
+        legacy.len() + "# keyframes: 38\n".len() + END.len() + 1,
+        text.len()
+    );
     let old = Program::parse(&legacy, "old.csv", &arm).unwrap();
     let new = Program::parse(&text, "new.csv", &arm).unwrap();
     assert_eq!(old, new);

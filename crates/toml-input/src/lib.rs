@@ -193,3 +193,39 @@ impl<'a> Source<'a> {
         }
     }
 }
+
+/// A point or vector in an input file: exactly three numbers (`[x, y, z]`). An array of
+/// any other length, or with an element that is not a number, is refused, where a plain
+/// `[f64; 3]` would ignore extra elements.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Vec3(pub [f64; 3]);
+
+impl<'de> serde::Deserialize<'de> for Vec3 {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Vec3, D::Error> {
+        struct Three;
+        impl<'de> serde::de::Visitor<'de> for Three {
+            type Value = Vec3;
+            fn expecting(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+                f.write_str("an array of exactly three numbers [x, y, z]")
+            }
+            fn visit_seq<A: serde::de::SeqAccess<'de>>(self, mut seq: A) -> Result<Vec3, A::Error> {
+                let mut v = [0.0; 3];
+                for (i, slot) in v.iter_mut().enumerate() {
+                    *slot = seq
+                        .next_element::<f64>()?
+                        .ok_or_else(|| serde::de::Error::invalid_length(i, &self))?;
+                }
+                // Count what is left, whatever its type, to say how long the array was.
+                let mut n = 3;
+                while seq.next_element::<serde::de::IgnoredAny>()?.is_some() {
+                    n += 1;
+                }
+                if n > 3 {
+                    return Err(serde::de::Error::invalid_length(n, &self));
+                }
+                Ok(Vec3(v))
+            }
+        }
+        d.deserialize_seq(Three)
+    }
+}

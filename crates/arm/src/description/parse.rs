@@ -7,6 +7,11 @@ use super::{Arm, Geometry};
 use crate::calibration::{GripperCalibration, JointCalibration, ServoCalibration};
 use crate::error::{DescriptionError, DescriptionErrorKind as Kind};
 
+/// The longest link or offset a description may give \[m\] (the real arm's are below 0.2 m).
+const MAX_LINK_M: f64 = 1.0;
+/// The widest finger gap \[m\] (the real gripper opens 0.05 m).
+const MAX_GAP_M: f64 = 0.2;
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawArm {
@@ -88,21 +93,24 @@ impl Source<'_> {
         }
     }
 
+    /// A length from 0 (or above 0) to `max` \[m\]: the bounds keep every computation on
+    /// the arm (maps, charts, animation) of a size this arm can have.
     fn length(
         &self,
         key: &str,
         v: &Spanned<f64>,
         allow_zero: bool,
+        max: f64,
     ) -> Result<f64, DescriptionError> {
         let x = self.finite(key, v)?;
         let ok = if allow_zero { x >= 0.0 } else { x > 0.0 };
-        if ok {
+        if ok && x <= max {
             Ok(x)
         } else {
-            let expected = if allow_zero {
-                "zero or positive"
-            } else {
-                "positive"
+            let expected = match (allow_zero, max == MAX_GAP_M) {
+                (true, true) => "from 0 to 0.2 m",
+                (true, false) => "from 0 to 1 m",
+                (false, _) => "above 0 and at most 1 m",
             };
             Err(self.error(key, v, Kind::BadLength { value: x, expected }))
         }
@@ -158,7 +166,7 @@ impl Source<'_> {
             }
         }
         let s = self.finite(&k("max_speed_ticks_per_s"), speed)?;
-        if s <= 0.0 {
+        if s <= 0.0 || s > 1000.0 {
             return Err(self.error(&k("max_speed_ticks_per_s"), speed, Kind::BadSpeed(s)));
         }
         Ok(ServoCalibration {
@@ -192,10 +200,11 @@ impl Source<'_> {
                 ));
             }
         };
-        let deg = self.finite(
-            &format!("servo.{prefix}.angle_at_center_deg"),
-            &raw.angle_at_center_deg,
-        )?;
+        let key = format!("servo.{prefix}.angle_at_center_deg");
+        let deg = self.finite(&key, &raw.angle_at_center_deg)?;
+        if !(-180.0..=180.0).contains(&deg) {
+            return Err(self.error(&key, &raw.angle_at_center_deg, Kind::BadAngle(deg)));
+        }
         Ok(JointCalibration {
             servo,
             sign,
@@ -217,15 +226,30 @@ pub(super) fn parse(text: &str, file: &str) -> Result<Arm, DescriptionError> {
     if raw.name.get_ref().trim().is_empty() {
         return Err(src.error("name", &raw.name, Kind::EmptyName));
     }
+    // The name is written into every program's metadata, one line.
+    if raw.name.get_ref().chars().any(char::is_control) {
+        return Err(src.error(
+            "name",
+            &raw.name,
+            Kind::BadName("must be one line without control characters (a newline, a tab)"),
+        ));
+    }
+    if raw.name.get_ref().chars().count() > 200 {
+        return Err(src.error(
+            "name",
+            &raw.name,
+            Kind::BadName("must be at most 200 characters"),
+        ));
+    }
     let g = &raw.geometry;
     let geometry = Geometry {
-        r_sk1: src.length("geometry.r_sk1", &g.r_sk1, true)?,
-        h_sk1: src.length("geometry.h_sk1", &g.h_sk1, true)?,
-        l_cl1: src.length("geometry.l_cl1", &g.l_cl1, false)?,
-        l_cl2: src.length("geometry.l_cl2", &g.l_cl2, true)?,
-        l_cl3: src.length("geometry.l_cl3", &g.l_cl3, true)?,
-        l_cl4: src.length("geometry.l_cl4", &g.l_cl4, true)?,
-        l_pr: src.length("geometry.l_pr", &g.l_pr, true)?,
+        r_sk1: src.length("geometry.r_sk1", &g.r_sk1, true, MAX_LINK_M)?,
+        h_sk1: src.length("geometry.h_sk1", &g.h_sk1, true, MAX_LINK_M)?,
+        l_cl1: src.length("geometry.l_cl1", &g.l_cl1, false, MAX_LINK_M)?,
+        l_cl2: src.length("geometry.l_cl2", &g.l_cl2, true, MAX_LINK_M)?,
+        l_cl3: src.length("geometry.l_cl3", &g.l_cl3, true, MAX_LINK_M)?,
+        l_cl4: src.length("geometry.l_cl4", &g.l_cl4, true, MAX_LINK_M)?,
+        l_pr: src.length("geometry.l_pr", &g.l_pr, true, MAX_LINK_M)?,
     };
     if geometry.forearm() <= 0.0 {
         return Err(src.error(
@@ -255,10 +279,27 @@ pub(super) fn parse(text: &str, file: &str) -> Result<Arm, DescriptionError> {
         &gr.home,
         &gr.max_speed_ticks_per_s,
     )?;
+    let gap_closed_m = src.length(
+        "servo.gripper.gap_closed_m",
+        &gr.gap_closed_m,
+        true,
+        MAX_GAP_M,
+    )?;
+    let gap_open_m = src.length("servo.gripper.gap_open_m", &gr.gap_open_m, true, MAX_GAP_M)?;
+    if gap_closed_m >= gap_open_m {
+        return Err(src.error(
+            "servo.gripper.gap_closed_m",
+            &gr.gap_closed_m,
+            Kind::BadGaps {
+                closed: gap_closed_m,
+                open: gap_open_m,
+            },
+        ));
+    }
     let gripper = GripperCalibration {
         servo,
-        gap_closed_m: src.length("servo.gripper.gap_closed_m", &gr.gap_closed_m, true)?,
-        gap_open_m: src.length("servo.gripper.gap_open_m", &gr.gap_open_m, true)?,
+        gap_closed_m,
+        gap_open_m,
     };
     Ok(Arm::new(raw.name.into_inner(), geometry, joints, gripper))
 }

@@ -109,6 +109,23 @@ pub enum PlanError {
         /// Why, with numbers.
         status: IkStatus,
     },
+    /// The object is at least as wide as this arm's gripper opens: it could never be
+    /// gripped.
+    #[error(
+        "object `{object}` is {:.1} mm wide, but the gripper of this arm opens {:.1} mm{}: it could never be gripped",
+        width_m * 1e3, open_m * 1e3,
+        if *asked { " (as wide as it goes)" } else { "" }
+    )]
+    TooWide {
+        /// The object.
+        object: String,
+        /// Its width \[m\].
+        width_m: f64,
+        /// The widest gap the gripper opens to \[m\].
+        open_m: f64,
+        /// Whether the task asked for a wider gap than the arm has.
+        asked: bool,
+    },
     /// A straight move could not be kept within the tolerance.
     #[error(
         "object `{object}`: {step} strays {:.2} mm from the straight line (tolerance {:.2} mm) even with keyframes every {:.2} mm",
@@ -390,6 +407,16 @@ pub fn plan(task: &Task, arm: &Arm, source: &str) -> Result<Plan, PlanError> {
         Some(g) => arm.gripper.tick_for_gap(g),
         None => arm.gripper.servo.max,
     };
+    let widest = arm.gripper.gap_open_m;
+    let open_m = task.gripper.open_gap_m.map_or(widest, |g| g.min(widest));
+    if let Some(o) = task.objects.iter().find(|o| o.width_m >= open_m) {
+        return Err(PlanError::TooWide {
+            object: o.name.clone(),
+            width_m: o.width_m,
+            open_m,
+            asked: task.gripper.open_gap_m.is_some_and(|g| g > widest),
+        });
+    }
     let mut p = Planner {
         arm,
         task,

@@ -2,7 +2,7 @@
 
 use serde::Deserialize;
 use toml::Spanned;
-use toml_input::{InputError, Source};
+use toml_input::{InputError, Source, Vec3};
 
 /// One object to move.
 #[derive(Debug, Clone, PartialEq)]
@@ -87,13 +87,17 @@ struct RawMotion {
 #[serde(deny_unknown_fields)]
 struct RawObject {
     name: Spanned<String>,
-    pick: Spanned<[f64; 3]>,
-    place: Spanned<[f64; 3]>,
+    pick: Spanned<Vec3>,
+    place: Spanned<Vec3>,
     width_m: Spanned<f64>,
 }
 
 /// Default finger squeeze \[m\].
 pub const DEFAULT_SQUEEZE_M: f64 = 0.004;
+/// Task coordinates lie within this distance of the base \[m\].
+pub const MAX_COORDINATE_M: f64 = 10.0;
+/// The widest object or finger gap a task may give \[m\].
+pub const MAX_GAP_M: f64 = 0.2;
 /// Default dwell after closing or opening \[s\].
 pub const DEFAULT_DWELL_S: f64 = 0.5;
 /// Default fraction of the servos' maximum speed.
@@ -114,28 +118,33 @@ impl Task {
         let clearance = src.number(
             "clearance_height_m",
             &raw.clearance_height_m,
-            |_| true,
-            "a finite height",
+            |x| x.abs() <= MAX_COORDINATE_M,
+            "a height within ±10 m",
         )?;
         let g = &raw.gripper;
         let gripper = GripperSpec {
             open_gap_m: match &g.open_gap_m {
-                Some(v) => Some(src.number("gripper.open_gap_m", v, |x| x > 0.0, "positive")?),
+                Some(v) => Some(src.number(
+                    "gripper.open_gap_m",
+                    v,
+                    |x| x > 0.0 && x <= MAX_GAP_M,
+                    "a gap above 0 and at most 0.2 m",
+                )?),
                 None => None,
             },
             squeeze_m: src.optional_number(
                 "gripper.squeeze_m",
                 &g.squeeze_m,
                 DEFAULT_SQUEEZE_M,
-                |x| x >= 0.0,
-                "zero or positive",
+                |x| (0.0..=MAX_GAP_M).contains(&x),
+                "from 0 to 0.2 m",
             )?,
             dwell_s: src.optional_number(
                 "gripper.dwell_s",
                 &g.dwell_s,
                 DEFAULT_DWELL_S,
-                |x| x >= 0.0,
-                "zero or positive",
+                |x| (0.0..=60.0).contains(&x),
+                "from 0 to 60 s",
             )?,
         };
         let m = &raw.motion;
@@ -151,15 +160,15 @@ impl Task {
                 "motion.vertical_speed_m_s",
                 &m.vertical_speed_m_s,
                 DEFAULT_VERTICAL_SPEED_M_S,
-                |x| x > 0.0,
-                "positive",
+                |x| x >= 1e-4 && x <= 0.5,
+                "from 0.0001 to 0.5 m/s",
             )?,
             line_tolerance_m: src.optional_number(
                 "motion.line_tolerance_m",
                 &m.line_tolerance_m,
                 DEFAULT_LINE_TOLERANCE_M,
-                |x| x > 0.0,
-                "positive",
+                |x| x >= 1e-5 && x <= 0.05,
+                "from 0.01 mm to 50 mm",
             )?,
         };
         if raw.objects.get_ref().is_empty() {
@@ -175,25 +184,60 @@ impl Task {
                 return Err(src.error_at(&key("name"), &o.name, "names must be unique"));
             }
             for (k, p) in [("pick", &o.pick), ("place", &o.place)] {
-                if p.get_ref().iter().any(|v| !v.is_finite()) {
-                    return Err(src.error_at(&key(k), p, "coordinates must be finite"));
+                if p.get_ref()
+                    .0
+                    .iter()
+                    .any(|v| !(v.is_finite() && v.abs() <= MAX_COORDINATE_M))
+                {
+                    return Err(src.error_at(
+                        &key(k),
+                        p,
+                        "coordinates must be finite and within ±10 m",
+                    ));
                 }
-                if p.get_ref()[2] >= clearance {
+                if p.get_ref().0[2] >= clearance {
                     return Err(src.error_at(
                         &key(k),
                         p,
                         format!(
                             "height {} m is not below the clearance height {clearance} m",
-                            p.get_ref()[2]
+                            p.get_ref().0[2]
                         ),
                     ));
                 }
             }
-            let width = src.number(&key("width_m"), &o.width_m, |x| x > 0.0, "positive")?;
+            let width = src.number(
+                &key("width_m"),
+                &o.width_m,
+                |x| x > 0.0 && x <= MAX_GAP_M,
+                "a width above 0 and at most 0.2 m",
+            )?;
+            // The fingers must open wider than the object, and squeeze less than it is wide.
+            if let Some(open) = gripper.open_gap_m
+                && open <= width
+            {
+                return Err(src.error_at(
+                    &key("width_m"),
+                    &o.width_m,
+                    format!(
+                        "the object is {width} m wide but the gripper opens only {open} m (gripper.open_gap_m): it could never be gripped"
+                    ),
+                ));
+            }
+            if gripper.squeeze_m >= width {
+                return Err(src.error_at(
+                    &key("width_m"),
+                    &o.width_m,
+                    format!(
+                        "the object is {width} m wide; squeezing it by {} m (gripper.squeeze_m) would close the fingers through it",
+                        gripper.squeeze_m
+                    ),
+                ));
+            }
             objects.push(Object {
                 name: o.name.get_ref().clone(),
-                pick: *o.pick.get_ref(),
-                place: *o.place.get_ref(),
+                pick: o.pick.get_ref().0,
+                place: o.place.get_ref().0,
                 width_m: width,
             });
         }

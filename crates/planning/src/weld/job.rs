@@ -32,7 +32,7 @@
 use nalgebra::{Unit, UnitVector3, Vector3};
 use serde::Deserialize;
 use toml::Spanned;
-use toml_input::{InputError, Source};
+use toml_input::{InputError, Source, Vec3};
 
 use super::seam::Seam;
 
@@ -136,12 +136,12 @@ struct RawJob {
 #[serde(deny_unknown_fields)]
 struct RawSeam {
     kind: Spanned<String>,
-    from: Option<Spanned<[f64; 3]>>,
-    to: Option<Spanned<[f64; 3]>>,
-    points: Option<Spanned<Vec<[f64; 3]>>>,
-    center: Option<Spanned<[f64; 3]>>,
+    from: Option<Spanned<Vec3>>,
+    to: Option<Spanned<Vec3>>,
+    points: Option<Spanned<Vec<Vec3>>>,
+    center: Option<Spanned<Vec3>>,
     radius: Option<Spanned<f64>>,
-    normal: Option<Spanned<[f64; 3]>>,
+    normal: Option<Spanned<Vec3>>,
     from_deg: Option<Spanned<f64>>,
     to_deg: Option<Spanned<f64>>,
     start_deg: Option<Spanned<f64>>,
@@ -156,10 +156,10 @@ struct RawWire {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawTorch {
-    direction: Option<Spanned<[f64; 3]>>,
+    direction: Option<Spanned<Vec3>>,
     work_angle_deg: Option<Spanned<f64>>,
     travel_angle_deg: Option<Spanned<f64>>,
-    surface_normal: Option<Spanned<[f64; 3]>>,
+    surface_normal: Option<Spanned<Vec3>>,
     cone_deg: Option<Spanned<f64>>,
 }
 
@@ -179,8 +179,8 @@ struct Checker<'a> {
 }
 
 impl Checker<'_> {
-    fn point(&self, key: &str, v: &Spanned<[f64; 3]>) -> Result<Vector3<f64>, InputError> {
-        let p = v.get_ref();
+    fn point(&self, key: &str, v: &Spanned<Vec3>) -> Result<Vector3<f64>, InputError> {
+        let p = &v.get_ref().0;
         if p.iter()
             .all(|c| c.is_finite() && c.abs() <= MAX_COORDINATE_M)
         {
@@ -194,7 +194,7 @@ impl Checker<'_> {
         }
     }
 
-    fn direction(&self, key: &str, v: &Spanned<[f64; 3]>) -> Result<UnitVector3<f64>, InputError> {
+    fn direction(&self, key: &str, v: &Spanned<Vec3>) -> Result<UnitVector3<f64>, InputError> {
         let d = self.point(key, v)?;
         if d.norm() < 1e-9 {
             return Err(self.src.error_at(key, v, "must not be the zero vector"));
@@ -262,7 +262,7 @@ impl Checker<'_> {
                 } else {
                     let pts = self.required("points", &r.points, raw, kind)?;
                     let mut out = Vec::new();
-                    for p in pts.get_ref() {
+                    for Vec3(p) in pts.get_ref() {
                         if !p
                             .iter()
                             .all(|c| c.is_finite() && c.abs() <= MAX_COORDINATE_M)

@@ -1,6 +1,6 @@
 //! The (r, z) map: computing it in parallel, summarising it.
 
-use std::f64::consts::{PI, TAU};
+use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use arm::{Arm, IkSolutions, JOINT_COUNT, JointAngles};
 use nalgebra::{Unit, Vector3};
@@ -13,6 +13,13 @@ use super::obstacles::Obstacles;
 pub const MAX_DIRECTIONS: usize = 100_000;
 /// The finest pitch step of the roll-0 sweep \[rad\] (0.1°).
 pub const MIN_PITCH_STEP_RAD: f64 = 0.1 * std::f64::consts::PI / 180.0;
+/// The finest cell \[m\]: finer than any servo resolves.
+pub const MIN_RESOLUTION_M: f64 = 0.0005;
+/// The coarsest cell \[m\]: coarser cells no longer describe an arm of this size.
+pub const MAX_RESOLUTION_M: f64 = 0.1;
+/// The most cells (or voxels) one map holds: bounds its memory (about 100 bytes a cell)
+/// and its time, whatever the arm's size.
+pub const MAX_CELLS: f64 = 4_000_000.0;
 
 /// What to compute.
 #[derive(Debug, Clone, PartialEq)]
@@ -45,15 +52,62 @@ impl MapSpec {
 /// Why a map cannot be computed.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MapError {
-    /// The cell size is not a positive length, or makes an absurd number of cells.
-    #[error("the resolution must be a positive length of at least 0.5 mm, got {0} m")]
+    /// The cell size is not a length between [`MIN_RESOLUTION_M`] and [`MAX_RESOLUTION_M`].
+    #[error("the resolution must be a length from 0.5 mm to 100 mm, got {0} m")]
     BadResolution(f64),
+    /// The arm's reach at this resolution makes more cells than [`MAX_CELLS`].
+    #[error(
+        "{cells:.3e} cells of {resolution_m} m over the arm's reach of {reach_m:.3} m: more than the {max:.0e} a map may hold; choose a coarser resolution"
+    )]
+    TooManyCells {
+        /// Cells the map would need.
+        cells: f64,
+        /// The cell size \[m\].
+        resolution_m: f64,
+        /// The arm's reach \[m\].
+        reach_m: f64,
+        /// [`MAX_CELLS`].
+        max: f64,
+    },
     /// No directions, or more than any map needs.
     #[error("between 1 and 100 000 approach directions are needed, got {0}")]
     NoDirections(usize),
-    /// The pitch step is not an angle of at least 0.1°.
-    #[error("the pitch step must be an angle of at least 0.1°, got {0} rad")]
+    /// The pitch step is not an angle from 0.1° to 90°.
+    #[error("the pitch step must be an angle from 0.1° to 90°, got {0} rad")]
     BadPitchStep(f64),
+}
+
+impl MapSpec {
+    /// Checks the resolution, the directions and the pitch step against their bounds.
+    pub fn check(&self) -> Result<(), MapError> {
+        if !(MIN_RESOLUTION_M..=MAX_RESOLUTION_M).contains(&self.resolution_m) {
+            return Err(MapError::BadResolution(self.resolution_m));
+        }
+        if self.directions == 0 || self.directions > MAX_DIRECTIONS {
+            return Err(MapError::NoDirections(self.directions));
+        }
+        // (0.1° given in degrees may convert to an ulp below the constant.)
+        if !(self.pitch_step_rad >= MIN_PITCH_STEP_RAD * (1.0 - 1e-12)
+            && self.pitch_step_rad <= FRAC_PI_2 * (1.0 + 1e-12))
+        {
+            return Err(MapError::BadPitchStep(self.pitch_step_rad));
+        }
+        Ok(())
+    }
+
+    /// Refuses a grid of more than [`MAX_CELLS`] cells.
+    pub(crate) fn check_cells(&self, cells: f64, reach_m: f64) -> Result<(), MapError> {
+        if cells.is_finite() && cells <= MAX_CELLS {
+            Ok(())
+        } else {
+            Err(MapError::TooManyCells {
+                cells,
+                resolution_m: self.resolution_m,
+                reach_m,
+                max: MAX_CELLS,
+            })
+        }
+    }
 }
 
 /// What one cell holds. Angles \[rad\], lengths \[m\].
@@ -356,22 +410,12 @@ impl Map {
         spec: &MapSpec,
         tick: &(dyn Fn() + Sync),
     ) -> Result<Map, MapError> {
-        if spec.resolution_m.is_nan()
-            || spec.resolution_m < 0.0005
-            || spec.resolution_m.is_infinite()
-        {
-            return Err(MapError::BadResolution(spec.resolution_m));
-        }
-        if spec.directions == 0 || spec.directions > MAX_DIRECTIONS {
-            return Err(MapError::NoDirections(spec.directions));
-        }
-        if spec.pitch_step_rad.is_nan()
-            || spec.pitch_step_rad < MIN_PITCH_STEP_RAD
-            || spec.pitch_step_rad.is_infinite()
-        {
-            return Err(MapError::BadPitchStep(spec.pitch_step_rad));
-        }
+        spec.check()?;
         let g = &arm.geometry;
+        let reach = g.r_sk1 + g.l_cl1 + g.forearm() + g.hand();
+        let cells = (reach / spec.resolution_m + 2.0)
+            * (2.0 * (g.l_cl1 + g.forearm() + g.hand()) / spec.resolution_m + 3.0);
+        spec.check_cells(cells, reach)?;
         let reach = g.r_sk1 + g.l_cl1 + g.forearm() + g.hand();
         let res = spec.resolution_m;
         let nr = (reach / res).ceil() as usize + 1;

@@ -30,19 +30,13 @@ pub struct VoxelMap {
 impl VoxelMap {
     /// Computes the grid in parallel (deterministic for any thread count).
     pub fn compute(arm: &Arm, spec: &MapSpec) -> Result<VoxelMap, MapError> {
-        if spec.resolution_m.is_nan()
-            || spec.resolution_m < 0.0005
-            || spec.resolution_m.is_infinite()
-        {
-            return Err(MapError::BadResolution(spec.resolution_m));
-        }
-        if spec.directions == 0 || spec.directions > super::map::MAX_DIRECTIONS {
-            return Err(MapError::NoDirections(spec.directions));
-        }
+        spec.check()?;
         let g = &arm.geometry;
         let arm_reach = g.l_cl1 + g.forearm() + g.hand();
         let reach = g.r_sk1 + arm_reach;
         let res = spec.resolution_m;
+        let voxels = (2.0 * reach / res + 2.0).powi(2) * (2.0 * arm_reach / res + 3.0);
+        spec.check_cells(voxels, reach)?;
         let n_xy = (2.0 * reach / res).ceil() as usize + 1;
         let xy0 = -reach + res / 2.0;
         let z0 = ((g.h_sk1 - arm_reach) / res).floor() * res + res / 2.0;
