@@ -151,7 +151,9 @@ fn pick_place_json_gives_the_same_numbers() {
 }
 
 #[test]
-fn an_unreachable_task_exits_2_names_the_object_and_writes_nothing() {
+fn an_unreachable_task_exits_1_names_the_object_and_writes_nothing() {
+    // A valid task the arm cannot do is "no solution" (exit 1), as for `weld`; it was
+    // exit 2, as if the input were malformed.
     let dir = scratch("unreachable");
     let text = std::fs::read_to_string(root().join("programs/stacking.toml"))
         .unwrap()
@@ -160,7 +162,7 @@ fn an_unreachable_task_exits_2_names_the_object_and_writes_nothing() {
     std::fs::write(&task, &text).unwrap();
     let out = dir.join("far-out.csv");
     let o = run(&["pick-place", s(&task), "-o", s(&out)]);
-    assert_eq!(o.status.code(), Some(2), "{}", stdout(&o));
+    assert_eq!(o.status.code(), Some(1), "{}", stdout(&o));
     let err = stderr(&o);
     assert!(
         err.contains("`green`") && err.contains("out of reach"),
@@ -173,7 +175,7 @@ fn an_unreachable_task_exits_2_names_the_object_and_writes_nothing() {
     );
     // Nor at the default path.
     let o = run(&["pick-place", s(&task)]);
-    assert_eq!(o.status.code(), Some(2));
+    assert_eq!(o.status.code(), Some(1));
     assert!(
         !dir.join("far.csv").exists(),
         "a program was written at the default path"
@@ -306,34 +308,35 @@ fn simulate_exits_2_on_an_invalid_program_naming_file_and_line() {
     let path = dir.join("bad.csv");
     let text = std::fs::read_to_string(root().join("programs/stacking.csv")).unwrap();
     let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
-    assert!(lines[9].starts_with("2.714,163,152,220,"), "{}", lines[9]);
-    lines[9] = lines[9].replacen("2.714,163,152,220,", "2.714,163,152,240,", 1); // elbow above max
+    assert!(lines[10].starts_with("2.714,163,152,220,"), "{}", lines[10]);
+    lines[10] = lines[10].replacen("2.714,163,152,220,", "2.714,163,152,240,", 1); // elbow above max
     std::fs::write(&path, lines.join("\n") + "\n").unwrap();
     let charts = dir.join("charts");
     let o = run(&["simulate", s(&path), "--out", s(&charts)]);
     assert_eq!(o.status.code(), Some(2), "{}", stdout(&o));
     let err = stderr(&o);
-    assert!(err.contains(&format!("{}:10:", path.display())), "{err}");
+    assert!(err.contains(&format!("{}:11:", path.display())), "{err}");
     assert!(err.contains("`elbow`"), "{err}");
     assert!(!charts.exists(), "charts drawn for an invalid program");
 }
 
 #[test]
-fn simulate_rejects_a_rate_that_is_not_positive() {
+fn simulate_rejects_a_rate_outside_what_the_servos_resolve() {
+    // --rate 1e308 hung; -1 got clap's hint to write `-- -1`.
     let dir = scratch("rate");
-    for rate in ["0", "-5", "NaN", "inf"] {
+    for rate in ["0", "-5", "NaN", "inf", "1e308", "1e-320", "-0"] {
         let charts = dir.join(format!("charts-{rate}"));
-        let flag = format!("--rate={rate}");
         let o = run(&[
             "simulate",
             "programs/stacking.csv",
-            &flag,
+            "--rate",
+            rate,
             "--out",
             s(&charts),
         ]);
         assert_eq!(o.status.code(), Some(2), "--rate {rate}: {}", stdout(&o));
         assert!(
-            stderr(&o).contains("--rate: the sampling rate must be a positive number"),
+            stderr(&o).contains("--rate: the sampling rate must be from 0.001 to 1000 Hz"),
             "{}",
             stderr(&o)
         );

@@ -108,7 +108,11 @@ fn a_bad_arm_file_exits_2_naming_it() {
 
 #[test]
 fn an_unwritable_output_exits_2_naming_the_file() {
-    let out = scratch("no-such-dir").join("arm.urdf");
+    // Missing directories are made (as for every output); a path under a regular file
+    // cannot be.
+    let file = scratch("plain-file");
+    std::fs::write(&file, "x").unwrap();
+    let out = file.join("arm.urdf");
     let o = run(&["urdf", "-o", out.to_str().unwrap()]);
     assert_eq!(o.status.code(), Some(2));
     let err = stderr(&o);

@@ -109,11 +109,12 @@ fn options(a: &AnimateArgs) -> Result<AnimationOptions, CliError> {
             ),
         });
     }
-    if !(a.speed.is_finite() && a.speed > 0.0) {
+    let (slow, fast) = report::SPEED_RANGE;
+    if !(a.speed >= slow && a.speed <= fast) {
         return Err(CliError::BadArgument {
             flag: "--speed",
             reason: format!(
-                "the playback speed must be a positive number, got {}",
+                "the playback speed must be from {slow} to {fast} (program seconds per second of playback), got {}",
                 a.speed
             ),
         });
@@ -148,6 +149,11 @@ pub(crate) fn run(
         (None, Some(w)) => weld_overlay(&crate::commands::weld::load_job(w)?),
         (None, None) => Overlay::default(),
     };
+    opts.check_program(&program)
+        .map_err(|reason| CliError::BadArgument {
+            flag: "--speed",
+            reason,
+        })?;
     let gif = gif_path(a);
     let strip = strip_path(a, &gif);
     // The GIF and the strip land together, or not at all.

@@ -144,6 +144,11 @@ pub(crate) fn page(
         }
         Job::Program(p, name) => (name, p, Overlay::default()),
     };
+    opts.check_program(&program)
+        .map_err(|reason| CliError::BadArgument {
+            flag: "--speed",
+            reason,
+        })?;
     program.write(&program_path, arm)?;
     progress(&format!("{name}: simulating"));
     let trace = Trace::sample(&program, arm, 100.0);

@@ -581,7 +581,46 @@ fn bad_task_files_name_the_line_and_key() {
             edit("width_m = 0.020", "width_m = 0.0"),
             "width_m = 0.0\n",
             "object[0].width_m",
-            "must be positive",
+            "above 0 and at most 0.2 m",
+        ),
+        // 3-vectors accepted extra elements of any type.
+        (
+            edit(
+                "pick = [0.275, -0.03, 0.010]",
+                "pick = [0.275, -0.03, 0.010, 99, \"junk\"]",
+            ),
+            "pick = [0.275, -0.03, 0.010, 99",
+            // Found while the file is read, where the array index is not known.
+            "object.pick",
+            "exactly three numbers",
+        ),
+        (
+            edit("pick = [0.275, -0.03, 0.010]", "pick = [0.275, -0.03]"),
+            "pick = [0.275, -0.03]",
+            "object.pick",
+            "exactly three numbers",
+        ),
+        (
+            edit(
+                "pick = [0.275, -0.03, 0.010]",
+                "pick = [1e308, -0.03, 0.010]",
+            ),
+            "pick = [1e308, -0.03, 0.010]",
+            "object[1].pick",
+            "within ±10 m",
+        ),
+        // An object wider than the fingers open was planned; it is never gripped.
+        (
+            edit("width_m = 0.020", "width_m = 0.30"),
+            "width_m = 0.30",
+            "object[0].width_m",
+            "at most 0.2 m",
+        ),
+        (
+            edit("squeeze_m = 0.004", "squeeze_m = 0.03"),
+            "width_m = 0.020\n\n[[object]]\nname = \"green\"",
+            "object[0].width_m",
+            "close the fingers through it",
         ),
         (
             edit("joint_speed_fraction = 0.5", "joint_speed_fraction = 0"),
@@ -605,19 +644,19 @@ fn bad_task_files_name_the_line_and_key() {
             edit("vertical_speed_m_s = 0.05", "vertical_speed_m_s = -0.05"),
             "vertical_speed_m_s",
             "motion.vertical_speed_m_s",
-            "positive",
+            "from 0.0001 to 0.5 m/s",
         ),
         (
             edit("line_tolerance_m = 0.001", "line_tolerance_m = 0.0"),
             "line_tolerance_m",
             "motion.line_tolerance_m",
-            "positive",
+            "from 0.01 mm to 50 mm",
         ),
         (
             edit("dwell_s = 0.5", "dwell_s = -1.0"),
             "dwell_s",
             "gripper.dwell_s",
-            "zero or positive",
+            "from 0 to 60 s",
         ),
         (
             edit("name = \"stacking\"", "name = \"  \""),

@@ -14,6 +14,10 @@ pub const COUNT_KEY: &str = "keyframes";
 /// count before the header it lets a reader refuse a truncated file (a full disk, a copy
 /// cut short); to a reader of version 1 files both are comments.
 pub const END: &str = "# end of program";
+/// The metadata key of the straight-line tolerance \[m\] that `[line]` moves are held to.
+pub const LINE_TOLERANCE_KEY: &str = "line-tolerance-m";
+/// The loosest straight-line tolerance a program may state \[m\].
+const MAX_LINE_TOLERANCE_M: f64 = 0.1;
 /// The longest program [s]: a week. Later times are refused, so that every tool that
 /// walks a program in time (sampling, animation, the executor's schedule) stays bounded.
 pub const MAX_DURATION_S: f64 = 604_800.0;
@@ -303,6 +307,25 @@ fn parse_syntax(text: &str) -> (Program, Vec<usize>, Vec<Fault>) {
     let declared = program.preamble.last().and_then(|l| declared_count(l));
     if declared.is_some() {
         program.preamble.pop();
+    }
+    // The metadata the tools act on must hold what it says.
+    for (i, l) in program.preamble.iter().enumerate() {
+        if let Some((k, v)) = l.strip_prefix('#').and_then(|m| m.split_once(':'))
+            && k.trim() == LINE_TOLERANCE_KEY
+            && !v
+                .trim()
+                .parse::<f64>()
+                .is_ok_and(|t| t > 0.0 && t <= MAX_LINE_TOLERANCE_M)
+        {
+            faults.push(fault(
+                2 + i,
+                Some(LINE_TOLERANCE_KEY),
+                format!(
+                    "the straight-line tolerance must be a length above 0 and at most {MAX_LINE_TOLERANCE_M} m, got {:?}",
+                    v.trim()
+                ),
+            ));
+        }
     }
     match lines.next() {
         Some((_, l)) if strip(l) == HEADER => {}

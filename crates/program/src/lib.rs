@@ -39,7 +39,7 @@ mod trace;
 pub use check::{AboveCheck, Checks, LineCheck, distance_to_segment};
 pub use constraint::Constraint;
 pub use error::{Fault, ProgramError};
-pub use file::{COUNT_KEY, END, HEADER, MAGIC, MAX_DURATION_S};
+pub use file::{COUNT_KEY, END, HEADER, LINE_TOLERANCE_KEY, MAGIC, MAX_DURATION_S};
 pub use hash::arm_hash;
 pub use trace::{MAX_GRID_SAMPLES, Sample, Trace};
 

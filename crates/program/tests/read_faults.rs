@@ -793,6 +793,7 @@ fn mutated_example_programs_never_panic_and_faults_stay_located() {
                                 || field == "header"
                                 || field == "label"
                                 || field == "keyframes"
+                                || field == "line-tolerance-m"
                                 || names.contains(&field.as_str()),
                             "case {case}: unknown field {field:?}"
                         );

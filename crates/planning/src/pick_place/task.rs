@@ -160,14 +160,14 @@ impl Task {
                 "motion.vertical_speed_m_s",
                 &m.vertical_speed_m_s,
                 DEFAULT_VERTICAL_SPEED_M_S,
-                |x| x >= 1e-4 && x <= 0.5,
+                |x| (1e-4..=0.5).contains(&x),
                 "from 0.0001 to 0.5 m/s",
             )?,
             line_tolerance_m: src.optional_number(
                 "motion.line_tolerance_m",
                 &m.line_tolerance_m,
                 DEFAULT_LINE_TOLERANCE_M,
-                |x| x >= 1e-5 && x <= 0.05,
+                |x| (1e-5..=0.05).contains(&x),
                 "from 0.01 mm to 50 mm",
             )?,
         };

@@ -20,7 +20,9 @@
 
 use std::fmt::Write;
 
-use super::map::{Cell, Map, MapSpec};
+use std::f64::consts::TAU;
+
+use super::map::{Cell, Map, MapError, MapSpec};
 use super::obstacles::{BoxObstacle, Obstacles};
 
 /// The first line of a map file.
@@ -131,16 +133,28 @@ impl Map {
                     let v: Result<Vec<f64>, _> =
                         v.split(',').map(|x| x.trim().parse::<f64>()).collect();
                     match v {
-                        Ok(v) if v.len() == 6 => boxes.push(BoxObstacle {
-                            min: [v[0], v[1], v[2]],
-                            max: [v[3], v[4], v[5]],
-                        }),
+                        Ok(v)
+                            if v.len() == 6
+                                && v.iter().all(|x| x.is_finite())
+                                && (0..3).all(|i| v[i] < v[i + 3]) =>
+                        {
+                            boxes.push(BoxObstacle {
+                                min: [v[0], v[1], v[2]],
+                                max: [v[3], v[4], v[5]],
+                            })
+                        }
                         _ => {
-                            return Err(err(n, "a box needs six numbers x0,y0,z0,x1,y1,z1".into()));
+                            return Err(err(
+                                n,
+                                "a box needs six finite numbers x0,y0,z0,x1,y1,z1 with x0 < x1, y0 < y1, z0 < z1".into(),
+                            ));
                         }
                     }
-                } else {
-                    meta.insert(k.to_string(), (n, v.to_string()));
+                } else if let Some((first, _)) = meta.insert(k.to_string(), (n, v.to_string())) {
+                    return Err(err(
+                        n,
+                        format!("the metadata `{k}` is given twice (first on line {first})"),
+                    ));
                 }
             } else if !header_seen {
                 if l.trim_end() != HEADER {
@@ -159,26 +173,32 @@ impl Map {
         let parse_f = |k: &str| -> Result<f64, MapFileError> {
             let v = get(k)?;
             v.parse::<f64>()
-                .map_err(|_| err(meta[k].0, format!("`{k}`: {v:?} is not a number")))
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| err(meta[k].0, format!("`{k}`: {v:?} is not a finite number")))
+        };
+        // A finite number of a field, or an error naming it.
+        let finite = |line: usize, what: &str, s: &str| {
+            s.trim()
+                .parse::<f64>()
+                .ok()
+                .filter(|x| x.is_finite())
+                .ok_or_else(|| err(line, format!("{what}: {s:?} is not a finite number")))
         };
         let grid: Vec<&str> = get("grid")?.split(',').map(str::trim).collect();
         let gl = meta["grid"].0;
         if grid.len() != 4 {
             return Err(err(gl, "`grid` needs r0,z0,nr,nz".into()));
         }
-        let r0 = grid[0]
-            .parse::<f64>()
-            .map_err(|_| err(gl, "bad r0".into()))?;
-        let z0 = grid[1]
-            .parse::<f64>()
-            .map_err(|_| err(gl, "bad z0".into()))?;
+        let r0 = finite(gl, "`grid` r0", grid[0])?;
+        let z0 = finite(gl, "`grid` z0", grid[1])?;
         let nr = grid[2]
             .parse::<usize>()
             .map_err(|_| err(gl, "bad nr".into()))?;
         let nz = grid[3]
             .parse::<usize>()
             .map_err(|_| err(gl, "bad nz".into()))?;
-        if nr == 0 || nz == 0 || nr.saturating_mul(nz) > 50_000_000 {
+        if nr == 0 || nz == 0 || nr as f64 * nz as f64 > super::map::MAX_CELLS {
             return Err(err(
                 gl,
                 format!("a grid of {nr} × {nz} cells is not plausible"),
@@ -188,10 +208,29 @@ impl Map {
         let yl = meta["yaw-limits-rad"].0;
         let yaw_limits = match yaw.as_slice() {
             [a, b] => (
-                a.parse::<f64>().map_err(|_| err(yl, "bad limit".into()))?,
-                b.parse::<f64>().map_err(|_| err(yl, "bad limit".into()))?,
+                finite(yl, "`yaw-limits-rad` lo", a)?,
+                finite(yl, "`yaw-limits-rad` hi", b)?,
             ),
             _ => return Err(err(yl, "`yaw-limits-rad` needs lo,hi".into())),
+        };
+        if !(yaw_limits.0 < yaw_limits.1 && yaw_limits.0 >= -TAU && yaw_limits.1 <= TAU) {
+            return Err(err(
+                yl,
+                format!(
+                    "`yaw-limits-rad` must be lo < hi within ±2π, got {},{}",
+                    yaw_limits.0, yaw_limits.1
+                ),
+            ));
+        }
+        let mounting_plane = match get("mounting-plane")? {
+            "true" => true,
+            "false" => false,
+            other => {
+                return Err(err(
+                    meta["mounting-plane"].0,
+                    format!("`mounting-plane` must be true or false, got {other:?}"),
+                ));
+            }
         };
         let spec = MapSpec {
             resolution_m: parse_f("resolution-m")?,
@@ -200,20 +239,23 @@ impl Map {
                 .map_err(|_| err(meta["directions"].0, "bad directions".into()))?,
             pitch_step_rad: parse_f("pitch-step-rad")?,
             obstacles: Obstacles {
-                mounting_plane: get("mounting-plane")? == "true",
+                mounting_plane,
                 boxes,
             },
         };
-        if spec.resolution_m.is_nan() || spec.resolution_m <= 0.0 {
-            return Err(err(
-                meta["resolution-m"].0,
-                "the resolution must be positive".into(),
-            ));
+        if let Err(e) = spec.check() {
+            let key = match e {
+                MapError::NoDirections(_) => "directions",
+                MapError::BadPitchStep(_) => "pitch-step-rad",
+                _ => "resolution-m",
+            };
+            return Err(err(meta[key].0, e.to_string()));
         }
         let evaluations = get("evaluations")?
             .parse()
             .map_err(|_| err(meta["evaluations"].0, "bad evaluations".into()))?;
         let mut cells = vec![Cell::default(); nr * nz];
+        let mut row_of = vec![0usize; nr * nz];
         for (n, l) in rows {
             let f: Vec<&str> = l.split(',').collect();
             if f.len() != 9 {
@@ -231,24 +273,45 @@ impl Map {
                     format!("cell ({ir}, {iz}) is outside the {nr} × {nz} grid"),
                 ));
             }
-            let x = |s: &str| {
-                s.trim()
-                    .parse::<f64>()
-                    .map_err(|_| err(n, format!("{s:?} is not a number")))
-            };
-            let opt = |a: &str, b: &str| -> Result<Option<(f64, f64)>, MapFileError> {
+            if row_of[iz * nr + ir] != 0 {
+                return Err(err(
+                    n,
+                    format!(
+                        "cell ({ir}, {iz}) is given twice (first on line {})",
+                        row_of[iz * nr + ir]
+                    ),
+                ));
+            }
+            row_of[iz * nr + ir] = n;
+            let x = |s: &str, what: &str| finite(n, what, s);
+            let opt = |a: &str, b: &str, what: &str| -> Result<Option<(f64, f64)>, MapFileError> {
                 if a.trim().is_empty() && b.trim().is_empty() {
-                    Ok(None)
-                } else {
-                    Ok(Some((x(a)?, x(b)?)))
+                    return Ok(None);
                 }
+                let (lo, hi) = (x(a, what)?, x(b, what)?);
+                if lo > hi {
+                    return Err(err(n, format!("{what}: {lo} > {hi}")));
+                }
+                Ok(Some((lo, hi)))
             };
+            let index = x(f[2], "index")?;
+            if !(0.0..=1.0).contains(&index) {
+                return Err(err(n, format!("index {index} is outside [0, 1]")));
+            }
+            let manipulability = x(f[7], "manipulability")?;
+            let tick_error_m = x(f[8], "tick_error_m")?;
+            if manipulability < 0.0 || tick_error_m < 0.0 {
+                return Err(err(
+                    n,
+                    "manipulability and tick_error_m must not be negative".into(),
+                ));
+            }
             cells[iz * nr + ir] = Cell {
-                index: x(f[2])?,
-                pitch_range: opt(f[3], f[4])?,
-                yaw_range: opt(f[5], f[6])?,
-                manipulability: x(f[7])?,
-                tick_error_m: x(f[8])?,
+                index,
+                pitch_range: opt(f[3], f[4], "pitch range")?,
+                yaw_range: opt(f[5], f[6], "yaw range")?,
+                manipulability,
+                tick_error_m,
             };
         }
         let hash = get("arm-hash")?.to_string();

@@ -37,6 +37,11 @@ use self::camera::Camera;
 /// The highest frame rate: GIF frame delays are whole hundredths of a second, and
 /// viewers slow delays below 2 cs down to 10 cs.
 pub const MAX_FPS: f64 = 50.0;
+/// The slowest and the fastest playback speed (program seconds per second of playback).
+pub const SPEED_RANGE: (f64, f64) = (0.01, 1000.0);
+/// The most frames one animation holds (a 640×480 GIF of this many frames is some
+/// hundreds of MB): a longer program needs a higher speed or a lower frame rate.
+pub const MAX_FRAMES: usize = 5000;
 
 /// How to animate.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -71,9 +76,10 @@ impl AnimationOptions {
         if !(self.fps.is_finite() && self.fps > 0.0 && self.fps <= MAX_FPS) {
             return Err(format!("fps must be in (0, {MAX_FPS}], got {}", self.fps));
         }
-        if !(self.speed.is_finite() && self.speed > 0.0) {
+        let (slow, fast) = SPEED_RANGE;
+        if !(self.speed >= slow && self.speed <= fast) {
             return Err(format!(
-                "speed must be a positive number, got {}",
+                "speed must be from {slow} to {fast} (program seconds per second of playback), got {}",
                 self.speed
             ));
         }
@@ -84,6 +90,24 @@ impl AnimationOptions {
         if !(64..=u32::from(u16::MAX)).contains(&w) || !(64..=u32::from(u16::MAX)).contains(&h) {
             return Err(format!(
                 "the size must be 64 to 65535 px per side, got {w}×{h}"
+            ));
+        }
+        Ok(())
+    }
+
+    /// Why `program` cannot be animated with these options, if it cannot: more than
+    /// [`MAX_FRAMES`] frames (the message says which speed would do).
+    pub fn check_program(&self, program: &Program) -> Result<(), String> {
+        self.check()?;
+        let frames = program.duration_s() / self.frame_step_s() + 1.0;
+        if frames > MAX_FRAMES as f64 {
+            let speed = self.speed * frames / MAX_FRAMES as f64;
+            return Err(format!(
+                "{:.0} frames for {:.1} s of program at speed {}: more than the {MAX_FRAMES} an animation may hold; use a speed of at least {:.2}",
+                frames.ceil(),
+                program.duration_s(),
+                self.speed,
+                (speed * 100.0).ceil() / 100.0
             ));
         }
         Ok(())
@@ -115,14 +139,13 @@ pub fn frame_times(program: &Program, opts: &AnimationOptions) -> Vec<f64> {
     let step = opts.frame_step_s();
     let mut times = Vec::new();
     if step.is_finite() && step > 0.0 {
-        let mut i = 0u32;
-        loop {
+        // At most MAX_FRAMES, whatever the options (check_program refuses more).
+        for i in 0..MAX_FRAMES as u32 {
             let t = f64::from(i) * step;
             if t >= end - 1e-9 {
                 break;
             }
             times.push(t);
-            i += 1;
         }
     }
     times.push(end);

@@ -1,0 +1,357 @@
+//! A failed run leaves every existing file as it was: for every command that writes, a
+//! run that fails part-way (an output path under a regular file, a file name too long for
+//! the file system, a full disk, an input refused after the plan) exits non-zero with the
+//! old outputs byte-identical, no new directory and no staging directory left behind.
+//!
+//! What broke: `weld` wrote the program before its charts and then failed with the old
+//! program overwritten; `animate` wrote the GIF before the strip; `report` and `workspace`
+//! left partial files; on a full disk `pick-place` left `out.csv` cut at 4096 bytes.
+
+#![allow(clippy::unwrap_used)] // test code: a panic is a test failure
+
+mod common;
+
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use common::{root, run, scratch, stderr};
+
+/// Every path below `dir` with its bytes (directories as `None`), sorted.
+fn snapshot(dir: &Path) -> Vec<(PathBuf, Option<Vec<u8>>)> {
+    let mut out = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in fs::read_dir(&d).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_dir() {
+                out.push((p.clone(), None));
+                stack.push(p);
+            } else {
+                out.push((p.clone(), Some(fs::read(&p).unwrap())));
+            }
+        }
+    }
+    out.sort();
+    out
+}
+
+/// A directory holding the outputs a command would overwrite, each with old bytes, and a
+/// regular file `plain` to put paths under.
+fn workdir(name: &str, files: &[&str]) -> PathBuf {
+    let dir = scratch("keep-files", name);
+    for f in files {
+        let p = dir.join(f);
+        fs::create_dir_all(p.parent().unwrap()).unwrap();
+        fs::write(&p, format!("old contents of {f}\n")).unwrap();
+    }
+    fs::write(dir.join("plain"), "a regular file\n").unwrap();
+    dir
+}
+
+/// Runs `args` (with `{d}` standing for `dir`) and checks that it fails with `code`,
+/// says `words`, and leaves `dir` exactly as it was.
+fn fails_and_keeps(dir: &Path, args: &[&str], code: i32, words: &str) {
+    let before = snapshot(dir);
+    let d = dir.to_str().unwrap();
+    let args: Vec<String> = args.iter().map(|a| a.replace("{d}", d)).collect();
+    let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+    let o = run(&refs);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(code), "{args:?}: {err}");
+    assert!(err.contains(words), "{args:?}: {err}");
+    assert!(
+        !err.contains(".pioneer-arm-staging"),
+        "{args:?} names a staging path: {err}"
+    );
+    assert_eq!(snapshot(dir), before, "{args:?} changed {d}");
+}
+
+#[test]
+fn weld_with_charts_under_a_file_keeps_the_old_program() {
+    let dir = workdir("weld", &["weld.csv"]);
+    fails_and_keeps(
+        &dir,
+        &[
+            "weld",
+            "programs/weld-line.toml",
+            "-o",
+            "{d}/weld.csv",
+            "--out",
+            "{d}/plain/charts",
+        ],
+        2,
+        "not a directory",
+    );
+}
+
+#[test]
+fn weld_with_a_job_name_too_long_for_the_file_system_keeps_the_old_program() {
+    let dir = workdir("weld-long", &["weld.csv"]);
+    let job = fs::read_to_string(root().join("programs/weld-line.toml")).unwrap();
+    let long = "n".repeat(300);
+    let job = job.replacen("name = \"weld-line\"", &format!("name = \"{long}\""), 1);
+    assert!(job.contains(&long));
+    let job_path = dir.join("long.toml");
+    fs::write(&job_path, job).unwrap();
+    fails_and_keeps(
+        &dir,
+        &[
+            "weld",
+            "{d}/long.toml",
+            "-o",
+            "{d}/weld.csv",
+            "--out",
+            &format!("{{d}}/{long}"),
+        ],
+        2,
+        "name too long",
+    );
+}
+
+#[test]
+fn animate_with_a_strip_under_a_file_keeps_the_old_gif() {
+    let dir = workdir("animate", &["a.gif"]);
+    fails_and_keeps(
+        &dir,
+        &[
+            "animate",
+            "programs/stacking.csv",
+            "--speed",
+            "20",
+            "-o",
+            "{d}/a.gif",
+            "--strip",
+            "{d}/plain/strip.png",
+        ],
+        2,
+        "not a directory",
+    );
+}
+
+#[test]
+fn simulate_and_workspace_and_limits_under_a_file_write_nothing() {
+    let dir = workdir("charts", &[]);
+    fails_and_keeps(
+        &dir,
+        &["simulate", "programs/stacking.csv", "--out", "{d}/plain/x"],
+        2,
+        "not a directory",
+    );
+    fails_and_keeps(
+        &dir,
+        &[
+            "workspace",
+            "--resolution",
+            "3cm",
+            "--directions",
+            "20",
+            "--out",
+            "{d}/plain",
+        ],
+        2,
+        "not a directory",
+    );
+    fails_and_keeps(
+        &dir,
+        &[
+            "limits",
+            "--set",
+            "elbow.max=230",
+            "--resolution",
+            "3cm",
+            "--directions",
+            "20",
+            "--sensitivity-step",
+            "0",
+            "--out",
+            "{d}/plain/l",
+        ],
+        2,
+        "not a directory",
+    );
+}
+
+#[test]
+fn workspace_with_an_absurd_resolution_writes_nothing_and_names_the_flag() {
+    // It wrote reach-map.txt and some charts, then failed naming a PNG.
+    let dir = workdir("ws", &["out/reach-map.txt", "out/index.html"]);
+    for r in ["1e308", "1e-320", "nan", "inf", "-0"] {
+        fails_and_keeps(
+            &dir,
+            &["workspace", "--resolution", r, "--out", "{d}/out"],
+            2,
+            "--resolution",
+        );
+    }
+}
+
+#[test]
+fn report_and_demo_under_a_file_write_nothing() {
+    let dir = workdir("report", &["r/index.html", "r/program.csv"]);
+    fails_and_keeps(
+        &dir,
+        &[
+            "report",
+            "--program",
+            "programs/stacking.csv",
+            "--out",
+            "{d}/plain/r",
+        ],
+        2,
+        "not a directory",
+    );
+    // A report whose animation would hold too many frames: refused before any file.
+    fails_and_keeps(
+        &dir,
+        &[
+            "report",
+            "--program",
+            "programs/stacking.csv",
+            "--speed",
+            "0.01",
+            "--out",
+            "{d}/r",
+        ],
+        2,
+        "--speed",
+    );
+    fails_and_keeps(
+        &dir,
+        &["demo", "--out", "{d}/plain/demo"],
+        2,
+        "not a directory",
+    );
+}
+
+#[test]
+fn pick_place_and_urdf_into_a_directory_or_under_a_file_keep_what_is_there() {
+    let dir = workdir("files", &["out.csv", "arm.urdf"]);
+    fs::create_dir_all(dir.join("adir")).unwrap();
+    fails_and_keeps(
+        &dir,
+        &[
+            "pick-place",
+            "programs/stacking.toml",
+            "-o",
+            "{d}/plain/out.csv",
+        ],
+        2,
+        "not a directory",
+    );
+    fails_and_keeps(
+        &dir,
+        &["pick-place", "programs/stacking.toml", "-o", "{d}/adir"],
+        2,
+        "is a directory",
+    );
+    fails_and_keeps(
+        &dir,
+        &["urdf", "-o", "{d}/plain/arm.urdf"],
+        2,
+        "not a directory",
+    );
+}
+
+/// A small tmpfs, or `None` where this process may not mount one (not root).
+struct SmallFs(PathBuf);
+
+impl SmallFs {
+    fn mount(name: &str, size: &str) -> Option<SmallFs> {
+        let dir = scratch("keep-files-fs", name);
+        let ok = Command::new("mount")
+            .args(["-t", "tmpfs", "-o", &format!("size={size}"), "tmpfs"])
+            .arg(&dir)
+            .status()
+            .is_ok_and(|s| s.success());
+        if ok {
+            Some(SmallFs(dir))
+        } else {
+            eprintln!("cannot mount a tmpfs here (needs root): full-disk case not exercised");
+            None
+        }
+    }
+}
+
+impl Drop for SmallFs {
+    fn drop(&mut self) {
+        let _ = Command::new("umount").arg(&self.0).status();
+    }
+}
+
+#[test]
+fn a_full_disk_leaves_the_old_program_whole_and_no_stub_is_accepted() {
+    let Some(fs_) = SmallFs::mount("full", "16k") else {
+        return;
+    };
+    let dir = &fs_.0;
+    fs::write(dir.join("out.csv"), "old program\n").unwrap();
+    // Fill the disk but for a few bytes.
+    let mut fill = 0;
+    while fs::write(dir.join(format!("fill-{fill}")), vec![b'x'; 1024]).is_ok() {
+        fill += 1;
+    }
+    let _ = fs::remove_file(dir.join(format!("fill-{fill}")));
+    fails_and_keeps(
+        dir,
+        &["pick-place", "programs/stacking.toml", "-o", "{d}/out.csv"],
+        2,
+        "out.csv",
+    );
+    fails_and_keeps(
+        dir,
+        &[
+            "weld",
+            "programs/weld-line.toml",
+            "-o",
+            "{d}/out.csv",
+            "--out",
+            "{d}/charts",
+        ],
+        2,
+        "out.csv",
+    );
+}
+
+#[test]
+fn a_program_cut_short_is_refused_by_run_and_simulate() {
+    // `run --dry-run` accepted a program cut at 4096 bytes as a valid shorter one.
+    let dir = workdir("cut", &[]);
+    let text = fs::read_to_string(root().join("programs/stacking.csv")).unwrap();
+    let cut = &text[..text.len() / 2];
+    let cut = &cut[..cut.rfind('\n').unwrap() + 1];
+    fs::write(dir.join("cut.csv"), cut).unwrap();
+    for args in [
+        vec!["run", "{d}/cut.csv", "--dry-run"],
+        vec!["simulate", "{d}/cut.csv", "--out", "{d}/sim"],
+    ] {
+        fails_and_keeps(&dir, &args, 2, "truncated");
+    }
+}
+
+#[test]
+fn a_successful_run_replaces_the_old_files_and_leaves_no_staging() {
+    let dir = workdir("ok", &["w.csv", "charts/errors.png"]);
+    let d = dir.to_str().unwrap();
+    let o = run(&[
+        "weld",
+        "programs/weld-line.toml",
+        "-o",
+        &format!("{d}/w.csv"),
+        "--out",
+        &format!("{d}/charts"),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let program = fs::read_to_string(dir.join("w.csv")).unwrap();
+    assert!(program.starts_with("# pioneer-arm program v1"));
+    assert!(
+        fs::read(dir.join("charts/errors.png"))
+            .unwrap()
+            .starts_with(b"\x89PNG")
+    );
+    let left: Vec<_> = snapshot(&dir)
+        .into_iter()
+        .filter(|(p, _)| p.to_string_lossy().contains(".pioneer-arm"))
+        .collect();
+    assert!(left.is_empty(), "{left:?}");
+}
