@@ -226,7 +226,7 @@ fn bad_description_files_exit_2_naming_file_line_and_key() {
             "max_speed_ticks_per_s = 100.0",
             "max_speed_ticks_per_s = 1e308",
             "max_speed_ticks_per_s",
-            "(0, 1000]",
+            "[1, 1000]",
         ),
         (
             "r_sk1 = 0.06875",

@@ -58,7 +58,7 @@ pub(crate) enum CliError {
     #[error("{0}")]
     Staged(String),
     /// Writing the output failed.
-    #[error("cannot write output: {0}")]
+    #[error("cannot write to standard output: {0}")]
     Output(#[from] std::io::Error),
     /// JSON serialisation failed.
     #[error("cannot write JSON: {0}")]

@@ -9,7 +9,7 @@ pub enum DescriptionErrorKind {
     #[error("{0}")]
     Syntax(String),
     /// A length that must be positive (or, for offsets, not negative) is not.
-    #[error("length must be {expected}, got {value} m")]
+    #[error("length must be {expected}, got {value:?} m")]
     BadLength {
         /// The value read \[m\].
         value: f64,
@@ -17,7 +17,7 @@ pub enum DescriptionErrorKind {
         expected: &'static str,
     },
     /// A number that must be finite is not.
-    #[error("must be a finite number, got {0}")]
+    #[error("must be a finite number, got {0:?}")]
     NotFinite(f64),
     /// A tick value outside 0..=255.
     #[error("tick {0} is outside 0..255")]
@@ -48,9 +48,9 @@ pub enum DescriptionErrorKind {
     /// `sign` is neither +1 nor −1.
     #[error("sign must be 1 or -1, got {0}")]
     BadSign(i64),
-    /// A speed that is not positive, or faster than the servos step (1 tick per ms).
+    /// A speed below one tick a second, or faster than the servos step (1 tick per ms).
     #[error(
-        "max_speed_ticks_per_s must be in (0, 1000] (the servers step at most one tick per ms), got {0}"
+        "max_speed_ticks_per_s must be in [1, 1000] (the servers step at most one tick per ms), got {0:?}"
     )]
     BadSpeed(f64),
     /// The name is empty.
@@ -60,7 +60,7 @@ pub enum DescriptionErrorKind {
     #[error("name {0}")]
     BadName(&'static str),
     /// The model angle at the centre tick is not an angle in [−180°, 180°].
-    #[error("angle_at_center_deg must be in [-180, 180], got {0}")]
+    #[error("angle_at_center_deg must be in [-180, 180], got {0:?}")]
     BadAngle(f64),
     /// The gripper's closed gap is not narrower than its open gap.
     #[error("gap_closed_m {closed} must be smaller than gap_open_m {open}")]

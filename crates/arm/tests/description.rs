@@ -67,7 +67,7 @@ fn modified_arm() -> Arm {
         j.servo.max = 250 - i as u8;
         j.servo.center = 100 + i as u8;
         j.servo.home = 200;
-        j.servo.max_speed_ticks_per_s = [33.3, 1e-3, 1e3, 0.1 + 0.2, 7.0][i];
+        j.servo.max_speed_ticks_per_s = [33.3, 1.5, 1e3, 1.1 + 2.2, 7.0][i];
     }
     let mut gripper = n.gripper;
     gripper.servo.min = 0;
@@ -115,7 +115,7 @@ fn random_arms_round_trip_through_toml() {
             j.servo.center = rng.random_range(j.servo.min..=j.servo.max);
             j.servo.home = rng.random_range(j.servo.min..=j.servo.max);
             j.servo.ticks_per_90 = rng.random_range(1..=255);
-            j.servo.max_speed_ticks_per_s = rng.random_range(1e-3..1e3);
+            j.servo.max_speed_ticks_per_s = rng.random_range(1.0..1e3);
             j.sign = if rng.random() { 1 } else { -1 };
         }
         let mut gripper = n.gripper;
@@ -361,7 +361,7 @@ fn impossible_gripper_gaps_angles_and_speeds_are_rejected() {
             matches!(k, Kind::BadAngle(_))
         });
     }
-    for v in ["1e308", "1000.5", "0.0"] {
+    for v in ["1e308", "1000.5", "0.0", "0.5"] {
         assert_rejected("servo.elbow", "max_speed_ticks_per_s", v, |k| {
             matches!(k, Kind::BadSpeed(_))
         });

@@ -70,7 +70,7 @@ pub(crate) fn task_overlay(task: &Task) -> Overlay {
 
 /// Reads and checks a pick-and-place task file.
 pub(crate) fn load_task(path: &Path) -> Result<Task, CliError> {
-    let text = std::fs::read_to_string(path).map_err(|source| CliError::ReadInput {
+    let text = toml_input::read_text(path).map_err(|source| CliError::ReadInput {
         path: path.to_path_buf(),
         source,
     })?;

@@ -30,7 +30,7 @@ pub(crate) fn load_arm(path: Option<&Path>) -> Result<Arm, CliError> {
     match path {
         None => Ok(Arm::nominal()),
         Some(p) => {
-            let text = std::fs::read_to_string(p).map_err(|source| CliError::ReadArm {
+            let text = toml_input::read_text(p).map_err(|source| CliError::ReadArm {
                 path: p.to_path_buf(),
                 source,
             })?;

@@ -33,7 +33,7 @@ pub(crate) fn run(
     json: bool,
     out: &mut dyn Write,
 ) -> Result<Outcome, CliError> {
-    let text = std::fs::read_to_string(&a.task).map_err(|source| CliError::ReadInput {
+    let text = toml_input::read_text(&a.task).map_err(|source| CliError::ReadInput {
         path: a.task.clone(),
         source,
     })?;

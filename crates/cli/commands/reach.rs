@@ -27,7 +27,7 @@ pub(crate) fn run(
         None => None,
         Some(t) => Some(parse::direction("--approach", t)?),
     };
-    let text = std::fs::read_to_string(&a.map).map_err(|source| CliError::ReadInput {
+    let text = toml_input::read_text(&a.map).map_err(|source| CliError::ReadInput {
         path: a.map.clone(),
         source,
     })?;

@@ -5,6 +5,8 @@ use std::io::Write;
 use arm::Arm;
 use planning::workspace::{BoxObstacle, Map, MapError, MapSpec, Obstacles};
 use serde::Deserialize;
+use toml::Spanned;
+use toml_input::Vec3;
 
 use crate::Outcome;
 use crate::args::{MapArgs, WorkspaceArgs};
@@ -31,8 +33,8 @@ struct RawBox {
     #[serde(default)]
     #[allow(dead_code)] // read for the user's own bookkeeping; the geometry is what counts
     name: Option<String>,
-    min: [f64; 3],
-    max: [f64; 3],
+    min: Spanned<Vec3>,
+    max: Spanned<Vec3>,
 }
 
 fn make_box(flag: &'static str, min: [f64; 3], max: [f64; 3]) -> Result<BoxObstacle, CliError> {
@@ -76,15 +78,29 @@ pub(crate) fn map_spec(a: &MapArgs) -> Result<MapSpec, CliError> {
         boxes: Vec::new(),
     };
     if let Some(path) = &a.scene {
-        let text = std::fs::read_to_string(path).map_err(|source| CliError::ReadInput {
+        let text = toml_input::read_text(path).map_err(|source| CliError::ReadInput {
             path: path.clone(),
             source,
         })?;
         let file = path.display().to_string();
-        let raw: RawScene = toml_input::Source::new(&text, &file).deserialize()?;
+        let src = toml_input::Source::new(&text, &file);
+        let raw: RawScene = src.deserialize()?;
         obstacles.mounting_plane = raw.mounting_plane && !a.no_mounting_plane;
-        for b in raw.boxes {
-            obstacles.boxes.push(make_box("--scene", b.min, b.max)?);
+        for (i, b) in raw.boxes.iter().enumerate() {
+            let (min, max) = (b.min.get_ref().0, b.max.get_ref().0);
+            // Located at the box's `max` (where min < max fails) or `min`.
+            match make_box("--scene", min, max) {
+                Ok(obstacle) => obstacles.boxes.push(obstacle),
+                Err(CliError::BadArgument { reason, .. }) => {
+                    let (name, at) = if min.iter().all(|v| v.is_finite()) {
+                        ("max", &b.max)
+                    } else {
+                        ("min", &b.min)
+                    };
+                    return Err(src.error_at(&format!("box[{i}].{name}"), at, reason).into());
+                }
+                Err(e) => return Err(e),
+            }
         }
     }
     if let Some(d) = &a.deck {

@@ -626,13 +626,13 @@ fn bad_task_files_name_the_line_and_key() {
             edit("joint_speed_fraction = 0.5", "joint_speed_fraction = 0"),
             "joint_speed_fraction = 0 ",
             "motion.joint_speed_fraction",
-            "(0, 1]",
+            "[0.01, 1]",
         ),
         (
             edit("joint_speed_fraction = 0.5", "joint_speed_fraction = 1.5"),
             "joint_speed_fraction = 1.5",
             "motion.joint_speed_fraction",
-            "(0, 1]",
+            "[0.01, 1]",
         ),
         (
             edit("name = \"green\"", "name = \"red\""),

@@ -101,7 +101,7 @@ impl Program {
     /// Reads a program file from disk and validates it against `arm`.
     pub fn read(path: &std::path::Path, arm: &Arm) -> Result<Program, ProgramError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| ProgramError::Io {
+        let text = toml_input::read_text(path).map_err(|source| ProgramError::Io {
             file: file.clone(),
             source,
         })?;

@@ -161,7 +161,7 @@ impl<'a> Source<'a> {
         if x.is_finite() && ok(x) {
             Ok(x)
         } else {
-            Err(self.error_at(key, v, format!("must be {what}, got {x}")))
+            Err(self.error_at(key, v, format!("must be {what}, got {x:?}")))
         }
     }
 
@@ -228,4 +228,33 @@ impl<'de> serde::Deserialize<'de> for Vec3 {
         }
         d.deserialize_seq(Three)
     }
+}
+
+/// Reads a text file. A file that is not UTF-8 is an [`std::io::ErrorKind::InvalidData`]
+/// error that names the line and column of the first byte that is not, so the user can
+/// find it (the standard library's error says only "stream did not contain valid UTF-8").
+pub fn read_text(path: &std::path::Path) -> std::io::Result<String> {
+    let bytes = std::fs::read(path)?;
+    String::from_utf8(bytes).map_err(|e| {
+        let bytes = e.as_bytes();
+        let at = e.utf8_error().valid_up_to();
+        let before = &bytes[..at];
+        let line = before.iter().filter(|&&b| b == b'\n').count() + 1;
+        let line_start = before
+            .iter()
+            .rposition(|&b| b == b'\n')
+            .map_or(0, |i| i + 1);
+        // Characters before the bad byte on its line (the part before it is valid UTF-8).
+        let column = String::from_utf8_lossy(&before[line_start..])
+            .chars()
+            .count()
+            + 1;
+        std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!(
+                "not UTF-8 text: line {line}, column {column} holds the byte 0x{:02x}",
+                bytes[at]
+            ),
+        )
+    })
 }

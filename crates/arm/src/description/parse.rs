@@ -166,7 +166,7 @@ impl Source<'_> {
             }
         }
         let s = self.finite(&k("max_speed_ticks_per_s"), speed)?;
-        if s <= 0.0 || s > 1000.0 {
+        if !(1.0..=1000.0).contains(&s) {
             return Err(self.error(&k("max_speed_ticks_per_s"), speed, Kind::BadSpeed(s)));
         }
         Ok(ServoCalibration {

@@ -195,7 +195,8 @@ struct Planner<'a> {
 impl<'a> Planner<'a> {
     fn push(&mut self, ticks: Ticks, duration_s: f64, limiter: Limiter, label: String) {
         let d = ceil_ms(duration_s).max(0.001);
-        self.time_ms += (d * 1000.0).round() as u64;
+        // Saturating: an absurdly slow arm gives a time the program's validation refuses.
+        self.time_ms = self.time_ms.saturating_add((d * 1000.0).round() as u64);
         match self.pace.iter_mut().find(|(l, _)| *l == limiter) {
             Some((_, t)) => *t += d,
             None => self.pace.push((limiter, d)),
