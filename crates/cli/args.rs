@@ -38,6 +38,22 @@ pub(crate) enum Command {
     Simulate(SimulateArgs),
     /// Replay a program on the arm over a serial port (or --dry-run without one).
     /// Exits 1 when a fault stopped the arm (the log says where to resume).
+    ///
+    /// Every way out stops the arm, and the log's `stop` row says which bytes the port
+    /// accepted (a dead link accepts none, and the row says the stop could not be sent):
+    ///
+    /// - ARCOS, interrupted (Ctrl-C, SIGTERM, SIGHUP): ARM_STOP all, ARM_POWER 0, CLOSE.
+    /// - ARCOS, any other fault once connected (no status, the arm strays from the program,
+    ///   a failed write or read, no ARMINFO, slow replies): ARM_STOP all, CLOSE.
+    /// - ARCOS, the end of the program: ARM_STOP all, ARM_PARK (not with --no-park), CLOSE.
+    /// - SSC, interrupted or a failed write: servo power off (255 12 0), after the last
+    ///   position sent; the end of the program: nothing (the servos hold the last keyframe,
+    ///   powered).
+    /// - A program or value refused: nothing is sent, and an existing log is left as it was.
+    ///
+    /// SSC has no read-back: dropped bytes, a silent or unplugged controller and servos
+    /// that do not follow go undetected over SSC. Exit code 1 after every fault, including
+    /// an interrupt.
     Run(RunArgs),
     /// Read the arm's own calibration (ARMINFO) and write an arm description.
     Calibrate(CalibrateArgs),
@@ -162,32 +178,32 @@ pub(crate) struct EmulateArgs {
     #[arg(long, value_enum, default_value_t = ProtocolArg::Arcos)]
     pub protocol: ProtocolArg,
 
-    /// The line speed it paces bytes at [baud].
-    #[arg(long, default_value_t = 9600)]
+    /// The line speed it paces bytes at [baud, 300–115200].
+    #[arg(long, default_value_t = 9600, value_parser = baud)]
     pub baud: u32,
 
-    /// Stop after this many seconds (default: at Ctrl-C).
-    #[arg(long, value_name = "S")]
+    /// Stop after this many seconds [0–1e6] (default: at Ctrl-C, SIGTERM or SIGHUP).
+    #[arg(long, value_name = "S", value_parser = emulator_seconds)]
     pub seconds: Option<f64>,
 
-    /// Fault: probability of dropping each received byte.
-    #[arg(long, default_value_t = 0.0)]
+    /// Fault: probability of dropping each received byte [0–1].
+    #[arg(long, default_value_t = 0.0, value_parser = probability)]
     pub drop_rate: f64,
 
-    /// Fault: probability of corrupting each received byte.
-    #[arg(long, default_value_t = 0.0)]
+    /// Fault: probability of corrupting each received byte [0–1].
+    #[arg(long, default_value_t = 0.0, value_parser = probability)]
     pub corrupt_rate: f64,
 
-    /// Fault: delay every reply by this much [ms].
-    #[arg(long, default_value_t = 0)]
+    /// Fault: delay every reply by this much [ms, 0–60000].
+    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u64).range(..=MAX_REPLY_DELAY_MS))]
     pub reply_delay_ms: u64,
 
-    /// Fault: stop answering this long after OPEN [s].
-    #[arg(long, value_name = "S")]
+    /// Fault: stop answering this long after OPEN (SSC: the first command) [s, 0–1e6].
+    #[arg(long, value_name = "S", value_parser = emulator_seconds)]
     pub stop_answering_after: Option<f64>,
 
-    /// Fault: hang up this long after OPEN [s].
-    #[arg(long, value_name = "S")]
+    /// Fault: hang up this long after OPEN (SSC: the first command) [s, 0–1e6].
+    #[arg(long, value_name = "S", value_parser = emulator_seconds)]
     pub disconnect_after: Option<f64>,
 
     /// Seed of the fault injection.
@@ -227,15 +243,17 @@ pub(crate) struct RunArgs {
     #[arg(long, value_enum, default_value_t = ProtocolArg::Arcos)]
     pub protocol: ProtocolArg,
 
-    /// Line speed [baud].
-    #[arg(long, default_value_t = 9600)]
+    /// Line speed [baud, 300–115200].
+    #[arg(long, default_value_t = 9600, value_parser = baud)]
     pub baud: u32,
 
     /// Everything but the port: timing, speeds and the bytes that would be sent.
     #[arg(long)]
     pub dry_run: bool,
 
-    /// The execution log (CSV); default: reports/<program name>/execution-log.csv.
+    /// The execution log (CSV); default: reports/<program name>/execution-log.csv. It is
+    /// created (or truncated) only once the port is open; a run that cannot start leaves an
+    /// existing log as it was and creates no directory. Rows are flushed as they happen.
     #[arg(long, value_name = "FILE")]
     pub log: Option<PathBuf>,
 
@@ -248,8 +266,8 @@ pub(crate) struct RunArgs {
     #[arg(long, value_enum, default_value_t = LayoutArg::Aria)]
     pub layout: LayoutArg,
 
-    /// Wait after powering the servos [s].
-    #[arg(long, default_value_t = 2.0)]
+    /// Wait after powering the servos (ARCOS; the arm shakes for about 2 s) [s, 0–60].
+    #[arg(long, value_name = "S", default_value_t = 2.0, value_parser = power_up_wait)]
     pub power_up_wait: f64,
 
     /// Keep the arm powered where the program ends, instead of parking it.
@@ -263,8 +281,8 @@ pub(crate) struct CalibrateArgs {
     #[arg(long, value_name = "PATH")]
     pub port: String,
 
-    /// Line speed [baud].
-    #[arg(long, default_value_t = 9600)]
+    /// Line speed [baud, 300–115200].
+    #[arg(long, default_value_t = 9600, value_parser = baud)]
     pub baud: u32,
 
     /// Where to write the description; default: standard output.
@@ -450,4 +468,55 @@ pub(crate) struct IkArgs {
     /// Show every branch, also those that break a joint limit.
     #[arg(long)]
     pub all: bool,
+}
+
+/// The longest reply delay the emulator injects \[ms\]: far beyond any timeout of the
+/// runner already.
+const MAX_REPLY_DELAY_MS: u64 = 60_000;
+
+/// The longest time the emulator accepts \[s\] (about 11.6 days).
+const MAX_EMULATOR_S: f64 = 1e6;
+
+/// A number in `[lo, hi]`; NaN, the infinities and anything outside are refused (−0 is 0).
+fn number_in(s: &str, lo: f64, hi: f64, unit: &str) -> Result<f64, String> {
+    let v: f64 = s
+        .trim()
+        .parse()
+        .map_err(|_| format!("not a number{unit}"))?;
+    if (lo..=hi).contains(&v) {
+        Ok(v + 0.0)
+    } else {
+        Err(format!("must lie in [{lo}, {hi}]{unit}"))
+    }
+}
+
+/// `--power-up-wait`: seconds in `[0, executor::run::MAX_POWER_UP_WAIT_S]`.
+fn power_up_wait(s: &str) -> Result<f64, String> {
+    number_in(s, 0.0, executor::run::MAX_POWER_UP_WAIT_S, " s")
+}
+
+/// The emulator's times: seconds in `[0, MAX_EMULATOR_S]`.
+fn emulator_seconds(s: &str) -> Result<f64, String> {
+    number_in(s, 0.0, MAX_EMULATOR_S, " s")
+}
+
+/// A probability in `[0, 1]`.
+fn probability(s: &str) -> Result<f64, String> {
+    number_in(s, 0.0, 1.0, "")
+}
+
+/// A line speed in `executor::link::BAUD_RANGE`.
+fn baud(s: &str) -> Result<u32, String> {
+    let range = executor::link::BAUD_RANGE;
+    s.trim()
+        .parse::<u32>()
+        .ok()
+        .filter(|b| range.contains(b))
+        .ok_or_else(|| {
+            format!(
+                "must be a whole number of baud in [{}, {}]",
+                range.start(),
+                range.end()
+            )
+        })
 }

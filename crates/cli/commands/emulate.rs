@@ -12,17 +12,8 @@ use crate::args::{EmulateArgs, ProtocolArg};
 use crate::error::CliError;
 
 pub(crate) fn run(arm: &Arm, a: &EmulateArgs, out: &mut dyn Write) -> Result<Outcome, CliError> {
-    for (flag, rate) in [
-        ("--drop-rate", a.drop_rate),
-        ("--corrupt-rate", a.corrupt_rate),
-    ] {
-        if !(0.0..=1.0).contains(&rate) {
-            return Err(CliError::BadArgument {
-                flag,
-                reason: format!("a probability in [0, 1], got {rate}"),
-            });
-        }
-    }
+    // Every number is bounded as it is parsed (args.rs), so the emulator's own checks
+    // cannot fail on a flag.
     let protocol = match a.protocol {
         ProtocolArg::Arcos => Protocol::Arcos,
         ProtocolArg::Ssc => Protocol::Ssc,
@@ -64,9 +55,10 @@ pub(crate) fn run(arm: &Arm, a: &EmulateArgs, out: &mut dyn Write) -> Result<Out
     out.flush()?;
     // Ctrl-C, SIGTERM and SIGHUP raise this flag: the arm is stopped in order.
     let stop = crate::interrupt::stop_flag();
+    // `--seconds` is at most 1e6 (args.rs); a deadline that would not fit is no deadline.
     let deadline = a
         .seconds
-        .map(|s| std::time::Instant::now() + Duration::from_secs_f64(s.max(0.0)));
+        .and_then(|s| std::time::Instant::now().checked_add(Duration::try_from_secs_f64(s).ok()?));
     while !stop.load(Ordering::SeqCst) && deadline.is_none_or(|d| std::time::Instant::now() < d) {
         std::thread::sleep(Duration::from_millis(50));
     }

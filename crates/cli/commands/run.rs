@@ -45,6 +45,47 @@ fn default_log(program: &Path) -> PathBuf {
         .join("execution-log.csv")
 }
 
+/// The line an SSC run starts with.
+pub(crate) const SSC_NO_READ_BACK: &str = "SSC has no read-back: dropped bytes, a silent or \
+unplugged controller and servos that do not follow go undetected; only failed writes and \
+interrupts stop this run (each then sends servo power off, 255 12 0)";
+
+/// Refuses a log that would overwrite the program or that is a directory: checked before
+/// the port is opened.
+fn refuse_log_path(log: &Path, program: &Path) -> Result<(), CliError> {
+    let same = match (std::fs::canonicalize(log), std::fs::canonicalize(program)) {
+        (Ok(l), Ok(p)) => l == p,
+        _ => false,
+    };
+    if same {
+        return Err(CliError::BadArgument {
+            flag: "--log",
+            reason: format!("{} is the program itself", log.display()),
+        });
+    }
+    if log.is_dir() {
+        return Err(CliError::BadArgument {
+            flag: "--log",
+            reason: format!("{} is a directory", log.display()),
+        });
+    }
+    Ok(())
+}
+
+/// The one place `run` writes a file: its log, created (with its directory) once the port
+/// is open, and flushed row by row as the run goes (a record of what the arm did, so it is
+/// not staged).
+fn open_log(path: &Path) -> Result<Log, CliError> {
+    let write_error = |source| CliError::WriteOutput {
+        path: path.to_path_buf(),
+        source,
+    };
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir).map_err(write_error)?;
+    }
+    Log::to_file(path).map_err(write_error)
+}
+
 fn hex(bytes: &[u8]) -> String {
     bytes
         .iter()
@@ -102,18 +143,7 @@ pub(crate) fn run(
         Some(spec) => resume_index(&program, spec)?,
         None => 0,
     };
-    if a.baud < 300 {
-        return Err(CliError::BadArgument {
-            flag: "--baud",
-            reason: format!("{} baud is too slow for the arm", a.baud),
-        });
-    }
-    if !(a.power_up_wait >= 0.0 && a.power_up_wait.is_finite()) {
-        return Err(CliError::BadArgument {
-            flag: "--power-up-wait",
-            reason: "must be a finite number of seconds ≥ 0".to_string(),
-        });
-    }
+    // --baud and --power-up-wait are bounded as they are parsed (args.rs).
     let opts = RunOptions {
         baud: a.baud,
         layout: match a.layout {
@@ -125,6 +155,7 @@ pub(crate) fn run(
         park_at_end: !a.no_park,
         ..RunOptions::default()
     };
+    opts.validate().map_err(CliError::Arm)?;
     let schedule = match a.protocol {
         ProtocolArg::Arcos => schedule::arcos(&program, a.baud),
         ProtocolArg::Ssc => schedule::ssc(&program, a.baud, opts.ssc_rate_hz),
@@ -135,16 +166,20 @@ pub(crate) fn run(
     }
     let port_path = a.port.clone().unwrap_or_default();
     let log_path = a.log.clone().unwrap_or_else(|| default_log(&a.program));
-    if let Some(dir) = log_path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(CliError::Output)?;
-    }
-    let log = Log::to_file(&log_path).map_err(CliError::Output)?;
+    refuse_log_path(&log_path, &a.program)?;
+    // From here Ctrl-C, SIGTERM and SIGHUP raise this flag: the arm is stopped in order.
+    let stop = crate::interrupt::stop_flag();
+    // The port first: a run that cannot start leaves an existing log as it was and creates
+    // no directory.
     let mut port = executor::link::open(&port_path, a.baud).map_err(|e| CliError::Port {
         port: port_path.clone(),
         reason: e.to_string(),
     })?;
-    // Ctrl-C, SIGTERM and SIGHUP raise this flag: the arm is stopped in order.
-    let stop = crate::interrupt::stop_flag();
+    let log = open_log(&log_path)?;
+    if a.protocol == ProtocolArg::Ssc && !json {
+        writeln!(out, "{SSC_NO_READ_BACK}")?;
+        out.flush()?;
+    }
     let bar = indicatif::ProgressBar::new(program.keyframes.len() as u64);
     bar.set_style(
         indicatif::ProgressStyle::with_template("{bar:30} keyframe {pos}/{len}  {msg}")
@@ -172,7 +207,9 @@ pub(crate) fn run(
             "max_timing_error_s": report.max_timing_error_s(),
             "bytes_sent": report.bytes_sent,
             "fault": report.fault.as_ref().map(ToString::to_string),
+            "stop": report.stop.as_ref().map(ToString::to_string),
             "last_reached": report.last_reached,
+            "read_back": a.protocol == ProtocolArg::Arcos,
         });
         serde_json::to_writer_pretty(&mut *out, &doc)?;
         writeln!(out)?;
@@ -188,6 +225,9 @@ pub(crate) fn run(
         )?;
         if let Some(f) = &report.fault {
             writeln!(out, "stopped: {f}")?;
+            if let Some(s) = &report.stop {
+                writeln!(out, "stop: {s}")?;
+            }
             match report.last_reached {
                 Some(i) => writeln!(
                     out,

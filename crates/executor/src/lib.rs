@@ -11,3 +11,4 @@ pub mod log;
 pub mod run;
 pub mod schedule;
 pub mod ssc;
+pub mod stop;

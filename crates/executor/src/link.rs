@@ -20,3 +20,32 @@ pub fn open(path: &str, baud: u32) -> serialport::Result<Box<dyn serialport::Ser
         .timeout(Duration::from_millis(1))
         .open()
 }
+
+/// The line speeds the controllers can be set to \[baud\]: the robot's HOSTBAUD goes up
+/// to 115 200; below 300 a six-joint update takes longer than the servers' status period
+/// many times over.
+pub const BAUD_RANGE: std::ops::RangeInclusive<u32> = 300..=115_200;
+
+/// Writes `bytes` and flushes; returns how many bytes the port accepted, and why it
+/// stopped accepting them if it did. A dead link accepts nothing: the count is what
+/// really left this process, whatever the caller meant to send.
+pub fn write_counted(port: &mut dyn std::io::Write, bytes: &[u8]) -> (usize, std::io::Result<()>) {
+    let mut n = 0;
+    while n < bytes.len() {
+        match port.write(&bytes[n..]) {
+            Ok(0) => {
+                return (
+                    n,
+                    Err(std::io::Error::new(
+                        std::io::ErrorKind::WriteZero,
+                        "the port accepted no more bytes",
+                    )),
+                );
+            }
+            Ok(k) => n += k,
+            Err(e) if e.kind() == std::io::ErrorKind::Interrupted => {}
+            Err(e) => return (n, Err(e)),
+        }
+    }
+    (n, port.flush())
+}

@@ -12,6 +12,20 @@ use crate::arcos::{ALL_JOINTS, ArmInfo, ArmStatus, Command, Decoder, Reply, Stat
 use crate::log::{Log, Row};
 use crate::schedule::{self, Schedule};
 use crate::ssc;
+use crate::stop::{self, StopOutcome};
+
+/// The longest wait after ARM_POWER 1 that makes sense \[s\]: the arm settles in about 2 s.
+pub const MAX_POWER_UP_WAIT_S: f64 = 60.0;
+
+/// The longest wait the runner ever sets up \[s\] (about 31 years): a bound that keeps
+/// every deadline representable; the options are validated far below it.
+const MAX_WAIT_S: f64 = 1e9;
+
+/// `seconds` as a duration, for every input: NaN and negatives are zero, anything beyond
+/// [`MAX_WAIT_S`] is that.
+fn duration_s(seconds: f64) -> Duration {
+    Duration::try_from_secs_f64(seconds.clamp(0.0, MAX_WAIT_S)).unwrap_or(Duration::ZERO)
+}
 
 /// Which controller is on the line.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -47,6 +61,67 @@ pub struct RunOptions {
     /// SSC streaming rate \[Hz\]; infinite (the default) streams as fast as the line carries
     /// six servos.
     pub ssc_rate_hz: f64,
+}
+
+impl RunOptions {
+    /// Checks every value against what the controllers and the servo timings make
+    /// sensible; the run refuses options that fail it before a byte is sent.
+    ///
+    /// # Errors
+    /// The first value out of range, named by its field's meaning, with the range.
+    pub fn validate(&self) -> Result<(), String> {
+        let within = |what: &str, v: f64, lo: f64, hi: f64, unit: &str| {
+            if (lo..=hi).contains(&v) {
+                Ok(())
+            } else {
+                Err(format!("{what} must lie in [{lo}, {hi}] {unit}, got {v}"))
+            }
+        };
+        if !crate::link::BAUD_RANGE.contains(&self.baud) {
+            return Err(format!(
+                "the line speed must lie in [{}, {}] baud, got {}",
+                crate::link::BAUD_RANGE.start(),
+                crate::link::BAUD_RANGE.end(),
+                self.baud
+            ));
+        }
+        within(
+            "the power-up wait",
+            self.power_up_wait_s,
+            0.0,
+            MAX_POWER_UP_WAIT_S,
+            "s",
+        )?;
+        within(
+            "the safe-move speed fraction",
+            self.safe_speed_fraction,
+            1e-3,
+            1.0,
+            "",
+        )?;
+        within("the status timeout", self.status_timeout_s, 0.01, 60.0, "s")?;
+        within(
+            "the position tolerance",
+            self.position_tolerance_ticks,
+            0.0,
+            255.0,
+            "ticks",
+        )?;
+        within(
+            "the reply latency limit",
+            self.max_reply_latency_s,
+            1e-3,
+            60.0,
+            "s",
+        )?;
+        if self.ssc_rate_hz.is_nan() || self.ssc_rate_hz < 1e-3 {
+            return Err(format!(
+                "the SSC streaming rate must be at least 0.001 Hz (or infinite), got {}",
+                self.ssc_rate_hz
+            ));
+        }
+        Ok(())
+    }
 }
 
 impl Default for RunOptions {
@@ -114,6 +189,9 @@ pub enum Fault {
     /// The program is not valid for the arm description (nothing was sent).
     #[error("the program is invalid for this arm: {0}")]
     InvalidProgram(String),
+    /// A run option is out of range (nothing was sent).
+    #[error("invalid run options: {0}")]
+    InvalidOptions(String),
     /// No ARMINFO came back.
     #[error("the arm sent no ARMINFO")]
     NoArmInfo,
@@ -137,7 +215,7 @@ pub enum Fault {
         /// The allowed difference \[ticks\].
         tolerance: f64,
     },
-    /// The user interrupted the run.
+    /// The user interrupted the run (Ctrl-C, SIGTERM or SIGHUP raise the stop flag).
     #[error("interrupted")]
     Interrupted,
 }
@@ -153,8 +231,11 @@ pub struct RunReport {
     pub fault: Option<Fault>,
     /// The last keyframe reached (to resume after).
     pub last_reached: Option<usize>,
-    /// Bytes written.
+    /// Bytes written (accepted by the port).
     pub bytes_sent: usize,
+    /// What the stop after a fault wrote; `None` when the run completed or was refused
+    /// before a byte was sent.
+    pub stop: Option<StopOutcome>,
 }
 
 impl RunReport {
@@ -183,12 +264,10 @@ struct Session<'a> {
 
 impl Session<'_> {
     fn send(&mut self, bytes: &[u8]) -> Result<(), Fault> {
-        self.port
-            .write_all(bytes)
-            .map_err(|e| Fault::Link(e.to_string()))?;
-        self.port.flush().map_err(|e| Fault::Link(e.to_string()))?;
+        let (n, result) = crate::link::write_counted(&mut *self.port, bytes);
+        self.bytes_sent += n;
+        result.map_err(|e| Fault::Link(e.to_string()))?;
         self.last_write = Instant::now();
-        self.bytes_sent += bytes.len();
         Ok(())
     }
 
@@ -244,21 +323,45 @@ impl Session<'_> {
     }
 }
 
+/// How long after its time a target may take to be reported \[s\] (safe move, end).
+const SETTLE_S: f64 = 3.0;
+
 /// Whether a status at program time `t` shows keyframe `i` reached: its time has come
 /// (less the ~100 ms a status is old), and every servo is within a tick of the keyframe or
 /// already on its way from there to the next keyframe (a joint passes a keyframe without
-/// stopping when the next segment moves it on).
-fn passed(program: &Program, i: usize, positions: &[u8; 6], t: f64) -> bool {
+/// stopping when the next segment moves it on). A report off by more than a tick but
+/// within `tol`, the running check's tolerance (a constant reporting offset), counts once
+/// the status is surely from after the keyframe's time; for the last keyframe, where the
+/// run then stops the arm, only when no joint is moving any more.
+fn passed(program: &Program, i: usize, st: &ArmStatus, t: f64, tol: f64) -> bool {
     let k = &program.keyframes;
     if t < k[i].time_s - 0.1 {
         return false;
     }
     let next = k.get(i + 1).unwrap_or(&k[i]);
-    (0..SERVO_COUNT).all(|j| {
-        let (a, b) = (k[i].ticks[j], next.ticks[j]);
-        let (lo, hi) = (a.min(b).saturating_sub(1), a.max(b).saturating_add(1));
-        (lo..=hi).contains(&positions[j])
-    })
+    let within = |slack: f64| {
+        (0..SERVO_COUNT).all(|j| {
+            let (a, b) = (f64::from(k[i].ticks[j]), f64::from(next.ticks[j]));
+            let p = f64::from(st.positions[j]);
+            a.min(b) - slack <= p && p <= a.max(b) + slack
+        })
+    };
+    let settled = i + 1 < k.len() || !st.moving.iter().any(|&m| m);
+    within(1.0) || (t >= k[i].time_s + 0.1 && settled && within(tol))
+}
+
+/// The first servo whose reported position is more than `tol` ticks from `target`.
+fn beyond(reported: &[u8; 6], target: &[u8; 6], tol: f64) -> Option<usize> {
+    (0..SERVO_COUNT).find(|&j| f64::from(reported[j].abs_diff(target[j])) > tol)
+}
+
+/// An ARM_SPEED delay from a wanted ms per tick: rounded up into 1–127 (NaN: the slowest).
+fn ms_per_tick(wanted: f64) -> u8 {
+    if wanted.is_nan() {
+        return 127;
+    }
+    // Clamped into 1..=127 first, so the cast is exact.
+    wanted.ceil().clamp(1.0, 127.0) as u8
 }
 
 /// Never trusts the caller: a program that breaks the arm description is refused before
@@ -345,6 +448,7 @@ fn connect(s: &mut Session) -> Result<f64, Fault> {
 
 /// Connects over ARCOS and reads the arm's ARMINFO (for calibration).
 pub fn read_arm_info(port: &mut dyn Port, opts: &RunOptions) -> Result<ArmInfo, Fault> {
+    opts.validate().map_err(Fault::InvalidOptions)?;
     let mut s = Session {
         port,
         decoder: Decoder::new(),
@@ -403,6 +507,7 @@ pub fn run_arcos(
     );
     let fault = result.err();
     let wall = s.wall();
+    let mut stopped = None;
     if let Some(f) = &fault {
         log.push(
             Row::new(
@@ -415,19 +520,28 @@ pub fn run_arcos(
             .reported(s.last_status.map(|(_, st)| st.positions)),
         );
         // Stop every joint where the link still carries it; power down on interrupt. A
-        // program refused before connecting sends nothing at all.
-        let refused = matches!(f, Fault::InvalidProgram(_));
-        let mut stops = vec![Command::ArmStop(ALL_JOINTS)];
-        if matches!(f, Fault::Interrupted) {
-            stops.push(Command::ArmPower(false));
+        // program or options refused before connecting send nothing at all. The log says
+        // what the port accepted, not what was meant.
+        if refused_before_sending(f) {
+            log.push(Row::new(
+                s.wall(),
+                f64::NAN,
+                "stop",
+                None,
+                "nothing sent: refused before connecting",
+            ));
+        } else {
+            let outcome = stop::send(&mut *s.port, stop::arcos_sequence(f));
+            s.bytes_sent += outcome.bytes;
+            log.push(Row::new(
+                s.wall(),
+                f64::NAN,
+                "stop",
+                None,
+                outcome.to_string(),
+            ));
+            stopped = Some(outcome);
         }
-        stops.push(Command::Close);
-        for c in stops.into_iter().filter(|_| !refused) {
-            if s.command(c).is_err() {
-                break;
-            }
-        }
-        log.push(Row::new(s.wall(), f64::NAN, "stop", None, "ARM_STOP all"));
     }
     let last_reached = reached.last().map(|r| r.0);
     RunReport {
@@ -436,7 +550,13 @@ pub fn run_arcos(
         fault,
         last_reached,
         bytes_sent: s.bytes_sent,
+        stop: stopped,
     }
+}
+
+/// Faults found before the first byte: nothing needs stopping.
+fn refused_before_sending(f: &Fault) -> bool {
+    matches!(f, Fault::InvalidProgram(_) | Fault::InvalidOptions(_))
 }
 
 #[allow(clippy::too_many_arguments)] // the run's state, threaded through once
@@ -452,7 +572,11 @@ fn execute(
     progress: &mut dyn FnMut(Progress),
 ) -> Result<(), Fault> {
     let k = &program.keyframes;
+    opts.validate().map_err(Fault::InvalidOptions)?;
     refuse_invalid(program, arm)?;
+    if stop.load(Ordering::SeqCst) {
+        return Err(Fault::Interrupted);
+    }
     let echo = connect(s)?;
     if echo > opts.max_reply_latency_s {
         return Err(Fault::SlowReplies {
@@ -476,6 +600,9 @@ fn execute(
         })?
         .ok_or(Fault::NoArmInfo)?;
     check_arminfo(program, &info)?;
+    if stop.load(Ordering::SeqCst) {
+        return Err(Fault::Interrupted);
+    }
     s.command(Command::ArmPower(true))?;
     idle(s, opts.power_up_wait_s, opts, stop)?;
 
@@ -496,10 +623,8 @@ fn execute(
         } else {
             arm.gripper.servo.max_speed_ticks_per_s
         };
-        let ms = (1000.0 / (max * opts.safe_speed_fraction))
-            .ceil()
-            .clamp(1.0, 127.0) as u8;
-        let joint = j as u8 + 1;
+        let ms = ms_per_tick(1000.0 / (max * opts.safe_speed_fraction));
+        let joint = Servo::ALL[j].number();
         s.command(Command::ArmSpeed {
             joint,
             ms_per_tick: ms,
@@ -521,23 +646,27 @@ fn execute(
         .commanded(Some(target.map(f64::from)))
         .reported(Some(here)),
     );
-    let until = Instant::now() + Duration::from_secs_f64(longest + 3.0);
-    loop {
+    // The move is done when every servo reports its target within the tolerance the
+    // running check allows (a constant reporting offset inside it is not a fault).
+    let tol = opts.position_tolerance_ticks;
+    let until = Instant::now() + duration_s(longest + SETTLE_S);
+    let arrived = loop {
         idle(s, 0.05, opts, stop)?;
-        if s.last_status.is_some_and(|(_, st)| st.positions == target) {
-            break;
+        let rep = s.last_status.map_or(here, |(_, st)| st.positions);
+        let off = beyond(&rep, &target, tol);
+        if off.is_none() {
+            break rep;
         }
         if Instant::now() > until {
-            let rep = s.last_status.map(|(_, st)| st.positions).unwrap_or(here);
-            let j = (0..SERVO_COUNT).find(|&j| rep[j] != target[j]).unwrap_or(0);
+            let j = off.unwrap_or(0);
             return Err(Fault::Diverged {
                 servo: Servo::ALL[j].name(),
                 reported: rep[j],
                 expected: f64::from(target[j]),
-                tolerance: 0.0,
+                tolerance: tol,
             });
         }
-    }
+    };
     reached.push((first, k[first].time_s, k[first].time_s));
     log.push(
         Row::new(
@@ -548,12 +677,12 @@ fn execute(
             k[first].label.clone(),
         )
         .commanded(Some(target.map(f64::from)))
-        .reported(Some(target)),
+        .reported(Some(arrived)),
     );
 
     // The program, from `first` on: program time t ↔ wall clock.
     let t_first = k[first].time_s;
-    let t0 = Instant::now() - Duration::from_secs_f64(0.0);
+    let t0 = Instant::now();
     let program_time = |now: Instant| t_first + now.duration_since(t0).as_secs_f64();
     let steps: Vec<_> = schedule.from_keyframe(first).collect();
     let mut next_step = 0usize;
@@ -587,7 +716,7 @@ fn execute(
                     .reported(Some(st.positions)),
             );
             // Keyframes whose ticks are all reached (in order).
-            while next_key < k.len() && passed(program, next_key, &st.positions, t) {
+            while next_key < k.len() && passed(program, next_key, &st, t, tol) {
                 reached.push((next_key, k[next_key].time_s, t));
                 log.push(
                     Row::new(
@@ -618,7 +747,6 @@ fn execute(
                     hi = hi.max(v);
                 }
                 let r = f64::from(st.positions[j]);
-                let tol = opts.position_tolerance_ticks;
                 if r < lo - tol || r > hi + tol {
                     strikes += 1;
                     if strikes >= 2 {
@@ -643,15 +771,19 @@ fn execute(
         if next_key >= k.len() && next_step >= steps.len() {
             break;
         }
-        if t > end + 3.0 {
-            let rep = s.last_status.map(|(_, st)| st.positions).unwrap_or([0; 6]);
+        if t > end + SETTLE_S {
+            // Not every keyframe was seen passed: the first servo beyond the running
+            // check's tolerance of the last keyframe, with that tolerance.
+            let rep = s.last_status.map_or([0; 6], |(_, st)| st.positions);
             let last = k[k.len() - 1].ticks;
-            let j = (0..SERVO_COUNT).find(|&j| rep[j] != last[j]).unwrap_or(0);
+            let j = beyond(&rep, &last, tol)
+                .or_else(|| (0..SERVO_COUNT).find(|&j| rep[j] != last[j]))
+                .unwrap_or(0);
             return Err(Fault::Diverged {
                 servo: Servo::ALL[j].name(),
                 reported: rep[j],
                 expected: f64::from(last[j]),
-                tolerance: 0.0,
+                tolerance: tol,
             });
         }
     }
@@ -674,7 +806,7 @@ fn idle(
     opts: &RunOptions,
     stop: &Arc<AtomicBool>,
 ) -> Result<(), Fault> {
-    let until = Instant::now() + Duration::from_secs_f64(seconds);
+    let until = Instant::now() + duration_s(seconds);
     let started = Instant::now();
     while Instant::now() < until {
         if stop.load(Ordering::SeqCst) {
@@ -697,9 +829,13 @@ fn idle(
     Ok(())
 }
 
-/// Streams `program` to a standalone SSC controller on `port`. The controller has no
-/// read-back: faults are link failures and interrupts; the servos hold their last
-/// position when streaming stops.
+/// Streams `program` to a standalone SSC controller on `port`.
+///
+/// The controller has no read-back: dropped bytes, a silent or unplugged controller and
+/// servos that did not follow go undetected; the faults seen are failed writes and
+/// interrupts. After either, no further position is sent and servo power off
+/// (`255 12 0`) follows (see [`crate::stop`]); at the end of the program the servos hold
+/// the last keyframe, powered.
 pub fn run_ssc(
     port: &mut dyn Port,
     program: &Program,
@@ -709,32 +845,36 @@ pub fn run_ssc(
     stop: &Arc<AtomicBool>,
     progress: &mut dyn FnMut(Progress),
 ) -> RunReport {
-    let schedule = schedule::ssc(program, opts.baud, opts.ssc_rate_hz);
     let k = &program.keyframes;
     let first = opts.resume_from.unwrap_or(0).min(k.len().saturating_sub(1));
     let t_first = k.get(first).map_or(0.0, |f| f.time_s);
     let start = Instant::now();
     let mut bytes_sent = 0usize;
     let mut reached = Vec::new();
-    let mut fault = None;
     let mut send = |port: &mut dyn Port, b: &[u8]| -> Result<(), Fault> {
-        port.write_all(b)
-            .and_then(|()| port.flush())
-            .map_err(|e| Fault::Link(e.to_string()))?;
-        bytes_sent += b.len();
-        Ok(())
+        let (n, result) = crate::link::write_counted(port, b);
+        bytes_sent += n;
+        result.map_err(|e| Fault::Link(e.to_string()))
     };
     let mut next_key = first;
     let result = (|| -> Result<(), Fault> {
+        opts.validate().map_err(Fault::InvalidOptions)?;
         refuse_invalid(program, arm)?;
+        let schedule = schedule::ssc(program, opts.baud, opts.ssc_rate_hz);
+        if stop.load(Ordering::SeqCst) {
+            return Err(Fault::Interrupted);
+        }
         send(port, &ssc::power(true))?;
         for step in schedule.steps.iter().filter(|st| st.at_s >= t_first) {
-            let due = start + Duration::from_secs_f64(step.at_s - t_first);
+            let due = start + duration_s(step.at_s - t_first);
             while Instant::now() < due {
                 if stop.load(Ordering::SeqCst) {
                     return Err(Fault::Interrupted);
                 }
                 std::thread::sleep((due - Instant::now()).min(Duration::from_millis(2)));
+            }
+            if stop.load(Ordering::SeqCst) {
+                return Err(Fault::Interrupted);
             }
             send(port, &step.bytes)?;
             let t = t_first + start.elapsed().as_secs_f64();
@@ -761,7 +901,9 @@ pub fn run_ssc(
         }
         Ok(())
     })();
-    if let Err(f) = result {
+    let mut stopped = None;
+    let fault = result.err();
+    if let Some(f) = &fault {
         log.push(Row::new(
             start.elapsed().as_secs_f64(),
             f64::NAN,
@@ -769,7 +911,22 @@ pub fn run_ssc(
             reached.last().map(|r: &(usize, f64, f64)| r.0),
             f.to_string(),
         ));
-        fault = Some(f);
+        let text = if refused_before_sending(f) {
+            "nothing sent: refused before the first byte".to_string()
+        } else {
+            let outcome = stop::send(port, stop::ssc_sequence());
+            bytes_sent += outcome.bytes;
+            let text = outcome.to_string();
+            stopped = Some(outcome);
+            text
+        };
+        log.push(Row::new(
+            start.elapsed().as_secs_f64(),
+            f64::NAN,
+            "stop",
+            None,
+            text,
+        ));
     } else {
         log.push(Row::new(
             start.elapsed().as_secs_f64(),
@@ -786,5 +943,6 @@ pub fn run_ssc(
         fault,
         last_reached,
         bytes_sent,
+        stop: stopped,
     }
 }

@@ -13,7 +13,7 @@
 
 #![allow(clippy::unwrap_used)] // test code: a panic is a test failure
 
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, PoisonError, RwLock, RwLockReadGuard};
 
 use arm::Arm;
@@ -21,6 +21,7 @@ use executor::arcos::Command;
 use executor::emulator::{Emulator, EmulatorConfig, Faults, Protocol, ReceivedCommand, Record};
 use executor::log::Log;
 use executor::run::{Fault, RunOptions, RunReport, run_arcos, run_ssc};
+use executor::ssc::SscCommand;
 use program::{Keyframe, Program};
 
 mod servers;
@@ -361,7 +362,13 @@ fn wrong_positions_stop_the_run() {
     };
     let (report, record) = run(&arm, &program, faults, &options());
     match &report.fault {
-        Some(Fault::Diverged { servo, .. }) => assert_eq!(*servo, "shoulder"),
+        Some(Fault::Diverged {
+            servo, tolerance, ..
+        }) => {
+            assert_eq!(*servo, "shoulder");
+            // The tolerance named is the one the run checks with, never 0.
+            assert_eq!(*tolerance, options().position_tolerance_ticks);
+        }
         other => panic!("expected a divergence, got {other:?}"),
     }
     assert!(no_pos_after_stop(&record).is_some());
@@ -486,5 +493,320 @@ fn the_ssc_stream_reaches_every_keyframe() {
                 k.ticks[usize::from(j)]
             );
         }
+    }
+}
+
+/// Runs `program` over SSC against an emulator with `faults`; when `interrupt_after` is
+/// given, raises the stop flag once the emulator has received that many position
+/// commands (as Ctrl-C, SIGTERM or SIGHUP do).
+fn run_ssc_emulated(
+    arm: &Arm,
+    program: &Program,
+    faults: Faults,
+    interrupt_after: Option<usize>,
+) -> (RunReport, Record) {
+    let mut config = EmulatorConfig::new(Protocol::Ssc, arm.clone());
+    config.faults = faults;
+    let emu = Emulator::start(config).unwrap();
+    let mut port = executor::link::open(emu.path(), 9600).unwrap();
+    let stop = Arc::new(AtomicBool::new(false));
+    let done = AtomicBool::new(false);
+    let report = std::thread::scope(|scope| {
+        if let Some(n) = interrupt_after {
+            let (emu, stop, done) = (&emu, &stop, &done);
+            scope.spawn(move || {
+                // Generous: ends as soon as the positions have arrived.
+                let until = std::time::Instant::now() + std::time::Duration::from_secs(60);
+                while !done.load(Ordering::SeqCst) && std::time::Instant::now() < until {
+                    let positions = emu
+                        .record()
+                        .commands
+                        .iter()
+                        .filter(|c| {
+                            matches!(c.command, ReceivedCommand::Ssc(SscCommand::Position { .. }))
+                        })
+                        .count();
+                    if positions >= n {
+                        stop.store(true, Ordering::SeqCst);
+                        return;
+                    }
+                    std::thread::sleep(std::time::Duration::from_millis(5));
+                }
+            });
+        }
+        let r = run_ssc(
+            &mut port,
+            program,
+            arm,
+            &options(),
+            Log::memory(),
+            &stop,
+            &mut |_| {},
+        );
+        done.store(true, Ordering::SeqCst);
+        r
+    });
+    std::thread::sleep(std::time::Duration::from_millis(150));
+    (report, emu.stop())
+}
+
+/// The SSC commands the emulator received, in order.
+fn ssc_commands(record: &Record) -> Vec<SscCommand> {
+    record
+        .commands
+        .iter()
+        .filter_map(|c| match c.command {
+            ReceivedCommand::Ssc(s) => Some(s),
+            ReceivedCommand::Arcos(_) => None,
+        })
+        .collect()
+}
+
+/// What broke: an interrupted SSC run sent no servo power off (the servos stayed powered
+/// at wherever the stream stopped).
+#[test]
+fn an_interrupted_ssc_run_powers_the_servos_off_after_the_last_position() {
+    let _shared = shared();
+    let arm = Arm::nominal();
+    let program = short_program();
+    let (report, record) = run_ssc_emulated(&arm, &program, Faults::default(), Some(20));
+    assert_eq!(report.fault, Some(Fault::Interrupted));
+    let stop = report.stop.clone().unwrap();
+    assert!(stop.complete(), "{stop}");
+    assert_eq!(stop.sent, ["servo power off (255 12 0)"]);
+    let got = ssc_commands(&record);
+    // Powered on first, powered off last, and no position after the power off.
+    assert_eq!(got.first(), Some(&SscCommand::Power(true)));
+    assert_eq!(got.last(), Some(&SscCommand::Power(false)), "{got:?}");
+    assert_eq!(
+        got.iter()
+            .filter(|c| **c == SscCommand::Power(false))
+            .count(),
+        1
+    );
+    assert!(
+        record
+            .event_time(executor::emulator::event::POWER_OFF)
+            .is_some()
+    );
+    // The program was cut short: the last keyframe was never sent.
+    assert!(report.last_reached < Some(program.keyframes.len() - 1));
+    let rows = report.log.rows();
+    assert!(
+        rows.iter()
+            .any(|r| r.event == "fault" && r.label == "interrupted")
+    );
+    let stop_row = rows.iter().find(|r| r.event == "stop").unwrap();
+    assert!(
+        stop_row.label.starts_with("sent servo power off"),
+        "{}",
+        stop_row.label
+    );
+    // Everything the port accepted reached the controller: 3 bytes a command.
+    assert_eq!(report.bytes_sent, 3 * got.len());
+}
+
+/// What broke: after the line hung up, the SSC runner sent nothing and logged nothing
+/// about the servos; now it tries servo power off and logs that it could not be sent.
+#[test]
+fn an_ssc_hang_up_logs_that_the_power_off_could_not_be_sent() {
+    let _shared = shared();
+    let arm = Arm::nominal();
+    let program = short_program();
+    let faults = Faults {
+        disconnect_after_s: Some(1.0),
+        ..Faults::default()
+    };
+    let (report, record) = run_ssc_emulated(&arm, &program, faults, None);
+    assert!(
+        matches!(report.fault, Some(Fault::Link(_))),
+        "{:?}",
+        report.fault
+    );
+    let stop = report.stop.clone().unwrap();
+    assert!(
+        !stop.complete(),
+        "a stop on a dead line reported as sent: {stop}"
+    );
+    assert!(stop.sent.is_empty());
+    let stop_row = report
+        .log
+        .rows()
+        .iter()
+        .find(|r| r.event == "stop")
+        .unwrap();
+    assert!(
+        stop_row.label.starts_with("could not send servo power off"),
+        "{}",
+        stop_row.label
+    );
+    assert!(!ssc_commands(&record).contains(&SscCommand::Power(false)));
+}
+
+/// What broke: after a hang-up the ARCOS log claimed "ARM_STOP all" although nothing
+/// could be written; the stop row now says what the port accepted.
+#[test]
+fn an_arcos_hang_up_logs_what_the_port_accepted() {
+    let _shared = shared();
+    let arm = Arm::nominal();
+    let program = short_program();
+    let faults = Faults {
+        disconnect_after_s: Some(2.5),
+        ..Faults::default()
+    };
+    let (report, record) = run(&arm, &program, faults, &options());
+    let stop = report.stop.clone().unwrap();
+    let stop_row = report
+        .log
+        .rows()
+        .iter()
+        .find(|r| r.event == "stop")
+        .unwrap();
+    assert_eq!(stop_row.label, stop.to_string());
+    let stops_received = record
+        .commands
+        .iter()
+        .filter(|c| matches!(c.command, ReceivedCommand::Arcos(Command::ArmStop(255))))
+        .count();
+    assert_eq!(
+        stops_received, 0,
+        "the emulator hung up, yet received a stop"
+    );
+    assert!(
+        !stop.complete(),
+        "a stop on a dead line reported as sent: {stop}"
+    );
+    assert!(stop.sent.is_empty(), "{stop}");
+    assert!(
+        stop_row.label.contains("did not reach the controller"),
+        "{}",
+        stop_row.label
+    );
+}
+
+/// What broke: a constant +3-tick reporting offset, inside the 4-tick tolerance the running
+/// check allows, failed the run 3 s after its end with "tolerance 0.0".
+#[test]
+fn a_reporting_offset_inside_the_tolerance_completes_the_run() {
+    let _shared = shared();
+    let arm = Arm::nominal();
+    let program = short_program();
+    let faults = Faults {
+        position_offset: Some((2, 3)),
+        ..Faults::default()
+    };
+    let (report, record) = run(&arm, &program, faults, &options());
+    assert!(report.fault.is_none(), "{:?}", report.fault);
+    assert_eq!(report.last_reached, Some(program.keyframes.len() - 1));
+    assert!(
+        record
+            .event_time(executor::emulator::event::FAULT_POSITION_OFFSET)
+            .is_some(),
+        "the offset was never injected"
+    );
+    // The arm really is at the last keyframe when the run stops it.
+    assert_eq!(
+        final_true_positions(&record, &arm),
+        program.keyframes.last().unwrap().ticks
+    );
+}
+
+/// The servos' true positions after the last motion before the park began.
+fn final_true_positions(record: &Record, arm: &Arm) -> [u8; 6] {
+    let park = record
+        .event_time(executor::emulator::event::PARK)
+        .unwrap_or(f64::INFINITY);
+    let mut at = arm.home_ticks();
+    for m in record.motions.iter().filter(|m| m.time_s < park) {
+        at[usize::from(m.joint - 1)] = m.position;
+    }
+    at
+}
+
+/// What broke: `run --power-up-wait 1e19` panicked after ARM_POWER 1, with no stop, no
+/// CLOSE and no fault row. Options out of range are refused before a byte is sent, by
+/// both runners and by the calibration read.
+#[test]
+fn options_out_of_range_are_refused_before_a_byte_is_sent() {
+    let _shared = shared();
+    let arm = Arm::nominal();
+    let program = short_program();
+    for bad in [
+        RunOptions {
+            power_up_wait_s: 1e19,
+            ..options()
+        },
+        RunOptions {
+            power_up_wait_s: f64::NAN,
+            ..options()
+        },
+        RunOptions {
+            status_timeout_s: f64::INFINITY,
+            ..options()
+        },
+        RunOptions {
+            safe_speed_fraction: 0.0,
+            ..options()
+        },
+        RunOptions {
+            ssc_rate_hz: f64::NAN,
+            ..options()
+        },
+        RunOptions {
+            baud: 0,
+            ..options()
+        },
+    ] {
+        let (report, record) = run(&arm, &program, Faults::default(), &bad);
+        assert!(
+            matches!(report.fault, Some(Fault::InvalidOptions(_))),
+            "{:?}",
+            report.fault
+        );
+        assert_eq!(report.bytes_sent, 0);
+        assert!(report.stop.is_none());
+        assert!(record.commands.is_empty(), "{:?}", record.commands);
+        let rows = report.log.rows();
+        assert!(rows.iter().any(|r| r.event == "fault"));
+        assert!(
+            rows.iter()
+                .any(|r| r.event == "stop" && r.label.starts_with("nothing sent"))
+        );
+        let mut sink = Vec::new();
+        let stop = Arc::new(AtomicBool::new(false));
+        let r = run_ssc(
+            &mut ReadNothing(&mut sink),
+            &program,
+            &arm,
+            &bad,
+            Log::memory(),
+            &stop,
+            &mut |_| {},
+        );
+        assert!(matches!(r.fault, Some(Fault::InvalidOptions(_))));
+        assert!(sink.is_empty(), "{sink:?}");
+        let mut sink = Vec::new();
+        let e = executor::run::read_arm_info(&mut ReadNothing(&mut sink), &bad);
+        assert!(matches!(e, Err(Fault::InvalidOptions(_))), "{e:?}");
+        assert!(sink.is_empty());
+    }
+}
+
+/// A port that records writes and never has anything to read.
+struct ReadNothing<'a>(&'a mut Vec<u8>);
+
+impl std::io::Read for ReadNothing<'_> {
+    fn read(&mut self, _: &mut [u8]) -> std::io::Result<usize> {
+        Err(std::io::ErrorKind::TimedOut.into())
+    }
+}
+
+impl std::io::Write for ReadNothing<'_> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        self.0.write(buf)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
     }
 }

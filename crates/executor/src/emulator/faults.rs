@@ -36,30 +36,41 @@ pub struct Faults {
 
 impl Faults {
     /// Checks the values: rates in `[0, 1]`, times finite and not negative, the offset's
-    /// joint in 1–6.
+    /// joint in 1–6. The messages say what the value means, not how the field is spelt
+    /// (a command line names its own flags).
     pub(crate) fn validate(&self) -> Result<(), String> {
-        for (name, rate) in [
-            ("drop_rate", self.drop_rate),
-            ("corrupt_rate", self.corrupt_rate),
+        for (what, rate) in [
+            ("the probability of dropping a byte", self.drop_rate),
+            ("the probability of corrupting a byte", self.corrupt_rate),
         ] {
             if !(0.0..=1.0).contains(&rate) {
-                return Err(format!("{name} must lie in [0, 1], got {rate}"));
+                return Err(format!("{what} must lie in [0, 1], got {rate}"));
             }
         }
-        for (name, time) in [
-            ("stop_answering_after_s", self.stop_answering_after_s),
-            ("disconnect_after_s", self.disconnect_after_s),
+        for (what, time) in [
+            (
+                "the time after which the controller stops answering",
+                self.stop_answering_after_s,
+            ),
+            (
+                "the time after which the line hangs up",
+                self.disconnect_after_s,
+            ),
         ] {
             if let Some(t) = time
                 && !(t.is_finite() && t >= 0.0)
             {
-                return Err(format!("{name} must be finite and >= 0, got {t}"));
+                return Err(format!(
+                    "{what} must be a finite number of seconds ≥ 0, got {t}"
+                ));
             }
         }
         if let Some((joint, _)) = self.position_offset
             && !(1..=6).contains(&joint)
         {
-            return Err(format!("position_offset joint must be 1-6, got {joint}"));
+            return Err(format!(
+                "the joint whose position is reported off must be 1–6, got {joint}"
+            ));
         }
         Ok(())
     }
@@ -212,6 +223,13 @@ mod tests {
             ..Faults::default()
         };
         assert!(bad.validate().is_err());
+        // Messages name what the value means, never the field.
+        let bad = Faults {
+            stop_answering_after_s: Some(f64::INFINITY),
+            ..Faults::default()
+        };
+        let e = bad.validate().err().unwrap_or_default();
+        assert!(e.contains("stops answering") && !e.contains('_'), "{e}");
         let bad = Faults {
             position_offset: Some((7, 1)),
             ..Faults::default()

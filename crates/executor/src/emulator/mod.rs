@@ -420,7 +420,7 @@ impl Emulator {
         if config.baud == 0 {
             return Err(io::Error::new(
                 io::ErrorKind::InvalidInput,
-                "baud must be positive",
+                "the line speed must be positive",
             ));
         }
         config
