@@ -54,6 +54,7 @@ pub(crate) enum Command {
     /// SSC has no read-back: dropped bytes, a silent or unplugged controller and servos
     /// that do not follow go undetected over SSC. Exit code 1 after every fault, including
     /// an interrupt.
+    #[command(verbatim_doc_comment)]
     Run(RunArgs),
     /// Read the arm's own calibration (ARMINFO) and write an arm description.
     Calibrate(CalibrateArgs),
@@ -187,15 +188,20 @@ pub(crate) struct EmulateArgs {
     pub seconds: Option<f64>,
 
     /// Fault: probability of dropping each received byte [0–1].
-    #[arg(long, default_value_t = 0.0, value_parser = probability)]
+    #[arg(long, value_name = "P", default_value_t = 0.0, value_parser = probability)]
     pub drop_rate: f64,
 
     /// Fault: probability of corrupting each received byte [0–1].
-    #[arg(long, default_value_t = 0.0, value_parser = probability)]
+    #[arg(long, value_name = "P", default_value_t = 0.0, value_parser = probability)]
     pub corrupt_rate: f64,
 
     /// Fault: delay every reply by this much [ms, 0–60000].
-    #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u64).range(..=MAX_REPLY_DELAY_MS))]
+    #[arg(
+        long,
+        value_name = "MS",
+        default_value_t = 0,
+        value_parser = clap::value_parser!(u64).range(..=MAX_REPLY_DELAY_MS)
+    )]
     pub reply_delay_ms: u64,
 
     /// Fault: stop answering this long after OPEN (SSC: the first command) [s, 0–1e6].
