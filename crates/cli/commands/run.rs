@@ -176,9 +176,14 @@ pub(crate) fn run(
         reason: e.to_string(),
     })?;
     let log = open_log(&log_path)?;
-    if a.protocol == ProtocolArg::Ssc && !json {
-        writeln!(out, "{SSC_NO_READ_BACK}")?;
-        out.flush()?;
+    if a.protocol == ProtocolArg::Ssc {
+        if json {
+            // Standard output stays one JSON document (it has "read_back": false).
+            eprintln!("{SSC_NO_READ_BACK}");
+        } else {
+            writeln!(out, "{SSC_NO_READ_BACK}")?;
+            out.flush()?;
+        }
     }
     let bar = indicatif::ProgressBar::new(program.keyframes.len() as u64);
     bar.set_style(
