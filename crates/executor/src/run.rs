@@ -215,6 +215,19 @@ pub enum Fault {
         /// The allowed difference \[ticks\].
         tolerance: f64,
     },
+    /// The arm is within the tolerance of the program's end, but a keyframe was never
+    /// seen reached (a joint still reported moving, or a keyframe passed unseen).
+    #[error(
+        "keyframe {keyframe} ({label}) was never seen reached, {settle_s} s after the program's end"
+    )]
+    NotReached {
+        /// The keyframe.
+        keyframe: usize,
+        /// Its label.
+        label: String,
+        /// How long after the end the run waited \[s\].
+        settle_s: f64,
+    },
     /// The user interrupted the run (Ctrl-C, SIGTERM or SIGHUP raise the stop flag).
     #[error("interrupted")]
     Interrupted,
@@ -774,16 +787,21 @@ fn execute(
         if t > end + SETTLE_S {
             // Not every keyframe was seen passed: the first servo beyond the running
             // check's tolerance of the last keyframe, with that tolerance.
+            // Within it everywhere, the keyframe was still never seen passed.
             let rep = s.last_status.map_or([0; 6], |(_, st)| st.positions);
             let last = k[k.len() - 1].ticks;
-            let j = beyond(&rep, &last, tol)
-                .or_else(|| (0..SERVO_COUNT).find(|&j| rep[j] != last[j]))
-                .unwrap_or(0);
-            return Err(Fault::Diverged {
-                servo: Servo::ALL[j].name(),
-                reported: rep[j],
-                expected: f64::from(last[j]),
-                tolerance: tol,
+            return Err(match beyond(&rep, &last, tol) {
+                Some(j) => Fault::Diverged {
+                    servo: Servo::ALL[j].name(),
+                    reported: rep[j],
+                    expected: f64::from(last[j]),
+                    tolerance: tol,
+                },
+                None => Fault::NotReached {
+                    keyframe: next_key.min(k.len() - 1),
+                    label: k[next_key.min(k.len() - 1)].label.clone(),
+                    settle_s: SETTLE_S,
+                },
             });
         }
     }
