@@ -273,6 +273,8 @@ struct Session<'a> {
     last_write: Instant,
     last_status: Option<(Instant, ArmStatus)>,
     bytes_sent: usize,
+    /// Raised by Ctrl-C, SIGTERM or SIGHUP: every wait ends with [`Fault::Interrupted`].
+    stop: Option<&'a AtomicBool>,
 }
 
 impl Session<'_> {
@@ -322,6 +324,9 @@ impl Session<'_> {
     ) -> Result<Option<T>, Fault> {
         let until = Instant::now() + timeout;
         while Instant::now() < until {
+            if self.stop.is_some_and(|f| f.load(Ordering::SeqCst)) {
+                return Err(Fault::Interrupted);
+            }
             for r in self.poll()? {
                 if let Some(t) = want(&r) {
                     return Ok(Some(t));
@@ -470,6 +475,7 @@ pub fn read_arm_info(port: &mut dyn Port, opts: &RunOptions) -> Result<ArmInfo, 
         last_write: Instant::now(),
         last_status: None,
         bytes_sent: 0,
+        stop: None,
     };
     connect(&mut s)?;
     s.command(Command::ArmInfo)?;
@@ -504,6 +510,7 @@ pub fn run_arcos(
         last_write: Instant::now(),
         last_status: None,
         bytes_sent: 0,
+        stop: Some(stop),
     };
     let schedule = schedule::arcos(program, opts.baud);
     let mut reached = Vec::new();

@@ -810,3 +810,43 @@ impl std::io::Write for ReadNothing<'_> {
         Ok(())
     }
 }
+
+/// What broke: an interrupt while connecting to a controller that does not answer was
+/// ignored until the handshake gave up (three attempts of three syncs), and the run then
+/// reported "no sync" instead of the interrupt.
+#[test]
+fn an_interrupt_while_connecting_ends_the_handshake() {
+    let _shared = shared();
+    let arm = Arm::nominal();
+    let program = short_program();
+    let mut config = EmulatorConfig::new(Protocol::Arcos, arm.clone());
+    // Every byte lost: no sync is ever echoed.
+    config.faults = Faults {
+        drop_rate: 1.0,
+        ..Faults::default()
+    };
+    let emu = Emulator::start(config).unwrap();
+    let mut port = executor::link::open(emu.path(), 9600).unwrap();
+    let stop = Arc::new(AtomicBool::new(false));
+    let report = std::thread::scope(|scope| {
+        let flag = Arc::clone(&stop);
+        scope.spawn(move || {
+            // The handshake takes several seconds to give up; the interrupt comes first.
+            std::thread::sleep(std::time::Duration::from_millis(200));
+            flag.store(true, Ordering::SeqCst);
+        });
+        run_arcos(
+            &mut port,
+            &program,
+            &arm,
+            &options(),
+            Log::memory(),
+            &stop,
+            &mut |_| {},
+        )
+    });
+    assert_eq!(report.fault, Some(Fault::Interrupted));
+    let stop = report.stop.unwrap();
+    assert_eq!(stop.sent, ["ARM_STOP all", "ARM_POWER 0", "CLOSE"]);
+    drop(emu);
+}
