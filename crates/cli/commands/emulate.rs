@@ -51,7 +51,7 @@ pub(crate) fn run(arm: &Arm, a: &EmulateArgs, out: &mut dyn Write) -> Result<Out
             ""
         }
     )?;
-    writeln!(out, "Ctrl-C stops the emulator.")?;
+    writeln!(out, "Ctrl-C, SIGTERM or SIGHUP stops the emulator.")?;
     out.flush()?;
     // Ctrl-C, SIGTERM and SIGHUP raise this flag: the arm is stopped in order.
     let stop = crate::interrupt::stop_flag();
