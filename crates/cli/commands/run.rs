@@ -50,8 +50,8 @@ pub(crate) const SSC_NO_READ_BACK: &str = "SSC has no read-back: dropped bytes, 
 unplugged controller and servos that do not follow go undetected; only failed writes and \
 interrupts stop this run (each then sends servo power off, 255 12 0)";
 
-/// Refuses a log that would overwrite the program or that is a directory: checked before
-/// the port is opened.
+/// Refuses a log that would overwrite the program, that is a directory, or that lies under
+/// a regular file: checked before the port is opened.
 fn refuse_log_path(log: &Path, program: &Path) -> Result<(), CliError> {
     let same = match (std::fs::canonicalize(log), std::fs::canonicalize(program)) {
         (Ok(l), Ok(p)) => l == p,
@@ -69,6 +69,8 @@ fn refuse_log_path(log: &Path, program: &Path) -> Result<(), CliError> {
             reason: format!("{} is a directory", log.display()),
         });
     }
+    // A log under a regular file can never be made: refused before any byte is sent.
+    output::check_destination(log)?;
     Ok(())
 }
 
