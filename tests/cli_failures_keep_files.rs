@@ -355,3 +355,89 @@ fn a_successful_run_replaces_the_old_files_and_leaves_no_staging() {
         .collect();
     assert!(left.is_empty(), "{left:?}");
 }
+
+#[test]
+fn calibrate_with_an_output_under_a_file_sends_nothing_and_writes_nothing() {
+    let dir = workdir("calibrate", &["arm.toml"]);
+    fails_and_keeps(
+        &dir,
+        &[
+            "calibrate",
+            "--port",
+            "/nonexistent-port",
+            "-o",
+            "{d}/plain/arm.toml",
+        ],
+        2,
+        "not a directory",
+    );
+    // A port that cannot be opened leaves an existing output as it was.
+    fails_and_keeps(
+        &dir,
+        &[
+            "calibrate",
+            "--port",
+            "/nonexistent-port",
+            "-o",
+            "{d}/arm.toml",
+        ],
+        2,
+        "/nonexistent-port",
+    );
+}
+
+/// Waits until `dir` holds a staging directory (the command is writing its files).
+fn wait_for_staging(dir: &Path, child: &mut std::process::Child) -> bool {
+    let started = std::time::Instant::now();
+    while started.elapsed() < std::time::Duration::from_secs(300) {
+        if child.try_wait().unwrap().is_some() {
+            return false;
+        }
+        let staging = fs::read_dir(dir).unwrap().any(|e| {
+            e.unwrap()
+                .file_name()
+                .to_string_lossy()
+                .starts_with(".pioneer-arm-staging-")
+        });
+        if staging {
+            return true;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    false
+}
+
+#[test]
+fn sigterm_while_writing_removes_the_staged_files_and_keeps_the_old_ones() {
+    // SIGTERM and SIGHUP ended a command with whatever it had written so far.
+    for signal in ["TERM", "HUP", "INT"] {
+        let dir = workdir(&format!("signal-{signal}"), &["demo/index.html"]);
+        let before = snapshot(&dir);
+        let mut child = Command::new(env!("CARGO_BIN_EXE_pioneer-arm"))
+            .args(["demo", "--out"])
+            .arg(dir.join("demo"))
+            .current_dir(root())
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap();
+        assert!(
+            wait_for_staging(&dir, &mut child),
+            "the demo ended before it staged anything"
+        );
+        let killed = Command::new("kill")
+            .args([&format!("-{signal}"), &child.id().to_string()])
+            .status()
+            .unwrap();
+        assert!(killed.success());
+        let out = child.wait_with_output().unwrap();
+        assert_eq!(
+            out.status.code(),
+            Some(130),
+            "SIG{signal}: {}",
+            stderr(&out)
+        );
+        assert!(stderr(&out).contains("interrupted"), "{}", stderr(&out));
+        assert_eq!(snapshot(&dir), before, "SIG{signal} left files behind");
+    }
+}

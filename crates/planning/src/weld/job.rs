@@ -430,8 +430,8 @@ impl WeldJob {
             "motion.joint_speed_fraction",
             &m.joint_speed_fraction,
             DEFAULT_JOINT_SPEED_FRACTION,
-            |x| x > 0.0 && x <= 1.0,
-            "in (0, 1]",
+            |x| (0.01..=1.0).contains(&x),
+            "in [0.01, 1]",
         )?;
         let tolerance_m = c.src.optional_number(
             "motion.tolerance_m",
