@@ -18,7 +18,7 @@ pub const END: &str = "# end of program";
 pub const LINE_TOLERANCE_KEY: &str = "line-tolerance-m";
 /// The loosest straight-line tolerance a program may state \[m\].
 const MAX_LINE_TOLERANCE_M: f64 = 0.1;
-/// The longest program [s]: a week. Later times are refused, so that every tool that
+/// The longest program \[s\]: a week. Later times are refused, so that every tool that
 /// walks a program in time (sampling, animation, the executor's schedule) stays bounded.
 pub const MAX_DURATION_S: f64 = 604_800.0;
 const COLUMNS: usize = 8;

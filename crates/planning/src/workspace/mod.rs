@@ -32,6 +32,9 @@ pub use file::{MAGIC as MAP_MAGIC, MapFileError};
 pub use limits::{
     Bound, Comparison, LimitChange, LimitError, Sensitivity, compare, sensitivity, with_limits,
 };
-pub use map::{Cell, Map, MapError, MapSpec, Summary};
+pub use map::{
+    Cell, MAX_CELLS, MAX_DIRECTIONS, MAX_RESOLUTION_M, MIN_PITCH_STEP_RAD, MIN_RESOLUTION_M, Map,
+    MapError, MapSpec, Summary,
+};
 pub use obstacles::{BoxObstacle, Obstacles};
 pub use voxel::VoxelMap;
