@@ -112,7 +112,12 @@ pub(crate) fn run(
         a.program.display(),
         program.keyframes.len(),
         program.duration_s(),
-        rate_hz,
+        // The rate asked for as it was given; a lowered one to four decimals.
+        if rate_hz < a.rate {
+            format!("{rate_hz:.4}")
+        } else {
+            a.rate.to_string()
+        },
         trace.samples.len()
     )?;
     if rate_hz < a.rate {
