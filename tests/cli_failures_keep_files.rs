@@ -441,3 +441,30 @@ fn sigterm_while_writing_removes_the_staged_files_and_keeps_the_old_ones() {
         assert_eq!(snapshot(&dir), before, "SIG{signal} left files behind");
     }
 }
+
+#[test]
+fn an_output_that_is_an_input_is_refused_and_the_input_kept() {
+    // `pick-place t.toml -o t.toml` wrote the program over the task.
+    let dir = workdir("input", &[]);
+    fs::copy(root().join("programs/stacking.toml"), dir.join("t.toml")).unwrap();
+    fs::copy(root().join("programs/weld-line.toml"), dir.join("w.toml")).unwrap();
+    fs::copy(root().join("programs/stacking.csv"), dir.join("p.csv")).unwrap();
+    std::os::unix::fs::symlink(dir.join("t.toml"), dir.join("link.csv")).unwrap();
+    for args in [
+        vec!["pick-place", "{d}/t.toml", "-o", "{d}/t.toml"],
+        vec!["pick-place", "{d}/t.toml", "-o", "{d}/link.csv"],
+        vec!["weld", "{d}/w.toml", "-o", "{d}/w.toml", "--no-charts"],
+        vec![
+            "animate",
+            "{d}/p.csv",
+            "--speed",
+            "20",
+            "-o",
+            "{d}/a.gif",
+            "--strip",
+            "{d}/p.csv",
+        ],
+    ] {
+        fails_and_keeps(&dir, &args, 2, "an input of this run");
+    }
+}

@@ -14,6 +14,9 @@ pub(crate) const EXIT_INTERRUPTED: i32 = 130;
 
 static GRACEFUL: Mutex<Option<Arc<AtomicBool>>> = Mutex::new(None);
 
+/// Raised when a signal is ending the process (not for `run` and `emulate`).
+static ENDING: AtomicBool = AtomicBool::new(false);
+
 /// Installs the handler. Called once, first thing in `main`; a failure (a handler already
 /// installed by an embedding process) leaves the default behaviour.
 pub(crate) fn install() {
@@ -25,6 +28,7 @@ fn on_signal() {
     match flag {
         Some(stop) => stop.store(true, Ordering::SeqCst),
         None => {
+            ENDING.store(true, Ordering::SeqCst);
             output::abandon_all();
             eprintln!("interrupted");
             std::process::exit(EXIT_INTERRUPTED);
@@ -40,4 +44,11 @@ pub(crate) fn stop_flag() -> Arc<AtomicBool> {
         *g = Some(Arc::clone(&stop));
     }
     stop
+}
+
+/// Whether a signal is ending the process: an error the command meets now (its staged
+/// files vanishing under it) is the signal's doing, and the handler is about to exit
+/// with [`EXIT_INTERRUPTED`]; the caller waits for that instead of reporting the error.
+pub(crate) fn ending() -> bool {
+    ENDING.load(Ordering::SeqCst)
 }

@@ -59,6 +59,10 @@ fn main() -> ExitCode {
         Ok(Outcome::NoSolution) => ExitCode::from(1),
         // A reader that stopped reading (`| head`) is not an error of ours.
         Err(CliError::Output(e)) if e.kind() == std::io::ErrorKind::BrokenPipe => ExitCode::SUCCESS,
+        // A signal is ending the run: its handler removes the staged files and exits.
+        Err(_) if interrupt::ending() => loop {
+            std::thread::park();
+        },
         Err(e) => {
             let _ = out.flush();
             eprintln!("error: {e}");

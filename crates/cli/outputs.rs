@@ -14,6 +14,16 @@ use program::Program;
 
 use crate::error::CliError;
 
+/// The files this run reads: no output may be one of them.
+static INPUTS: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// Notes that this run reads `path`, so that no output of it is written over it.
+pub(crate) fn note_input(path: &Path) {
+    if let Ok(mut inputs) = INPUTS.lock() {
+        inputs.push(path.to_path_buf());
+    }
+}
+
 /// Staged outputs of a command.
 #[derive(Debug, Default)]
 pub(crate) struct Outputs {
@@ -21,8 +31,20 @@ pub(crate) struct Outputs {
 }
 
 impl Outputs {
+    /// Outputs that may not be any input noted so far (nor, at the commit, any noted
+    /// later).
     pub(crate) fn new() -> Outputs {
-        Outputs::default()
+        let mut outputs = Outputs::default();
+        outputs.protect_inputs();
+        outputs
+    }
+
+    fn protect_inputs(&mut self) {
+        if let Ok(inputs) = INPUTS.lock() {
+            for input in inputs.iter() {
+                self.staging.protect(input);
+            }
+        }
     }
 
     /// The path to write the file `dest` to now.
@@ -80,7 +102,8 @@ impl Outputs {
     }
 
     /// Puts every staged file in place; returns their destinations in staging order.
-    pub(crate) fn commit(self) -> Result<Vec<PathBuf>, CliError> {
+    pub(crate) fn commit(mut self) -> Result<Vec<PathBuf>, CliError> {
+        self.protect_inputs();
         Ok(self.staging.commit()?)
     }
 }

@@ -70,6 +70,7 @@ pub(crate) fn task_overlay(task: &Task) -> Overlay {
 
 /// Reads and checks a pick-and-place task file.
 pub(crate) fn load_task(path: &Path) -> Result<Task, CliError> {
+    crate::outputs::note_input(path);
     let text = toml_input::read_text(path).map_err(|source| CliError::ReadInput {
         path: path.to_path_buf(),
         source,
@@ -133,6 +134,7 @@ pub(crate) fn run(
     out: &mut dyn Write,
 ) -> Result<Outcome, CliError> {
     let opts = options(a)?;
+    crate::outputs::note_input(&a.program);
     let program = Program::read(&a.program, arm)?;
     if let Some(h) = program.meta("arm-hash")
         && h != program::arm_hash(arm)

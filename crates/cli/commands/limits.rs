@@ -118,6 +118,7 @@ fn check_weld(
 fn check_tasks(before: &Arm, after: &Arm, a: &LimitsArgs) -> Result<Vec<String>, CliError> {
     let mut lines = Vec::new();
     for path in &a.check {
+        crate::outputs::note_input(path);
         let text = toml_input::read_text(path).map_err(|source| CliError::ReadInput {
             path: path.clone(),
             source,

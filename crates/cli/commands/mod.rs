@@ -30,6 +30,7 @@ pub(crate) fn load_arm(path: Option<&Path>) -> Result<Arm, CliError> {
     match path {
         None => Ok(Arm::nominal()),
         Some(p) => {
+            crate::outputs::note_input(p);
             let text = toml_input::read_text(p).map_err(|source| CliError::ReadArm {
                 path: p.to_path_buf(),
                 source,

@@ -33,6 +33,7 @@ pub(crate) fn run(
     json: bool,
     out: &mut dyn Write,
 ) -> Result<Outcome, CliError> {
+    crate::outputs::note_input(&a.task);
     let text = toml_input::read_text(&a.task).map_err(|source| CliError::ReadInput {
         path: a.task.clone(),
         source,

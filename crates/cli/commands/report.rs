@@ -261,6 +261,7 @@ pub(crate) fn run(
         (Some(t), None, None) => Job::Task(animate::load_task(t)?, file_name(t)),
         (None, Some(w), None) => Job::Weld(weld::load_job(w)?, file_name(w)),
         (None, None, Some(p)) => {
+            crate::outputs::note_input(p);
             let program = Program::read(p, arm)?;
             let name = program
                 .meta("task")

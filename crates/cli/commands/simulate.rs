@@ -40,6 +40,7 @@ pub(crate) fn run(
             ),
         });
     }
+    crate::outputs::note_input(&a.program);
     let program = Program::read(&a.program, arm)?;
     if let Some(h) = program.meta("arm-hash")
         && h != program::arm_hash(arm)

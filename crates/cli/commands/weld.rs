@@ -23,6 +23,7 @@ fn file_name(p: &Path) -> String {
 
 /// Reads and checks a weld job file.
 pub(crate) fn load_job(path: &Path) -> Result<WeldJob, CliError> {
+    crate::outputs::note_input(path);
     let text = toml_input::read_text(path).map_err(|source| CliError::ReadInput {
         path: path.to_path_buf(),
         source,

@@ -78,6 +78,7 @@ pub(crate) fn map_spec(a: &MapArgs) -> Result<MapSpec, CliError> {
         boxes: Vec::new(),
     };
     if let Some(path) = &a.scene {
+        crate::outputs::note_input(path);
         let text = toml_input::read_text(path).map_err(|source| CliError::ReadInput {
             path: path.clone(),
             source,

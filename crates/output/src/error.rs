@@ -26,6 +26,12 @@ pub enum OutputError {
         /// The destination.
         path: PathBuf,
     },
+    /// The destination is a file this run reads (a task written over by its program).
+    #[error("cannot write {path}: it is an input of this run")]
+    IsAnInput {
+        /// The destination.
+        path: PathBuf,
+    },
     /// An I/O operation failed.
     #[error("cannot write {path}: {source}")]
     Io {

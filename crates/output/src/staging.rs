@@ -195,6 +195,8 @@ pub struct Staging {
     /// Staged directories (destination, destination made absolute, staged): every file
     /// written below the staged one lands below the destination.
     dirs: Vec<Entry>,
+    /// Files no destination may be (the run's inputs).
+    protected: Vec<PathBuf>,
 }
 
 impl Staging {
@@ -209,6 +211,11 @@ impl Staging {
     pub fn path(&mut self, dest: &Path) -> Result<PathBuf, OutputError> {
         check_destination(dest)?;
         let abs = absolute(dest)?;
+        if self.protected.iter().any(|p| same_file(p, &abs)) {
+            return Err(OutputError::IsAnInput {
+                path: dest.to_path_buf(),
+            });
+        }
         if let Some(e) = self.entries.iter().find(|e| e.abs == abs) {
             return Ok(e.staged.clone());
         }
@@ -288,6 +295,12 @@ impl Staging {
         }
     }
 
+    /// Refuses, at the commit, any destination that is the file `input` (the same file,
+    /// through any path or link): a run never writes over what it reads.
+    pub fn protect(&mut self, input: &Path) {
+        self.protected.push(input.to_path_buf());
+    }
+
     /// Stages `dest` with these bytes.
     pub fn write(&mut self, dest: &Path, bytes: &[u8]) -> Result<(), OutputError> {
         let staged = self.path(dest)?;
@@ -301,6 +314,7 @@ impl Staging {
     /// directory that exists do not fail for want of space). On an error before the
     /// renames, nothing outside the staging directory has changed.
     pub fn commit(mut self) -> Result<Vec<PathBuf>, OutputError> {
+        let _commit = registry::COMMIT.lock();
         let mut entries = std::mem::take(&mut self.entries);
         for d in std::mem::take(&mut self.dirs) {
             let mut files = Vec::new();
@@ -317,6 +331,14 @@ impl Staging {
                     staged,
                 });
             }
+        }
+        if let Some(e) = entries
+            .iter()
+            .find(|e| self.protected.iter().any(|p| same_file(p, &e.abs)))
+        {
+            return Err(OutputError::IsAnInput {
+                path: e.dest.clone(),
+            });
         }
         let mut created = Vec::new();
         let mut moves: Vec<(PathBuf, &Entry)> = Vec::with_capacity(entries.len());
@@ -354,6 +376,11 @@ impl Staging {
         for (from, e) in &moves {
             fs::rename(from, &e.abs).map_err(io(&e.dest))?;
         }
+        // Landed: nothing of this staging is left for a signal handler to abandon.
+        if let Some(root) = self.root.take() {
+            let _ = fs::remove_dir_all(&root);
+            registry::remove(&root);
+        }
         Ok(entries.into_iter().map(|e| e.dest).collect())
     }
 }
@@ -375,13 +402,17 @@ fn make_root(dest: &Path) -> Result<PathBuf, OutputError> {
         let mut name = OsString::from(".pioneer-arm-staging-");
         name.push(format!("{}-{n}", std::process::id()));
         let root = base.join(name);
+        // Registered before it exists, so that a signal that comes between the two still
+        // finds it.
+        registry::add(root.clone());
         match fs::create_dir(&root) {
-            Ok(()) => {
-                registry::add(root.clone());
-                return Ok(root);
+            Ok(()) => return Ok(root),
+            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
+                registry::remove(&root);
+                continue;
             }
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => continue,
             Err(source) => {
+                registry::remove(&root);
                 return Err(OutputError::Io {
                     path: dest.to_path_buf(),
                     source,
@@ -389,6 +420,21 @@ fn make_root(dest: &Path) -> Result<PathBuf, OutputError> {
             }
         }
     }
+}
+
+/// Whether `a` and `b` are one existing file.
+#[cfg(unix)]
+fn same_file(a: &Path, b: &Path) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (fs::metadata(a), fs::metadata(b)) {
+        (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
+        _ => false,
+    }
+}
+
+#[cfg(not(unix))]
+fn same_file(a: &Path, b: &Path) -> bool {
+    matches!((fs::canonicalize(a), fs::canonicalize(b)), (Ok(x), Ok(y)) if x == y)
 }
 
 #[cfg(unix)]

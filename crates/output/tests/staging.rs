@@ -291,3 +291,23 @@ fn a_cross_file_system_copy_that_does_not_fit_changes_nothing() {
     assert_eq!(snapshot(&small.0), before_there);
     fs::remove_dir_all(&here).unwrap();
 }
+
+#[test]
+fn a_protected_input_is_never_a_destination() {
+    let dir = scratch("protect");
+    fs::write(dir.join("task.toml"), b"task").unwrap();
+    std::os::unix::fs::symlink(dir.join("task.toml"), dir.join("alias.csv")).unwrap();
+    let before = snapshot(&dir);
+    for dest in ["task.toml", "alias.csv", "./task.toml"] {
+        let mut out = Staging::new();
+        out.protect(&dir.join("task.toml"));
+        out.write(&dir.join("other.csv"), b"fine").unwrap();
+        out.write(&dir.join(dest), b"program").unwrap();
+        match out.commit() {
+            Err(OutputError::IsAnInput { path }) => assert_eq!(path, dir.join(dest)),
+            other => panic!("{dest}: {other:?}"),
+        }
+        assert_eq!(snapshot(&dir), before, "{dest}");
+    }
+    fs::remove_dir_all(&dir).unwrap();
+}
