@@ -299,10 +299,21 @@ fn a_protected_input_is_never_a_destination() {
     std::os::unix::fs::symlink(dir.join("task.toml"), dir.join("alias.csv")).unwrap();
     let before = snapshot(&dir);
     for dest in ["task.toml", "alias.csv", "./task.toml"] {
+        // Protected first: refused when staged.
         let mut out = Staging::new();
         out.protect(&dir.join("task.toml"));
         out.write(&dir.join("other.csv"), b"fine").unwrap();
+        match out.write(&dir.join(dest), b"program") {
+            Err(OutputError::IsAnInput { path }) => assert_eq!(path, dir.join(dest)),
+            other => panic!("{dest}: {other:?}"),
+        }
+        drop(out);
+        assert_eq!(snapshot(&dir), before, "{dest}");
+        // Protected after it was staged: refused at the commit, before any file lands.
+        let mut out = Staging::new();
+        out.write(&dir.join("other.csv"), b"fine").unwrap();
         out.write(&dir.join(dest), b"program").unwrap();
+        out.protect(&dir.join("task.toml"));
         match out.commit() {
             Err(OutputError::IsAnInput { path }) => assert_eq!(path, dir.join(dest)),
             other => panic!("{dest}: {other:?}"),

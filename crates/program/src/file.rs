@@ -364,19 +364,26 @@ fn parse_syntax(text: &str) -> (Program, Vec<usize>, Vec<Fault>) {
         if raw.trim().is_empty() {
             continue;
         }
-        let mut reader = csv::ReaderBuilder::new()
-            .has_headers(false)
-            .flexible(true)
-            .from_reader(raw.as_bytes());
-        let mut record = csv::StringRecord::new();
-        match reader.read_record(&mut record) {
-            Ok(true) => {}
-            Ok(false) => continue,
-            Err(e) => {
-                faults.push(fault(line, None, format!("malformed CSV: {e}")));
-                continue;
+        // A line without quotes is its fields split at the commas, as a CSV reader would
+        // split it; only a quoted label needs the reader (which is slow to set up: made
+        // for every line, it took 85 % of reading a 100 000-row program).
+        let record = if raw.contains('"') {
+            let mut reader = csv::ReaderBuilder::new()
+                .has_headers(false)
+                .flexible(true)
+                .from_reader(raw.as_bytes());
+            let mut record = csv::StringRecord::new();
+            match reader.read_record(&mut record) {
+                Ok(true) => record,
+                Ok(false) => continue,
+                Err(e) => {
+                    faults.push(fault(line, None, format!("malformed CSV: {e}")));
+                    continue;
+                }
             }
-        }
+        } else {
+            csv::StringRecord::from(raw.split(',').collect::<Vec<&str>>())
+        };
         // A quoted field must close on its own line (labels hold no line breaks).
         if raw.matches('"').count() % 2 == 1 {
             faults.push(fault(

@@ -55,16 +55,32 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Chart) -> Res
     );
     for s in &chart.series {
         let color = PALETTE[s.color % PALETTE.len()];
-        let thinned = match s.style {
-            SeriesStyle::Line => thin(&s.points, px),
-            SeriesStyle::Points => thin_marks(&s.points, px),
-        };
-        let pts = thinned.iter().copied();
         let drawn = match s.style {
-            SeriesStyle::Line => ctx.draw_series(LineSeries::new(pts, color.stroke_width(2))),
-            SeriesStyle::Points => ctx.draw_series(pts.map(|p| Circle::new(p, 3, color.filled()))),
-        }
-        .map_err(|e| e.to_string())?;
+            SeriesStyle::Line => {
+                // A long line as runs that never redraw a segment already drawn; the first
+                // run carries the legend entry.
+                let runs = unique_runs(&thin(&s.points, px), px);
+                let mut first = None;
+                for run in runs.iter().skip(1) {
+                    ctx.draw_series(LineSeries::new(run.iter().copied(), color.stroke_width(2)))
+                        .map_err(|e| e.to_string())?;
+                }
+                let run = runs.first().cloned().unwrap_or_default();
+                first.get_or_insert(
+                    ctx.draw_series(LineSeries::new(run, color.stroke_width(2)))
+                        .map_err(|e| e.to_string())?,
+                );
+                first.take()
+            }
+            SeriesStyle::Points => {
+                let pts = thin_marks(&s.points, px);
+                Some(
+                    ctx.draw_series(pts.into_iter().map(|p| Circle::new(p, 3, color.filled())))
+                        .map_err(|e| e.to_string())?,
+                )
+            }
+        };
+        let Some(drawn) = drawn else { continue };
         drawn.label(s.name.clone()).legend(move |(x, y)| {
             PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
         });
@@ -137,6 +153,42 @@ pub(crate) fn thin(points: &[(f64, f64)], px: (f64, f64)) -> Vec<(f64, f64)> {
         }
     }
     out
+}
+
+/// A line cut into runs that draw each of its segments once: a segment whose ends fall
+/// in the same quarter-pixel cells as one already drawn (either way round) is skipped, and
+/// the line goes on from its end in a new run. A path that goes back and forth over the
+/// same pixels a hundred thousand times is drawn once; any other line is one run.
+pub(crate) fn unique_runs(points: &[(f64, f64)], px: (f64, f64)) -> Vec<Vec<(f64, f64)>> {
+    if points.len() < 2048 {
+        return vec![points.to_vec()];
+    }
+    let cell = |p: &(f64, f64)| {
+        (
+            (p.0 * px.0 * 4.0).floor() as i64,
+            (p.1 * px.1 * 4.0).floor() as i64,
+        )
+    };
+    let mut drawn = std::collections::HashSet::new();
+    let mut runs: Vec<Vec<(f64, f64)>> = Vec::new();
+    let mut run: Vec<(f64, f64)> = Vec::new();
+    for &p in points {
+        if let Some(last) = run.last() {
+            let (a, b) = (cell(last), cell(&p));
+            if !drawn.insert((a.min(b), a.max(b))) {
+                if run.len() > 1 {
+                    runs.push(std::mem::take(&mut run));
+                } else {
+                    run.clear();
+                }
+            }
+        }
+        run.push(p);
+    }
+    if run.len() > 1 || runs.is_empty() {
+        runs.push(run);
+    }
+    runs
 }
 
 /// Markers that land on a pixel already marked are not drawn again (a marker is a few
@@ -276,5 +328,31 @@ mod tests {
         assert_eq!(thin_marks(&pts, (1.0, 1.0)), pts);
         let many: Vec<(f64, f64)> = (0..10_000).map(|i| (f64::from(i % 10), 0.0)).collect();
         assert_eq!(thin_marks(&many, (1.0, 1.0)).len(), 10);
+    }
+}
+
+#[cfg(test)]
+mod run_tests {
+    #![allow(clippy::unwrap_used)] // test code: a panic is a test failure
+
+    use super::unique_runs;
+
+    #[test]
+    fn a_path_back_and_forth_is_drawn_once_and_every_segment_is_kept() {
+        let px = (100.0, 100.0);
+        // A triangle walked 10 000 times.
+        let corners = [(0.0, 0.0), (1.0, 0.0), (0.5, 1.0)];
+        let pts: Vec<(f64, f64)> = (0..30_001).map(|i| corners[i % 3]).collect();
+        let runs = unique_runs(&pts, px);
+        let segments: usize = runs.iter().map(|r| r.len() - 1).sum();
+        assert_eq!(segments, 3, "{runs:?}");
+        // A line that never repeats itself stays one run, point for point.
+        let spiral: Vec<(f64, f64)> = (0..5000)
+            .map(|i| {
+                let t = f64::from(i) * 0.01;
+                (t * t.cos(), t * t.sin())
+            })
+            .collect();
+        assert_eq!(unique_runs(&spiral, px), vec![spiral]);
     }
 }
