@@ -1,7 +1,10 @@
 //! Servo calibration: the conversion between ticks and model angles, and the limits.
 //!
 //! model angle \[rad\] = sign · (ticks − center) · (π/2) / ticks_per_90 + angle_at_center
-//! (the robot servers' convention, docs/conventions.md "Servo calibration").
+//! (the robot servers' convention, docs/conventions.md "Servo calibration"). A joint
+//! calibrated from measured poses (`pioneer-arm calibrate --fit`) carries its centre and
+//! ticks per 90° as real numbers ([`FittedServo`]), which then take the place of the
+//! integer ones in the formula.
 
 use std::f64::consts::FRAC_PI_2;
 
@@ -35,6 +38,15 @@ impl ServoCalibration {
     }
 }
 
+/// The real-valued centre and scale of a joint fitted to measured poses.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct FittedServo {
+    /// Tick of the centre position (a real number) \[ticks\].
+    pub center: f64,
+    /// Ticks per 90° of rotation (a real number, > 0).
+    pub ticks_per_90: f64,
+}
+
 /// Calibration of a rotary joint: ticks ↔ model angle.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct JointCalibration {
@@ -44,9 +56,25 @@ pub struct JointCalibration {
     pub sign: i8,
     /// Model angle at the centre tick \[rad\].
     pub angle_at_center: f64,
+    /// The fitted real centre and scale, when the joint was calibrated from measured
+    /// poses; they replace `servo.center` and `servo.ticks_per_90` in the conversion.
+    pub fitted: Option<FittedServo>,
 }
 
 impl JointCalibration {
+    /// The centre tick used by the conversion: the fitted real value, or `servo.center`.
+    pub fn center(&self) -> f64 {
+        self.fitted
+            .map_or(f64::from(self.servo.center), |f| f.center)
+    }
+
+    /// Ticks per 90° used by the conversion: the fitted real value, or
+    /// `servo.ticks_per_90`.
+    pub fn ticks_per_90(&self) -> f64 {
+        self.fitted
+            .map_or(f64::from(self.servo.ticks_per_90), |f| f.ticks_per_90)
+    }
+
     /// Model angle \[rad\] of a (possibly fractional) tick value.
     ///
     /// ```
@@ -56,18 +84,14 @@ impl JointCalibration {
     /// assert_relative_eq!(base.angle(227.0), -std::f64::consts::FRAC_PI_2, epsilon = 1e-12);
     /// ```
     pub fn angle(&self, tick: f64) -> f64 {
-        f64::from(self.sign) * (tick - f64::from(self.servo.center)) * FRAC_PI_2
-            / f64::from(self.servo.ticks_per_90)
+        f64::from(self.sign) * (tick - self.center()) * FRAC_PI_2 / self.ticks_per_90()
             + self.angle_at_center
     }
 
     /// The fractional tick value of a model angle \[rad\] (no rounding, no clamping).
     pub fn tick_exact(&self, angle: f64) -> f64 {
-        f64::from(self.servo.center)
-            + f64::from(self.sign)
-                * (angle - self.angle_at_center)
-                * f64::from(self.servo.ticks_per_90)
-                / FRAC_PI_2
+        self.center()
+            + f64::from(self.sign) * (angle - self.angle_at_center) * self.ticks_per_90() / FRAC_PI_2
     }
 
     /// The nearest tick to a model angle \[rad\], clamped into `[min, max]`.
@@ -82,7 +106,7 @@ impl JointCalibration {
 
     /// Model angle of one tick \[rad\].
     pub fn rad_per_tick(&self) -> f64 {
-        FRAC_PI_2 / f64::from(self.servo.ticks_per_90)
+        FRAC_PI_2 / self.ticks_per_90()
     }
 
     /// The joint's limits as model angles `(lowest, highest)` \[rad\].

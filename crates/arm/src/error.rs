@@ -54,6 +54,25 @@ pub enum DescriptionErrorKind {
     /// The name is empty.
     #[error("name must not be empty")]
     EmptyName,
+    /// A fitted value (or a number of the `[fit]` table) is out of its range.
+    #[error("must be {expected}, got {value}")]
+    BadFitted {
+        /// The value read.
+        value: f64,
+        /// The range it must lie in, in words.
+        expected: &'static str,
+    },
+    /// One of `center_fitted` and `ticks_per_90_fitted` is given without the other.
+    #[error("{present} is given without {missing}; a fitted joint needs both")]
+    FitIncomplete {
+        /// The key that is there.
+        present: &'static str,
+        /// The key that is missing.
+        missing: &'static str,
+    },
+    /// A `[fit.standard_error]` key that is not a fitted value of the description.
+    #[error("`{0}` is not a value a fit determines")]
+    UnknownFitKey(String),
 }
 
 /// An error in an arm description, with where it is.

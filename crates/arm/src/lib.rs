@@ -26,8 +26,8 @@ mod quantize;
 mod trig;
 mod urdf;
 
-pub use calibration::{GripperCalibration, JointCalibration, ServoCalibration};
-pub use description::{Arm, Geometry, NOMINAL_TOML};
+pub use calibration::{FittedServo, GripperCalibration, JointCalibration, ServoCalibration};
+pub use description::{Arm, FitProvenance, Geometry, NOMINAL_TOML};
 pub use error::{DescriptionError, DescriptionErrorKind};
 pub use fk::ArmFrames;
 pub use ik::{

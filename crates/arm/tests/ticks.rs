@@ -209,7 +209,9 @@ fn joint_calibration_values_come_from_the_description() {
             servo,
             sign,
             angle_at_center,
+            fitted,
         } = *cal;
+        assert_eq!(fitted, None);
         assert_eq!(
             (servo.center, servo.ticks_per_90, servo.min, servo.max),
             (127, 100, 25, 235)

@@ -34,6 +34,8 @@ pub fn arm_from_info(base: &Arm, info: &ArmInfo) -> Result<Arm, CalibrationError
     }
     let joints: [JointCalibration; 5] = std::array::from_fn(|i| JointCalibration {
         servo: servo(&base.joints[i].servo, &info.joints[i]),
+        // The firmware's integer centre and scale replace any fitted real ones.
+        fitted: None,
         ..base.joints[i]
     });
     let gripper = GripperCalibration {

@@ -2,7 +2,10 @@
 //! shareable across threads (per-call scratch data lives with the caller).
 
 mod parse;
+mod provenance;
 mod render;
+
+pub use provenance::FitProvenance;
 
 use crate::calibration::{GripperCalibration, JointCalibration, ServoCalibration};
 use crate::error::DescriptionError;
@@ -58,6 +61,8 @@ pub struct Arm {
     pub gripper: GripperCalibration,
     /// Joint limits as model angles `(lowest, highest)` \[rad\], derived from the ticks.
     limits: [(f64, f64); JOINT_COUNT],
+    /// Where a description fitted to measured poses came from (`None` otherwise).
+    pub fit: Option<FitProvenance>,
 }
 
 impl Arm {
@@ -75,7 +80,14 @@ impl Arm {
             joints,
             gripper,
             limits,
+            fit: None,
         }
+    }
+
+    /// The same arm with the provenance of a fit attached.
+    pub fn with_fit(mut self, fit: FitProvenance) -> Arm {
+        self.fit = Some(fit);
+        self
     }
 
     /// The nominal Pioneer Arm (the embedded description).

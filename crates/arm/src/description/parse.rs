@@ -3,8 +3,9 @@
 use serde::Deserialize;
 use toml::Spanned;
 
+use super::provenance::{FitProvenance, fitted_keys};
 use super::{Arm, Geometry};
-use crate::calibration::{GripperCalibration, JointCalibration, ServoCalibration};
+use crate::calibration::{FittedServo, GripperCalibration, JointCalibration, ServoCalibration};
 use crate::error::{DescriptionError, DescriptionErrorKind as Kind};
 
 #[derive(Deserialize)]
@@ -13,6 +14,23 @@ struct RawArm {
     name: Spanned<String>,
     geometry: RawGeometry,
     servo: RawServos,
+    #[serde(default)]
+    fit: Option<RawFit>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawFit {
+    date: Spanned<String>,
+    source: Spanned<String>,
+    poses: Spanned<i64>,
+    rms_before_mm: Spanned<f64>,
+    rms_mm: Spanned<f64>,
+    max_mm: Spanned<f64>,
+    #[serde(default)]
+    held_out_rms_mm: Option<Spanned<f64>>,
+    #[serde(default)]
+    standard_error: std::collections::BTreeMap<String, Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -49,6 +67,10 @@ struct RawJoint {
     sign: Spanned<i64>,
     angle_at_center_deg: Spanned<f64>,
     max_speed_ticks_per_s: Spanned<f64>,
+    #[serde(default)]
+    center_fitted: Option<Spanned<f64>>,
+    #[serde(default)]
+    ticks_per_90_fitted: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -196,10 +218,103 @@ impl Source<'_> {
             &format!("servo.{prefix}.angle_at_center_deg"),
             &raw.angle_at_center_deg,
         )?;
+        let fitted = self.fitted(prefix, raw)?;
         Ok(JointCalibration {
             servo,
             sign,
             angle_at_center: deg.to_radians(),
+            fitted,
+        })
+    }
+
+    /// A finite value inside `[lo, hi]` (`expected` says so in words).
+    fn within(
+        &self,
+        key: &str,
+        v: &Spanned<f64>,
+        lo: f64,
+        hi: f64,
+        expected: &'static str,
+    ) -> Result<f64, DescriptionError> {
+        let x = self.finite(key, v)?;
+        if (lo..=hi).contains(&x) {
+            Ok(x)
+        } else {
+            Err(self.error(key, v, Kind::BadFitted { value: x, expected }))
+        }
+    }
+
+    fn fitted(&self, prefix: &str, raw: &RawJoint) -> Result<Option<FittedServo>, DescriptionError> {
+        let k = |name: &str| format!("servo.{prefix}.{name}");
+        match (&raw.center_fitted, &raw.ticks_per_90_fitted) {
+            (None, None) => Ok(None),
+            (Some(c), Some(t)) => Ok(Some(FittedServo {
+                center: self.within(&k("center_fitted"), c, 0.0, 255.0, "within 0..255")?,
+                ticks_per_90: self.within(
+                    &k("ticks_per_90_fitted"),
+                    t,
+                    1.0,
+                    255.0,
+                    "within 1..255",
+                )?,
+            })),
+            (Some(c), None) => Err(self.error(
+                &k("center_fitted"),
+                c,
+                Kind::FitIncomplete {
+                    present: "center_fitted",
+                    missing: "ticks_per_90_fitted",
+                },
+            )),
+            (None, Some(t)) => Err(self.error(
+                &k("ticks_per_90_fitted"),
+                t,
+                Kind::FitIncomplete {
+                    present: "ticks_per_90_fitted",
+                    missing: "center_fitted",
+                },
+            )),
+        }
+    }
+
+    fn provenance(&self, raw: &RawFit) -> Result<FitProvenance, DescriptionError> {
+        let mm = |key: &str, v: &Spanned<f64>| -> Result<f64, DescriptionError> {
+            Ok(self.within(&format!("fit.{key}"), v, 0.0, 1e6, "a length in 0..1e6 mm")? * 1e-3)
+        };
+        let poses = *raw.poses.get_ref();
+        let poses = usize::try_from(poses).map_err(|_| {
+            self.error(
+                "fit.poses",
+                &raw.poses,
+                Kind::BadFitted {
+                    value: poses as f64,
+                    expected: "zero or positive",
+                },
+            )
+        })?;
+        let known = fitted_keys();
+        let mut standard_errors = Vec::with_capacity(raw.standard_error.len());
+        for (key, v) in &raw.standard_error {
+            let at = format!("fit.standard_error.{key}");
+            if !known.contains(key) {
+                return Err(self.error(&at, v, Kind::UnknownFitKey(key.clone())));
+            }
+            let x = self.within(&at, v, 0.0, f64::MAX, "zero or positive")?;
+            standard_errors.push((key.clone(), x));
+        }
+        Ok(FitProvenance {
+            date: raw.date.get_ref().clone(),
+            source: raw.source.get_ref().clone(),
+            poses,
+            rms_before_m: mm("rms_before_mm", &raw.rms_before_mm)?,
+            rms_m: mm("rms_mm", &raw.rms_mm)?,
+            max_m: mm("max_mm", &raw.max_mm)?,
+            held_out_rms_m: raw
+                .held_out_rms_mm
+                .as_ref()
+                .map(|v| mm("held_out_rms_mm", v))
+                .transpose()?,
+            standard_errors,
         })
     }
 }
@@ -260,5 +375,10 @@ pub(super) fn parse(text: &str, file: &str) -> Result<Arm, DescriptionError> {
         gap_closed_m: src.length("servo.gripper.gap_closed_m", &gr.gap_closed_m, true)?,
         gap_open_m: src.length("servo.gripper.gap_open_m", &gr.gap_open_m, true)?,
     };
-    Ok(Arm::new(raw.name.into_inner(), geometry, joints, gripper))
+    let fit = raw.fit.as_ref().map(|f| src.provenance(f)).transpose()?;
+    let arm = Arm::new(raw.name.into_inner(), geometry, joints, gripper);
+    Ok(match fit {
+        Some(f) => arm.with_fit(f),
+        None => arm,
+    })
 }

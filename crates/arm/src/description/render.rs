@@ -2,7 +2,7 @@
 
 use std::fmt::Write;
 
-use super::Arm;
+use super::{Arm, FitProvenance};
 use crate::calibration::ServoCalibration;
 use crate::joint::Servo;
 
@@ -74,6 +74,54 @@ fn servo_common(out: &mut String, s: &ServoCalibration) {
     );
 }
 
+/// The comment suffix giving the standard error of `key`, if the arm's fit has one.
+fn uncertainty(arm: &Arm, key: &str, unit_scale: f64, unit: &str) -> String {
+    arm.fit
+        .as_ref()
+        .and_then(|f| f.standard_error(key))
+        .map_or(String::new(), |se| {
+            format!("; fitted, ± {:.3} {unit} (1 s.e.)", se * unit_scale)
+        })
+}
+
+fn provenance_comment(out: &mut String, fit: &FitProvenance) {
+    let _ = writeln!(
+        out,
+        "# Fitted to {} measured poses ({}) on {}:\n\
+         # tool-point RMS {:.3} mm (before the fit {:.3} mm), max {:.3} mm{}.",
+        fit.poses,
+        fit.source,
+        fit.date,
+        fit.rms_m * 1e3,
+        fit.rms_before_m * 1e3,
+        fit.max_m * 1e3,
+        fit.held_out_rms_m
+            .map_or(String::new(), |h| format!(", held out (k-fold) {:.3} mm", h * 1e3)),
+    );
+}
+
+fn provenance_table(out: &mut String, fit: &FitProvenance) {
+    out.push_str("\n# Provenance of the fit (pioneer-arm calibrate --fit).\n[fit]\n");
+    let _ = writeln!(out, "date = {}", toml_string(&fit.date));
+    let _ = writeln!(out, "source = {}", toml_string(&fit.source));
+    let _ = writeln!(out, "poses = {}", fit.poses);
+    let _ = writeln!(out, "rms_before_mm = {}", float(fit.rms_before_m * 1e3));
+    let _ = writeln!(out, "rms_mm = {}", float(fit.rms_m * 1e3));
+    let _ = writeln!(out, "max_mm = {}", float(fit.max_m * 1e3));
+    if let Some(h) = fit.held_out_rms_m {
+        let _ = writeln!(out, "held_out_rms_mm = {}", float(h * 1e3));
+    }
+    if !fit.standard_errors.is_empty() {
+        out.push_str(
+            "\n# One standard error of each fitted value, in the value's unit (m or ticks).\n\
+             [fit.standard_error]\n",
+        );
+        for (k, v) in &fit.standard_errors {
+            let _ = writeln!(out, "{} = {}", toml_string(k), float(*v));
+        }
+    }
+}
+
 pub(super) fn render(arm: &Arm) -> String {
     let g = &arm.geometry;
     let mut out = String::new();
@@ -81,8 +129,18 @@ pub(super) fn render(arm: &Arm) -> String {
         "# Pioneer Arm description (pioneer-arm describe).\n\
          # Save, edit and pass back with --arm FILE. Conventions: base frame z up along the\n\
          # yaw axis, x forward, y left; lengths in metres; ticks are servo commands 0..255.\n\
-         # model angle = sign * (ticks - center) * 90 deg / ticks_per_90 + angle_at_center_deg\n\n",
+         # model angle = sign * (ticks - center) * 90 deg / ticks_per_90 + angle_at_center_deg\n",
     );
+    if arm.joints.iter().any(|j| j.fitted.is_some()) {
+        out.push_str(
+            "# A joint with center_fitted and ticks_per_90_fitted uses those real values in\n\
+             # place of center and ticks_per_90.\n",
+        );
+    }
+    if let Some(fit) = &arm.fit {
+        provenance_comment(&mut out, fit);
+    }
+    out.push('\n');
     let _ = writeln!(out, "name = {}\n", toml_string(&arm.name));
     out.push_str("# Link geometry [m] (the paper's Fig. 8).\n[geometry]\n");
     let rows = [
@@ -103,7 +161,8 @@ pub(super) fn render(arm: &Arm) -> String {
         ),
     ];
     for (k, v, doc) in rows {
-        let _ = writeln!(out, "{k} = {}  # {doc}", float(v));
+        let se = uncertainty(arm, &format!("geometry.{k}"), 1e3, "mm");
+        let _ = writeln!(out, "{k} = {}  # {doc}{se}", float(v));
     }
     let joint_docs = [
         "servo 1: base yaw, positive counter-clockwise seen from above",
@@ -125,6 +184,21 @@ pub(super) fn render(arm: &Arm) -> String {
             "angle_at_center_deg = {}  # model angle at the centre tick",
             degrees(cal.angle_at_center)
         );
+        if let Some(f) = &cal.fitted {
+            let key = |k: &str| format!("servo.{}.{k}", servo.name());
+            let _ = writeln!(
+                out,
+                "center_fitted = {}  # fitted centre [ticks]{}",
+                float(f.center),
+                uncertainty(arm, &key("center_fitted"), 1.0, "ticks")
+            );
+            let _ = writeln!(
+                out,
+                "ticks_per_90_fitted = {}  # fitted ticks per 90 degrees{}",
+                float(f.ticks_per_90),
+                uncertainty(arm, &key("ticks_per_90_fitted"), 1.0, "ticks")
+            );
+        }
     }
     let gr = &arm.gripper;
     out.push_str("\n# servo 6: gripper, min ticks = closed, max ticks = open\n[servo.gripper]\n");
@@ -139,5 +213,8 @@ pub(super) fn render(arm: &Arm) -> String {
         "gap_open_m = {}  # finger gap at max ticks",
         float(gr.gap_open_m)
     );
+    if let Some(fit) = &arm.fit {
+        provenance_table(&mut out, fit);
+    }
     out
 }

@@ -1,0 +1,154 @@
+//! Identifiability and uncertainty from the singular values of the Jacobian.
+//!
+//! The columns of J (residual rows × free parameters) are scaled to unit length, so that
+//! the singular values compare parameters of different units. A singular value below
+//! [`RELATIVE_TOLERANCE`] × the largest is a direction of θ that moves no residual: the
+//! data determine only the other combinations. For each such direction the arm
+//! parameter with the largest share of it (a frame parameter only when no arm parameter
+//! takes part, since the frame has no prior) is held at its start value, and the SVD is
+//! repeated until every direction left is determined.
+//!
+//! Standard errors: Cov(θ̂) = s²·(JᵀWJ)⁻¹ with s² = Σ w_i|r_i|² / (rows − free), the
+//! Gauss–Newton approximation at the solution.
+
+use nalgebra::DMatrix;
+
+use crate::params::{PARAM_COUNT, Param};
+
+/// A singular value below this fraction of the largest (of the column-scaled Jacobian)
+/// is a direction the data do not determine.
+pub const RELATIVE_TOLERANCE: f64 = 1e-8;
+
+/// A parameter combination the data cannot determine.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Undetermined {
+    /// The parameter held at its start value.
+    pub held: Param,
+    /// Its value (internal unit: ticks, m or rad).
+    pub value: f64,
+    /// The combination the data do not see: parameters with their share of the null
+    /// direction (column-scaled, unit length; shares below 0.05 left out).
+    pub combination: Vec<(Param, f64)>,
+}
+
+impl Undetermined {
+    /// A sentence naming the held parameter and what it is confounded with.
+    pub fn describe(&self) -> String {
+        let others: Vec<String> = self
+            .combination
+            .iter()
+            .filter(|(p, _)| *p != self.held)
+            .map(|(p, _)| p.to_string())
+            .collect();
+        let held = format!(
+            "{} held at {:.4} {}",
+            self.held,
+            self.value * self.held.display_scale(),
+            self.held.unit()
+        );
+        if others.is_empty() {
+            format!("{held}: the data do not move any residual with it")
+        } else {
+            format!(
+                "{held}: the data determine it only in combination with {}",
+                others.join(", ")
+            )
+        }
+    }
+}
+
+/// Splits `free` (indices into θ) into the parameters the data determine and those held,
+/// given the Jacobian `jac` whose columns follow `free`.
+pub fn identify(jac: &DMatrix<f64>, free: &[usize], theta: &[f64; PARAM_COUNT]) -> (Vec<usize>, Vec<Undetermined>) {
+    let mut cols: Vec<usize> = (0..free.len()).collect();
+    let mut held = Vec::new();
+    let norms: Vec<f64> = (0..free.len()).map(|c| jac.column(c).norm()).collect();
+    let largest = norms.iter().copied().fold(0.0, f64::max);
+    // A column that moves nothing is undetermined on its own.
+    cols.retain(|&c| {
+        let dead = !(norms[c] > 1e-12 * largest);
+        if dead {
+            let p = Param::from_index(free[c]);
+            held.push(Undetermined {
+                held: p,
+                value: theta[free[c]],
+                combination: vec![(p, 1.0)],
+            });
+        }
+        !dead
+    });
+    while !cols.is_empty() {
+        let scaled = DMatrix::from_fn(jac.nrows(), cols.len(), |r, c| jac[(r, cols[c])] / norms[cols[c]]);
+        if scaled.nrows() < cols.len() {
+            // More unknowns than residual rows: the fit refuses such data before this.
+            break;
+        }
+        let svd = scaled.svd(false, true);
+        let Some(v_t) = svd.v_t else { break };
+        let (imin, smin) = svd
+            .singular_values
+            .iter()
+            .enumerate()
+            .fold((0, f64::INFINITY), |(i, s), (j, &v)| if v < s { (j, v) } else { (i, s) });
+        let smax = svd.singular_values.max();
+        if smin > RELATIVE_TOLERANCE * smax {
+            break;
+        }
+        let v = v_t.row(imin.min(v_t.nrows() - 1));
+        let share: Vec<(usize, f64)> = cols.iter().enumerate().map(|(c, &col)| (col, v[c])).collect();
+        // Prefer an arm parameter; among equal shares (within 1e-6) the later in θ.
+        let pick = share
+            .iter()
+            .filter(|(col, _)| !Param::from_index(free[*col]).is_frame())
+            .chain(share.iter())
+            .fold(None::<(usize, f64, bool)>, |best, &(col, s)| {
+                let arm = !Param::from_index(free[col]).is_frame();
+                match best {
+                    None => Some((col, s.abs(), arm)),
+                    Some((_, _, true)) if !arm => best,
+                    Some((_, bs, _)) if s.abs() > bs - 1e-6 => Some((col, s.abs(), arm)),
+                    _ => best,
+                }
+            });
+        let Some((col, _, _)) = pick else { break };
+        let combination = share
+            .iter()
+            .filter(|(_, s)| s.abs() >= 0.05)
+            .map(|&(c, s)| (Param::from_index(free[c]), s))
+            .collect();
+        held.push(Undetermined {
+            held: Param::from_index(free[col]),
+            value: theta[free[col]],
+            combination,
+        });
+        cols.retain(|&c| c != col);
+    }
+    (cols.iter().map(|&c| free[c]).collect(), held)
+}
+
+/// One standard error per free parameter (internal units), from the weighted Jacobian
+/// `jac` (columns follow `free`) and the weighted residuals.
+pub fn standard_errors(jac: &DMatrix<f64>, weighted: &[f64], free: &[usize]) -> Vec<(Param, f64)> {
+    let dof = jac.nrows().saturating_sub(jac.ncols()).max(1) as f64;
+    let s2 = weighted.iter().map(|r| r * r).sum::<f64>() / dof;
+    let norms: Vec<f64> = (0..jac.ncols()).map(|c| jac.column(c).norm().max(f64::MIN_POSITIVE)).collect();
+    let scaled = DMatrix::from_fn(jac.nrows(), jac.ncols(), |r, c| jac[(r, c)] / norms[c]);
+    let svd = scaled.svd(false, true);
+    let Some(v_t) = svd.v_t else {
+        return free.iter().map(|&k| (Param::from_index(k), f64::INFINITY)).collect();
+    };
+    let s = &svd.singular_values;
+    free.iter()
+        .enumerate()
+        .map(|(c, &k)| {
+            // (JᵀJ)⁻¹ in scaled coordinates = V Σ⁻² Vᵀ; undo the column scaling.
+            let var: f64 = (0..s.len())
+                .map(|i| {
+                    let v = v_t[(i, c)];
+                    if s[i] > 0.0 { v * v / (s[i] * s[i]) } else { f64::INFINITY }
+                })
+                .sum();
+            (Param::from_index(k), (s2 * var).sqrt() / norms[c])
+        })
+        .collect()
+}
