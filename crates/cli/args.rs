@@ -39,7 +39,8 @@ pub(crate) enum Command {
     /// Replay a program on the arm over a serial port (or --dry-run without one).
     /// Exits 1 when a fault stopped the arm (the log says where to resume).
     Run(RunArgs),
-    /// Read the arm's own calibration (ARMINFO) and write an arm description.
+    /// Calibrate the arm description: from the arm's own ARMINFO (--port), by fitting
+    /// it to measured poses (--fit), or plan the poses to measure (--plan).
     Calibrate(CalibrateArgs),
     /// Run a simulated arm controller on a pseudo-terminal (prints the path to connect to).
     Emulate(EmulateArgs),
@@ -259,17 +260,83 @@ pub(crate) struct RunArgs {
 
 #[derive(Debug, Args)]
 pub(crate) struct CalibrateArgs {
-    /// The serial port of the robot (ARCOS).
-    #[arg(long, value_name = "PATH")]
-    pub port: String,
+    /// The serial port of the robot (ARCOS): read the arm's own calibration (ARMINFO).
+    #[arg(long, value_name = "PATH", required_unless_present_any = ["fit", "plan"], conflicts_with_all = ["fit", "plan"])]
+    pub port: Option<String>,
 
     /// Line speed [baud].
     #[arg(long, default_value_t = 9600)]
     pub baud: u32,
 
-    /// Where to write the description; default: standard output.
+    /// Fit the arm description (--arm, or the nominal arm) to measured poses (CSV, see
+    /// docs/calibration.md): servo centres and ticks per 90°, with --geometry and --frame.
+    #[arg(long, value_name = "MEASUREMENTS.csv", conflicts_with = "plan")]
+    pub fit: Option<PathBuf>,
+
+    /// Plan N calibration poses: a program for `run` (-o) and a measurement template.
+    #[arg(long, value_name = "N")]
+    pub plan: Option<usize>,
+
+    #[command(flatten)]
+    pub calibration: CalibrationArgs,
+
+    /// Where to write the description (ARMINFO: default standard output; --fit: the
+    /// fitted description, required) or the program (--plan, required).
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
+}
+
+/// The options of `calibrate --fit` and `calibrate --plan`.
+#[derive(Debug, Args)]
+pub(crate) struct CalibrationArgs {
+    /// Also fit (or plan for) the link lengths, the shoulder offset and its height.
+    #[arg(long)]
+    pub geometry: bool,
+
+    /// Also fit (or plan for) the rigid transform from the measurement frame to the base
+    /// frame (measurements in a frame of your own: a table corner, a camera).
+    #[arg(long)]
+    pub frame: bool,
+
+    /// Robust loss of the fit: cauchy, huber or none (plain least squares).
+    #[arg(long, default_value = "cauchy", value_name = "LOSS")]
+    pub loss: String,
+
+    /// Folds of the held-out (cross-validation) error of the fit; 0 for none.
+    #[arg(long, default_value_t = 5)]
+    pub folds: usize,
+
+    /// Where the fit's HTML report and charts go; default reports/<measurements name>.
+    #[arg(long, value_name = "DIR")]
+    pub report: Option<PathBuf>,
+
+    /// The measurement template of a plan; default <program stem>-measurements.csv.
+    #[arg(long, value_name = "FILE")]
+    pub template: Option<PathBuf>,
+
+    /// Dwell at each planned pose for the measurement [s].
+    #[arg(long, default_value_t = 5.0)]
+    pub dwell: f64,
+
+    /// Seed of the plan's random candidate poses (the same seed, the same plan).
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+
+    /// Random candidate poses the plan chooses from.
+    #[arg(long, default_value_t = 3000)]
+    pub candidates: usize,
+
+    /// Lowest height of the elbow, wrist and tool point in a planned pose [m].
+    #[arg(long, default_value_t = 0.03)]
+    pub clearance: f64,
+
+    /// A scene file (TOML, as for `workspace`) the planned poses must stay clear of.
+    #[arg(long, value_name = "FILE")]
+    pub scene: Option<PathBuf>,
+
+    /// A box obstacle (the robot's deck): x0,y0,z0,x1,y1,z1 in metres.
+    #[arg(long, value_name = "X0,Y0,Z0,X1,Y1,Z1", allow_hyphen_values = true)]
+    pub deck: Option<String>,
 }
 
 #[derive(Debug, Args)]

@@ -35,6 +35,15 @@ pub(crate) enum CliError {
     /// A chart could not be drawn or written.
     #[error("{0}")]
     Report(#[from] report::ReportError),
+    /// A measurements file is invalid (the error names file, line and column).
+    #[error("{0}")]
+    Measurements(#[from] calibration::measurements::MeasurementError),
+    /// A fit cannot be made from the data (too few poses) or gave no valid description.
+    #[error("{0}")]
+    Fit(#[from] calibration::fit::FitError),
+    /// No calibration plan can be made (too few clear poses).
+    #[error("{0}")]
+    CalibrationPlan(#[from] calibration::plan::PlanError),
     /// The serial port could not be opened.
     #[error("cannot open {port}: {reason}")]
     Port { port: String, reason: String },
@@ -63,6 +72,8 @@ impl CliError {
         match self {
             // The job is valid, but the arm cannot do it: no solution.
             CliError::Weld(_) => 1,
+            CliError::CalibrationPlan(_) => 1,
+            CliError::Fit(calibration::fit::FitError::Invalid(_)) => 1,
             _ => 2,
         }
     }

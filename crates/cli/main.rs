@@ -34,7 +34,7 @@ fn run(cli: Cli, out: &mut dyn Write) -> Result<Outcome, CliError> {
         Command::PickPlace(a) => commands::pick_place::run(&arm, &a, cli.json, out),
         Command::Simulate(a) => commands::simulate::run(&arm, &a, cli.json, out),
         Command::Run(a) => commands::run::run(&arm, &a, cli.json, out),
-        Command::Calibrate(a) => commands::calibrate::run(&arm, &a, out),
+        Command::Calibrate(a) => commands::calibrate::run(&arm, &a, cli.json, out),
         Command::Emulate(a) => commands::emulate::run(&arm, &a, out),
         Command::Workspace(a) => commands::workspace::run(&arm, &a, cli.json, out),
         Command::Reach(a) => commands::reach::run(&arm, &a, cli.json, out),

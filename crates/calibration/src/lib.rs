@@ -36,3 +36,4 @@ pub mod model;
 pub mod output;
 pub mod params;
 pub mod plan;
+pub mod synthetic;

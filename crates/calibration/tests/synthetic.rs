@@ -2,67 +2,22 @@
 //! planned poses, with Gaussian noise (and gross outliers); the fit must recover the
 //! perturbation, name what the data cannot determine, and flag the outliers.
 
-use arm::{Arm, FittedServo, Geometry, JOINT_COUNT, Joint};
+use arm::{Arm, Joint};
 use calibration::fit::{Fit, FitOptions, Loss, fit};
-use calibration::measurements::{Measurements, Pose};
+use calibration::measurements::Measurements;
 use calibration::params::{Groups, Param};
 use calibration::plan::{PlanOptions, plan};
-use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
+use calibration::synthetic::{
+    CENTRE_ERROR_TICKS as CENTRE_ERR, SCALE_FACTOR as SCALE_ERR, measure, perturbed_arm,
+    turned_frame as true_frame,
+};
+use nalgebra::Isometry3;
 use rand::{Rng, SeedableRng, rngs::StdRng};
-use rand_distr_free::gaussian;
-
-/// A normal variate without an extra dependency (Box–Muller).
-mod rand_distr_free {
-    use rand::Rng;
-    pub fn gaussian(rng: &mut impl Rng, sigma: f64) -> f64 {
-        let u: f64 = rng.random_range(f64::EPSILON..1.0);
-        let v: f64 = rng.random_range(0.0..1.0);
-        sigma * (-2.0 * u.ln()).sqrt() * (std::f64::consts::TAU * v).cos()
-    }
-}
 
 const NOISE_M: f64 = 0.5e-3;
-const CENTRE_ERR: [f64; 5] = [7.3, -6.1, 8.0, -4.7, 5.5];
-const SCALE_ERR: [f64; 5] = [1.05, 0.96, 1.03, 0.95, 1.045];
-const LENGTH_ERR_MM: [f64; 7] = [2.7, -3.0, 2.2, -1.9, 3.0, -2.5, 1.6];
 
-/// The "real" arm: the nominal one with every centre, scale and length perturbed.
 fn true_arm() -> Arm {
-    let nominal = Arm::nominal();
-    let mut joints = nominal.joints;
-    for (k, j) in joints.iter_mut().enumerate() {
-        j.fitted = Some(FittedServo {
-            center: 127.0 + CENTRE_ERR[k],
-            ticks_per_90: 100.0 * SCALE_ERR[k],
-        });
-    }
-    let g = nominal.geometry;
-    let e = LENGTH_ERR_MM.map(|mm| mm * 1e-3);
-    let geometry = Geometry {
-        r_sk1: g.r_sk1 + e[0],
-        h_sk1: g.h_sk1 + e[1],
-        l_cl1: g.l_cl1 + e[2],
-        l_cl2: g.l_cl2 + e[3],
-        l_cl3: g.l_cl3 + e[4],
-        l_cl4: g.l_cl4 + e[5],
-        l_pr: g.l_pr + e[6],
-    };
-    Arm::new("real".into(), geometry, joints, nominal.gripper)
-}
-
-/// base_T_meas: the measurement frame shifted 0.2 m and turned 30° about the vertical.
-fn true_frame() -> Isometry3<f64> {
-    Isometry3::from_parts(
-        Translation3::new(0.12, -0.16, 0.0),
-        UnitQuaternion::from_axis_angle(&Vector3::z_axis(), 30f64.to_radians()),
-    )
-}
-
-/// The measured point of `ticks` on `arm` in the frame `base_t_meas` (no noise).
-fn measure(arm: &Arm, base_t_meas: &Isometry3<f64>, ticks: &[u8; JOINT_COUNT]) -> Vector3<f64> {
-    let q = arm.angles_from_ticks(ticks);
-    let p = arm.tool_pose(&q).translation.vector;
-    base_t_meas.inverse_transform_point(&Point3::from(p)).coords
+    perturbed_arm(&Arm::nominal())
 }
 
 /// Measurements of the 40 planned poses, with noise and `outliers` (pose index, 20 mm).
@@ -70,32 +25,7 @@ fn measurements(frame: &Isometry3<f64>, outliers: &[usize], seed: u64) -> Measur
     let nominal = Arm::nominal();
     let plan = plan(&nominal, &PlanOptions::default()).expect("40 poses can be planned");
     assert_eq!(plan.poses.len(), 40);
-    let real = true_arm();
-    let mut rng = StdRng::seed_from_u64(seed);
-    let poses = plan
-        .poses
-        .iter()
-        .enumerate()
-        .map(|(i, t)| {
-            let mut p = measure(&real, frame, t);
-            p += Vector3::from_fn(|_, _| gaussian(&mut rng, NOISE_M));
-            if outliers.contains(&i) {
-                let dir = Vector3::from_fn(|_, _| gaussian(&mut rng, 1.0)).normalize();
-                p += dir * 20e-3;
-            }
-            Pose {
-                line: i + 2,
-                label: format!("p{i}"),
-                ticks: *t,
-                meas_p_tool: p,
-                meas_approach: None,
-            }
-        })
-        .collect();
-    Measurements {
-        file: "synthetic.csv".into(),
-        poses,
-    }
+    calibration::synthetic::measurements(&true_arm(), frame, &plan.poses, NOISE_M, outliers, 20e-3, seed)
 }
 
 fn all_free() -> FitOptions {

@@ -2,6 +2,8 @@
 
 pub(crate) mod animate;
 pub(crate) mod calibrate;
+pub(crate) mod calibrate_fit;
+pub(crate) mod calibrate_plan;
 pub(crate) mod demo;
 pub(crate) mod describe;
 pub(crate) mod emulate;

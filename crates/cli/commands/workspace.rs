@@ -47,6 +47,37 @@ fn make_box(flag: &'static str, min: [f64; 3], max: [f64; 3]) -> Result<BoxObsta
     Ok(BoxObstacle { min, max })
 }
 
+/// The obstacles of `--scene FILE`, `--deck X0,..,Z1` and `--no-mounting-plane`.
+pub(crate) fn obstacles(
+    scene: Option<&Path>,
+    deck: Option<&str>,
+    no_mounting_plane: bool,
+) -> Result<Obstacles, CliError> {
+    let mut obstacles = Obstacles {
+        mounting_plane: !no_mounting_plane,
+        boxes: Vec::new(),
+    };
+    if let Some(path) = scene {
+        let text = std::fs::read_to_string(path).map_err(|source| CliError::ReadInput {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let file = path.display().to_string();
+        let raw: RawScene = toml_input::Source::new(&text, &file).deserialize()?;
+        obstacles.mounting_plane = raw.mounting_plane && !no_mounting_plane;
+        for b in raw.boxes {
+            obstacles.boxes.push(make_box("--scene", b.min, b.max)?);
+        }
+    }
+    if let Some(d) = deck {
+        let v = parse::numbers::<6>("--deck", d)?;
+        obstacles
+            .boxes
+            .push(make_box("--deck", [v[0], v[1], v[2]], [v[3], v[4], v[5]])?);
+    }
+    Ok(obstacles)
+}
+
 /// The map specification of the common map flags.
 pub(crate) fn map_spec(a: &MapArgs) -> Result<MapSpec, CliError> {
     let resolution_m = parse::length("--resolution", &a.resolution)?;
@@ -71,28 +102,7 @@ pub(crate) fn map_spec(a: &MapArgs) -> Result<MapSpec, CliError> {
             reason: format!("must be in (0, 90] degrees, got {}", a.pitch_step),
         });
     }
-    let mut obstacles = Obstacles {
-        mounting_plane: !a.no_mounting_plane,
-        boxes: Vec::new(),
-    };
-    if let Some(path) = &a.scene {
-        let text = std::fs::read_to_string(path).map_err(|source| CliError::ReadInput {
-            path: path.clone(),
-            source,
-        })?;
-        let file = path.display().to_string();
-        let raw: RawScene = toml_input::Source::new(&text, &file).deserialize()?;
-        obstacles.mounting_plane = raw.mounting_plane && !a.no_mounting_plane;
-        for b in raw.boxes {
-            obstacles.boxes.push(make_box("--scene", b.min, b.max)?);
-        }
-    }
-    if let Some(d) = &a.deck {
-        let v = parse::numbers::<6>("--deck", d)?;
-        obstacles
-            .boxes
-            .push(make_box("--deck", [v[0], v[1], v[2]], [v[3], v[4], v[5]])?);
-    }
+    let obstacles = obstacles(a.scene.as_deref(), a.deck.as_deref(), a.no_mounting_plane)?;
     Ok(MapSpec {
         resolution_m,
         directions: a.directions,
