@@ -26,8 +26,9 @@ pub struct Undetermined {
     pub held: Param,
     /// Its value (internal unit: ticks, m or rad).
     pub value: f64,
-    /// The combination the data do not see: parameters with their share of the null
-    /// direction (column-scaled, unit length; shares below 0.05 left out).
+    /// The combination the data do not see: the held parameter (coefficient 1) and the
+    /// determined parameters whose change makes up for a change of it, with their
+    /// coefficients in column-scaled units (those below 0.05 left out).
     pub combination: Vec<(Param, f64)>,
 }
 
@@ -111,17 +112,36 @@ pub fn identify(jac: &DMatrix<f64>, free: &[usize], theta: &[f64; PARAM_COUNT]) 
                 }
             });
         let Some((col, _, _)) = pick else { break };
-        let combination = share
-            .iter()
-            .filter(|(_, s)| s.abs() >= 0.05)
-            .map(|&(c, s)| (Param::from_index(free[c]), s))
-            .collect();
         held.push(Undetermined {
             held: Param::from_index(free[col]),
             value: theta[free[col]],
-            combination,
+            combination: Vec::new(),
         });
         cols.retain(|&c| c != col);
+    }
+    // Name each held parameter's partners: the change of the kept parameters that
+    // makes up exactly for a change of the held one (least squares in scaled columns).
+    let kept = DMatrix::from_fn(jac.nrows(), cols.len(), |r, c| jac[(r, cols[c])] / norms[cols[c]]);
+    let svd = kept.svd(true, true);
+    for u in &mut held {
+        let Some(c) = free.iter().position(|&k| k == u.held.index()) else {
+            continue;
+        };
+        if !(norms[c] > 1e-12 * largest) {
+            continue;
+        }
+        let target = -jac.column(c) / norms[c];
+        let Ok(x) = svd.solve(&target, 1e-12) else {
+            continue;
+        };
+        u.combination = std::iter::once((u.held, 1.0))
+            .chain(
+                cols.iter()
+                    .zip(x.iter())
+                    .filter(|(_, v)| v.abs() >= 0.05)
+                    .map(|(&col, &v)| (Param::from_index(free[col]), v)),
+            )
+            .collect();
     }
     (cols.iter().map(|&c| free[c]).collect(), held)
 }

@@ -71,7 +71,8 @@ pub fn fitted_arm(
 ) -> Result<Arm, ParamError> {
     let mut arm = fit.arm(start)?;
     if !arm.name.ends_with("(fitted)") {
-        arm.name = format!("{} (fitted)", arm.name);
+        let base = arm.name.strip_suffix("(nominal)").unwrap_or(&arm.name).trim_end();
+        arm.name = format!("{base} (fitted)");
     }
     let standard_errors = fit
         .standard_errors

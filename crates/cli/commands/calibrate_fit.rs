@@ -139,7 +139,8 @@ fn charts(data: &Measurements, f: &Fit, cv: Option<&CrossValidation>) -> [(Strin
             series("after (fitted)", 1, &|i| Some(f.after_m[i])),
             outliers.clone(),
         ],
-        y_range: None,
+        // Headroom above the points for the legend.
+        y_range: Some((0.0, 1.3e3 * f.before_m.iter().chain(&f.after_m).copied().fold(1e-6, f64::max))),
         equal_aspect: false,
     };
     let mut after = vec![series("after (fitted)", 1, &|i| Some(f.after_m[i]))];
@@ -147,12 +148,23 @@ fn charts(data: &Measurements, f: &Fit, cv: Option<&CrossValidation>) -> [(Strin
         after.push(series("held out (k-fold)", 2, &|i| c.held_out_m[i]));
     }
     after.push(outliers);
+    // The scale of the poses kept; flagged outliers above it are listed in the summary.
+    let kept_max = (0..data.poses.len())
+        .filter(|i| !f.outliers.contains(i))
+        .flat_map(|i| [Some(f.after_m[i]), cv.and_then(|c| c.held_out_m[i])])
+        .flatten()
+        .fold(1e-6, f64::max);
+    let clipped = f.outliers.iter().any(|&i| f.after_m[i] > 1.3 * kept_max);
     let after = Chart {
-        title: "Tool-point residual per pose after the fit".to_string(),
+        title: if clipped {
+            "Residual per pose after the fit (outliers above the scale)".to_string()
+        } else {
+            "Tool-point residual per pose after the fit".to_string()
+        },
         x_label: "pose".to_string(),
         y_label: "|measured - predicted| [mm]".to_string(),
         series: after,
-        y_range: None,
+        y_range: Some((0.0, 1.4e3 * kept_max)),
         equal_aspect: false,
     };
     [("residuals".to_string(), both), ("residuals-after".to_string(), after)]

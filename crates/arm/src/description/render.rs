@@ -80,7 +80,7 @@ fn uncertainty(arm: &Arm, key: &str, unit_scale: f64, unit: &str) -> String {
         .as_ref()
         .and_then(|f| f.standard_error(key))
         .map_or(String::new(), |se| {
-            format!("; fitted, ± {:.3} {unit} (1 s.e.)", se * unit_scale)
+            format!("; ± {:.3} {unit} (1 s.e. of the fit)", se * unit_scale)
         })
 }
 
@@ -88,7 +88,7 @@ fn provenance_comment(out: &mut String, fit: &FitProvenance) {
     let _ = writeln!(
         out,
         "# Fitted to {} measured poses ({}) on {}:\n\
-         # tool-point RMS {:.3} mm (before the fit {:.3} mm), max {:.3} mm{}.",
+         # tool-point RMS per coordinate {:.3} mm (before the fit {:.3} mm), max {:.3} mm{}.",
         fit.poses,
         fit.source,
         fit.date,
