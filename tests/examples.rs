@@ -83,3 +83,19 @@ fn weld_programs_are_regenerated_byte_for_byte() {
         assert!(planned.max_interpolation_error_m <= job.tolerance_m);
     }
 }
+
+#[test]
+fn calibration_example_is_regenerated_byte_for_byte() {
+    let (program, measurements) = calibration::synthetic::worked_example().unwrap();
+    for (file, text) in [
+        ("programs/calibration-poses.csv", program),
+        ("programs/calibration-measurements.csv", measurements),
+    ] {
+        let committed = std::fs::read_to_string(root().join(file)).unwrap();
+        assert!(
+            text == committed,
+            "{file} differs from what the generator makes; regenerate it with \
+             `cargo run --example calibration_example`"
+        );
+    }
+}

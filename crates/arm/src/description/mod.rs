@@ -84,8 +84,12 @@ impl Arm {
         }
     }
 
-    /// The same arm with the provenance of a fit attached.
-    pub fn with_fit(mut self, fit: FitProvenance) -> Arm {
+    /// The same arm with the provenance of a fit attached (its standard errors put in
+    /// the order of the description's keys, as files hold them).
+    pub fn with_fit(mut self, mut fit: FitProvenance) -> Arm {
+        let keys = provenance::fitted_keys();
+        fit.standard_errors
+            .sort_by_key(|(k, _)| keys.iter().position(|x| x == k).unwrap_or(usize::MAX));
         self.fit = Some(fit);
         self
     }

@@ -24,11 +24,11 @@ struct RawFit {
     date: Spanned<String>,
     source: Spanned<String>,
     poses: Spanned<i64>,
-    rms_before_mm: Spanned<f64>,
-    rms_mm: Spanned<f64>,
-    max_mm: Spanned<f64>,
+    rms_before_m: Spanned<f64>,
+    rms_m: Spanned<f64>,
+    max_m: Spanned<f64>,
     #[serde(default)]
-    held_out_rms_mm: Option<Spanned<f64>>,
+    held_out_rms_m: Option<Spanned<f64>>,
     #[serde(default)]
     standard_error: std::collections::BTreeMap<String, Spanned<f64>>,
 }
@@ -278,8 +278,8 @@ impl Source<'_> {
     }
 
     fn provenance(&self, raw: &RawFit) -> Result<FitProvenance, DescriptionError> {
-        let mm = |key: &str, v: &Spanned<f64>| -> Result<f64, DescriptionError> {
-            Ok(self.within(&format!("fit.{key}"), v, 0.0, 1e6, "a length in 0..1e6 mm")? * 1e-3)
+        let m = |key: &str, v: &Spanned<f64>| -> Result<f64, DescriptionError> {
+            self.within(&format!("fit.{key}"), v, 0.0, 1e3, "a length in 0..1000 m")
         };
         let poses = *raw.poses.get_ref();
         let poses = usize::try_from(poses).map_err(|_| {
@@ -306,13 +306,13 @@ impl Source<'_> {
             date: raw.date.get_ref().clone(),
             source: raw.source.get_ref().clone(),
             poses,
-            rms_before_m: mm("rms_before_mm", &raw.rms_before_mm)?,
-            rms_m: mm("rms_mm", &raw.rms_mm)?,
-            max_m: mm("max_mm", &raw.max_mm)?,
+            rms_before_m: m("rms_before_m", &raw.rms_before_m)?,
+            rms_m: m("rms_m", &raw.rms_m)?,
+            max_m: m("max_m", &raw.max_m)?,
             held_out_rms_m: raw
-                .held_out_rms_mm
+                .held_out_rms_m
                 .as_ref()
-                .map(|v| mm("held_out_rms_mm", v))
+                .map(|v| m("held_out_rms_m", v))
                 .transpose()?,
             standard_errors,
         })

@@ -105,11 +105,15 @@ fn provenance_table(out: &mut String, fit: &FitProvenance) {
     let _ = writeln!(out, "date = {}", toml_string(&fit.date));
     let _ = writeln!(out, "source = {}", toml_string(&fit.source));
     let _ = writeln!(out, "poses = {}", fit.poses);
-    let _ = writeln!(out, "rms_before_mm = {}", float(fit.rms_before_m * 1e3));
-    let _ = writeln!(out, "rms_mm = {}", float(fit.rms_m * 1e3));
-    let _ = writeln!(out, "max_mm = {}", float(fit.max_m * 1e3));
+    let _ = writeln!(
+        out,
+        "rms_before_m = {}  # RMS per coordinate, start description",
+        float(fit.rms_before_m)
+    );
+    let _ = writeln!(out, "rms_m = {}  # RMS per coordinate, fitted", float(fit.rms_m));
+    let _ = writeln!(out, "max_m = {}  # largest residual, fitted", float(fit.max_m));
     if let Some(h) = fit.held_out_rms_m {
-        let _ = writeln!(out, "held_out_rms_mm = {}", float(h * 1e3));
+        let _ = writeln!(out, "held_out_rms_m = {}  # RMS per coordinate, k-fold held out", float(h));
     }
     if !fit.standard_errors.is_empty() {
         out.push_str(
