@@ -7,7 +7,8 @@
 
 fn main() -> Result<(), String> {
     let (prog, meas) = calibration::synthetic::worked_example().map_err(|e| e.to_string())?;
-    let write = |path: &str, text: &str| std::fs::write(path, text).map_err(|e| format!("{path}: {e}"));
+    let write =
+        |path: &str, text: &str| std::fs::write(path, text).map_err(|e| format!("{path}: {e}"));
     write("programs/calibration-poses.csv", &prog)?;
     write("programs/calibration-measurements.csv", &meas)?;
     println!("wrote programs/calibration-poses.csv and programs/calibration-measurements.csv");

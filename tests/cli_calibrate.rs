@@ -39,7 +39,11 @@ fn a_plan_is_a_runnable_program_with_a_template_of_its_poses() {
     // Home, 30 × (arrive, dwell), home.
     assert_eq!(program.keyframes.len(), 62);
     let text = std::fs::read_to_string(&template).unwrap();
-    let rows: Vec<&str> = text.lines().filter(|l| !l.starts_with('#')).skip(1).collect();
+    let rows: Vec<&str> = text
+        .lines()
+        .filter(|l| !l.starts_with('#'))
+        .skip(1)
+        .collect();
     assert_eq!(rows.len(), 30);
     for (k, row) in rows.iter().enumerate() {
         let f: Vec<&str> = row.split(',').collect();
@@ -59,9 +63,19 @@ fn a_plan_is_a_runnable_program_with_a_template_of_its_poses() {
     let o = run(&["run", s(&prog), "--dry-run"]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     // The unfilled template is refused, located at its first empty x.
-    let o = run(&["calibrate", "--fit", s(&template), "-o", s(&scratch("never.toml"))]);
+    let o = run(&[
+        "calibrate",
+        "--fit",
+        s(&template),
+        "-o",
+        s(&scratch("never.toml")),
+    ]);
     assert_eq!(o.status.code(), Some(2));
-    assert!(stderr(&o).contains(":5:7: column `x`: the field is empty"), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains(":5:7: column `x`: the field is empty"),
+        "{}",
+        stderr(&o)
+    );
 }
 
 #[test]
@@ -69,8 +83,16 @@ fn the_worked_example_fits_to_its_synthetic_truth() {
     let out = scratch("fitted.toml");
     let report = scratch("report");
     let o = run(&[
-        "calibrate", "--fit", "programs/calibration-measurements.csv", "--geometry", "--frame",
-        "-o", s(&out), "--report", s(&report), "--json",
+        "calibrate",
+        "--fit",
+        "programs/calibration-measurements.csv",
+        "--geometry",
+        "--frame",
+        "-o",
+        s(&out),
+        "--report",
+        s(&report),
+        "--json",
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let v: Value = serde_json::from_slice(&o.stdout).unwrap();
@@ -80,14 +102,25 @@ fn the_worked_example_fits_to_its_synthetic_truth() {
     assert_eq!(outliers[0]["label"], "measure 18");
     assert!(v["rms_m"].as_f64().unwrap() < 0.6e-3);
     assert!(v["held_out_rms_m"].as_f64().unwrap() < 0.8e-3);
-    let undetermined: Vec<&str> = v["undetermined"].as_array().unwrap().iter().map(|u| u.as_str().unwrap()).collect();
-    assert!(undetermined.iter().any(|u| u.starts_with("base.center held") && u.contains("frame.rotation_z")));
+    let undetermined: Vec<&str> = v["undetermined"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|u| u.as_str().unwrap())
+        .collect();
+    assert!(
+        undetermined
+            .iter()
+            .any(|u| u.starts_with("base.center held") && u.contains("frame.rotation_z"))
+    );
     // The fitted centres of servos 2–5 are the synthetic truth within half a tick.
     let fitted = Arm::from_toml_str(&std::fs::read_to_string(&out).unwrap(), "fitted").unwrap();
     let truth = calibration::synthetic::perturbed_arm(&Arm::nominal());
     for j in 1..5 {
         assert!((fitted.joints[j].center() - truth.joints[j].center()).abs() < 0.5);
-        assert!((fitted.joints[j].ticks_per_90() / truth.joints[j].ticks_per_90() - 1.0).abs() < 0.005);
+        assert!(
+            (fitted.joints[j].ticks_per_90() / truth.joints[j].ticks_per_90() - 1.0).abs() < 0.005
+        );
     }
     let fit = fitted.fit.as_ref().unwrap();
     assert_eq!(fit.poses, 40);
@@ -96,8 +129,14 @@ fn the_worked_example_fits_to_its_synthetic_truth() {
     let o = run(&["--arm", s(&out), "describe"]);
     assert_eq!(o.status.code(), Some(0));
     let text = String::from_utf8_lossy(&o.stdout);
-    assert!(text.contains("# Fitted to 40 measured poses (programs/calibration-measurements.csv)"), "{text}");
-    assert!(text.contains("# tool-point RMS per coordinate 0.4"), "{text}");
+    assert!(
+        text.contains("# Fitted to 40 measured poses (programs/calibration-measurements.csv)"),
+        "{text}"
+    );
+    assert!(
+        text.contains("# tool-point RMS per coordinate 0.4"),
+        "{text}"
+    );
     assert!(text.contains("ticks_per_90_fitted = ") && text.contains("(1 s.e. of the fit)"));
     assert_eq!(Arm::from_toml_str(&text, "described").unwrap(), fitted);
     for args in [
@@ -110,16 +149,30 @@ fn the_worked_example_fits_to_its_synthetic_truth() {
         let o = run(&a);
         // simulate may report a broken constraint (exit 1) for a program made for the
         // nominal arm; it must not refuse the description.
-        assert!(matches!(o.status.code(), Some(0 | 1)), "{args:?}: {}", stderr(&o));
+        assert!(
+            matches!(o.status.code(), Some(0 | 1)),
+            "{args:?}: {}",
+            stderr(&o)
+        );
     }
     // FK of the fitted description is the model the fit used: its prediction in the
     // fitted frame matches the measured point of a pose the fit kept.
     let frame_t = v["frame_translation_m"].as_array().unwrap();
     let frame_w = v["frame_rotation_vector_rad"].as_array().unwrap();
-    let t = nalgebra::Vector3::new(frame_t[0].as_f64().unwrap(), frame_t[1].as_f64().unwrap(), frame_t[2].as_f64().unwrap());
-    let w = nalgebra::Vector3::new(frame_w[0].as_f64().unwrap(), frame_w[1].as_f64().unwrap(), frame_w[2].as_f64().unwrap());
-    let frame = nalgebra::Isometry3::from_parts(t.into(), nalgebra::UnitQuaternion::from_scaled_axis(w));
-    let text = std::fs::read_to_string(root().join("programs/calibration-measurements.csv")).unwrap();
+    let t = nalgebra::Vector3::new(
+        frame_t[0].as_f64().unwrap(),
+        frame_t[1].as_f64().unwrap(),
+        frame_t[2].as_f64().unwrap(),
+    );
+    let w = nalgebra::Vector3::new(
+        frame_w[0].as_f64().unwrap(),
+        frame_w[1].as_f64().unwrap(),
+        frame_w[2].as_f64().unwrap(),
+    );
+    let frame =
+        nalgebra::Isometry3::from_parts(t.into(), nalgebra::UnitQuaternion::from_scaled_axis(w));
+    let text =
+        std::fs::read_to_string(root().join("programs/calibration-measurements.csv")).unwrap();
     let data = calibration::measurements::Measurements::parse(&text, "m").unwrap();
     let pose = &data.poses[0];
     let p = calibration::synthetic::measure(&fitted, &frame, &pose.ticks);
@@ -129,7 +182,8 @@ fn the_worked_example_fits_to_its_synthetic_truth() {
 
 #[test]
 fn bad_measurement_files_exit_2_with_file_line_and_column_and_write_nothing() {
-    let good = std::fs::read_to_string(root().join("programs/calibration-measurements.csv")).unwrap();
+    let good =
+        std::fs::read_to_string(root().join("programs/calibration-measurements.csv")).unwrap();
     let lines: Vec<&str> = good.lines().collect();
     let header = lines.iter().position(|l| l.starts_with("label,")).unwrap();
     let first = header + 1; // 0-based index of the first pose; its line is first + 1
@@ -147,16 +201,46 @@ fn bad_measurement_files_exit_2_with_file_line_and_column_and_write_nothing() {
     };
     let line = first + 1;
     let cases = [
-        (with_row(&replace(3, "")), format!(":{line}:4: column `elbow`: the field is empty")),
-        (with_row(&fields[..8].join(",")), format!(":{line}: expected 9 fields")),
-        (with_row(&replace(7, "0.1x")), format!(":{line}:8: column `y`: \"0.1x\" is not a number")),
-        (with_row(&replace(2, "256")), format!(":{line}:3: column `shoulder`: tick 256 is outside 0..255")),
-        (with_row(&replace(2, "-3")), format!(":{line}:3: column `shoulder`: tick -3 is outside 0..255")),
-        (with_row(&replace(6, "10.0")), format!(":{line}:7: column `x`: the point is 10.")),
-        (with_row(&replace(8, "NaN")), format!(":{line}:9: column `z`: must be a finite number")),
-        (with_row(&replace(8, "-inf")), format!(":{line}:9: column `z`: must be a finite number")),
-        (with_row(&replace(8, "1e308")), format!(":{line}:9: column `z`: the point is")),
-        (lines[..header + 11].join("\n") + "\n", format!(":{}: 10 measured poses for 23 free parameters", header + 11)),
+        (
+            with_row(&replace(3, "")),
+            format!(":{line}:4: column `elbow`: the field is empty"),
+        ),
+        (
+            with_row(&fields[..8].join(",")),
+            format!(":{line}: expected 9 fields"),
+        ),
+        (
+            with_row(&replace(7, "0.1x")),
+            format!(":{line}:8: column `y`: \"0.1x\" is not a number"),
+        ),
+        (
+            with_row(&replace(2, "256")),
+            format!(":{line}:3: column `shoulder`: tick 256 is outside 0..255"),
+        ),
+        (
+            with_row(&replace(2, "-3")),
+            format!(":{line}:3: column `shoulder`: tick -3 is outside 0..255"),
+        ),
+        (
+            with_row(&replace(6, "10.0")),
+            format!(":{line}:7: column `x`: the point is 10."),
+        ),
+        (
+            with_row(&replace(8, "NaN")),
+            format!(":{line}:9: column `z`: must be a finite number"),
+        ),
+        (
+            with_row(&replace(8, "-inf")),
+            format!(":{line}:9: column `z`: must be a finite number"),
+        ),
+        (
+            with_row(&replace(8, "1e308")),
+            format!(":{line}:9: column `z`: the point is"),
+        ),
+        (
+            lines[..header + 11].join("\n") + "\n",
+            format!(":{}: 10 measured poses for 23 free parameters", header + 11),
+        ),
     ];
     for (k, (text, want)) in cases.iter().enumerate() {
         let input = scratch(&format!("bad-{k}.csv"));
@@ -164,11 +248,22 @@ fn bad_measurement_files_exit_2_with_file_line_and_column_and_write_nothing() {
         let out = scratch(&format!("bad-{k}.toml"));
         let report = scratch(&format!("bad-{k}-report"));
         let o = run(&[
-            "calibrate", "--fit", s(&input), "--geometry", "--frame", "-o", s(&out), "--report", s(&report),
+            "calibrate",
+            "--fit",
+            s(&input),
+            "--geometry",
+            "--frame",
+            "-o",
+            s(&out),
+            "--report",
+            s(&report),
         ]);
         assert_eq!(o.status.code(), Some(2), "case {k}: {}", stderr(&o));
         let err = stderr(&o);
-        assert!(err.contains(&format!("{}{want}", input.display())), "case {k}: {err}\nwanted {want}");
+        assert!(
+            err.contains(&format!("{}{want}", input.display())),
+            "case {k}: {err}\nwanted {want}"
+        );
         assert!(!out.exists() && !report.exists(), "case {k} wrote output");
     }
 }

@@ -91,7 +91,8 @@ impl JointCalibration {
     /// The fractional tick value of a model angle \[rad\] (no rounding, no clamping).
     pub fn tick_exact(&self, angle: f64) -> f64 {
         self.center()
-            + f64::from(self.sign) * (angle - self.angle_at_center) * self.ticks_per_90() / FRAC_PI_2
+            + f64::from(self.sign) * (angle - self.angle_at_center) * self.ticks_per_90()
+                / FRAC_PI_2
     }
 
     /// The nearest tick to a model angle \[rad\], clamped into `[min, max]`.

@@ -20,7 +20,13 @@ pub struct CrossValidation {
 }
 
 /// Pose `i` is in fold `i mod k` (interleaved, so that folds span the plan).
-pub fn cross_validate(start: &Arm, data: &Measurements, opts: &FitOptions, fit: &Fit, k: usize) -> CrossValidation {
+pub fn cross_validate(
+    start: &Arm,
+    data: &Measurements,
+    opts: &FitOptions,
+    fit: &Fit,
+    k: usize,
+) -> CrossValidation {
     let n = data.poses.len();
     let k = k.clamp(2, n.max(2));
     let free: Vec<usize> = fit.fitted.iter().map(|p| p.index()).collect();

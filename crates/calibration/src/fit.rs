@@ -194,12 +194,12 @@ impl<'a> Model<'a> {
     /// The residual rows of one pose (3 or 6) at θ.
     fn pose_rows<T: Real>(&self, theta: &[T; PARAM_COUNT], pose: &Pose, out: &mut Vec<T>) {
         let (p, a) = predict(theta, &self.fixed, &pose.ticks);
-        for i in 0..3 {
-            out.push(p[i] - T::cst(pose.meas_p_tool[i]));
+        for (pi, mi) in p.iter().zip(pose.meas_p_tool.iter()) {
+            out.push(*pi - T::cst(*mi));
         }
         if let Some(m) = pose.meas_approach {
-            for i in 0..3 {
-                out.push((a[i] - T::cst(m[i])).scale(APPROACH_WEIGHT_M));
+            for (ai, mi) in a.iter().zip(m.iter()) {
+                out.push((*ai - T::cst(*mi)).scale(APPROACH_WEIGHT_M));
             }
         }
     }
@@ -232,7 +232,12 @@ impl<'a> Model<'a> {
     }
 
     /// The weighted Jacobian (rows × free), row-major in a `Vec` of rows.
-    pub fn jacobian(&self, theta: &[f64; PARAM_COUNT], weights: &[f64], free: &[usize]) -> DMatrix<f64> {
+    pub fn jacobian(
+        &self,
+        theta: &[f64; PARAM_COUNT],
+        weights: &[f64],
+        free: &[usize],
+    ) -> DMatrix<f64> {
         let dual = dual_theta(theta);
         let mut j = DMatrix::zeros(self.rows, free.len());
         let mut row = 0;
@@ -277,14 +282,16 @@ impl LeastSquaresProblem<f64, lm::Dyn, lm::Dyn> for Problem<'_, '_> {
 
     fn residuals(&self) -> Option<lm::DVector<f64>> {
         let r = self.model.residuals(&self.theta, self.weights);
-        r.iter().all(|v| v.is_finite()).then(|| lm::DVector::from_vec(r))
+        r.iter()
+            .all(|v| v.is_finite())
+            .then(|| lm::DVector::from_vec(r))
     }
 
     fn jacobian(&self) -> Option<lm::DMatrix<f64>> {
         let j = self.model.jacobian(&self.theta, self.weights, self.free);
-        j.iter().all(|v| v.is_finite()).then(|| {
-            lm::DMatrix::from_column_slice(j.nrows(), j.ncols(), j.as_slice())
-        })
+        j.iter()
+            .all(|v| v.is_finite())
+            .then(|| lm::DMatrix::from_column_slice(j.nrows(), j.ncols(), j.as_slice()))
     }
 }
 
@@ -304,7 +311,12 @@ pub(crate) fn robust_scale(norms: &[f64]) -> f64 {
 }
 
 /// LM inside IRLS from `theta0`, changing only `free`.
-pub(crate) fn solve(model: &Model<'_>, theta0: [f64; PARAM_COUNT], free: &[usize], loss: Loss) -> Solved {
+pub(crate) fn solve(
+    model: &Model<'_>,
+    theta0: [f64; PARAM_COUNT],
+    free: &[usize],
+    loss: Loss,
+) -> Solved {
     const MAX_ROUNDS: usize = 12;
     let n = model.poses.len();
     let mut weights = vec![1.0; n];
@@ -352,7 +364,10 @@ pub(crate) fn solve(model: &Model<'_>, theta0: [f64; PARAM_COUNT], free: &[usize
         let mut previous: Option<Vec<bool>> = None;
         for _ in 0..3 {
             let (_, norms) = model.pose_norms(&theta);
-            let flagged: Vec<bool> = norms.iter().map(|d| *d > OUTLIER_THRESHOLD * scale_m).collect();
+            let flagged: Vec<bool> = norms
+                .iter()
+                .map(|d| *d > OUTLIER_THRESHOLD * scale_m)
+                .collect();
             if previous.as_ref() == Some(&flagged) {
                 break;
             }
@@ -372,7 +387,12 @@ pub(crate) fn solve(model: &Model<'_>, theta0: [f64; PARAM_COUNT], free: &[usize
             }
             rounds += 1;
             let (_, norms) = model.pose_norms(&theta);
-            let kept: Vec<f64> = norms.iter().zip(&flagged).filter(|(_, f)| !**f).map(|(d, _)| *d).collect();
+            let kept: Vec<f64> = norms
+                .iter()
+                .zip(&flagged)
+                .filter(|(_, f)| !**f)
+                .map(|(d, _)| *d)
+                .collect();
             scale_m = robust_scale(&kept);
             previous = Some(flagged);
         }
@@ -444,7 +464,11 @@ fn rms_per_coordinate(norms: &[f64], keep: &[bool]) -> f64 {
         .zip(keep)
         .filter(|(_, k)| **k)
         .fold((0.0, 0usize), |(s, c), (d, _)| (s + d * d, c + 1));
-    if count == 0 { 0.0 } else { (sum / (3 * count) as f64).sqrt() }
+    if count == 0 {
+        0.0
+    } else {
+        (sum / (3 * count) as f64).sqrt()
+    }
 }
 
 /// Fits `start` to `data`: identifies what the data determine, holds the rest at the
@@ -507,7 +531,11 @@ pub fn fit(start: &Arm, data: &Measurements, opts: &FitOptions) -> Result<Fit, F
 }
 
 /// The points the arm `arm` predicts for `poses` in the frame `base_t_meas` \[m\].
-pub fn predicted_points(arm: &Arm, base_t_meas: &Isometry3<f64>, poses: &[Pose]) -> Vec<Point3<f64>> {
+pub fn predicted_points(
+    arm: &Arm,
+    base_t_meas: &Isometry3<f64>,
+    poses: &[Pose],
+) -> Vec<Point3<f64>> {
     let theta = params::from_arm(arm, base_t_meas);
     let fixed = Fixed::of(arm);
     poses

@@ -60,14 +60,18 @@ impl Undetermined {
 
 /// Splits `free` (indices into θ) into the parameters the data determine and those held,
 /// given the Jacobian `jac` whose columns follow `free`.
-pub fn identify(jac: &DMatrix<f64>, free: &[usize], theta: &[f64; PARAM_COUNT]) -> (Vec<usize>, Vec<Undetermined>) {
+pub fn identify(
+    jac: &DMatrix<f64>,
+    free: &[usize],
+    theta: &[f64; PARAM_COUNT],
+) -> (Vec<usize>, Vec<Undetermined>) {
     let mut cols: Vec<usize> = (0..free.len()).collect();
     let mut held = Vec::new();
     let norms: Vec<f64> = (0..free.len()).map(|c| jac.column(c).norm()).collect();
     let largest = norms.iter().copied().fold(0.0, f64::max);
     // A column that moves nothing is undetermined on its own.
     cols.retain(|&c| {
-        let dead = !(norms[c] > 1e-12 * largest);
+        let dead = norms[c].is_nan() || norms[c] <= 1e-12 * largest;
         if dead {
             let p = Param::from_index(free[c]);
             held.push(Undetermined {
@@ -79,24 +83,33 @@ pub fn identify(jac: &DMatrix<f64>, free: &[usize], theta: &[f64; PARAM_COUNT]) 
         !dead
     });
     while !cols.is_empty() {
-        let scaled = DMatrix::from_fn(jac.nrows(), cols.len(), |r, c| jac[(r, cols[c])] / norms[cols[c]]);
+        let scaled = DMatrix::from_fn(jac.nrows(), cols.len(), |r, c| {
+            jac[(r, cols[c])] / norms[cols[c]]
+        });
         if scaled.nrows() < cols.len() {
             // More unknowns than residual rows: the fit refuses such data before this.
             break;
         }
         let svd = scaled.svd(false, true);
         let Some(v_t) = svd.v_t else { break };
-        let (imin, smin) = svd
-            .singular_values
-            .iter()
-            .enumerate()
-            .fold((0, f64::INFINITY), |(i, s), (j, &v)| if v < s { (j, v) } else { (i, s) });
+        let (imin, smin) =
+            svd.singular_values
+                .iter()
+                .enumerate()
+                .fold(
+                    (0, f64::INFINITY),
+                    |(i, s), (j, &v)| if v < s { (j, v) } else { (i, s) },
+                );
         let smax = svd.singular_values.max();
         if smin > RELATIVE_TOLERANCE * smax {
             break;
         }
         let v = v_t.row(imin.min(v_t.nrows() - 1));
-        let share: Vec<(usize, f64)> = cols.iter().enumerate().map(|(c, &col)| (col, v[c])).collect();
+        let share: Vec<(usize, f64)> = cols
+            .iter()
+            .enumerate()
+            .map(|(c, &col)| (col, v[c]))
+            .collect();
         // Prefer an arm parameter; among equal shares (within 1e-6) the later in θ.
         let pick = share
             .iter()
@@ -121,13 +134,15 @@ pub fn identify(jac: &DMatrix<f64>, free: &[usize], theta: &[f64; PARAM_COUNT]) 
     }
     // Name each held parameter's partners: the change of the kept parameters that
     // makes up exactly for a change of the held one (least squares in scaled columns).
-    let kept = DMatrix::from_fn(jac.nrows(), cols.len(), |r, c| jac[(r, cols[c])] / norms[cols[c]]);
+    let kept = DMatrix::from_fn(jac.nrows(), cols.len(), |r, c| {
+        jac[(r, cols[c])] / norms[cols[c]]
+    });
     let svd = kept.svd(true, true);
     for u in &mut held {
         let Some(c) = free.iter().position(|&k| k == u.held.index()) else {
             continue;
         };
-        if !(norms[c] > 1e-12 * largest) {
+        if norms[c].is_nan() || norms[c] <= 1e-12 * largest {
             continue;
         }
         let target = -jac.column(c) / norms[c];
@@ -151,11 +166,16 @@ pub fn identify(jac: &DMatrix<f64>, free: &[usize], theta: &[f64; PARAM_COUNT]) 
 pub fn standard_errors(jac: &DMatrix<f64>, weighted: &[f64], free: &[usize]) -> Vec<(Param, f64)> {
     let dof = jac.nrows().saturating_sub(jac.ncols()).max(1) as f64;
     let s2 = weighted.iter().map(|r| r * r).sum::<f64>() / dof;
-    let norms: Vec<f64> = (0..jac.ncols()).map(|c| jac.column(c).norm().max(f64::MIN_POSITIVE)).collect();
+    let norms: Vec<f64> = (0..jac.ncols())
+        .map(|c| jac.column(c).norm().max(f64::MIN_POSITIVE))
+        .collect();
     let scaled = DMatrix::from_fn(jac.nrows(), jac.ncols(), |r, c| jac[(r, c)] / norms[c]);
     let svd = scaled.svd(false, true);
     let Some(v_t) = svd.v_t else {
-        return free.iter().map(|&k| (Param::from_index(k), f64::INFINITY)).collect();
+        return free
+            .iter()
+            .map(|&k| (Param::from_index(k), f64::INFINITY))
+            .collect();
     };
     let s = &svd.singular_values;
     free.iter()
@@ -165,7 +185,11 @@ pub fn standard_errors(jac: &DMatrix<f64>, weighted: &[f64], free: &[usize]) -> 
             let var: f64 = (0..s.len())
                 .map(|i| {
                     let v = v_t[(i, c)];
-                    if s[i] > 0.0 { v * v / (s[i] * s[i]) } else { f64::INFINITY }
+                    if s[i] > 0.0 {
+                        v * v / (s[i] * s[i])
+                    } else {
+                        f64::INFINITY
+                    }
                 })
                 .sum();
             (Param::from_index(k), (s2 * var).sqrt() / norms[c])

@@ -22,7 +22,8 @@ use nalgebra::Vector3;
 /// or a typing error, not a measurement.
 pub const MAX_DISTANCE_M: f64 = 3.0;
 
-const TICK_COLUMNS: [&str; JOINT_COUNT] = ["base", "shoulder", "elbow", "wrist_roll", "wrist_pitch"];
+const TICK_COLUMNS: [&str; JOINT_COUNT] =
+    ["base", "shoulder", "elbow", "wrist_roll", "wrist_pitch"];
 const POINT_COLUMNS: [&str; 3] = ["x", "y", "z"];
 const APPROACH_COLUMNS: [&str; 3] = ["ax", "ay", "az"];
 
@@ -181,7 +182,8 @@ impl Measurements {
         let Some((header_line, header)) = lines.next() else {
             return Err(err(None, None, MeasurementErrorKind::NoPoses));
         };
-        let headers = split(header).map_err(|e| err(Some(header_line), None, MeasurementErrorKind::Csv(e)))?;
+        let headers = split(header)
+            .map_err(|e| err(Some(header_line), None, MeasurementErrorKind::Csv(e)))?;
         let names: Vec<String> = headers.iter().map(str::to_string).collect();
         let known: Vec<&str> = TICK_COLUMNS
             .iter()
@@ -193,14 +195,28 @@ impl Measurements {
         for (i, n) in names.iter().enumerate() {
             let at = Some((i + 1, n.clone()));
             if !known.contains(&n.as_str()) {
-                return Err(err(Some(header_line), at, MeasurementErrorKind::BadColumn(n.clone(), "not a known column")));
+                return Err(err(
+                    Some(header_line),
+                    at,
+                    MeasurementErrorKind::BadColumn(n.clone(), "not a known column"),
+                ));
             }
             if names[..i].contains(n) {
-                return Err(err(Some(header_line), at, MeasurementErrorKind::BadColumn(n.clone(), "given twice")));
+                return Err(err(
+                    Some(header_line),
+                    at,
+                    MeasurementErrorKind::BadColumn(n.clone(), "given twice"),
+                ));
             }
         }
         let need = |c: &'static str| {
-            find(&names, c).ok_or_else(|| err(Some(header_line), None, MeasurementErrorKind::MissingColumn(c)))
+            find(&names, c).ok_or_else(|| {
+                err(
+                    Some(header_line),
+                    None,
+                    MeasurementErrorKind::MissingColumn(c),
+                )
+            })
         };
         let mut ticks = [0; JOINT_COUNT];
         for (slot, c) in ticks.iter_mut().zip(TICK_COLUMNS) {
@@ -210,11 +226,18 @@ impl Measurements {
         for (slot, c) in point.iter_mut().zip(POINT_COLUMNS) {
             *slot = need(c)?;
         }
-        let approach_found: Vec<Option<usize>> = APPROACH_COLUMNS.iter().map(|c| find(&names, c)).collect();
+        let approach_found: Vec<Option<usize>> =
+            APPROACH_COLUMNS.iter().map(|c| find(&names, c)).collect();
         let approach = match approach_found.as_slice() {
             [Some(a), Some(b), Some(c)] => Some([*a, *b, *c]),
             [None, None, None] => None,
-            _ => return Err(err(Some(header_line), None, MeasurementErrorKind::ApproachIncomplete)),
+            _ => {
+                return Err(err(
+                    Some(header_line),
+                    None,
+                    MeasurementErrorKind::ApproachIncomplete,
+                ));
+            }
         };
         let cols = Columns {
             label: find(&names, "label"),
@@ -225,7 +248,8 @@ impl Measurements {
         };
         let mut poses = Vec::new();
         for (line, text) in lines {
-            let record = split(text).map_err(|e| err(Some(line), None, MeasurementErrorKind::Csv(e)))?;
+            let record =
+                split(text).map_err(|e| err(Some(line), None, MeasurementErrorKind::Csv(e)))?;
             poses.push(cols.pose(&record, line, file)?);
         }
         if poses.is_empty() {
@@ -239,7 +263,12 @@ impl Measurements {
 }
 
 impl Columns {
-    fn pose(&self, record: &csv::StringRecord, line: usize, file: &str) -> Result<Pose, MeasurementError> {
+    fn pose(
+        &self,
+        record: &csv::StringRecord,
+        line: usize,
+        file: &str,
+    ) -> Result<Pose, MeasurementError> {
         let at = |i: usize, kind| MeasurementError {
             file: file.to_string(),
             line: Some(line),
@@ -267,7 +296,9 @@ impl Columns {
         };
         let number = |i: usize| -> Result<f64, MeasurementError> {
             let s = field(i)?;
-            let v: f64 = s.parse().map_err(|_| at(i, MeasurementErrorKind::NotANumber(s.to_string())))?;
+            let v: f64 = s
+                .parse()
+                .map_err(|_| at(i, MeasurementErrorKind::NotANumber(s.to_string())))?;
             if v.is_finite() {
                 Ok(v)
             } else {
@@ -277,13 +308,21 @@ impl Columns {
         let mut ticks = [0u8; JOINT_COUNT];
         for (slot, &i) in ticks.iter_mut().zip(&self.ticks) {
             let s = field(i)?;
-            let v: i64 = s.parse().map_err(|_| at(i, MeasurementErrorKind::NotATick(s.to_string())))?;
+            let v: i64 = s
+                .parse()
+                .map_err(|_| at(i, MeasurementErrorKind::NotATick(s.to_string())))?;
             *slot = u8::try_from(v).map_err(|_| at(i, MeasurementErrorKind::TickOutOfRange(v)))?;
         }
-        let p = Vector3::new(number(self.point[0])?, number(self.point[1])?, number(self.point[2])?);
-        if !(p.norm() <= MAX_DISTANCE_M) {
+        let p = Vector3::new(
+            number(self.point[0])?,
+            number(self.point[1])?,
+            number(self.point[2])?,
+        );
+        if p.norm().is_nan() || p.norm() > MAX_DISTANCE_M {
             // Located at the coordinate with the largest magnitude.
-            let worst = (0..3).max_by(|&a, &b| p[a].abs().total_cmp(&p[b].abs())).unwrap_or(0);
+            let worst = (0..3)
+                .max_by(|&a, &b| p[a].abs().total_cmp(&p[b].abs()))
+                .unwrap_or(0);
             return Err(at(
                 self.point[worst],
                 MeasurementErrorKind::TooFar {
@@ -305,7 +344,11 @@ impl Columns {
         };
         Ok(Pose {
             line,
-            label: self.label.and_then(|i| record.get(i)).unwrap_or("").to_string(),
+            label: self
+                .label
+                .and_then(|i| record.get(i))
+                .unwrap_or("")
+                .to_string(),
             ticks,
             meas_p_tool: p,
             meas_approach: approach,
@@ -362,18 +405,33 @@ mod tests {
             ("a,127,160,190,127,80,0.2,abc,0.1", 2, 8, "not a number"),
             ("a,127,160,190,127,80,0.2,NaN,0.1", 2, 8, "finite"),
             ("a,127,160,190,127,80,0.2,inf,0.1", 2, 8, "finite"),
-            ("a,127,160,190,127,80,0.2,0.0,10.0", 2, 9, "from the measurement frame"),
-            ("a,127,160,190,127,80,1e308,0.0,0.1", 2, 7, "from the measurement frame"),
+            (
+                "a,127,160,190,127,80,0.2,0.0,10.0",
+                2,
+                9,
+                "from the measurement frame",
+            ),
+            (
+                "a,127,160,190,127,80,1e308,0.0,0.1",
+                2,
+                7,
+                "from the measurement frame",
+            ),
         ];
         for (row, line, col, words) in cases {
             let e = fault(&format!("{h}{row}\n"));
             assert_eq!(e.line, Some(line), "{row}: {e}");
             assert_eq!(e.column.as_ref().map(|c| c.0), Some(col), "{row}: {e}");
             assert!(e.to_string().contains(words), "{row}: {e}");
-            assert!(e.to_string().starts_with(&format!("m.csv:{line}:{col}: column `")), "{e}");
+            assert!(
+                e.to_string()
+                    .starts_with(&format!("m.csv:{line}:{col}: column `")),
+                "{e}"
+            );
         }
         // Tiny numbers are numbers.
-        let m = Measurements::parse(&format!("{h}a,1,2,3,4,5,1e-320,0,0\n"), "m.csv").expect("valid");
+        let m =
+            Measurements::parse(&format!("{h}a,1,2,3,4,5,1e-320,0,0\n"), "m.csv").expect("valid");
         assert_eq!(m.poses[0].meas_p_tool.x, 1e-320);
     }
 
@@ -387,10 +445,18 @@ mod tests {
         assert_eq!(e.kind, MeasurementErrorKind::ApproachIncomplete);
         let e = fault("base,shoulder,elbow,wrist_roll,wrist_pitch,x,y,z\n1,2,3,4,5,0.1,0.1\n");
         assert_eq!(e.line, Some(2));
-        assert!(matches!(e.kind, MeasurementErrorKind::FieldCount { expected: 8, found: 7 }));
+        assert!(matches!(
+            e.kind,
+            MeasurementErrorKind::FieldCount {
+                expected: 8,
+                found: 7
+            }
+        ));
         let e = fault("base,shoulder,elbow,wrist_roll,wrist_pitch,x,y,z\n# nothing\n");
         assert_eq!(e.kind, MeasurementErrorKind::NoPoses);
-        let e = fault("base,shoulder,elbow,wrist_roll,wrist_pitch,x,y,z,ax,ay,az\n1,2,3,4,5,0.1,0.1,0.1,0,0,0\n");
+        let e = fault(
+            "base,shoulder,elbow,wrist_roll,wrist_pitch,x,y,z,ax,ay,az\n1,2,3,4,5,0.1,0.1,0.1,0,0,0\n",
+        );
         assert!(matches!(e.kind, MeasurementErrorKind::ZeroApproach(_)));
     }
 }

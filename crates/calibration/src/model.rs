@@ -79,8 +79,7 @@ pub fn predict<T: Real>(
     ticks: &[u8; JOINT_COUNT],
 ) -> (V3<T>, V3<T>) {
     let q: [T; JOINT_COUNT] = std::array::from_fn(|j| {
-        (T::cst(f64::from(ticks[j])) - theta[j]) / theta[5 + j]
-            * T::cst(fixed.sign[j] * FRAC_PI_2)
+        (T::cst(f64::from(ticks[j])) - theta[j]) / theta[5 + j] * T::cst(fixed.sign[j] * FRAC_PI_2)
             + T::cst(fixed.angle_at_center[j])
     });
     let l = |i: usize| theta[LENGTHS + i];
@@ -121,7 +120,11 @@ pub fn dual_theta(theta: &[f64; PARAM_COUNT]) -> [Dual; PARAM_COUNT] {
 }
 
 /// The predicted tool point in the measurement frame \[m\].
-pub fn predict_point(theta: &[f64; PARAM_COUNT], fixed: &Fixed, ticks: &[u8; JOINT_COUNT]) -> Vector3<f64> {
+pub fn predict_point(
+    theta: &[f64; PARAM_COUNT],
+    fixed: &Fixed,
+    ticks: &[u8; JOINT_COUNT],
+) -> Vector3<f64> {
     let (p, _) = predict(theta, fixed, ticks);
     Vector3::from(p)
 }
@@ -129,7 +132,7 @@ pub fn predict_point(theta: &[f64; PARAM_COUNT], fixed: &Fixed, ticks: &[u8; JOI
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::params::{from_arm, frame};
+    use crate::params::{frame, from_arm};
     use arm::Arm;
     use nalgebra::{Isometry3, Translation3, UnitQuaternion};
     use rand::{Rng, SeedableRng, rngs::StdRng};
@@ -188,7 +191,11 @@ mod tests {
                 let (pm, am) = predict(&tm, &fixed, &ticks);
                 for i in 0..3 {
                     let fd = (pp[i] - pm[i]) / (2.0 * h);
-                    assert!((p[i].d[k] - fd).abs() < 1e-7, "point {i} / θ{k}: {} vs {fd}", p[i].d[k]);
+                    assert!(
+                        (p[i].d[k] - fd).abs() < 1e-7,
+                        "point {i} / θ{k}: {} vs {fd}",
+                        p[i].d[k]
+                    );
                     let fd = (ap[i] - am[i]) / (2.0 * h);
                     assert!((a[i].d[k] - fd).abs() < 1e-7, "approach {i} / θ{k}");
                 }

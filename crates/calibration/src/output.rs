@@ -71,7 +71,11 @@ pub fn fitted_arm(
 ) -> Result<Arm, ParamError> {
     let mut arm = fit.arm(start)?;
     if !arm.name.ends_with("(fitted)") {
-        let base = arm.name.strip_suffix("(nominal)").unwrap_or(&arm.name).trim_end();
+        let base = arm
+            .name
+            .strip_suffix("(nominal)")
+            .unwrap_or(&arm.name)
+            .trim_end();
         arm.name = format!("{base} (fitted)");
     }
     let standard_errors = fit

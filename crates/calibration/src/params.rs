@@ -233,7 +233,12 @@ pub fn to_arm(start: &Arm, theta: &[f64; PARAM_COUNT]) -> Result<Arm, ParamError
         l_pr: l[6],
     };
     debug_assert_eq!(joints.len(), JOINT_COUNT);
-    Ok(Arm::new(start.name.clone(), geometry, joints, start.gripper))
+    Ok(Arm::new(
+        start.name.clone(),
+        geometry,
+        joints,
+        start.gripper,
+    ))
 }
 
 #[cfg(test)]
@@ -268,7 +273,14 @@ mod tests {
     fn values_outside_a_description_are_refused() {
         let arm = Arm::nominal();
         let base = from_arm(&arm, &Isometry3::identity());
-        for (k, bad) in [(0, f64::NAN), (1, 300.0), (6, 0.5), (7, f64::INFINITY), (12, 0.0), (10, -1e-3)] {
+        for (k, bad) in [
+            (0, f64::NAN),
+            (1, 300.0),
+            (6, 0.5),
+            (7, f64::INFINITY),
+            (12, 0.0),
+            (10, -1e-3),
+        ] {
             let mut t = base;
             t[k] = bad;
             assert!(to_arm(&arm, &t).is_err(), "θ[{k}] = {bad} accepted");

@@ -121,17 +121,27 @@ fn gain(criterion: Criterion, j: &J3, inverse: &M23) -> f64 {
 
 /// The 3 × 23 tool-point Jacobian of a pose in typical steps, zero for parameters
 /// outside `groups`.
-fn scaled_jacobian(theta: &[f64; PARAM_COUNT], fixed: &Fixed, ticks: &[u8; JOINT_COUNT], groups: Groups) -> J3 {
+fn scaled_jacobian(
+    theta: &[f64; PARAM_COUNT],
+    fixed: &Fixed,
+    ticks: &[u8; JOINT_COUNT],
+    groups: Groups,
+) -> J3 {
     let (p, _) = predict(&dual_theta(theta), fixed, ticks);
     J3::from_fn(|r, k| {
         let param = Param::from_index(k);
-        if groups.includes(param) { p[r].d[k] * param.typical_step() } else { 0.0 }
+        if groups.includes(param) {
+            p[r].d[k] * param.typical_step()
+        } else {
+            0.0
+        }
     })
 }
 
 fn log_det(m: &M23) -> f64 {
-    m.cholesky()
-        .map_or(f64::NEG_INFINITY, |c| 2.0 * c.l().diagonal().iter().map(|d| d.ln()).sum::<f64>())
+    m.cholesky().map_or(f64::NEG_INFINITY, |c| {
+        2.0 * c.l().diagonal().iter().map(|d| d.ln()).sum::<f64>()
+    })
 }
 
 /// Whether a pose is inside the limits and clear.
@@ -216,11 +226,11 @@ pub fn plan(arm: &Arm, opts: &PlanOptions) -> Result<Plan, PlanError> {
 fn exchange(jacobians: &[J3], taken: &mut [bool], chosen: &mut [usize], info: &mut M23) {
     for _ in 0..3 {
         let mut improved = false;
-        for slot in 0..chosen.len() {
+        for slot in chosen.iter_mut() {
             let Some(current) = info.cholesky().map(|c| c.inverse().trace()) else {
                 return;
             };
-            let out = chosen[slot];
+            let out = *slot;
             let without = *info - jacobians[out].transpose() * jacobians[out];
             let Some(inverse) = without.cholesky().map(|c| c.inverse()) else {
                 continue;
@@ -239,7 +249,7 @@ fn exchange(jacobians: &[J3], taken: &mut [bool], chosen: &mut [usize], info: &m
             if best.1 != usize::MAX {
                 taken[out] = false;
                 taken[best.1] = true;
-                chosen[slot] = best.1;
+                *slot = best.1;
                 *info = without + jacobians[best.1].transpose() * jacobians[best.1];
                 improved = true;
             }
@@ -286,12 +296,17 @@ pub fn pose_label(k: usize) -> String {
 pub fn program(arm: &Arm, plan: &Plan, dwell_s: f64, source: &str) -> Program {
     let home = arm.home_ticks();
     let gripper = home[Servo::Gripper.number() as usize - 1];
-    let full = |p: &[u8; JOINT_COUNT]| -> arm::Ticks { std::array::from_fn(|s| if s < JOINT_COUNT { p[s] } else { gripper }) };
+    let full = |p: &[u8; JOINT_COUNT]| -> arm::Ticks {
+        std::array::from_fn(|s| if s < JOINT_COUNT { p[s] } else { gripper })
+    };
     let ms = |t: f64| (t * 1000.0).ceil() / 1000.0;
     let mut program = Program::default();
     program.set_meta("arm", &arm.name);
     program.set_meta("arm-hash", &program::arm_hash(arm));
-    program.set_meta("generator", &format!("pioneer-arm calibrate --plan {source}"));
+    program.set_meta(
+        "generator",
+        &format!("pioneer-arm calibrate --plan {source}"),
+    );
     program.set_meta("poses", &plan.poses.len().to_string());
     program.set_meta("dwell-s", &format!("{dwell_s:.3}"));
     program.keyframes.push(Keyframe {
@@ -335,7 +350,15 @@ pub fn template(plan: &Plan, source: &str) -> String {
         crate::measurements::TEMPLATE_HEADER
     );
     for (k, p) in plan.poses.iter().enumerate() {
-        out.push_str(&format!("{},{},{},{},{},{},,,\n", pose_label(k), p[0], p[1], p[2], p[3], p[4]));
+        out.push_str(&format!(
+            "{},{},{},{},{},{},,,\n",
+            pose_label(k),
+            p[0],
+            p[1],
+            p[2],
+            p[3],
+            p[4]
+        ));
     }
     out
 }

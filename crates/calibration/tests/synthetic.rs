@@ -25,7 +25,15 @@ fn measurements(frame: &Isometry3<f64>, outliers: &[usize], seed: u64) -> Measur
     let nominal = Arm::nominal();
     let plan = plan(&nominal, &PlanOptions::default()).expect("40 poses can be planned");
     assert_eq!(plan.poses.len(), 40);
-    calibration::synthetic::measurements(&true_arm(), frame, &plan.poses, NOISE_M, outliers, 20e-3, seed)
+    calibration::synthetic::measurements(
+        &true_arm(),
+        frame,
+        &plan.poses,
+        NOISE_M,
+        outliers,
+        20e-3,
+        seed,
+    )
 }
 
 fn all_free() -> FitOptions {
@@ -64,11 +72,17 @@ fn misses(f: &Fit, frame_free: bool) -> Vec<String> {
             // The base yaw offset and the frame's yaw are the same motion.
             assert_eq!(c, 127.0, "held at its start");
         } else {
-            check((c - (127.0 + CENTRE_ERR[k])).abs() < 0.5, format!("{j} centre {c}"));
+            check(
+                (c - (127.0 + CENTRE_ERR[k])).abs() < 0.5,
+                format!("{j} centre {c}"),
+            );
         }
         let t = theta[Param::TicksPer90(*j).index()];
         let rel = t / (100.0 * SCALE_ERR[k]) - 1.0;
-        check(rel.abs() < 0.005, format!("{j} ticks per 90 {t} ({:.3} %)", rel * 100.0));
+        check(
+            rel.abs() < 0.005,
+            format!("{j} ticks per 90 {t} ({:.3} %)", rel * 100.0),
+        );
     }
     let nominal = Arm::nominal().geometry;
     let real = true_arm().geometry;
@@ -85,10 +99,16 @@ fn misses(f: &Fit, frame_free: bool) -> Vec<String> {
         assert_eq!(l(1), nominal.h_sk1, "h_sk1 held at its start");
     }
     for (what, got, want) in checks {
-        check((got - want).abs() < 0.5e-3, format!("{what}: {got} vs {want}"));
+        check(
+            (got - want).abs() < 0.5e-3,
+            format!("{what}: {got} vs {want}"),
+        );
     }
     let rms = f.rms_m;
-    check(rms < 1.2 * NOISE_M && rms > 0.7 * NOISE_M, format!("RMS {rms}"));
+    check(
+        rms < 1.2 * NOISE_M && rms > 0.7 * NOISE_M,
+        format!("RMS {rms}"),
+    );
     out
 }
 
@@ -109,7 +129,12 @@ fn a_perturbed_arm_in_a_turned_frame_is_recovered() {
     // Named: the base centre (with the frame's yaw), h_sk1 (with its height) and the
     // two splits the tool point cannot see.
     let h = held(&f);
-    for p in [Param::Center(Joint::Base), Param::Length(1), Param::Length(4), Param::Length(6)] {
+    for p in [
+        Param::Center(Joint::Base),
+        Param::Length(1),
+        Param::Length(4),
+        Param::Length(6),
+    ] {
         assert!(h.contains(&p), "{p} not named: {h:?}");
     }
     assert_eq!(h.len(), 4, "{h:?}");
@@ -121,7 +146,8 @@ fn a_perturbed_arm_in_a_turned_frame_is_recovered() {
     let mut rng = StdRng::seed_from_u64(99);
     for _ in 0..200 {
         let t: [u8; 5] = std::array::from_fn(|_| rng.random_range(60..=190));
-        let err = (measure(&fitted, &f.frame(), &t) - measure(&true_arm(), &true_frame(), &t)).norm();
+        let err =
+            (measure(&fitted, &f.frame(), &t) - measure(&true_arm(), &true_frame(), &t)).norm();
         assert!(err < 1.0e-3, "{t:?}: {err}");
     }
 }
@@ -146,9 +172,16 @@ fn measured_in_the_base_frame_the_base_centre_and_shoulder_height_are_recovered(
         assert!(se.is_finite() && *se > 0.0, "{p}: {se}");
     }
     let c = f.solved.theta[0];
-    let se = f.standard_errors.iter().find(|(p, _)| *p == Param::Center(Joint::Base)).map(|x| x.1);
+    let se = f
+        .standard_errors
+        .iter()
+        .find(|(p, _)| *p == Param::Center(Joint::Base))
+        .map(|x| x.1);
     let se = se.expect("base centre has a standard error");
-    assert!((c - 134.3).abs() < 4.0 * se + 1e-3, "base centre {c} ± {se}");
+    assert!(
+        (c - 134.3).abs() < 4.0 * se + 1e-3,
+        "base centre {c} ± {se}"
+    );
 }
 
 #[test]
@@ -159,8 +192,21 @@ fn three_gross_outliers_are_flagged_and_do_not_drag_the_fit() {
     assert_eq!(f.outliers, bad.to_vec());
     assert_recovered(&f, true);
     // Plain least squares is dragged: that is what the robust loss is for.
-    let plain = fit(&Arm::nominal(), &data, &FitOptions { loss: Loss::LeastSquares, ..all_free() }).expect("fits");
-    assert!(plain.rms_m > 2.0 * f.rms_m, "{} vs {}", plain.rms_m, f.rms_m);
+    let plain = fit(
+        &Arm::nominal(),
+        &data,
+        &FitOptions {
+            loss: Loss::LeastSquares,
+            ..all_free()
+        },
+    )
+    .expect("fits");
+    assert!(
+        plain.rms_m > 2.0 * f.rms_m,
+        "{} vs {}",
+        plain.rms_m,
+        f.rms_m
+    );
 }
 
 #[test]
@@ -172,12 +218,27 @@ fn the_same_wrist_roll_everywhere_is_named_not_fitted() {
         p.meas_p_tool = measure(&real, &true_frame(), &p.ticks);
     }
     let f = fit(&Arm::nominal(), &data, &all_free()).expect("fits");
-    let und: Vec<&_> = f.undetermined.iter().filter(|u| matches!(u.held, Param::Center(Joint::WristRoll) | Param::TicksPer90(Joint::WristRoll))).collect();
+    let und: Vec<&_> = f
+        .undetermined
+        .iter()
+        .filter(|u| {
+            matches!(
+                u.held,
+                Param::Center(Joint::WristRoll) | Param::TicksPer90(Joint::WristRoll)
+            )
+        })
+        .collect();
     assert_eq!(und.len(), 1, "{:?}", f.undetermined);
     let text = und[0].describe();
-    assert!(text.contains("wrist_roll.ticks_per_90") && text.contains("wrist_roll.center"), "{text}");
+    assert!(
+        text.contains("wrist_roll.ticks_per_90") && text.contains("wrist_roll.center"),
+        "{text}"
+    );
     // Held exactly at the start value, not fitted to noise.
-    assert_eq!(f.solved.theta[Param::TicksPer90(Joint::WristRoll).index()], 100.0);
+    assert_eq!(
+        f.solved.theta[Param::TicksPer90(Joint::WristRoll).index()],
+        100.0
+    );
 }
 
 #[test]
@@ -190,8 +251,14 @@ fn a_single_base_angle_is_named_not_fitted() {
     }
     let f = fit(&Arm::nominal(), &data, &all_free()).expect("fits");
     let h = held(&f);
-    assert!(h.contains(&Param::Center(Joint::Base)) && h.contains(&Param::TicksPer90(Joint::Base)), "{h:?}");
-    assert_eq!(f.solved.theta[Param::TicksPer90(Joint::Base).index()], 100.0);
+    assert!(
+        h.contains(&Param::Center(Joint::Base)) && h.contains(&Param::TicksPer90(Joint::Base)),
+        "{h:?}"
+    );
+    assert_eq!(
+        f.solved.theta[Param::TicksPer90(Joint::Base).index()],
+        100.0
+    );
     assert_eq!(f.solved.theta[Param::Center(Joint::Base).index()], 127.0);
 }
 
@@ -212,11 +279,19 @@ fn the_errors_are_within_four_standard_errors_over_twenty_noise_draws() {
     };
     let mut worst: f64 = 0.0;
     for seed in 1..=20 {
-        let f = fit(&nominal, &measurements(&Isometry3::identity(), &[], seed), &opts).expect("fits");
+        let f = fit(
+            &nominal,
+            &measurements(&Isometry3::identity(), &[], seed),
+            &opts,
+        )
+        .expect("fits");
         for (p, se) in &f.standard_errors {
             let k = p.index();
             let z = (f.solved.theta[k] - truth[k]) / se;
-            assert!(z.abs() < 4.0, "seed {seed}: {p} off by {z:.2} standard errors");
+            assert!(
+                z.abs() < 4.0,
+                "seed {seed}: {p} off by {z:.2} standard errors"
+            );
             worst = worst.max(z.abs());
         }
     }

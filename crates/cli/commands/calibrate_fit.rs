@@ -78,7 +78,11 @@ fn loss(text: &str) -> Result<Loss, CliError> {
     }
 }
 
-fn pose_rows<'a>(data: &'a Measurements, f: &Fit, cv: Option<&CrossValidation>) -> Vec<PoseJson<'a>> {
+fn pose_rows<'a>(
+    data: &'a Measurements,
+    f: &Fit,
+    cv: Option<&CrossValidation>,
+) -> Vec<PoseJson<'a>> {
     data.poses
         .iter()
         .enumerate()
@@ -129,7 +133,9 @@ fn charts(data: &Measurements, f: &Fit, cv: Option<&CrossValidation>) -> [(Strin
         style: SeriesStyle::Points,
         color,
     };
-    let outliers = series("flagged outliers", 3, &|i| f.outliers.contains(&i).then_some(f.after_m[i]));
+    let outliers = series("flagged outliers", 3, &|i| {
+        f.outliers.contains(&i).then_some(f.after_m[i])
+    });
     let both = Chart {
         title: "Tool-point residual per pose, before and after the fit".to_string(),
         x_label: "pose".to_string(),
@@ -140,7 +146,15 @@ fn charts(data: &Measurements, f: &Fit, cv: Option<&CrossValidation>) -> [(Strin
             outliers.clone(),
         ],
         // Headroom above the points for the legend.
-        y_range: Some((0.0, 1.3e3 * f.before_m.iter().chain(&f.after_m).copied().fold(1e-6, f64::max))),
+        y_range: Some((
+            0.0,
+            1.3e3
+                * f.before_m
+                    .iter()
+                    .chain(&f.after_m)
+                    .copied()
+                    .fold(1e-6, f64::max),
+        )),
         equal_aspect: false,
     };
     let mut after = vec![series("after (fitted)", 1, &|i| Some(f.after_m[i]))];
@@ -167,7 +181,10 @@ fn charts(data: &Measurements, f: &Fit, cv: Option<&CrossValidation>) -> [(Strin
         y_range: Some((0.0, 1.4e3 * kept_max)),
         equal_aspect: false,
     };
-    [("residuals".to_string(), both), ("residuals-after".to_string(), after)]
+    [
+        ("residuals".to_string(), both),
+        ("residuals-after".to_string(), after),
+    ]
 }
 
 pub(crate) fn run(
@@ -230,10 +247,19 @@ pub(crate) fn run(
     }
     let held_out = cv.as_ref().and_then(|c| c.rms_m);
     let mut headline = vec![
-        ("measurements".to_string(), format!("{file} ({} poses)", data.poses.len())),
-        ("RMS per coordinate before [mm]".to_string(), mm(f.rms_before_m)),
+        (
+            "measurements".to_string(),
+            format!("{file} ({} poses)", data.poses.len()),
+        ),
+        (
+            "RMS per coordinate before [mm]".to_string(),
+            mm(f.rms_before_m),
+        ),
         ("RMS per coordinate after [mm]".to_string(), mm(f.rms_m)),
-        ("held out (k-fold) RMS [mm]".to_string(), held_out.map_or("-".to_string(), mm)),
+        (
+            "held out (k-fold) RMS [mm]".to_string(),
+            held_out.map_or("-".to_string(), mm),
+        ),
         ("max after [mm]".to_string(), mm(f.max_m)),
         ("outliers flagged".to_string(), f.outliers.len().to_string()),
     ];
@@ -244,7 +270,11 @@ pub(crate) fn run(
                 "{} → {}{}",
                 value(r.start),
                 value(r.fitted),
-                r.standard_error.map_or(" (held: undetermined)".to_string(), |s| format!(" ± {}", value(s)))
+                r.standard_error
+                    .map_or(" (held: undetermined)".to_string(), |s| format!(
+                        " ± {}",
+                        value(s)
+                    ))
             ),
         ));
     }
@@ -263,7 +293,10 @@ pub(crate) fn run(
             text: if undetermined.is_empty() {
                 "Every free parameter is determined by the data.".to_string()
             } else {
-                format!("Not determined by the data, held at the start values:\n\n{}", undetermined.join("\n\n"))
+                format!(
+                    "Not determined by the data, held at the start values:\n\n{}",
+                    undetermined.join("\n\n")
+                )
             },
             images,
             links: Vec::new(),
@@ -272,7 +305,11 @@ pub(crate) fn run(
     let index = report::write_index(&page, &report_dir)?;
     let per_pose = pose_rows(&data, &f, cv.as_ref());
     if json {
-        let outliers = per_pose.iter().filter(|p| p.outlier).map(|p| PoseJson { ..*p }).collect();
+        let outliers = per_pose
+            .iter()
+            .filter(|p| p.outlier)
+            .map(|p| PoseJson { ..*p })
+            .collect();
         let doc = FitJson {
             measurements: file.clone(),
             output,
@@ -325,16 +362,30 @@ pub(crate) fn run(
         }
     }
     let mut t = Table::new(["residual [mm]", "before", "after", "held out"]);
-    t.row(["RMS per coordinate".to_string(), mm(f.rms_before_m), mm(f.rms_m), held_out.map_or("-".to_string(), mm)]);
+    t.row([
+        "RMS per coordinate".to_string(),
+        mm(f.rms_before_m),
+        mm(f.rms_m),
+        held_out.map_or("-".to_string(), mm),
+    ]);
     let max_before = f.before_m.iter().copied().fold(0.0, f64::max);
     let max_held = cv
         .as_ref()
         .map(|c| c.held_out_m.iter().flatten().copied().fold(0.0, f64::max));
-    t.row(["max".to_string(), mm(max_before), mm(f.max_m), max_held.map_or("-".to_string(), mm)]);
+    t.row([
+        "max".to_string(),
+        mm(max_before),
+        mm(f.max_m),
+        max_held.map_or("-".to_string(), mm),
+    ]);
     writeln!(out)?;
     write!(out, "{}", t.render())?;
     if f.outliers.is_empty() {
-        writeln!(out, "outliers: none (|r| > {OUTLIER_THRESHOLD} σ = {} mm)", mm(OUTLIER_THRESHOLD * f.solved.scale_m))?;
+        writeln!(
+            out,
+            "outliers: none (|r| > {OUTLIER_THRESHOLD} σ = {} mm)",
+            mm(OUTLIER_THRESHOLD * f.solved.scale_m)
+        )?;
     } else {
         writeln!(
             out,

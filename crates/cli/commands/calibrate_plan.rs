@@ -50,24 +50,39 @@ pub(crate) fn run(
         return Err(bad("-o", "--plan needs -o PROGRAM.csv".to_string()));
     };
     if !(1..=1000).contains(&poses) {
-        return Err(bad("--plan", format!("the number of poses must be 1..1000, got {poses}")));
+        return Err(bad(
+            "--plan",
+            format!("the number of poses must be 1..1000, got {poses}"),
+        ));
     }
     if !(c.candidates >= poses && c.candidates <= 1_000_000) {
         return Err(bad(
             "--candidates",
-            format!("must be at least the number of poses ({poses}) and at most 1000000, got {}", c.candidates),
+            format!(
+                "must be at least the number of poses ({poses}) and at most 1000000, got {}",
+                c.candidates
+            ),
         ));
     }
     if !(c.dwell.is_finite() && (0.0..=600.0).contains(&c.dwell)) {
         return Err(bad("--dwell", format!("must be 0..600 s, got {}", c.dwell)));
     }
     if !(c.clearance.is_finite() && (0.0..=0.4).contains(&c.clearance)) {
-        return Err(bad("--clearance", format!("must be 0..0.4 m, got {}", c.clearance)));
+        return Err(bad(
+            "--clearance",
+            format!("must be 0..0.4 m, got {}", c.clearance),
+        ));
     }
     let obstacles = super::workspace::obstacles(c.scene.as_deref(), c.deck.as_deref(), false)?;
-    let template_path = c.template.clone().unwrap_or_else(|| default_template(output));
+    let template_path = c
+        .template
+        .clone()
+        .unwrap_or_else(|| default_template(output));
     if template_path == *output {
-        return Err(bad("--template", "the template must not overwrite the program".to_string()));
+        return Err(bad(
+            "--template",
+            "the template must not overwrite the program".to_string(),
+        ));
     }
     let opts = PlanOptions {
         poses,

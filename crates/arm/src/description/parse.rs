@@ -244,7 +244,11 @@ impl Source<'_> {
         }
     }
 
-    fn fitted(&self, prefix: &str, raw: &RawJoint) -> Result<Option<FittedServo>, DescriptionError> {
+    fn fitted(
+        &self,
+        prefix: &str,
+        raw: &RawJoint,
+    ) -> Result<Option<FittedServo>, DescriptionError> {
         let k = |name: &str| format!("servo.{prefix}.{name}");
         match (&raw.center_fitted, &raw.ticks_per_90_fitted) {
             (None, None) => Ok(None),

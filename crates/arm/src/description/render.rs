@@ -95,8 +95,10 @@ fn provenance_comment(out: &mut String, fit: &FitProvenance) {
         fit.rms_m * 1e3,
         fit.rms_before_m * 1e3,
         fit.max_m * 1e3,
-        fit.held_out_rms_m
-            .map_or(String::new(), |h| format!(", held out (k-fold) {:.3} mm", h * 1e3)),
+        fit.held_out_rms_m.map_or(String::new(), |h| format!(
+            ", held out (k-fold) {:.3} mm",
+            h * 1e3
+        )),
     );
 }
 
@@ -110,10 +112,22 @@ fn provenance_table(out: &mut String, fit: &FitProvenance) {
         "rms_before_m = {}  # RMS per coordinate, start description",
         float(fit.rms_before_m)
     );
-    let _ = writeln!(out, "rms_m = {}  # RMS per coordinate, fitted", float(fit.rms_m));
-    let _ = writeln!(out, "max_m = {}  # largest residual, fitted", float(fit.max_m));
+    let _ = writeln!(
+        out,
+        "rms_m = {}  # RMS per coordinate, fitted",
+        float(fit.rms_m)
+    );
+    let _ = writeln!(
+        out,
+        "max_m = {}  # largest residual, fitted",
+        float(fit.max_m)
+    );
     if let Some(h) = fit.held_out_rms_m {
-        let _ = writeln!(out, "held_out_rms_m = {}  # RMS per coordinate, k-fold held out", float(h));
+        let _ = writeln!(
+            out,
+            "held_out_rms_m = {}  # RMS per coordinate, k-fold held out",
+            float(h)
+        );
     }
     if !fit.standard_errors.is_empty() {
         out.push_str(
