@@ -298,3 +298,26 @@ fn the_errors_are_within_four_standard_errors_over_twenty_noise_draws() {
     // And the standard errors are not inflated: some error reaches 2 of them.
     assert!(worst > 2.0, "largest error {worst:.2} standard errors");
 }
+
+#[test]
+fn exact_points_and_approach_directions_are_fitted_exactly() {
+    // Noise-free points and approach directions in the turned frame: the fit reaches the
+    // truth to round-off wherever the data determine it.
+    let mut data = measurements(&true_frame(), &[], 21);
+    let real = true_arm();
+    for p in &mut data.poses {
+        p.meas_p_tool = measure(&real, &true_frame(), &p.ticks);
+        let q = real.angles_from_ticks(&p.ticks);
+        let z = real.tool_pose(&q).rotation * nalgebra::Vector3::z();
+        p.meas_approach = Some(true_frame().inverse_transform_vector(&z));
+    }
+    let f = fit(&Arm::nominal(), &data, &all_free()).expect("fits");
+    assert!(f.rms_m < 1e-9, "RMS {}", f.rms_m);
+    assert!(f.outliers.is_empty());
+    for (k, j) in Joint::ALL.iter().enumerate().skip(1) {
+        let c = f.solved.theta[Param::Center(*j).index()];
+        assert!((c - (127.0 + CENTRE_ERR[k])).abs() < 1e-6, "{j}: {c}");
+        let t = f.solved.theta[Param::TicksPer90(*j).index()];
+        assert!((t - 100.0 * SCALE_ERR[k]).abs() < 1e-6, "{j}: {t}");
+    }
+}

@@ -389,8 +389,13 @@ pub(crate) fn run(
     } else {
         writeln!(
             out,
-            "outliers: {} poses (|r| > {OUTLIER_THRESHOLD} σ = {} mm), left out of the final fit:",
+            "outliers: {} {} (|r| > {OUTLIER_THRESHOLD} σ = {} mm), left out of the final fit:",
             f.outliers.len(),
+            if f.outliers.len() == 1 {
+                "pose"
+            } else {
+                "poses"
+            },
             mm(OUTLIER_THRESHOLD * f.solved.scale_m)
         )?;
         for p in per_pose.iter().filter(|p| p.outlier) {
