@@ -267,3 +267,25 @@ fn bad_measurement_files_exit_2_with_file_line_and_column_and_write_nothing() {
         assert!(!out.exists() && !report.exists(), "case {k} wrote output");
     }
 }
+
+#[test]
+fn measurements_in_another_frame_without_frame_are_not_a_calibration() {
+    let out = scratch("wrong-frame.toml");
+    let report = scratch("wrong-frame-report");
+    let o = run(&[
+        "calibrate",
+        "--fit",
+        "programs/calibration-measurements.csv",
+        "-o",
+        s(&out),
+        "--report",
+        s(&report),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("try --frame") && text.contains("nothing written"),
+        "{text}"
+    );
+    assert!(!out.exists() && !report.exists());
+}

@@ -302,6 +302,12 @@ pub(crate) struct CalibrationArgs {
     #[arg(long, default_value = "cauchy", value_name = "LOSS")]
     pub loss: String,
 
+    /// The largest RMS residual per coordinate a fit may leave [mm]: a larger one means
+    /// the model cannot explain the measurements (another frame? try --frame), and
+    /// nothing is written (exit 1).
+    #[arg(long, default_value_t = 5.0, value_name = "MM")]
+    pub max_rms: f64,
+
     /// Folds of the held-out (cross-validation) error of the fit; 0 for none.
     #[arg(long, default_value_t = 5)]
     pub folds: usize,

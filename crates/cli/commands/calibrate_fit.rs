@@ -202,6 +202,15 @@ pub(crate) fn run(
         });
     };
     let loss = loss(&c.loss)?;
+    if !(c.max_rms.is_finite() && c.max_rms > 0.0) {
+        return Err(CliError::BadArgument {
+            flag: "--max-rms",
+            reason: format!(
+                "must be a positive number of millimetres, got {}",
+                c.max_rms
+            ),
+        });
+    }
     let text = std::fs::read_to_string(path).map_err(|source| CliError::ReadInput {
         path: path.to_path_buf(),
         source,
@@ -221,6 +230,21 @@ pub(crate) fn run(
             out,
             "the fit did not converge ({}); nothing written",
             f.solved.termination
+        )?;
+        return Ok(Outcome::NoSolution);
+    }
+    if f.rms_m > c.max_rms * 1e-3 {
+        writeln!(
+            out,
+            "the fit leaves an RMS residual of {} mm per coordinate (before: {} mm), more than              --max-rms {} mm: the model cannot explain these measurements{}; nothing written",
+            mm(f.rms_m),
+            mm(f.rms_before_m),
+            c.max_rms,
+            if c.frame {
+                ""
+            } else {
+                " (measured in another frame than the base frame? try --frame)"
+            }
         )?;
         return Ok(Outcome::NoSolution);
     }
