@@ -239,7 +239,10 @@ fn bad_measurement_files_exit_2_with_file_line_and_column_and_write_nothing() {
         ),
         (
             lines[..header + 11].join("\n") + "\n",
-            format!(":{}: 10 measured poses for 23 free parameters", header + 11),
+            format!(
+                ":{}: 10 distinct measured poses for 23 free parameters",
+                header + 11
+            ),
         ),
     ];
     for (k, (text, want)) in cases.iter().enumerate() {

@@ -11,7 +11,7 @@
 //! squares (weight 1, the flagged weight 0), until the flags settle: the robust loss
 //! finds the outliers, and the poses that remain keep the efficiency of least squares.
 
-use arm::{Arm, JOINT_COUNT};
+use arm::Arm;
 use levenberg_marquardt::{LeastSquaresProblem, LevenbergMarquardt};
 use nalgebra::{DMatrix, Isometry3, Matrix3, Point3, Vector3};
 use nalgebra_lm as lm;
@@ -91,17 +91,17 @@ impl Default for FitOptions {
 /// Why a fit cannot be made (bad input: exit 2).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum FitError {
-    /// Fewer poses than free parameters.
+    /// Fewer distinct poses than free parameters.
     #[error(
-        "{file}:{line}: {poses} measured poses for {free} free parameters; at least {free} \
-         poses are needed (plan them with `calibrate --plan`)"
+        "{file}:{line}: {poses} distinct measured poses for {free} free parameters; at least \
+         {free} are needed (plan them with `calibrate --plan`)"
     )]
     TooFewPoses {
         /// The measurements file.
         file: String,
         /// Its last pose's line.
         line: usize,
-        /// Poses given.
+        /// Distinct tick vectors given.
         poses: usize,
         /// Parameters free.
         free: usize,
@@ -471,16 +471,77 @@ fn rms_per_coordinate(norms: &[f64], keep: &[bool]) -> f64 {
     }
 }
 
+fn standard_errors_at(model: &Model<'_>, solved: &Solved, free: &[usize]) -> Vec<(Param, f64)> {
+    let jac = model.jacobian(&solved.theta, &solved.weights, free);
+    let weighted = model.residuals(&solved.theta, &solved.weights);
+    identify::standard_errors(&jac, &weighted, free)
+}
+
+/// Holds, one at a time, the fitted parameter that left its range or whose standard
+/// error is furthest above [`identify::weak_limit`], and refits, until none is: data
+/// that barely determine a parameter do not get to fit it to their noise.
+fn hold_weak(
+    start: &Arm,
+    model: &Model<'_>,
+    theta_start: [f64; PARAM_COUNT],
+    mut free: Vec<usize>,
+    mut undetermined: Vec<Undetermined>,
+    mut solved: Solved,
+    loss: Loss,
+) -> Result<(Vec<usize>, Vec<Undetermined>, Solved), FitError> {
+    while !free.is_empty() {
+        let (k, reason) = match params::to_arm(start, &solved.theta) {
+            Err(ParamError::OutOfRange { param, value, .. }) => {
+                (param.index(), identify::Reason::OutOfRange { value })
+            }
+            Ok(_) => {
+                let worst = standard_errors_at(model, &solved, &free)
+                    .into_iter()
+                    .map(|(p, se)| (p, se, se / identify::weak_limit(p)))
+                    .filter(|(_, _, ratio)| !(*ratio <= 1.0))
+                    .max_by(|a, b| a.2.total_cmp(&b.2));
+                match worst {
+                    None => break,
+                    Some((p, se, _)) => (p.index(), identify::Reason::Weak { standard_error: se }),
+                }
+            }
+        };
+        if !free.contains(&k) {
+            // A held parameter out of range: the start itself is invalid.
+            return Err(FitError::Invalid(
+                match params::to_arm(start, &solved.theta) {
+                    Err(e) => e,
+                    Ok(_) => break,
+                },
+            ));
+        }
+        free.retain(|&f| f != k);
+        undetermined.push(Undetermined {
+            held: Param::from_index(k),
+            value: theta_start[k],
+            combination: vec![(Param::from_index(k), 1.0)],
+            reason,
+        });
+        solved = solve(model, theta_start, &free, loss);
+    }
+    params::to_arm(start, &solved.theta)?;
+    Ok((free, undetermined, solved))
+}
+
 /// Fits `start` to `data`: identifies what the data determine, holds the rest at the
 /// start values, solves, flags outliers and computes standard errors.
 pub fn fit(start: &Arm, data: &Measurements, opts: &FitOptions) -> Result<Fit, FitError> {
     let all_free = free_indices(opts.groups);
     let poses = data.poses.len();
-    if poses < all_free.len() {
+    // A pose measured twice adds no new equations: count distinct tick vectors.
+    let mut distinct: Vec<[u8; 5]> = data.poses.iter().map(|p| p.ticks).collect();
+    distinct.sort_unstable();
+    distinct.dedup();
+    if distinct.len() < all_free.len() {
         return Err(FitError::TooFewPoses {
             file: data.file.clone(),
             line: data.poses.last().map_or(0, |p| p.line),
-            poses,
+            poses: distinct.len(),
             free: all_free.len(),
         });
     }
@@ -501,8 +562,15 @@ pub fn fit(start: &Arm, data: &Measurements, opts: &FitOptions) -> Result<Fit, F
         let again = solve(&model, theta_start, &free2, opts.loss);
         (free2, und, again)
     };
-    let arm = params::to_arm(start, &solved.theta)?;
-    debug_assert_eq!(arm.joints.len(), JOINT_COUNT);
+    let (free, undetermined, solved) = hold_weak(
+        start,
+        &model,
+        theta_start,
+        free,
+        undetermined,
+        solved,
+        opts.loss,
+    )?;
     let (before_m, _) = model.pose_norms(&theta_start);
     let (after_m, after_all) = model.pose_norms(&solved.theta);
     let outliers: Vec<usize> = after_all
@@ -512,9 +580,7 @@ pub fn fit(start: &Arm, data: &Measurements, opts: &FitOptions) -> Result<Fit, F
         .map(|(i, _)| i)
         .collect();
     let keep: Vec<bool> = (0..poses).map(|i| !outliers.contains(&i)).collect();
-    let jac = model.jacobian(&solved.theta, &solved.weights, &free);
-    let weighted = model.residuals(&solved.theta, &solved.weights);
-    let standard_errors = identify::standard_errors(&jac, &weighted, &free);
+    let standard_errors = standard_errors_at(&model, &solved, &free);
     Ok(Fit {
         theta_start,
         fitted: free.iter().map(|&k| Param::from_index(k)).collect(),

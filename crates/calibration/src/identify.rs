@@ -30,6 +30,36 @@ pub struct Undetermined {
     /// determined parameters whose change makes up for a change of it, with their
     /// coefficients in column-scaled units (those below 0.05 left out).
     pub combination: Vec<(Param, f64)>,
+    /// Why it is held.
+    pub reason: Reason,
+}
+
+/// Why a parameter is held at its start value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Reason {
+    /// No residual moves with it (a singular value of the Jacobian vanishes).
+    Structural,
+    /// Fitted, its standard error was above [`weak_limit`] (internal unit).
+    Weak {
+        /// The standard error it had.
+        standard_error: f64,
+    },
+    /// Fitted, it left the range a description allows.
+    OutOfRange {
+        /// The value it reached.
+        value: f64,
+    },
+}
+
+/// The largest standard error a fitted parameter may have before it counts as not
+/// determined by the data (internal units): 2 ticks of centre or scale, 2 mm of
+/// length or frame translation, 2° of frame rotation.
+pub fn weak_limit(p: Param) -> f64 {
+    match p {
+        Param::Center(_) | Param::TicksPer90(_) => 2.0,
+        Param::Length(_) | Param::FrameTranslation(_) => 2e-3,
+        Param::FrameRotation(_) => 2f64.to_radians(),
+    }
 }
 
 impl Undetermined {
@@ -47,6 +77,23 @@ impl Undetermined {
             self.value * self.held.display_scale(),
             self.held.unit()
         );
+        let scaled = |x: f64| format!("{:.4} {}", x * self.held.display_scale(), self.held.unit());
+        match self.reason {
+            Reason::Weak { standard_error } => {
+                return format!(
+                    "{held}: poorly determined by the data (standard error {}, more than {})",
+                    scaled(standard_error),
+                    scaled(weak_limit(self.held))
+                );
+            }
+            Reason::OutOfRange { value } => {
+                return format!(
+                    "{held}: the fit took it to {}, outside its range",
+                    scaled(value)
+                );
+            }
+            Reason::Structural => {}
+        }
         if others.is_empty() {
             format!("{held}: the data do not move any residual with it")
         } else {
@@ -78,6 +125,7 @@ pub fn identify(
                 held: p,
                 value: theta[free[c]],
                 combination: vec![(p, 1.0)],
+                reason: Reason::Structural,
             });
         }
         !dead
@@ -129,6 +177,7 @@ pub fn identify(
             held: Param::from_index(free[col]),
             value: theta[free[col]],
             combination: Vec::new(),
+            reason: Reason::Structural,
         });
         cols.retain(|&c| c != col);
     }
@@ -164,6 +213,9 @@ pub fn identify(
 /// One standard error per free parameter (internal units), from the weighted Jacobian
 /// `jac` (columns follow `free`) and the weighted residuals.
 pub fn standard_errors(jac: &DMatrix<f64>, weighted: &[f64], free: &[usize]) -> Vec<(Param, f64)> {
+    if free.is_empty() {
+        return Vec::new();
+    }
     let dof = jac.nrows().saturating_sub(jac.ncols()).max(1) as f64;
     let s2 = weighted.iter().map(|r| r * r).sum::<f64>() / dof;
     let norms: Vec<f64> = (0..jac.ncols())

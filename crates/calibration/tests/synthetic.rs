@@ -321,3 +321,42 @@ fn exact_points_and_approach_directions_are_fitted_exactly() {
         assert!((t - 100.0 * SCALE_ERR[k]).abs() < 1e-6, "{j}: {t}");
     }
 }
+
+#[test]
+fn parameters_the_noise_swamps_are_held_not_fitted() {
+    // 8 mm of noise: the wrist pitch's scale (standard error ~0.28 tick at 0.5 mm) can no
+    // longer be told to 2 ticks; it is held at its start, and named as poorly determined.
+    let nominal = Arm::nominal();
+    let planned = plan(&nominal, &PlanOptions::default()).expect("plan");
+    let data = calibration::synthetic::measurements(
+        &true_arm(),
+        &true_frame(),
+        &planned.poses,
+        8e-3,
+        &[],
+        0.0,
+        5,
+    );
+    let f = fit(&nominal, &data, &all_free()).expect("fits");
+    let weak: Vec<_> = f
+        .undetermined
+        .iter()
+        .filter(|u| matches!(u.reason, calibration::identify::Reason::Weak { .. }))
+        .collect();
+    assert!(!weak.is_empty(), "{:?}", f.undetermined);
+    for u in &weak {
+        assert_eq!(
+            f.solved.theta[u.held.index()],
+            f.theta_start[u.held.index()]
+        );
+        assert!(
+            u.describe().contains("poorly determined"),
+            "{}",
+            u.describe()
+        );
+    }
+    // What stays fitted is determined to the limit.
+    for (p, se) in &f.standard_errors {
+        assert!(*se <= calibration::identify::weak_limit(*p), "{p}: {se}");
+    }
+}

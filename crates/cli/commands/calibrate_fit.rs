@@ -236,7 +236,8 @@ pub(crate) fn run(
     if f.rms_m > c.max_rms * 1e-3 {
         writeln!(
             out,
-            "the fit leaves an RMS residual of {} mm per coordinate (before: {} mm), more than              --max-rms {} mm: the model cannot explain these measurements{}; nothing written",
+            "the fit leaves an RMS residual of {} mm per coordinate (before: {} mm), more than \
+             --max-rms {} mm: the model cannot explain these measurements{}; nothing written",
             mm(f.rms_m),
             mm(f.rms_before_m),
             c.max_rms,
