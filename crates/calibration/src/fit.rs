@@ -498,7 +498,7 @@ fn hold_weak(
                 let worst = standard_errors_at(model, &solved, &free)
                     .into_iter()
                     .map(|(p, se)| (p, se, se / identify::weak_limit(p)))
-                    .filter(|(_, _, ratio)| !(*ratio <= 1.0))
+                    .filter(|(_, _, ratio)| ratio.is_nan() || *ratio > 1.0)
                     .max_by(|a, b| a.2.total_cmp(&b.2));
                 match worst {
                     None => break,
