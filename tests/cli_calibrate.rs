@@ -292,3 +292,53 @@ fn measurements_in_another_frame_without_frame_are_not_a_calibration() {
     );
     assert!(!out.exists() && !report.exists());
 }
+
+#[test]
+fn bad_numbers_in_the_flags_exit_2_and_write_nothing() {
+    let prog = scratch("flags.csv");
+    let fitted = scratch("flags.toml");
+    for (flag, v) in [
+        ("--dwell", "nan"),
+        ("--dwell", "inf"),
+        ("--dwell", "-1"),
+        ("--dwell", "1e308"),
+        ("--clearance", "nan"),
+        ("--clearance", "-inf"),
+        ("--clearance", "1e308"),
+        ("--candidates", "10"),
+    ] {
+        let o = run(&["calibrate", "--plan", "40", "-o", s(&prog), flag, v]);
+        assert_eq!(o.status.code(), Some(2), "{flag} {v}: {}", stderr(&o));
+        assert!(stderr(&o).contains(flag), "{flag} {v}: {}", stderr(&o));
+        assert!(!prog.exists());
+    }
+    // Tiny but valid: a dwell of 1e-320 s rounds to the next millisecond.
+    let o = run(&[
+        "calibrate",
+        "--plan",
+        "12",
+        "-o",
+        s(&prog),
+        "--dwell",
+        "1e-320",
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["poses"].as_array().unwrap().len(), 12);
+    assert_eq!(v["keyframes"], 26);
+    for v in ["nan", "inf", "0", "-1"] {
+        let o = run(&[
+            "calibrate",
+            "--fit",
+            "programs/calibration-measurements.csv",
+            "--frame",
+            "-o",
+            s(&fitted),
+            "--max-rms",
+            v,
+        ]);
+        assert_eq!(o.status.code(), Some(2), "--max-rms {v}: {}", stderr(&o));
+        assert!(stderr(&o).contains("--max-rms") && !fitted.exists());
+    }
+}

@@ -305,7 +305,12 @@ pub(crate) struct CalibrationArgs {
     /// The largest RMS residual per coordinate a fit may leave [mm]: a larger one means
     /// the model cannot explain the measurements (another frame? try --frame), and
     /// nothing is written (exit 1).
-    #[arg(long, default_value_t = 5.0, value_name = "MM")]
+    #[arg(
+        long,
+        default_value_t = 5.0,
+        value_name = "MM",
+        allow_hyphen_values = true
+    )]
     pub max_rms: f64,
 
     /// Folds of the held-out (cross-validation) error of the fit; 0 for none.
@@ -321,7 +326,7 @@ pub(crate) struct CalibrationArgs {
     pub template: Option<PathBuf>,
 
     /// Dwell at each planned pose for the measurement [s].
-    #[arg(long, default_value_t = 5.0)]
+    #[arg(long, default_value_t = 5.0, allow_hyphen_values = true)]
     pub dwell: f64,
 
     /// Seed of the plan's random candidate poses (the same seed, the same plan).
@@ -333,7 +338,7 @@ pub(crate) struct CalibrationArgs {
     pub candidates: usize,
 
     /// Lowest height of the elbow, wrist and tool point in a planned pose [m].
-    #[arg(long, default_value_t = 0.03)]
+    #[arg(long, default_value_t = 0.03, allow_hyphen_values = true)]
     pub clearance: f64,
 
     /// A scene file (TOML, as for `workspace`) the planned poses must stay clear of.

@@ -290,7 +290,8 @@ pub fn pose_label(k: usize) -> String {
 }
 
 /// The program visiting the plan's poses from home and back: each move at 80 % of the
-/// slowest servo's top speed (at least 0.5 s), then a dwell at the pose whose two
+/// slowest servo's top speed (at least 0.5 s), then a dwell (whole milliseconds, at
+/// least one) at the pose whose two
 /// keyframes carry the pose's label (`measure 01` on arrival, `measure 01 done` after the
 /// dwell), so that `run` shows where to measure and `--resume-from` can restart there.
 pub fn program(arm: &Arm, plan: &Plan, dwell_s: f64, source: &str) -> Program {
@@ -299,7 +300,10 @@ pub fn program(arm: &Arm, plan: &Plan, dwell_s: f64, source: &str) -> Program {
     let full = |p: &[u8; JOINT_COUNT]| -> arm::Ticks {
         std::array::from_fn(|s| if s < JOINT_COUNT { p[s] } else { gripper })
     };
-    let ms = |t: f64| (t * 1000.0).ceil() / 1000.0;
+    // Times are kept in whole milliseconds (as the program format holds them); the
+    // casts saturate and every duration here is finite and below 10⁶ s.
+    let ms = |seconds: f64| (seconds * 1000.0).ceil().max(1.0) as u64;
+    let dwell_ms = ms(dwell_s);
     let mut program = Program::default();
     program.set_meta("arm", &arm.name);
     program.set_meta("arm-hash", &program::arm_hash(arm));
@@ -315,26 +319,27 @@ pub fn program(arm: &Arm, plan: &Plan, dwell_s: f64, source: &str) -> Program {
         label: "home".to_string(),
     });
     let mut at: [u8; JOINT_COUNT] = std::array::from_fn(|j| home[j]);
-    let mut t = 0.0;
+    let mut t: u64 = 0;
+    let time_s = |t: u64| t as f64 / 1000.0;
     for (k, pose) in plan.poses.iter().enumerate() {
-        t = ms(t + (move_time_s(arm, &at, pose) / 0.8).max(0.5));
+        t += ms((move_time_s(arm, &at, pose) / 0.8).max(0.5));
         program.keyframes.push(Keyframe {
-            time_s: t,
+            time_s: time_s(t),
             ticks: full(pose),
             label: pose_label(k),
         });
-        t = ms(t + dwell_s);
+        t += dwell_ms;
         program.keyframes.push(Keyframe {
-            time_s: t,
+            time_s: time_s(t),
             ticks: full(pose),
             label: format!("{} done", pose_label(k)),
         });
         at = *pose;
     }
     let back: [u8; JOINT_COUNT] = std::array::from_fn(|j| home[j]);
-    t = ms(t + (move_time_s(arm, &at, &back) / 0.8).max(0.5));
+    t += ms((move_time_s(arm, &at, &back) / 0.8).max(0.5));
     program.keyframes.push(Keyframe {
-        time_s: t,
+        time_s: time_s(t),
         ticks: home,
         label: "home".to_string(),
     });
