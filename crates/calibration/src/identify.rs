@@ -248,3 +248,62 @@ pub fn standard_errors(jac: &DMatrix<f64>, weighted: &[f64], free: &[usize]) -> 
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use arm::Joint;
+
+    #[test]
+    fn a_column_that_is_a_combination_of_others_is_held_and_its_partners_named() {
+        // Columns: θ0, θ5, θ10 (= 2·θ0 − θ5 exactly), θ17 (frame), θ11 (all zero).
+        let free = [0, 5, 10, 17, 11];
+        let jac = DMatrix::from_fn(12, 5, |r, c| {
+            let a = (r as f64 * 0.7).sin();
+            let b = (r as f64 * 1.3).cos() + 0.1 * r as f64;
+            let f = (r as f64 * 0.31).cos() * r as f64;
+            match c {
+                0 => a,
+                1 => b,
+                2 => 2.0 * a - b,
+                3 => f,
+                _ => 0.0,
+            }
+        });
+        let theta = [1.5; PARAM_COUNT];
+        let (kept, held) = identify(&jac, &free, &theta);
+        assert_eq!(held.len(), 2, "{held:?}");
+        assert_eq!(held[0].held, Param::Length(1));
+        assert_eq!(held[0].combination, vec![(Param::Length(1), 1.0)]);
+        // Of the three dependent arm columns the later one in θ is held.
+        assert_eq!(held[1].held, Param::Length(0));
+        let partners: Vec<Param> = held[1].combination.iter().skip(1).map(|c| c.0).collect();
+        assert_eq!(
+            partners,
+            vec![Param::Center(Joint::Base), Param::TicksPer90(Joint::Base)]
+        );
+        assert_eq!(kept, vec![0, 5, 17]);
+        assert!(
+            held[1]
+                .describe()
+                .contains("base.center, base.ticks_per_90"),
+            "{}",
+            held[1].describe()
+        );
+    }
+
+    #[test]
+    fn standard_errors_match_the_closed_form_of_a_line_fit() {
+        // y = a + b·x at x = 0..10 with residuals r: s.e.(b) = s / sqrt(Σ(x − x̄)²).
+        let x: Vec<f64> = (0..10).map(f64::from).collect();
+        let jac = DMatrix::from_fn(10, 2, |r, c| if c == 0 { 1.0 } else { x[r] });
+        let res: Vec<f64> = (0..10)
+            .map(|i| if i % 2 == 0 { 0.3 } else { -0.3 })
+            .collect();
+        let se = standard_errors(&jac, &res, &[0, 5]);
+        let s = (res.iter().map(|r| r * r).sum::<f64>() / 8.0).sqrt();
+        let sxx: f64 = x.iter().map(|v| (v - 4.5) * (v - 4.5)).sum();
+        assert!((se[1].1 - s / sxx.sqrt()).abs() < 1e-12);
+        assert!((se[0].1 - s * (1.0 / 10.0 + 4.5 * 4.5 / sxx).sqrt()).abs() < 1e-12);
+    }
+}
