@@ -231,7 +231,7 @@ impl<'a> Model<'a> {
         out
     }
 
-    /// The weighted Jacobian (rows × free), row-major in a `Vec` of rows.
+    /// The weighted Jacobian √w_i·∂r_i/∂θ (rows × free parameters), from dual numbers.
     pub fn jacobian(
         &self,
         theta: &[f64; PARAM_COUNT],
