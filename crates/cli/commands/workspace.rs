@@ -1,6 +1,7 @@
 //! `pioneer-arm workspace`: the reachability and orientation map, its charts and report.
 
 use std::io::Write;
+use std::path::Path;
 
 use arm::Arm;
 use planning::workspace::{BoxObstacle, Map, MapError, MapSpec, Obstacles};
@@ -49,6 +50,52 @@ fn make_box(flag: &'static str, min: [f64; 3], max: [f64; 3]) -> Result<BoxObsta
     Ok(BoxObstacle { min, max })
 }
 
+/// The obstacles of `--scene FILE`, `--deck X0,..,Z1` and `--no-mounting-plane`.
+pub(crate) fn obstacles(
+    scene: Option<&Path>,
+    deck: Option<&str>,
+    no_mounting_plane: bool,
+) -> Result<Obstacles, CliError> {
+    let mut obstacles = Obstacles {
+        mounting_plane: !no_mounting_plane,
+        boxes: Vec::new(),
+    };
+    if let Some(path) = scene {
+        crate::outputs::note_input(path);
+        let text = toml_input::read_text(path).map_err(|source| CliError::ReadInput {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        let file = path.display().to_string();
+        let src = toml_input::Source::new(&text, &file);
+        let raw: RawScene = src.deserialize()?;
+        obstacles.mounting_plane = raw.mounting_plane && !no_mounting_plane;
+        for (i, b) in raw.boxes.iter().enumerate() {
+            let (min, max) = (b.min.get_ref().0, b.max.get_ref().0);
+            // Located at the box's `max` (where min < max fails) or `min`.
+            match make_box("--scene", min, max) {
+                Ok(obstacle) => obstacles.boxes.push(obstacle),
+                Err(CliError::BadArgument { reason, .. }) => {
+                    let (name, at) = if min.iter().all(|v| v.is_finite()) {
+                        ("max", &b.max)
+                    } else {
+                        ("min", &b.min)
+                    };
+                    return Err(src.error_at(&format!("box[{i}].{name}"), at, reason).into());
+                }
+                Err(e) => return Err(e),
+            }
+        }
+    }
+    if let Some(d) = deck {
+        let v = parse::numbers::<6>("--deck", d)?;
+        obstacles
+            .boxes
+            .push(make_box("--deck", [v[0], v[1], v[2]], [v[3], v[4], v[5]])?);
+    }
+    Ok(obstacles)
+}
+
 /// The map specification of the common map flags.
 pub(crate) fn map_spec(a: &MapArgs) -> Result<MapSpec, CliError> {
     let resolution_m = parse::length("--resolution", &a.resolution)?;
@@ -73,43 +120,7 @@ pub(crate) fn map_spec(a: &MapArgs) -> Result<MapSpec, CliError> {
             reason: format!("must be in [0.1, 90] degrees, got {}", a.pitch_step),
         });
     }
-    let mut obstacles = Obstacles {
-        mounting_plane: !a.no_mounting_plane,
-        boxes: Vec::new(),
-    };
-    if let Some(path) = &a.scene {
-        crate::outputs::note_input(path);
-        let text = toml_input::read_text(path).map_err(|source| CliError::ReadInput {
-            path: path.clone(),
-            source,
-        })?;
-        let file = path.display().to_string();
-        let src = toml_input::Source::new(&text, &file);
-        let raw: RawScene = src.deserialize()?;
-        obstacles.mounting_plane = raw.mounting_plane && !a.no_mounting_plane;
-        for (i, b) in raw.boxes.iter().enumerate() {
-            let (min, max) = (b.min.get_ref().0, b.max.get_ref().0);
-            // Located at the box's `max` (where min < max fails) or `min`.
-            match make_box("--scene", min, max) {
-                Ok(obstacle) => obstacles.boxes.push(obstacle),
-                Err(CliError::BadArgument { reason, .. }) => {
-                    let (name, at) = if min.iter().all(|v| v.is_finite()) {
-                        ("max", &b.max)
-                    } else {
-                        ("min", &b.min)
-                    };
-                    return Err(src.error_at(&format!("box[{i}].{name}"), at, reason).into());
-                }
-                Err(e) => return Err(e),
-            }
-        }
-    }
-    if let Some(d) = &a.deck {
-        let v = parse::numbers::<6>("--deck", d)?;
-        obstacles
-            .boxes
-            .push(make_box("--deck", [v[0], v[1], v[2]], [v[3], v[4], v[5]])?);
-    }
+    let obstacles = obstacles(a.scene.as_deref(), a.deck.as_deref(), a.no_mounting_plane)?;
     let spec = MapSpec {
         resolution_m,
         directions: a.directions,
