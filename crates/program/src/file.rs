@@ -364,10 +364,10 @@ fn parse_syntax(text: &str) -> (Program, Vec<usize>, Vec<Fault>) {
         if raw.trim().is_empty() {
             continue;
         }
-        // A line without quotes is its fields split at the commas, as a CSV reader would
-        // split it; only a quoted label needs the reader (which is slow to set up: made
-        // for every line, it took 85 % of reading a 100 000-row program).
-        let record = if raw.contains('"') {
+        // A line without quotes (or a stray carriage return) is its fields split at the
+        // commas, as a CSV reader splits it; only the others need the reader, which is
+        // slow to set up (made for every line, it took 85 % of reading 100 000 rows).
+        let record = if raw.contains(['"', '\r']) {
             let mut reader = csv::ReaderBuilder::new()
                 .has_headers(false)
                 .flexible(true)
