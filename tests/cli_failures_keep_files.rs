@@ -468,3 +468,46 @@ fn an_output_that_is_an_input_is_refused_and_the_input_kept() {
         fails_and_keeps(&dir, &args, 2, "an input of this run");
     }
 }
+
+#[test]
+fn report_of_a_task_the_arm_cannot_do_exits_1_and_writes_nothing() {
+    // A valid task with an object out of reach was exit 2, as if the input were malformed.
+    let dir = workdir("report-far", &["r/index.html"]);
+    let text = fs::read_to_string(root().join("programs/stacking.toml"))
+        .unwrap()
+        .replace("pick = [0.275, -0.03, 0.010]", "pick = [0.6, 0.0, 0.010]");
+    fs::write(dir.join("far.toml"), text).unwrap();
+    fails_and_keeps(
+        &dir,
+        &["report", "--task", "{d}/far.toml", "--out", "{d}/r"],
+        1,
+        "out of reach",
+    );
+    // An object wider than the gripper opens: exit 1 naming it.
+    let text = fs::read_to_string(root().join("programs/stacking.toml"))
+        .unwrap()
+        .replacen(
+            "squeeze_m = 0.004",
+            "squeeze_m = 0.004\nopen_gap_m = 0.03",
+            1,
+        )
+        .replacen("width_m = 0.020", "width_m = 0.045", 1);
+    fs::write(dir.join("wide.toml"), text).unwrap();
+    fails_and_keeps(
+        &dir,
+        &["pick-place", "{d}/wide.toml", "-o", "{d}/wide.csv"],
+        2,
+        "could never be gripped",
+    );
+    // Wider than this arm's gripper opens (50 mm): a task this arm cannot do, exit 1.
+    let text = fs::read_to_string(root().join("programs/stacking.toml"))
+        .unwrap()
+        .replacen("width_m = 0.020", "width_m = 0.060", 1);
+    fs::write(dir.join("wider.toml"), text).unwrap();
+    fails_and_keeps(
+        &dir,
+        &["pick-place", "{d}/wider.toml", "-o", "{d}/wider.csv"],
+        1,
+        "could never be gripped",
+    );
+}
