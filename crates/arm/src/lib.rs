@@ -23,6 +23,7 @@ mod ik;
 mod jacobian;
 mod joint;
 mod quantize;
+pub mod ticks;
 mod trig;
 mod urdf;
 
