@@ -57,7 +57,7 @@ fn stacking_program_reads_back_and_keeps_its_constraints() {
 #[test]
 fn weld_programs_are_regenerated_byte_for_byte() {
     let arm = Arm::nominal();
-    for name in ["weld-line", "weld-arc"] {
+    for name in ["weld-line", "weld-arc", "weld-line-cone", "weld-arc-cone"] {
         let job_path = root().join(format!("programs/{name}.toml"));
         let text = std::fs::read_to_string(&job_path).unwrap();
         let job = planning::weld::WeldJob::from_toml_str(&text, &format!("programs/{name}.toml"))
@@ -81,5 +81,53 @@ fn weld_programs_are_regenerated_byte_for_byte() {
         assert_eq!(program.to_csv(), committed);
         assert!(planned.fitted.residual_m.max <= 1e-9);
         assert!(planned.max_interpolation_error_m <= job.tolerance_m);
+    }
+}
+
+/// The seam keyframes of the committed weld programs, recomputed by FK from the CSV:
+/// the planner's programmed errors are what the ticks give, a cone holds the wire, and
+/// the shortfall count is honest.
+#[test]
+fn weld_programmed_errors_are_what_fk_of_the_written_ticks_gives() {
+    let arm = Arm::nominal();
+    for name in ["weld-line", "weld-arc", "weld-line-cone", "weld-arc-cone"] {
+        let text = std::fs::read_to_string(root().join(format!("programs/{name}.toml"))).unwrap();
+        let job = planning::weld::WeldJob::from_toml_str(&text, name).unwrap();
+        let planned = planning::weld::plan::plan(&arm, &job, &Default::default(), "x").unwrap();
+        let program = Program::read(&root().join(format!("programs/{name}.csv")), &arm).unwrap();
+        let mut over = 0;
+        for p in &planned.points {
+            let k = program
+                .keyframes
+                .iter()
+                .find(|k| k.label == format!("seam {}", p.index))
+                .unwrap();
+            let t = [k.ticks[0], k.ticks[1], k.ticks[2], k.ticks[3], k.ticks[4]];
+            let pose = arm.tool_pose(&arm.angles_from_ticks(&t));
+            let wire = pose.rotation * nalgebra::Vector3::x();
+            let tip = pose.translation.vector + wire * job.stick_out_m;
+            let err = (tip - nalgebra::Vector3::from(p.tip)).norm();
+            assert!(
+                (err - p.programmed.programmed_tip_error_m).abs() < 1e-12,
+                "{name} point {}",
+                p.index
+            );
+            let torch = job.torch_at(p.s_m).into_inner();
+            let angle = wire.cross(&torch).norm().atan2(wire.dot(&torch));
+            assert!((angle - p.programmed.programmed_wire_angle_rad).abs() < 1e-12);
+            if job.cone_rad > 0.0 {
+                assert!(
+                    angle <= job.cone_rad,
+                    "{name} point {}: wire {angle} rad outside the cone",
+                    p.index
+                );
+                // The chosen ticks are members of the box: never better than its optimum.
+                assert!(p.programmed.lattice_bound_m <= err + 1e-15);
+            }
+            if err > job.tolerance_m {
+                over += 1;
+            }
+        }
+        assert_eq!(over, planned.programmed.points_over_tolerance, "{name}");
     }
 }

@@ -112,6 +112,24 @@ pub(crate) fn page(
                 ),
             ));
             headline.push((
+                "wire tip as programmed in ticks: max / rms (best in the searched box, max)"
+                    .to_string(),
+                format!(
+                    "{:.3} / {:.3} mm ({:.3} mm)",
+                    plan.programmed.programmed_tip_error_m.max * 1e3,
+                    plan.programmed.programmed_tip_error_m.rms * 1e3,
+                    plan.programmed.lattice_bound_m.max * 1e3
+                ),
+            ));
+            headline.push((
+                "wire tip between keyframes, tick by tick: max / rms".to_string(),
+                format!(
+                    "{:.3} / {:.3} mm",
+                    plan.programmed.interpolated_tip_error_m.max * 1e3,
+                    plan.programmed.interpolated_tip_error_m.rms * 1e3
+                ),
+            ));
+            headline.push((
                 "fit".to_string(),
                 format!(
                     "{} SCP iterations, {:.1} ms",
@@ -137,7 +155,7 @@ pub(crate) fn page(
                 .collect();
             sections.push(HtmlSection {
                 heading: "Welding: the three stages".to_string(),
-                text: "The paper's Fig. 11 at the middle point (l*_ČL1 against the gripper direction θ, the real l_ČL1 as a line, the roots marked), the same as a heat strip over the seam, the wire tip as programmed against the seam, the errors and θ along the seam.".to_string(),
+                text: "The paper's Fig. 11 at the middle point (l*_ČL1 against the gripper direction θ, the real l_ČL1 as a line, the roots marked), the same as a heat strip over the seam, the wire tip as programmed against the seam, the errors and θ along the seam, and the wire tip as programmed in ticks against the tolerance (with the best tick vector of each point's searched box and the tick-by-tick motion to the next keyframe).".to_string(),
                 images: pngs,
                 links: vec![("every seam point (CSV)".to_string(), PathBuf::from("points.csv"))],
             });

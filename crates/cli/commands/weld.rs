@@ -78,6 +78,7 @@ pub(crate) fn run(
             "shortened": plan.shortened,
             "stage1": plan.stage1,
             "fitted": plan.fitted,
+            "programmed": plan.programmed,
             "fit": plan.fit,
             "stage_times_s": plan.stage_times_s,
             "densification_rounds": plan.rounds,
@@ -174,6 +175,37 @@ fn summary(
         t2 * 1e3,
         t3 * 1e3
     )?;
+    let g = &plan.programmed;
+    writeln!(
+        out,
+        "ticks at the seam keyframes: tip {:.3} mm max, {:.3} mm rms (continuous {:.1e} mm; best in the searched box {:.3} mm max); wire {:.2} deg max from the torch{}",
+        g.programmed_tip_error_m.max * 1e3,
+        g.programmed_tip_error_m.rms * 1e3,
+        g.continuous_tip_error_m.max * 1e3,
+        g.lattice_bound_m.max * 1e3,
+        g.programmed_wire_angle_rad.max.to_degrees(),
+        if job.cone_rad > 0.0 {
+            format!(" (cone {:.1} deg)", job.cone_rad.to_degrees())
+        } else {
+            String::new()
+        }
+    )?;
+    writeln!(
+        out,
+        "ticks between seam keyframes (servos moving tick by tick): tip {:.3} mm max, {:.3} mm rms off the seam",
+        g.interpolated_tip_error_m.max * 1e3,
+        g.interpolated_tip_error_m.rms * 1e3
+    )?;
+    if g.points_over_tolerance > 0 {
+        writeln!(
+            out,
+            "shortfall: at {} of {} seam points the ticks leave the tip more than {:.3} mm from the seam point (worst {:.3} mm; --points lists each)",
+            g.points_over_tolerance,
+            plan.points.len(),
+            job.tolerance_m * 1e3,
+            g.programmed_tip_error_m.max * 1e3
+        )?;
+    }
     if plan.slowest_travel_m_s < job.travel_speed_m_s * 0.999 {
         writeln!(
             out,
@@ -237,6 +269,8 @@ fn points_table(plan: &WeldPlan, out: &mut dyn Write) -> Result<(), CliError> {
         "res [m]",
         "tip [mm]",
         "tip ticks [mm]",
+        "box best [mm]",
+        "to next [mm]",
         "torch ticks [deg]",
         "motion [deg]",
     ]);
@@ -250,6 +284,8 @@ fn points_table(plan: &WeldPlan, out: &mut dyn Write) -> Result<(), CliError> {
             format!("{:.1e}", p.fitted.residual_m),
             format!("{:.1e}", p.fitted.tip_error_m * 1e3),
             f(p.fitted.tip_error_quantised_m * 1e3, 3),
+            f(p.programmed.lattice_bound_m * 1e3, 3),
+            f(p.programmed.interpolated_tip_error_m * 1e3, 3),
             f(p.fitted.torch_error_quantised_rad.to_degrees(), 3),
             f(p.joint_motion_rad.to_degrees(), 3),
         ]);

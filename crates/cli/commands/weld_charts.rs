@@ -273,20 +273,69 @@ pub(crate) fn errors(job: &WeldJob, plan: &WeldPlan) -> [Chart; 2] {
     [tip, theta]
 }
 
+/// The programmed tip error along the seam against the tolerance, with the best the
+/// searched box holds and the tick-interpolated error to the next keyframe.
+pub(crate) fn programmed(job: &WeldJob, plan: &WeldPlan) -> Chart {
+    let s = |f: &dyn Fn(&planning::weld::ticks::ProgrammedPoint) -> f64| -> Vec<(f64, f64)> {
+        plan.points
+            .iter()
+            .map(|p| (p.s_m * 1e3, f(&p.programmed) * 1e3))
+            .collect()
+    };
+    let ends = (
+        plan.points.first().map_or(0.0, |p| p.s_m * 1e3),
+        plan.points.last().map_or(0.0, |p| p.s_m * 1e3),
+    );
+    let tol = job.tolerance_m * 1e3;
+    chart(
+        format!("{}: wire-tip error as programmed in ticks", job.name),
+        "s: along the seam [mm]",
+        "wire tip to seam [mm]",
+        vec![
+            series(
+                "best in the searched box",
+                s(&|p| p.lattice_bound_m),
+                SeriesStyle::Points,
+                1,
+            ),
+            series(
+                "at the keyframes (ticks)",
+                s(&|p| p.programmed_tip_error_m),
+                SeriesStyle::Points,
+                3,
+            ),
+            series(
+                "to the next keyframe, tick by tick (max)",
+                s(&|p| p.interpolated_tip_error_m),
+                SeriesStyle::Line,
+                0,
+            ),
+            series(
+                "tolerance",
+                vec![(ends.0, tol), (ends.1, tol)],
+                SeriesStyle::Line,
+                2,
+            ),
+        ],
+        false,
+    )
+}
+
 /// The per-point table as CSV.
 fn points_csv(plan: &WeldPlan) -> String {
     let mut out = String::from(
-        "point,s_m,tip_x,tip_y,tip_z,theta1_rad,theta_rad,tilt_rad,planar,residual1_m,residual_m,tip_error1_m,tip_error_m,tip_error1_ticks_m,tip_error_ticks_m,torch_error1_rad,torch_error_rad,torch_error1_ticks_rad,torch_error_ticks_rad,joint_motion_rad,base,shoulder,elbow,wrist_roll,wrist_pitch,gripper\n",
+        "point,s_m,tip_x,tip_y,tip_z,theta1_rad,theta_rad,tilt_rad,planar,residual1_m,residual_m,tip_error1_m,tip_error_m,tip_error1_ticks_m,tip_error_ticks_m,torch_error1_rad,torch_error_rad,torch_error1_ticks_rad,torch_error_ticks_rad,joint_motion_rad,base,shoulder,elbow,wrist_roll,wrist_pitch,gripper,lattice_bound_m,interpolated_tip_error_m\n",
     );
     for p in &plan.points {
         let t = p.ticks;
         out.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{},{},{},{},{},{:e},{:e}\n",
             p.index, p.s_m, p.tip[0], p.tip[1], p.tip[2], p.theta_rad[0], p.theta_rad[1], p.tilt_rad, p.planar,
             p.stage1.residual_m, p.fitted.residual_m, p.stage1.tip_error_m, p.fitted.tip_error_m,
             p.stage1.tip_error_quantised_m, p.fitted.tip_error_quantised_m, p.stage1.torch_error_rad,
             p.fitted.torch_error_rad, p.stage1.torch_error_quantised_rad, p.fitted.torch_error_quantised_rad,
-            p.joint_motion_rad, t[0], t[1], t[2], t[3], t[4], t[5]
+            p.joint_motion_rad, t[0], t[1], t[2], t[3], t[4], t[5],
+            p.programmed.lattice_bound_m, p.programmed.interpolated_tip_error_m
         ));
     }
     out
@@ -332,6 +381,11 @@ pub(crate) fn write(
     let [tip, theta] = errors(job, plan);
     files.extend(render(&tip, &dir.join("errors"), SIZE)?);
     files.extend(render(&theta, &dir.join("theta"), SIZE)?);
+    files.extend(render(
+        &programmed(job, plan),
+        &dir.join("programmed-error"),
+        SIZE,
+    )?);
     let csv = dir.join("points.csv");
     std::fs::write(&csv, points_csv(plan)).map_err(|source| CliError::WriteOutput {
         path: csv.clone(),

@@ -3,6 +3,7 @@
 //! - [`pick_place`]: the paper's section 6 — move objects with the gripper vertical and
 //!   the wrist roll at 0, in five steps per object, with straight vertical descents and
 //!   lifts and transfer moves above a clearance height.
+//! - [`ticks`]: the choice of tick vectors along a path (dynamic programming).
 //! - [`timing`]: how long a move takes at a fraction of each servo's maximum speed.
 //! - [`workspace`]: reachability and orientation maps over the arm's plane, in parallel.
 //! - [`weld`]: the paper's section 7, the gripper-direction sweep and its roots.
@@ -11,6 +12,7 @@
 
 pub mod path;
 pub mod pick_place;
+pub mod ticks;
 pub mod timing;
 pub mod weld;
 pub mod workspace;

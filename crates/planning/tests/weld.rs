@@ -1029,3 +1029,49 @@ fn a_cone_reaches_points_whose_untilted_roots_break_a_joint_limit() {
     let mut worst = Worst::default();
     check_node(&arm, "cone rescue", 0, &n, cone, &mut worst);
 }
+
+/// Without a cone, the ticks chosen along the seam are never worse at any point than the
+/// earlier 3⁵ quantisation of the same fitted pose; with one, the wire stays inside it
+/// and no point beats its box's optimum (FK of the chosen ticks).
+#[test]
+fn seam_ticks_never_lose_to_the_neighbourhood_and_hold_the_cone() {
+    use planning::weld::ticks::{best_of_neighbourhood, choose_pass};
+    let arm = Arm::nominal();
+    for cone_deg in [0.0f64, 5.0] {
+        let text = format!(
+            "name = \"t\"\n[seam]\nkind = \"line\"\nfrom = [0.40, -0.05, 0.02]\nto = [0.40, 0.05, 0.02]\n[wire]\nstick_out_m = 0.03\n[torch]\ndirection = [0.3, 0.4, -1.0]\ncone_deg = {cone_deg}\n"
+        );
+        let job = WeldJob::from_toml_str(&text, "t.toml").unwrap();
+        let points = planning::weld::plan::seam_points(&job, 0.01);
+        let sol = solve(
+            &arm,
+            &points,
+            &SolveSettings {
+                stick_out_m: job.stick_out_m,
+                cone_rad: job.cone_rad,
+                sweep_step_rad: job.sweep_step_rad,
+            },
+        );
+        let nodes: Vec<FitNode> = sol.fitted.iter().flatten().copied().collect();
+        assert_eq!(nodes.len(), points.len());
+        let chosen = choose_pass(&arm, &job, &nodes);
+        for (n, c) in nodes.iter().zip(&chosen) {
+            let old = best_of_neighbourhood(&arm, &job, n);
+            let (tip_old, _) = wire_of(&arm, &arm.angles_from_ticks(&old), job.stick_out_m);
+            let (tip, wire) = wire_of(&arm, &arm.angles_from_ticks(&c.ticks), job.stick_out_m);
+            let e_old = (tip_old - n.point.tip).norm();
+            let e = (tip - n.point.tip).norm();
+            assert!((e - c.programmed_tip_error_m).abs() < 1e-15);
+            if cone_deg == 0.0 {
+                assert!(e <= e_old + 1e-15, "{e} worse than {e_old}");
+            } else {
+                let a = wire
+                    .cross(&n.point.torch)
+                    .norm()
+                    .atan2(wire.dot(&n.point.torch));
+                assert!(a <= job.cone_rad);
+            }
+            assert!(c.lattice_bound_m <= e + 1e-15 || cone_deg == 0.0);
+        }
+    }
+}

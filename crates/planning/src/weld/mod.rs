@@ -8,7 +8,8 @@
 //! - [`fit`] (stage 2): sequential convex programming over all points, with Clarabel.
 //! - [`branch`] (stage 3): the branch choice along the seam by dynamic programming.
 //! - [`solve`]: the three stages over a list of points; [`plan`]: densification, tick
-//!   quantisation, the program and its summary.
+//!   quantisation, the program and its summary; [`ticks`]: the exact tick search per seam
+//!   point and the choice of ticks along each pass.
 
 pub mod branch;
 pub mod fit;
@@ -18,6 +19,7 @@ pub mod pose;
 pub mod seam;
 pub mod solve;
 mod sweep;
+pub mod ticks;
 
 pub use job::{TorchSpec, WeldJob};
 pub use seam::Seam;

@@ -17,6 +17,7 @@ use super::fit::{Fit, FitNode, FitReport, FitSettings, SOLVED_TOL_M};
 use super::job::WeldJob;
 use super::pose::{WeldPoint, wire_of};
 use super::solve::{Solution, SolveSettings, solve, stage1};
+use super::ticks::{ProgrammedPoint, choose_pass};
 use crate::timing::{ceil_ms, joint_move_time};
 
 /// Planning options beyond the job file.
@@ -79,6 +80,9 @@ pub struct PointReport {
     pub joint_motion_rad: f64,
     /// The servo ticks of the point.
     pub ticks: Ticks,
+    /// What the ticks achieve: continuous, programmed and best-in-box errors, and the
+    /// tick-interpolated error to the next point.
+    pub programmed: ProgrammedPoint,
 }
 
 /// A point that cannot be welded.
@@ -107,7 +111,7 @@ pub struct Spread {
 }
 
 impl Spread {
-    fn of(values: impl Iterator<Item = f64>) -> Spread {
+    pub(crate) fn of(values: impl Iterator<Item = f64>) -> Spread {
         let (mut max, mut sum, mut n) = (0.0f64, 0.0, 0usize);
         for v in values {
             max = max.max(v);
@@ -148,6 +152,39 @@ impl StageSummary {
     }
 }
 
+/// What the seam keyframes' ticks achieve, over the seam.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct ProgrammedSummary {
+    /// Wire tip to seam point, continuous angles \[m\].
+    pub continuous_tip_error_m: Spread,
+    /// Wire tip to seam point, as programmed in ticks \[m\].
+    pub programmed_tip_error_m: Spread,
+    /// Wire angle from the torch direction, as programmed \[rad\].
+    pub programmed_wire_angle_rad: Spread,
+    /// The best tip error in each point's searched box \[m\].
+    pub lattice_bound_m: Spread,
+    /// Tick-interpolated tip distance from the seam to the next keyframe \[m\].
+    pub interpolated_tip_error_m: Spread,
+    /// Points whose programmed tip error exceeds the job's tolerance.
+    pub points_over_tolerance: usize,
+}
+
+impl ProgrammedSummary {
+    fn of(points: &[PointReport], tolerance_m: f64) -> ProgrammedSummary {
+        let p = || points.iter().map(|r| &r.programmed);
+        ProgrammedSummary {
+            continuous_tip_error_m: Spread::of(p().map(|r| r.continuous_tip_error_m)),
+            programmed_tip_error_m: Spread::of(p().map(|r| r.programmed_tip_error_m)),
+            programmed_wire_angle_rad: Spread::of(p().map(|r| r.programmed_wire_angle_rad)),
+            lattice_bound_m: Spread::of(p().map(|r| r.lattice_bound_m)),
+            interpolated_tip_error_m: Spread::of(p().map(|r| r.interpolated_tip_error_m)),
+            points_over_tolerance: p()
+                .filter(|r| r.programmed_tip_error_m > tolerance_m)
+                .count(),
+        }
+    }
+}
+
 /// An approach or retreat made shorter than the job asks, because the full length is out
 /// of reach.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -179,6 +216,8 @@ pub struct WeldPlan {
     pub stage1: StageSummary,
     /// The final errors over the seam.
     pub fitted: StageSummary,
+    /// What the seam keyframes' ticks achieve.
+    pub programmed: ProgrammedSummary,
     /// The fit's report.
     pub fit: FitReport,
     /// Time of each stage in the last round \[s\]: sweep, branch choice, fit.
@@ -562,14 +601,18 @@ fn build(
             flips_out.push(reports.len());
         }
         let start = reports.len();
+        let nodes: Vec<FitNode> = pass.clone().filter_map(|i| sol.fitted[i]).collect();
+        let mut chosen = choose_pass(arm, job, &nodes).into_iter();
         for i in pass.clone() {
             let Some(node) = sol.fitted[i].as_ref() else {
                 continue;
             };
+            let Some(programmed) = chosen.next() else {
+                continue;
+            };
             let st = &sol.stage1[i];
             let c1 = sol.chosen[i].map(|k| st.candidates[k]);
-            let wire = wire_of_node(node);
-            let ticks = quantise(arm, job, &node.eval.q, &node.point.tip, &wire);
+            let ticks = programmed.ticks;
             let fitted = errors(
                 arm,
                 job,
@@ -622,6 +665,7 @@ fn build(
                 planar: node.branch.is_none(),
                 joint_motion_rad,
                 ticks: ticks6,
+                programmed,
             });
         }
         passes_out.push(start..reports.len());
@@ -665,6 +709,7 @@ fn build(
     Ok(WeldPlan {
         stage1: StageSummary::of(reports.iter().map(|r| &r.stage1)),
         fitted: StageSummary::of(reports.iter().map(|r| &r.fitted)),
+        programmed: ProgrammedSummary::of(&reports, job.tolerance_m),
         program,
         points: reports,
         skipped,

@@ -1,0 +1,222 @@
+//! The ticks of the seam keyframes: per point an exact search over a declared box of
+//! tick vectors ([`arm::ticks`]), then one candidate per point chosen along each pass by
+//! dynamic programming ([`crate::ticks::chain`]).
+//!
+//! **Objective** of a tick vector at a seam point (FK of the ticks): the wire tip's
+//! distance from the seam point plus a weight on the wire's angle from the torch
+//! direction, 0.01 m/rad without a cone (1 mm per 5.7°, as the earlier quantisation) and
+//! 1e-4 m/rad with one (a tie-break: the cone is the requirement), where the wire must
+//! also stay inside the cone.
+//!
+//! **Box**: around the fitted pose, the 3⁵ neighbourhood of its rounded ticks plus, for
+//! each wrist roll and pitch tick within ±2 of its rounded ticks (without a cone) or
+//! within ±(⌈cone / rad per tick⌉ + 2) (with one, at most ±12), the bracketing ticks of the
+//! closed-form base, shoulder and elbow angles that put the tip exactly on the seam point.
+//! Without a cone, only candidates whose tip error is at most that of the earlier 3⁵
+//! quantisation are kept, so no point is ever worse than before.
+//!
+//! **Along a pass** the [`KEEP`] best candidates per point enter a DP whose cost is the sum
+//! of the programmed errors plus, between neighbours, the largest distance of the wire
+//! tip from the seam while the servos move linearly in ticks; both are charged
+//! [`OVER_TOLERANCE_WEIGHT`] times more beyond the job's tolerance.
+
+use arm::ticks::{DirectionTerm, TickBox, TickCandidate, TickObjective, ToolAxis};
+use arm::{Arm, JOINT_COUNT};
+use nalgebra::Vector3;
+use rayon::prelude::*;
+
+use super::fit::FitNode;
+use super::job::WeldJob;
+use super::pose::wire_of;
+use crate::ticks::{choose, interpolated_ticks};
+
+/// Candidates per point kept for the DP.
+pub const KEEP: usize = 8;
+
+/// Extra weight on any error beyond the tolerance (so the DP first keeps within it).
+pub const OVER_TOLERANCE_WEIGHT: f64 = 10.0;
+
+/// Samples per keyframe segment for the tick-interpolated error.
+const SEGMENT_SAMPLES: usize = 8;
+
+/// What the ticks of one seam keyframe achieve.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct ProgrammedPoint {
+    /// The ticks chosen (servos 1–5).
+    pub ticks: [u8; JOINT_COUNT],
+    /// Wire tip to seam point for the continuous (fitted) angles \[m\].
+    pub continuous_tip_error_m: f64,
+    /// Wire tip to seam point for the ticks \[m\].
+    pub programmed_tip_error_m: f64,
+    /// Wire angle from the torch direction for the ticks \[rad\].
+    pub programmed_wire_angle_rad: f64,
+    /// Tip error of the best member of the searched box (by the objective) \[m\].
+    pub lattice_bound_m: f64,
+    /// Largest wire-tip distance from the seam while the servos move to the next seam
+    /// keyframe of the pass, linearly in ticks \[m\] (0 at a pass's last point).
+    pub interpolated_tip_error_m: f64,
+    /// Members of the searched box.
+    pub box_members: usize,
+}
+
+fn angle_between(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+    a.cross(b).norm().atan2(a.dot(b))
+}
+
+/// The objective at `node` (see the module documentation).
+pub fn objective(job: &WeldJob, node: &FitNode) -> TickObjective {
+    let cone = job.cone_rad > 0.0;
+    TickObjective {
+        target: node.point.tip,
+        stick_out_m: job.stick_out_m,
+        line: None,
+        direction: DirectionTerm {
+            axis: ToolAxis::X,
+            reference: node.point.torch.into_inner(),
+            weight_m_per_rad: if cone { 1e-4 } else { 0.01 },
+            limit_rad: if cone { job.cone_rad } else { f64::INFINITY },
+        },
+    }
+}
+
+/// The box searched at `node` (see the module documentation).
+pub fn tick_box(arm: &Arm, job: &WeldJob, node: &FitNode) -> TickBox {
+    let w = |j: usize| -> u8 {
+        if job.cone_rad > 0.0 {
+            let t = (job.cone_rad / arm.joints[j].rad_per_tick()).ceil() + 2.0;
+            t.min(12.0) as u8 // in 3..=12
+        } else {
+            2
+        }
+    };
+    TickBox {
+        centre: node.eval.q,
+        wrist_half_width: [w(3), w(4)],
+    }
+}
+
+/// The earlier quantisation: the best of the 3⁵ around the rounded angles (tip distance
+/// plus 0.01 m/rad on the wire angle from the fitted wire).
+pub fn best_of_neighbourhood(arm: &Arm, job: &WeldJob, node: &FitNode) -> [u8; JOINT_COUNT] {
+    let tip = node.point.tip;
+    let wire = node.point.wire(node.x[1], node.x[2]).into_inner();
+    let l = job.stick_out_m;
+    arm.quantize_best_by_pose(&node.eval.q, |t| {
+        let x_t = t.rotation * Vector3::x();
+        let p = t.translation.vector + x_t * l;
+        (p - tip).norm() + 0.01 * angle_between(&x_t, &wire)
+    })
+    .ticks
+}
+
+/// One point's candidates for the DP and its lattice bound.
+struct PointCandidates {
+    list: Vec<TickCandidate>,
+    lattice_bound_m: f64,
+    members: usize,
+}
+
+fn candidates(arm: &Arm, job: &WeldJob, node: &FitNode) -> PointCandidates {
+    let o = objective(job, node);
+    let s = arm.search_ticks(&o, &tick_box(arm, job, node), KEEP);
+    let lattice_bound_m = s.best.first().map_or(f64::INFINITY, |c| c.tip_error_m);
+    let mut list = s.best;
+    if job.cone_rad == 0.0 || list.is_empty() {
+        // Never worse than the 3⁵ quantisation (and something to program when nothing
+        // in the box keeps the wire inside the cone: the shortfall is then reported).
+        let unlimited = TickObjective {
+            direction: DirectionTerm {
+                limit_rad: f64::INFINITY,
+                ..o.direction
+            },
+            ..o
+        };
+        let old = best_of_neighbourhood(arm, job, node);
+        if let Some(c) = arm.tick_candidate(&unlimited, &old) {
+            list.retain(|d| d.tip_error_m <= c.tip_error_m && d.ticks != c.ticks);
+            list.push(c);
+        }
+    }
+    PointCandidates {
+        list,
+        lattice_bound_m,
+        members: s.members,
+    }
+}
+
+/// The largest wire-tip distance from the seam between two keyframes' ticks, moving
+/// linearly in ticks.
+pub fn segment_tip_error(
+    arm: &Arm,
+    job: &WeldJob,
+    a: (&[u8; JOINT_COUNT], f64),
+    b: (&[u8; JOINT_COUNT], f64),
+) -> f64 {
+    (1..SEGMENT_SAMPLES)
+        .map(|k| {
+            let q = interpolated_ticks(arm, a.0, b.0, k as f64 / SEGMENT_SAMPLES as f64);
+            let (tip, _) = wire_of(arm, &q, job.stick_out_m);
+            job.seam.distance_between(&tip, a.1, b.1)
+        })
+        .fold(0.0, f64::max)
+}
+
+/// The ticks of one pass's seam keyframes, in order, with what they achieve.
+pub fn choose_pass(arm: &Arm, job: &WeldJob, nodes: &[FitNode]) -> Vec<ProgrammedPoint> {
+    let per: Vec<PointCandidates> = nodes.par_iter().map(|n| candidates(arm, job, n)).collect();
+    let tol = job.tolerance_m;
+    let priced = |e: f64| e + OVER_TOLERANCE_WEIGHT * (e - tol).max(0.0);
+    let node_cost: Vec<Vec<f64>> = per
+        .iter()
+        .map(|p| {
+            p.list
+                .iter()
+                .map(|c| c.cost + OVER_TOLERANCE_WEIGHT * (c.tip_error_m - tol).max(0.0))
+                .collect()
+        })
+        .collect();
+    // Every transition's interpolated error, computed once (in parallel over segments).
+    let edges: Vec<Vec<Vec<f64>>> = (1..nodes.len())
+        .into_par_iter()
+        .map(|i| {
+            let (pa, pb) = (&per[i - 1], &per[i]);
+            pa.list
+                .iter()
+                .map(|a| {
+                    pb.list
+                        .iter()
+                        .map(|b| {
+                            segment_tip_error(
+                                arm,
+                                job,
+                                (&a.ticks, nodes[i - 1].point.s_m),
+                                (&b.ticks, nodes[i].point.s_m),
+                            )
+                        })
+                        .collect()
+                })
+                .collect()
+        })
+        .collect();
+    let (path, _) = choose(&node_cost, |i, a, b| priced(edges[i][a][b]));
+    path.iter()
+        .enumerate()
+        .map(|(i, &k)| {
+            let c = per[i].list[k];
+            let (tip, _) = wire_of(arm, &nodes[i].eval.q, job.stick_out_m);
+            ProgrammedPoint {
+                ticks: c.ticks,
+                continuous_tip_error_m: (tip - nodes[i].point.tip).norm(),
+                programmed_tip_error_m: c.tip_error_m,
+                programmed_wire_angle_rad: c.direction_error_rad,
+                lattice_bound_m: per[i].lattice_bound_m,
+                interpolated_tip_error_m: if i + 1 < nodes.len() {
+                    edges[i][k][path[i + 1]]
+                } else {
+                    0.0
+                },
+                box_members: per[i].members,
+            }
+        })
+        .collect()
+}
