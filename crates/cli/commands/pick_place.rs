@@ -48,7 +48,7 @@ pub(crate) fn run(
             "keyframes": s.keyframes,
             "pace": s.pace.iter().map(|(l, t)| serde_json::json!({"limiter": l.to_string(), "time_s": t})).collect::<Vec<_>>(),
             "margins": s.margins.iter().map(|m| serde_json::json!({"servo": m.servo.name(), "ticks": m.ticks, "at": m.at})).collect::<Vec<_>>(),
-            "quantisation": s.quantisation.iter().map(|q| serde_json::json!({"object": q.object, "point": q.point, "error_m": q.error_m})).collect::<Vec<_>>(),
+            "quantisation": s.quantisation.iter().map(|q| serde_json::json!({"object": q.object, "point": q.point, "error_m": q.error_m, "approach_from_vertical_rad": q.approach_from_vertical_rad, "pitch_rad": q.pitch_rad})).collect::<Vec<_>>(),
             "max_line_deviation_m": s.max_line_deviation_m,
             "min_transfer_height_m": s.min_transfer_height_m,
         });

@@ -620,6 +620,39 @@ fn bad_task_files_name_the_line_and_key() {
             "zero or positive",
         ),
         (
+            edit("dwell_s = 0.5", "dwell_s = 0.5\npitch_tolerance_deg = nan"),
+            "pitch_tolerance_deg",
+            "gripper.pitch_tolerance_deg",
+            "[0, 45] degrees",
+        ),
+        (
+            edit("dwell_s = 0.5", "dwell_s = 0.5\npitch_tolerance_deg = -1"),
+            "pitch_tolerance_deg",
+            "gripper.pitch_tolerance_deg",
+            "[0, 45] degrees",
+        ),
+        (
+            edit("dwell_s = 0.5", "dwell_s = 0.5\npitch_tolerance_deg = 45.5"),
+            "pitch_tolerance_deg",
+            "gripper.pitch_tolerance_deg",
+            "[0, 45] degrees",
+        ),
+        (
+            edit("dwell_s = 0.5", "dwell_s = 0.5\npitch_tolerance_deg = inf"),
+            "pitch_tolerance_deg",
+            "gripper.pitch_tolerance_deg",
+            "[0, 45] degrees",
+        ),
+        (
+            edit(
+                "dwell_s = 0.5",
+                "dwell_s = 0.5\npitch_tolerance_deg = 1e308",
+            ),
+            "pitch_tolerance_deg",
+            "gripper.pitch_tolerance_deg",
+            "[0, 45] degrees",
+        ),
+        (
             edit("name = \"stacking\"", "name = \"  \""),
             "name = \"  \"",
             "name",
@@ -731,4 +764,63 @@ fn a_task_without_objects_is_an_input_error() {
     // No object tables at all.
     let e = input_err(&head);
     assert!(e.message.contains("missing field `object`"), "{e}");
+}
+
+/// A pitch tolerance: every pick and place point's approach (FK of the written ticks)
+/// stays within it of straight down, the tool point is no further from the point than
+/// with the vertical gripper, and the descent keeps its line tolerance.
+#[test]
+fn a_pitch_tolerance_tilts_the_grasp_within_it_and_never_loses_accuracy() {
+    let arm = Arm::nominal();
+    let vertical = plan(&task(&stacking_text()), &arm, "t").unwrap();
+    for tol_deg in [1e-320, 3.0, 10.0] {
+        let text = stacking_text().replacen(
+            "dwell_s = 0.5",
+            &format!("dwell_s = 0.5\npitch_tolerance_deg = {tol_deg:e}"),
+            1,
+        );
+        let t = task(&text);
+        let p = plan(&t, &arm, "t").unwrap();
+        check_plan(&format!("tolerance {tol_deg}"), &t, &arm, &p);
+        for (q, v) in p
+            .summary
+            .quantisation
+            .iter()
+            .zip(&vertical.summary.quantisation)
+        {
+            let ticks = p
+                .program
+                .keyframes
+                .iter()
+                .rev()
+                .find(|k| {
+                    k.label
+                        .starts_with(&format!("{}: down to {}", q.object, q.point))
+                })
+                .unwrap()
+                .ticks;
+            let pose = arm.tool_pose(
+                &arm.angles_from_ticks(&[ticks[0], ticks[1], ticks[2], ticks[3], ticks[4]]),
+            );
+            let z = pose.rotation * Vector3::z();
+            let a = z.cross(&-Vector3::z()).norm().atan2(-z.z);
+            assert!((a - q.approach_from_vertical_rad).abs() < 1e-12);
+            if tol_deg >= 1.0 {
+                assert!(
+                    a <= tol_deg.to_radians() + 1e-12,
+                    "{}: {} deg",
+                    q.object,
+                    a.to_degrees()
+                );
+                assert!(
+                    q.error_m <= v.error_m + 1e-12,
+                    "{} {}: {} vs {}",
+                    q.object,
+                    q.point,
+                    q.error_m,
+                    v.error_m
+                );
+            }
+        }
+    }
 }

@@ -13,4 +13,6 @@
 pub mod position;
 pub mod search;
 
-pub use search::{DirectionTerm, TickBox, TickCandidate, TickObjective, TickSearch, ToolAxis};
+pub use search::{
+    DirectionTerm, TickBox, TickCandidate, TickObjective, TickSearch, TipLine, ToolAxis,
+};

@@ -2,12 +2,13 @@
 
 use std::fmt;
 
-use arm::{Arm, IkStatus, JointAngles, Reach, Servo, Ticks};
+use arm::ticks::{DirectionTerm, TickBox, TickObjective, TipLine, ToolAxis};
+use arm::{Arm, IkStatus, JOINT_COUNT, JointAngles, Reach, Servo, Ticks};
 use nalgebra::Vector3;
 use program::{Constraint, Keyframe, Program};
 
 use super::task::Task;
-use crate::path::{distance_to_segment, max_deviation_from_line, min_height};
+use crate::path::{max_deviation_from_line, min_height};
 use crate::timing::{ceil_ms, joint_move_time};
 
 /// Deepest bisection of one move before the planner gives up on a tolerance.
@@ -54,6 +55,10 @@ pub struct QuantisationError {
     pub point: &'static str,
     /// Distance between the target and the tool point of the written ticks \[m\].
     pub error_m: f64,
+    /// The approach's angle from straight down, from FK of the ticks \[rad\].
+    pub approach_from_vertical_rad: f64,
+    /// The grasp (or release) pitch its descent and lift keep \[rad\] (0: vertical).
+    pub pitch_rad: f64,
 }
 
 /// What a plan reports.
@@ -173,6 +178,8 @@ struct Planner<'a> {
     pace: Vec<(Limiter, f64)>,
     max_line_dev: f64,
     min_transfer: f64,
+    /// The tool pitch of the current descent and lift \[rad\] (0: straight down).
+    pitch: f64,
 }
 
 impl<'a> Planner<'a> {
@@ -198,7 +205,7 @@ impl<'a> Planner<'a> {
         point: &'static str,
         p: &Vector3<f64>,
     ) -> Result<JointAngles, PlanError> {
-        let sols = self.arm.ik_pitch(p, 0.0);
+        let sols = self.arm.ik_pitch(p, self.pitch);
         match sols.nearest_valid(&self.q) {
             Some(s) => Ok(s.q),
             None => Err(PlanError::Unreachable {
@@ -210,9 +217,75 @@ impl<'a> Planner<'a> {
         }
     }
 
+    /// The best ticks of the box around `q` (wrist ±`w` ticks) by `objective`; the 3⁵
+    /// quantisation when nothing in the box is feasible.
+    fn search(&self, q: &JointAngles, objective: &TickObjective, w: u8) -> [u8; JOINT_COUNT] {
+        let b = TickBox {
+            centre: *q,
+            wrist_half_width: [w, w],
+        };
+        self.arm
+            .search_ticks(objective, &b, 1)
+            .best
+            .first()
+            .map_or_else(|| self.arm.quantize_best(q).ticks, |c| c.ticks)
+    }
+
     fn ticks_for(&self, q: &JointAngles, gripper: u8) -> Ticks {
-        let t = self.arm.quantize_best(q).ticks;
+        let (p, z) = self.arm.tool_point_and_approach(q);
+        let t = self.search(q, &TickObjective::tool_point(p, z), 1);
         [t[0], t[1], t[2], t[3], t[4], gripper]
+    }
+
+    /// The ticks of a grasp or release at `p` and the pitch its descent and lift keep:
+    /// with a pitch tolerance, the best tick vector whose approach (FK) lies within it of
+    /// straight down, searched along the family of tilted poses; without, the best ticks
+    /// around the vertical pose. Falls back to vertical where the tilted pitch would leave
+    /// the point above out of reach.
+    fn grasp(
+        &self,
+        object: &str,
+        point: &'static str,
+        p: &Vector3<f64>,
+        above: &Vector3<f64>,
+    ) -> Result<([u8; JOINT_COUNT], f64), PlanError> {
+        let q0 = self.solve(object, point, p)?;
+        let down = -Vector3::z();
+        let tol = self.task.gripper.pitch_tolerance_rad;
+        let vertical = self.search(&q0, &TickObjective::tool_point(*p, down), 1);
+        if tol == 0.0 {
+            return Ok((vertical, 0.0));
+        }
+        let mut o = TickObjective::tool_point(*p, down);
+        o.direction.limit_rad = tol;
+        let rpt = self.arm.joints[4]
+            .rad_per_tick()
+            .min(self.arm.joints[3].rad_per_tick());
+        let w = ((tol / rpt).ceil() + 2.0).min(14.0) as u8; // in 3..=14
+        let b = TickBox {
+            centre: q0,
+            wrist_half_width: [w, w],
+        };
+        // The best candidates in turn, until one whose pitch keeps the point above in reach.
+        for c in self.arm.search_ticks(&o, &b, 16).best {
+            let (at, z) = self
+                .arm
+                .tool_point_and_approach(&self.arm.angles_from_ticks(&c.ticks));
+            let rho = at.x.hypot(at.y).max(1e-12);
+            let radial = Vector3::new(at.x / rho, at.y / rho, 0.0);
+            let pitch = z.dot(&radial).atan2(-z.z);
+            let tilted = Planner {
+                pitch,
+                keyframes: Vec::new(),
+                pace: Vec::new(),
+                ..*self
+            };
+            if tilted.solve(object, point, p).is_ok() && tilted.solve(object, point, above).is_ok()
+            {
+                return Ok((c.ticks, pitch));
+            }
+        }
+        Ok((vertical, 0.0))
     }
 
     /// Ticks for a pose on the line `from`–`to`: the neighbour whose tool point lies
@@ -226,12 +299,23 @@ impl<'a> Planner<'a> {
         to: &Vector3<f64>,
         p: &Vector3<f64>,
     ) -> Ticks {
-        let t = self
-            .arm
-            .quantize_best_by(q, |pt, _| {
-                distance_to_segment(pt, from, to) + 0.25 * (pt - p).norm()
-            })
-            .ticks;
+        let (_, z) = self.arm.tool_point_and_approach(q);
+        let o = TickObjective {
+            target: *p,
+            stick_out_m: 0.0,
+            line: Some(TipLine {
+                from: *from,
+                to: *to,
+                pull: 0.25,
+            }),
+            direction: DirectionTerm {
+                axis: ToolAxis::Z,
+                reference: z,
+                weight_m_per_rad: 0.0,
+                limit_rad: f64::INFINITY,
+            },
+        };
+        let t = self.search(q, &o, 1);
         [t[0], t[1], t[2], t[3], t[4], gripper]
     }
 
@@ -257,12 +341,16 @@ impl<'a> Planner<'a> {
         step: &str,
         point: &'static str,
         to: Vector3<f64>,
+        end: Option<[u8; JOINT_COUNT]>,
     ) -> Result<(), PlanError> {
         let label = format!("{object}: {step} {}", Constraint::Line);
         let gripper = self.ticks[5];
         let tol = self.task.motion.line_tolerance_m;
         let q_end = self.solve(object, point, &to)?;
-        let t_end = self.ticks_for(&q_end, gripper);
+        let t_end = match end {
+            Some(t) => [t[0], t[1], t[2], t[3], t[4], gripper],
+            None => self.ticks_for(&q_end, gripper),
+        };
         let from = self.tool_point(&self.ticks);
         let to = self.tool_point(&t_end);
         // Work list of parameter values still to reach, in order (nearest on top).
@@ -400,6 +488,7 @@ pub fn plan(task: &Task, arm: &Arm, source: &str) -> Result<Plan, PlanError> {
         pace: Vec::new(),
         max_line_dev: 0.0,
         min_transfer: f64::INFINITY,
+        pitch: 0.0,
     };
     p.keyframes.push(Keyframe {
         time_s: 0.0,
@@ -417,6 +506,7 @@ pub fn plan(task: &Task, arm: &Arm, source: &str) -> Result<Plan, PlanError> {
             .gripper
             .tick_for_gap((o.width_m - task.gripper.squeeze_m).max(0.0));
         // Check every point first, so an unreachable object fails before any planning.
+        p.pitch = 0.0;
         for (point, at) in [
             ("pick", &pick),
             ("place", &place),
@@ -425,6 +515,8 @@ pub fn plan(task: &Task, arm: &Arm, source: &str) -> Result<Plan, PlanError> {
         ] {
             p.solve(&o.name, point, at)?;
         }
+        let (pick_ticks, pick_pitch) = p.grasp(&o.name, "pick", &pick, &above_pick)?;
+        p.pitch = pick_pitch;
         let qa = p.solve(&o.name, "above pick", &above_pick)?;
         let ta = p.ticks_for(&qa, open_tick);
         p.transfer(
@@ -434,10 +526,13 @@ pub fn plan(task: &Task, arm: &Arm, source: &str) -> Result<Plan, PlanError> {
             ta,
             above_pick,
         )?;
-        p.line(&o.name, "down to pick", "pick", pick)?;
-        targets.push((o.name.clone(), "pick", pick, p.ticks));
+        p.line(&o.name, "down to pick", "pick", pick, Some(pick_ticks))?;
+        targets.push((o.name.clone(), "pick", pick, p.ticks, pick_pitch));
         p.grip(close_tick, format!("{}: close", o.name));
-        p.line(&o.name, "lift", "above pick", above_pick)?;
+        p.line(&o.name, "lift", "above pick", above_pick, None)?;
+        p.pitch = 0.0;
+        let (place_ticks, place_pitch) = p.grasp(&o.name, "place", &place, &above_place)?;
+        p.pitch = place_pitch;
         let qb = p.solve(&o.name, "above place", &above_place)?;
         let tb = p.ticks_for(&qb, close_tick);
         p.transfer(
@@ -447,10 +542,11 @@ pub fn plan(task: &Task, arm: &Arm, source: &str) -> Result<Plan, PlanError> {
             tb,
             above_place,
         )?;
-        p.line(&o.name, "down to place", "place", place)?;
-        targets.push((o.name.clone(), "place", place, p.ticks));
+        p.line(&o.name, "down to place", "place", place, Some(place_ticks))?;
+        targets.push((o.name.clone(), "place", place, p.ticks, place_pitch));
         p.grip(open_tick, format!("{}: open", o.name));
-        p.line(&o.name, "lift", "above place", above_place)?;
+        p.line(&o.name, "lift", "above place", above_place, None)?;
+        p.pitch = 0.0;
     }
     let home_point = arm.tool_point_and_approach(&home_q).0;
     p.transfer("home", "home", home_q, home, home_point)?;
@@ -470,13 +566,16 @@ pub fn plan(task: &Task, arm: &Arm, source: &str) -> Result<Plan, PlanError> {
 
     let quantisation = targets
         .into_iter()
-        .map(|(object, point, target, ticks)| {
+        .map(|(object, point, target, ticks, pitch_rad)| {
             let q = arm.angles_from_ticks(&[ticks[0], ticks[1], ticks[2], ticks[3], ticks[4]]);
-            let (at, _) = arm.tool_point_and_approach(&q);
+            let (at, z) = arm.tool_point_and_approach(&q);
+            let down = -Vector3::z();
             QuantisationError {
                 object,
                 point,
                 error_m: (at - target).norm(),
+                approach_from_vertical_rad: z.cross(&down).norm().atan2(z.dot(&down)),
+                pitch_rad,
             }
         })
         .collect();

@@ -26,6 +26,9 @@ pub struct GripperSpec {
     pub squeeze_m: f64,
     /// Time to wait after closing or opening \[s\].
     pub dwell_s: f64,
+    /// How far the approach at a grasp or release (and its descent and lift) may tilt
+    /// from straight down \[rad\], in \[0, 45°\]; 0 is the paper's vertical gripper.
+    pub pitch_tolerance_rad: f64,
 }
 
 /// Speeds and tolerances of the motion.
@@ -73,6 +76,7 @@ struct RawGripper {
     open_gap_m: Option<Spanned<f64>>,
     squeeze_m: Option<Spanned<f64>>,
     dwell_s: Option<Spanned<f64>>,
+    pitch_tolerance_deg: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize, Default)]
@@ -94,6 +98,8 @@ struct RawObject {
 
 /// Default finger squeeze \[m\].
 pub const DEFAULT_SQUEEZE_M: f64 = 0.004;
+/// The largest pitch tolerance a task may ask for \[deg\].
+pub const MAX_PITCH_TOLERANCE_DEG: f64 = 45.0;
 /// Default dwell after closing or opening \[s\].
 pub const DEFAULT_DWELL_S: f64 = 0.5;
 /// Default fraction of the servos' maximum speed.
@@ -137,6 +143,15 @@ impl Task {
                 |x| x >= 0.0,
                 "zero or positive",
             )?,
+            pitch_tolerance_rad: src
+                .optional_number(
+                    "gripper.pitch_tolerance_deg",
+                    &g.pitch_tolerance_deg,
+                    0.0,
+                    |x| (0.0..=MAX_PITCH_TOLERANCE_DEG).contains(&x),
+                    "an angle in [0, 45] degrees",
+                )?
+                .to_radians(),
         };
         let m = &raw.motion;
         let motion = Motion {
