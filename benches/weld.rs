@@ -1,6 +1,8 @@
 //! The weld solver on a 500-point seam: all three stages (the sweep, the branch choice
 //! and the Clarabel fit), and the fit alone; and the three stages with a 5° cone around the
-//! torch (the fit then also optimises the wire tilt). Target: ≤ 50 ms for the three stages.
+//! torch (the fit then also optimises the wire tilt); and the three stages plus the tick
+//! choice (the exact tick search per point and the DP along the seam), without and with
+//! the cone. Targets: ≤ 50 ms for the three stages; ≤ 500 ms with the cone and the ticks.
 
 use std::hint::black_box;
 
@@ -57,6 +59,27 @@ fn weld(c: &mut Criterion) {
     g.bench_function("three_stages_cone_5deg", |b| {
         b.iter(|| black_box(solve(&arm, black_box(&points), &cone)))
     });
+    let job = |cone_deg: f64| {
+        planning::weld::WeldJob::from_toml_str(
+            &format!(
+                "name = \"bench\"\n[seam]\nkind = \"line\"\nfrom = [0.40, -0.05, 0.02]\nto = [0.40, 0.05, 0.02]\n[wire]\nstick_out_m = 0.03\n[torch]\ndirection = [0.3, 0.4, -1.0]\ncone_deg = {cone_deg}\n"
+            ),
+            "bench.toml",
+        )
+        .expect("the bench job is valid")
+    };
+    for (name, s, j) in [
+        ("three_stages_and_ticks", settings, job(0.0)),
+        ("three_stages_and_ticks_cone_5deg", cone, job(5.0)),
+    ] {
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let sol = solve(&arm, black_box(&points), &s);
+                let nodes: Vec<FitNode> = sol.fitted.iter().flatten().copied().collect();
+                black_box(planning::weld::ticks::choose_pass(&arm, &j, &nodes))
+            })
+        });
+    }
     let passes = solved.passes.clone();
     let fit_settings = FitSettings {
         stick_out_m: 0.03,

@@ -102,6 +102,16 @@ pub(crate) struct WorkspaceArgs {
     #[arg(long, default_value = "0.02,0.1,0.2", allow_hyphen_values = true)]
     pub heights: String,
 
+    /// Pitch tolerance of the "programmable accuracy" layer [deg, 0 to 45]: how far the
+    /// gripper may tilt from straight down.
+    #[arg(
+        long,
+        value_name = "DEG",
+        default_value_t = 0.0,
+        allow_hyphen_values = true
+    )]
+    pub pitch_tolerance: f64,
+
     /// Where the map, the charts and index.html go.
     #[arg(short, long, value_name = "DIR", default_value = "reports/workspace")]
     pub out: PathBuf,

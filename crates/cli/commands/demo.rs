@@ -94,6 +94,7 @@ pub(crate) fn run(
     let ws_args = WorkspaceArgs {
         map: a.map.clone(),
         heights: "0.02,0.1,0.2".to_string(),
+        pitch_tolerance: 0.0,
         out: ws_dir.clone(),
     };
     let mut ws_json = Vec::new();

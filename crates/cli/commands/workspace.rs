@@ -139,6 +139,12 @@ pub(crate) fn run(
 ) -> Result<Outcome, CliError> {
     let spec = map_spec(&a.map)?;
     let heights = parse::number_list("--heights", &a.heights)?;
+    if !(a.pitch_tolerance.is_finite() && (0.0..=45.0).contains(&a.pitch_tolerance)) {
+        return Err(CliError::BadArgument {
+            flag: "--pitch-tolerance",
+            reason: format!("must be in [0, 45] degrees, got {}", a.pitch_tolerance),
+        });
+    }
     let t0 = std::time::Instant::now();
     let map = compute(arm, &spec, "workspace")?;
     let compute_s = t0.elapsed().as_secs_f64();
@@ -163,8 +169,22 @@ pub(crate) fn run(
     };
     let map_path = a.out.join("reach-map.txt");
     write_file(&map_path, &map.to_text(&arm.name, &program::arm_hash(arm)))?;
-    let charts =
+    let layer =
+        planning::workspace::programmable_accuracy(arm, &map, a.pitch_tolerance.to_radians());
+    let mut charts =
         crate::commands::workspace_charts::render(arm, &map, voxels.as_ref(), &heights, &a.out)?;
+    charts.push(crate::commands::workspace_charts::render_accuracy(
+        &map, &layer, &a.out,
+    )?);
+    let mut accurate: Vec<f64> = layer.values_m.iter().flatten().copied().collect();
+    accurate.sort_by(f64::total_cmp);
+    let accuracy = serde_json::json!({
+        "pitch_tolerance_deg": a.pitch_tolerance,
+        "cells": accurate.len(),
+        "best_m": accurate.first(),
+        "median_m": accurate.get(accurate.len() / 2),
+        "cells_within_0_5_mm": accurate.iter().filter(|&&e| e <= 0.0005).count(),
+    });
     let s = map.summary();
     let index = crate::commands::workspace_charts::index_html(
         arm,
@@ -194,6 +214,7 @@ pub(crate) fn run(
             "evaluations": s.evaluations,
             "voxels": voxel_numbers.map(|((v, m), r, d)| serde_json::json!({"volume_m3": v, "mean_index": m, "resolution_m": r, "directions": d})),
             "compute_s": compute_s,
+            "programmable_accuracy": accuracy,
             "charts": charts.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
         });
         serde_json::to_writer_pretty(&mut *out, &doc)?;
@@ -221,6 +242,17 @@ pub(crate) fn run(
             out,
             "with the boxes, on a 3-D grid of {:.0} mm voxels and {d} directions: reachable volume {v:.4} m³, mean index {m:.3}",
             r * 1e3
+        )?;
+    }
+    if let (Some(best), Some(median)) = (accurate.first(), accurate.get(accurate.len() / 2)) {
+        writeln!(
+            out,
+            "programmable accuracy (gripper down within {:.1} deg): {} cells, best {:.3} mm, median {:.3} mm, {} within 0.5 mm",
+            a.pitch_tolerance,
+            accurate.len(),
+            best * 1e3,
+            median * 1e3,
+            accurate.iter().filter(|&&e| e <= 0.0005).count()
         )?;
     }
     writeln!(out, "map: {}", map_path.display())?;

@@ -3,7 +3,7 @@
 use std::path::{Path, PathBuf};
 
 use arm::Arm;
-use planning::workspace::{Map, Summary, VoxelMap};
+use planning::workspace::{AccuracyLayer, Map, Summary, VoxelMap};
 use report::{Heatmap, HtmlReport, HtmlSection, Palette, render_heatmap};
 
 use crate::error::CliError;
@@ -180,6 +180,32 @@ pub(crate) fn render(
     Ok(out)
 }
 
+/// The "programmable accuracy" heat map; returns the PNG's file name.
+pub(crate) fn render_accuracy(
+    map: &Map,
+    layer: &AccuracyLayer,
+    dir: &Path,
+) -> Result<PathBuf, CliError> {
+    let mut h = side_view(
+        map,
+        &format!(
+            "programmable accuracy: best tool-point error by ticks, gripper down within {:.1}°",
+            layer.pitch_tolerance_rad.to_degrees()
+        ),
+        "error [mm]",
+        |_| None,
+        Palette::Sequential,
+        None,
+    );
+    h.values = layer.values_m.iter().map(|v| v.map(|e| e * 1e3)).collect();
+    let [png, _svg] = render_heatmap(&h, &dir.join("programmable-accuracy"), SIZE)?;
+    Ok(PathBuf::from(
+        png.file_name()
+            .map(|n| n.to_os_string())
+            .unwrap_or_default(),
+    ))
+}
+
 /// Writes `index.html` for the charts.
 pub(crate) fn index_html(
     arm: &Arm,
@@ -256,7 +282,7 @@ pub(crate) fn index_html(
         intro: "Where the tool point can go, with which approach directions, at what pitch, how well conditioned and how finely quantised. The map lies in the arm's plane over (r, z) and is swept over the base range.".to_string(),
         headline,
         sections: vec![
-            HtmlSection { heading: "Side views".to_string(), text: "The reachability index is the fraction of 500 near-uniform approach directions the closed-form 5-D IK reaches inside all joint limits at azimuth 0.".to_string(), images: side, links: Vec::new() },
+            HtmlSection { heading: "Side views".to_string(), text: "The reachability index is the fraction of 500 near-uniform approach directions the closed-form 5-D IK reaches inside all joint limits at azimuth 0. Programmable accuracy is the smallest tool-point error integer ticks reach with the gripper pointing down (within the pitch tolerance), the median over 9 azimuths across the base range: where things can be placed precisely.".to_string(), images: side, links: Vec::new() },
             HtmlSection { heading: "Top views".to_string(), text: "The reachable area at chosen heights, the base swept over its range.".to_string(), images: top, links: Vec::new() },
         ],
     };

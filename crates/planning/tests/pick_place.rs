@@ -773,7 +773,7 @@ fn a_task_without_objects_is_an_input_error() {
 fn a_pitch_tolerance_tilts_the_grasp_within_it_and_never_loses_accuracy() {
     let arm = Arm::nominal();
     let vertical = plan(&task(&stacking_text()), &arm, "t").unwrap();
-    for tol_deg in [1e-320, 3.0, 10.0] {
+    for tol_deg in [1e-320f64, 3.0, 10.0] {
         let text = stacking_text().replacen(
             "dwell_s = 0.5",
             &format!("dwell_s = 0.5\npitch_tolerance_deg = {tol_deg:e}"),

@@ -266,8 +266,16 @@ impl<'a> Planner<'a> {
             centre: q0,
             wrist_half_width: [w, w],
         };
-        // The best candidates in turn, until one whose pitch keeps the point above in reach.
+        let vertical_error = self
+            .arm
+            .tick_candidate(&TickObjective::tool_point(*p, down), &vertical)
+            .map_or(f64::INFINITY, |c| c.tip_error_m);
+        // The best candidates in turn, until one whose pitch keeps the point above in
+        // reach; none that is less accurate than the vertical gripper's ticks.
         for c in self.arm.search_ticks(&o, &b, 16).best {
+            if c.tip_error_m > vertical_error {
+                break;
+            }
             let (at, z) = self
                 .arm
                 .tool_point_and_approach(&self.arm.angles_from_ticks(&c.ticks));

@@ -18,10 +18,10 @@ pub fn choose(node: &[Vec<f64>], edge: impl Fn(usize, usize, usize) -> f64) -> (
     let mut cost: Vec<f64> = node[0].clone();
     let mut back: Vec<Vec<usize>> = Vec::with_capacity(node.len());
     back.push(vec![0; node[0].len()]);
-    for i in 1..node.len() {
-        let mut next = Vec::with_capacity(node[i].len());
-        let mut from = Vec::with_capacity(node[i].len());
-        for (b, nb) in node[i].iter().enumerate() {
+    for (i, here) in node.iter().enumerate().skip(1) {
+        let mut next = Vec::with_capacity(here.len());
+        let mut from = Vec::with_capacity(here.len());
+        for (b, nb) in here.iter().enumerate() {
             let (a, c) = cost
                 .iter()
                 .enumerate()

@@ -16,10 +16,14 @@
 //!   every joint at that configuration (the quantisation limit);
 //! - the range of base angles its solutions use (for the sweep).
 //!
+//! A separate layer ([`programmable_accuracy`]) gives per cell the smallest tool-point
+//! error integer ticks reach with the gripper pointing down within a pitch tolerance.
+//!
 //! Box obstacles break the yaw symmetry: then the sweep counts only configurations clear
 //! of each box swept about the axis (an under-claim), and [`VoxelMap`] counts the exact
 //! reachable volume voxel by voxel.
 
+mod accuracy;
 mod directions;
 mod file;
 mod limits;
@@ -27,6 +31,7 @@ mod map;
 mod obstacles;
 mod voxel;
 
+pub use accuracy::{AZIMUTHS, AccuracyLayer, best_tick_error, programmable_accuracy};
 pub use directions::fibonacci_sphere;
 pub use file::{MAGIC as MAP_MAGIC, MapFileError};
 pub use limits::{
