@@ -340,3 +340,42 @@ fn simulate_rejects_a_rate_that_is_not_positive() {
         assert!(!charts.exists(), "--rate {rate}: charts drawn");
     }
 }
+
+/// A bad pitch tolerance is refused with file, line and key (exit 2), nothing written.
+#[test]
+fn a_bad_pitch_tolerance_exits_2_naming_the_file_line_and_key() {
+    let dir = scratch("pitch-tolerance");
+    for bad in ["nan", "-1.0", "46.0", "inf"] {
+        let text = std::fs::read_to_string(root().join("programs/stacking-tol.toml"))
+            .unwrap()
+            .replace(
+                "pitch_tolerance_deg = 10",
+                &format!("pitch_tolerance_deg = {bad}"),
+            );
+        let line = text
+            .lines()
+            .position(|l| l.starts_with("pitch_tolerance_deg"))
+            .unwrap()
+            + 1;
+        let task = dir.join("bad.toml");
+        std::fs::write(&task, &text).unwrap();
+        let out = dir.join("bad-out.csv");
+        let o = run(&["pick-place", s(&task), "-o", s(&out)]);
+        assert_eq!(o.status.code(), Some(2), "{bad}: {}", stdout(&o));
+        let err = stderr(&o);
+        assert!(
+            err.contains(&format!("bad.toml:{line}: `gripper.pitch_tolerance_deg`")),
+            "{bad}: {err}"
+        );
+        assert!(!out.exists(), "{bad}: a program was written");
+    }
+    let o = run(&[
+        "workspace",
+        "--pitch-tolerance",
+        "-3",
+        "--out",
+        s(&dir.join("ws")),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--pitch-tolerance"));
+}

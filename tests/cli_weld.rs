@@ -179,3 +179,52 @@ fn a_bad_job_exits_2_naming_the_file_line_and_key() {
     assert!(String::from_utf8_lossy(&o.stderr).contains("--fig11-point"));
     assert!(!csv.exists() && !dir.join("c").exists());
 }
+
+/// A tolerance the tick lattice cannot meet is still planned (exit 0): the program is
+/// written and the shortfall is reported per point, in the summary and in --json.
+#[test]
+fn a_tolerance_the_ticks_cannot_meet_is_planned_with_the_shortfall_reported() {
+    let dir = scratch("shortfall");
+    let job = job_with(&dir, "tolerance_m = 0.0005", "tolerance_m = 0.0001");
+    let csv = dir.join("tight.csv");
+    let o = run(&[
+        "weld",
+        job.to_str().unwrap(),
+        "-o",
+        csv.to_str().unwrap(),
+        "--no-charts",
+    ]);
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    assert_eq!(o.status.code(), Some(0), "{text}");
+    assert!(csv.exists());
+    assert!(text.contains("shortfall: at "), "{text}");
+    let o = run(&[
+        "--json",
+        "weld",
+        job.to_str().unwrap(),
+        "-o",
+        csv.to_str().unwrap(),
+        "--no-charts",
+    ]);
+    assert_eq!(o.status.code(), Some(0));
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let over = doc["programmed"]["points_over_tolerance"].as_u64().unwrap();
+    let per_point = doc["points"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|p| p["programmed"]["programmed_tip_error_m"].as_f64().unwrap() > 0.0001)
+        .count();
+    assert!(over > 0);
+    assert_eq!(over as usize, per_point);
+    for p in doc["points"].as_array().unwrap() {
+        let g = &p["programmed"];
+        for key in [
+            "continuous_tip_error_m",
+            "lattice_bound_m",
+            "interpolated_tip_error_m",
+        ] {
+            assert!(g[key].as_f64().is_some_and(f64::is_finite), "{key}: {g}");
+        }
+    }
+}
