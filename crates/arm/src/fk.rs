@@ -85,12 +85,26 @@ pub(crate) struct Chain {
 
 impl Arm {
     pub(crate) fn chain(&self, q: &JointAngles) -> Chain {
+        self.chain_trig(
+            sin_cos(q[0]),
+            sin_cos(q[1]),
+            sin_cos(q[1] + q[2]),
+            sin_cos(q[3]),
+            sin_cos(q[4]),
+        )
+    }
+
+    /// [`Arm::chain`] from the (sin, cos) of q1, q2, q2 + q3, q4 and q5.
+    #[inline(always)]
+    pub(crate) fn chain_trig(
+        &self,
+        (s1, c1): (f64, f64),
+        (s2, c2): (f64, f64),
+        (s23, c23): (f64, f64),
+        (s4, c4): (f64, f64),
+        (s5, c5): (f64, f64),
+    ) -> Chain {
         let g = &self.geometry;
-        let (s1, c1) = sin_cos(q[0]);
-        let (s2, c2) = sin_cos(q[1]);
-        let (s23, c23) = sin_cos(q[1] + q[2]);
-        let (s4, c4) = sin_cos(q[3]);
-        let (s5, c5) = sin_cos(q[4]);
         let up = Vector3::z();
         let f = Vector3::new(c1, s1, 0.0);
         let left = Vector3::new(-s1, c1, 0.0);

@@ -123,3 +123,17 @@ fn search_never_loses_to_the_3x5_quantisation() {
         "the wider box should often do better; {better} of 200"
     );
 }
+
+#[test]
+fn tip_and_wire_is_the_tool_pose_s_x_axis() {
+    let arm = Arm::nominal();
+    let mut rng = rng(0x7157);
+    for _ in 0..100 {
+        let q = random_q_within(&arm, &mut rng);
+        let p = arm.tool_pose(&q);
+        let x = p.rotation * Vector3::x();
+        let (tip, wire) = arm.tip_and_wire(&q, 0.03);
+        assert!((wire - x).norm() < 1e-12);
+        assert!((tip - (p.translation.vector + x * 0.03)).norm() < 1e-12);
+    }
+}

@@ -230,6 +230,32 @@ fn each_combination(lists: &[([u8; 3], usize); JOINT_COUNT], mut f: impl FnMut([
     }
 }
 
+/// (sin, cos) of each joint's angle at each tick, computed on first use.
+struct TrigCache {
+    values: [[(f64, f64); 256]; JOINT_COUNT],
+    known: [[bool; 256]; JOINT_COUNT],
+}
+
+impl TrigCache {
+    fn new() -> Box<TrigCache> {
+        Box::new(TrigCache {
+            values: [[(0.0, 0.0); 256]; JOINT_COUNT],
+            known: [[false; 256]; JOINT_COUNT],
+        })
+    }
+
+    fn of(&mut self, arm: &Arm, ticks: &[u8; JOINT_COUNT]) -> [(f64, f64); JOINT_COUNT] {
+        std::array::from_fn(|j| {
+            let t = usize::from(ticks[j]);
+            if !self.known[j][t] {
+                self.values[j][t] = arm.joints[j].angle(f64::from(ticks[j])).sin_cos();
+                self.known[j][t] = true;
+            }
+            self.values[j][t]
+        })
+    }
+}
+
 /// One wrist pair of part 2: its candidate lists, and the exact ticks τ and pose of the
 /// continuous solution.
 struct WristPair {
@@ -239,13 +265,35 @@ struct WristPair {
 }
 
 impl Arm {
+    /// The point `stick_out_m` along x_T from the tool point (a wire tip) \[m\] and x_T, in
+    /// the base frame: the part of the tool pose a tick search needs, without building
+    /// the rotation.
+    pub fn tip_and_wire(&self, q: &JointAngles, stick_out_m: f64) -> (Vector3<f64>, Vector3<f64>) {
+        let c = self.chain(q);
+        (c.tool + c.tool_x * stick_out_m, c.tool_x)
+    }
+
     /// FK of `ticks` judged by `objective`; `None` when infeasible (axis beyond the limit).
     pub fn tick_candidate(
         &self,
         objective: &TickObjective,
         ticks: &[u8; JOINT_COUNT],
     ) -> Option<TickCandidate> {
-        let c = self.chain(&self.angles_from_ticks(ticks));
+        let trig = std::array::from_fn(|j| self.joints[j].angle(f64::from(ticks[j])).sin_cos());
+        self.judge(objective, ticks, &trig)
+    }
+
+    /// [`Arm::tick_candidate`] with each joint's (sin, cos) from `trig` (the same numbers,
+    /// bit for bit: the search caches them per tick).
+    fn judge(
+        &self,
+        objective: &TickObjective,
+        ticks: &[u8; JOINT_COUNT],
+        trig: &[(f64, f64); JOINT_COUNT],
+    ) -> Option<TickCandidate> {
+        let [t1, (s2, c2), (s3, c3), t4, t5] = *trig;
+        let t23 = (s2 * c3 + c2 * s3, c2 * c3 - s2 * s3);
+        let c = self.chain_trig(t1, (s2, c2), t23, t4, t5);
         let tip = c.tool + c.tool_x * objective.stick_out_m;
         let d = &objective.direction;
         let axis = match d.axis {
@@ -347,10 +395,11 @@ impl Arm {
             list: Vec::with_capacity(keep.max(1) + 1),
         };
         let (mut members, mut evaluated) = (0usize, 0usize);
+        let mut cache = TrigCache::new();
         each_combination(&self.rounded_lists(&b.centre), |t| {
             members += 1;
             evaluated += 1;
-            if let Some(c) = self.tick_candidate(objective, &t) {
+            if let Some(c) = self.judge(objective, &t, &cache.of(self, &t)) {
                 best.offer(c);
             }
         });
@@ -371,7 +420,7 @@ impl Arm {
             }
             evaluated += n;
             each_combination(&p.lists, |t| {
-                if let Some(c) = self.tick_candidate(objective, &t) {
+                if let Some(c) = self.judge(objective, &t, &cache.of(self, &t)) {
                     best.offer(c);
                 }
             });

@@ -31,7 +31,7 @@ use super::pose::wire_of;
 use crate::ticks::{choose, interpolated_ticks};
 
 /// Candidates per point kept for the DP.
-pub const KEEP: usize = 8;
+pub const KEEP: usize = 6;
 
 /// Extra weight on any error beyond the tolerance (so the DP first keeps within it).
 pub const OVER_TOLERANCE_WEIGHT: f64 = 10.0;
@@ -155,7 +155,7 @@ pub fn segment_tip_error(
     (1..SEGMENT_SAMPLES)
         .map(|k| {
             let q = interpolated_ticks(arm, a.0, b.0, k as f64 / SEGMENT_SAMPLES as f64);
-            let (tip, _) = wire_of(arm, &q, job.stick_out_m);
+            let (tip, _) = arm.tip_and_wire(&q, job.stick_out_m);
             job.seam.distance_between(&tip, a.1, b.1)
         })
         .fold(0.0, f64::max)
