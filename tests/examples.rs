@@ -121,9 +121,9 @@ fn weld_programmed_errors_are_what_fk_of_the_written_ticks_gives() {
                     "{name} point {}: wire {angle} rad outside the cone",
                     p.index
                 );
-                // The chosen ticks are members of the box: never better than its optimum.
-                assert!(p.programmed.lattice_bound_m <= err + 1e-15);
             }
+            // The chosen ticks are members of the box: never better than its least error.
+            assert!(p.programmed.lattice_bound_m <= err + 1e-15);
             if err > job.tolerance_m {
                 over += 1;
             }

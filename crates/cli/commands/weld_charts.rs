@@ -293,7 +293,7 @@ pub(crate) fn programmed(job: &WeldJob, plan: &WeldPlan) -> Chart {
         "wire tip to seam [mm]",
         vec![
             series(
-                "best in the searched box",
+                "least in the searched box (lattice bound)",
                 s(&|p| p.lattice_bound_m),
                 SeriesStyle::Points,
                 1,
@@ -306,7 +306,11 @@ pub(crate) fn programmed(job: &WeldJob, plan: &WeldPlan) -> Chart {
             ),
             series(
                 "to the next keyframe, tick by tick (max)",
-                s(&|p| p.interpolated_tip_error_m),
+                plan.passes
+                    .iter()
+                    .flat_map(|r| &plan.points[r.start..r.end.saturating_sub(1)])
+                    .map(|p| (p.s_m * 1e3, p.programmed.interpolated_tip_error_m * 1e3))
+                    .collect(),
                 SeriesStyle::Line,
                 0,
             ),

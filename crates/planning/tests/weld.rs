@@ -1071,7 +1071,8 @@ fn seam_ticks_never_lose_to_the_neighbourhood_and_hold_the_cone() {
                     .atan2(wire.dot(&n.point.torch));
                 assert!(a <= job.cone_rad);
             }
-            assert!(c.lattice_bound_m <= e + 1e-15 || cone_deg == 0.0);
+            // The lattice bound is the least tip error in the box, which holds the choice.
+            assert!(c.lattice_bound_m <= e + 1e-15);
         }
     }
 }

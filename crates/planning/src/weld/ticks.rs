@@ -5,8 +5,7 @@
 //! **Objective** of a tick vector at a seam point (FK of the ticks): the wire tip's
 //! distance from the seam point plus a weight on the wire's angle from the torch
 //! direction, 0.01 m/rad without a cone (1 mm per 5.7°, as the earlier quantisation) and
-//! 1e-4 m/rad with one (a tie-break: the cone is the requirement), where the wire must
-//! also stay inside the cone.
+//! 0 with one (the cone is the requirement: the wire must stay inside it).
 //!
 //! **Box**: around the fitted pose, the 3⁵ neighbourhood of its rounded ticks plus, for
 //! each wrist roll and pitch tick within ±2 of its rounded ticks (without a cone) or
@@ -50,7 +49,7 @@ pub struct ProgrammedPoint {
     pub programmed_tip_error_m: f64,
     /// Wire angle from the torch direction for the ticks \[rad\].
     pub programmed_wire_angle_rad: f64,
-    /// Tip error of the best member of the searched box (by the objective) \[m\].
+    /// The least tip error of any member of the searched box (the lattice bound) \[m\].
     pub lattice_bound_m: f64,
     /// Largest wire-tip distance from the seam while the servos move to the next seam
     /// keyframe of the pass, linearly in ticks \[m\] (0 at a pass's last point).
@@ -73,7 +72,7 @@ pub fn objective(job: &WeldJob, node: &FitNode) -> TickObjective {
         direction: DirectionTerm {
             axis: ToolAxis::X,
             reference: node.point.torch.into_inner(),
-            weight_m_per_rad: if cone { 1e-4 } else { 0.01 },
+            weight_m_per_rad: if cone { 0.0 } else { 0.01 },
             limit_rad: if cone { job.cone_rad } else { f64::INFINITY },
         },
     }
@@ -119,7 +118,23 @@ struct PointCandidates {
 fn candidates(arm: &Arm, job: &WeldJob, node: &FitNode) -> PointCandidates {
     let o = objective(job, node);
     let s = arm.search_ticks(&o, &tick_box(arm, job, node), KEEP);
-    let lattice_bound_m = s.best.first().map_or(f64::INFINITY, |c| c.tip_error_m);
+    // The lattice bound: the least tip error in the box. With a cone the objective is the
+    // tip error itself; without, the wire's weight is dropped for a second search.
+    let lattice_bound_m = if o.direction.weight_m_per_rad == 0.0 {
+        s.best.first().map_or(f64::INFINITY, |c| c.tip_error_m)
+    } else {
+        let tip_only = TickObjective {
+            direction: DirectionTerm {
+                weight_m_per_rad: 0.0,
+                ..o.direction
+            },
+            ..o
+        };
+        arm.search_ticks(&tip_only, &tick_box(arm, job, node), 1)
+            .best
+            .first()
+            .map_or(f64::INFINITY, |c| c.tip_error_m)
+    };
     let mut list = s.best;
     if job.cone_rad == 0.0 || list.is_empty() {
         // Never worse than the 3⁵ quantisation (and something to program when nothing
