@@ -287,7 +287,7 @@ pub(crate) fn programmed(job: &WeldJob, plan: &WeldPlan) -> Chart {
         plan.points.last().map_or(0.0, |p| p.s_m * 1e3),
     );
     let tol = job.tolerance_m * 1e3;
-    chart(
+    let mut c = chart(
         format!("{}: wire-tip error as programmed in ticks", job.name),
         "s: along the seam [mm]",
         "wire tip to seam [mm]",
@@ -322,7 +322,15 @@ pub(crate) fn programmed(job: &WeldJob, plan: &WeldPlan) -> Chart {
             ),
         ],
         false,
-    )
+    );
+    // Headroom above the data for the legend.
+    let top = c
+        .series
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1))
+        .fold(tol, f64::max);
+    c.y_range = Some((0.0, top * 1.4));
+    c
 }
 
 /// The per-point table as CSV.
