@@ -41,12 +41,18 @@ fn workspace_writes_the_map_the_charts_and_a_page_that_links_only_existing_files
         "pitch-range",
         "quantisation-error",
         "manipulability",
+        "programmable-accuracy",
     ] {
         for ext in ["png", "svg"] {
             assert!(d.join(format!("{stem}.{ext}")).exists(), "{stem}.{ext}");
         }
     }
+    assert!(
+        text.contains("programmable accuracy (gripper down within 0.0 deg)"),
+        "{text}"
+    );
     let html = std::fs::read_to_string(d.join("index.html")).unwrap();
+    assert!(html.contains("programmable-accuracy.png"));
     for attr in ["src=\"", "href=\""] {
         for part in html.split(attr).skip(1) {
             let target = part.split('"').next().unwrap();
@@ -312,4 +318,28 @@ fn limits_checks_a_weld_job_point_by_point() {
         !points.iter().any(|p| p.contains("s = 0.0 mm")),
         "{points:?}"
     );
+}
+
+/// The programmable-accuracy layer in --json: a tolerance only adds cells and never makes
+/// the best or the median worse; the numbers are plausible tick errors.
+#[test]
+fn the_programmable_accuracy_layer_improves_with_a_pitch_tolerance() {
+    let json = |tol: &str, name: &str| -> serde_json::Value {
+        let d = dir(name);
+        let mut args = vec!["--json", "workspace"];
+        args.extend(COARSE);
+        args.extend(["--pitch-tolerance", tol, "--out", d.to_str().unwrap()]);
+        let o = run(&args);
+        assert_eq!(o.status.code(), Some(0));
+        let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        doc["programmable_accuracy"].clone()
+    };
+    let (a, b) = (json("0", "accuracy-0"), json("10", "accuracy-10"));
+    let n = |v: &serde_json::Value| v["cells"].as_u64().unwrap();
+    let m = |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap();
+    assert!(n(&a) > 0 && n(&b) >= n(&a), "{a} {b}");
+    assert!(m(&b, "best_m") <= m(&a, "best_m"), "{a} {b}");
+    // One tick moves the tool by millimetres: the best is below that, never zero.
+    assert!(m(&a, "median_m") > 0.0 && m(&a, "median_m") < 0.003, "{a}");
+    assert_eq!(b["pitch_tolerance_deg"].as_f64(), Some(10.0));
 }
