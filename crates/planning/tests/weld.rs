@@ -1076,3 +1076,75 @@ fn seam_ticks_never_lose_to_the_neighbourhood_and_hold_the_cone() {
         }
     }
 }
+
+/// The DP along a pass against brute force on short real seams: over every combination
+/// of the points' kept candidates, none costs less than the DP's choice, and the chosen
+/// ticks are the DP's with those costs (node costs plus priced tick-by-tick errors).
+#[test]
+fn the_tick_dp_equals_brute_force_on_short_seams() {
+    use planning::weld::ticks::{PassCosts, choose_pass, pass_costs};
+    let arm = Arm::nominal();
+    for (cone_deg, tol) in [(0.0f64, 0.0005), (5.0, 0.0005), (5.0, 0.0002)] {
+        let text = format!(
+            "name = \"t\"\n[seam]\nkind = \"line\"\nfrom = [0.40, -0.01, 0.02]\nto = [0.40, 0.01, 0.02]\n[wire]\nstick_out_m = 0.03\n[torch]\ndirection = [0.3, 0.4, -1.0]\ncone_deg = {cone_deg}\n[motion]\ntolerance_m = {tol}\n"
+        );
+        let job = WeldJob::from_toml_str(&text, "t.toml").unwrap();
+        let points = planning::weld::plan::seam_points(&job, 0.005);
+        let sol = solve(
+            &arm,
+            &points,
+            &SolveSettings {
+                stick_out_m: job.stick_out_m,
+                cone_rad: job.cone_rad,
+                sweep_step_rad: job.sweep_step_rad,
+            },
+        );
+        let nodes: Vec<FitNode> = sol.fitted.iter().flatten().copied().collect();
+        assert!(nodes.len() >= 4, "{}", nodes.len());
+        let costs = pass_costs(&arm, &job, &nodes);
+        let total = |path: &[usize]| -> f64 {
+            let mut c: f64 = path
+                .iter()
+                .enumerate()
+                .map(|(i, &k)| costs.node[i][k])
+                .sum();
+            for i in 1..path.len() {
+                c += PassCosts::priced(&job, costs.edges[i - 1][path[i - 1]][path[i]]);
+            }
+            c
+        };
+        let sizes: Vec<usize> = costs.candidates.iter().map(Vec::len).collect();
+        let combos: usize = sizes.iter().product();
+        let mut best = f64::INFINITY;
+        for code in 0..combos {
+            let mut rest = code;
+            let path: Vec<usize> = sizes
+                .iter()
+                .map(|&n| {
+                    let k = rest % n;
+                    rest /= n;
+                    k
+                })
+                .collect();
+            best = best.min(total(&path));
+        }
+        let chosen = choose_pass(&arm, &job, &nodes);
+        let path: Vec<usize> = chosen
+            .iter()
+            .zip(&costs.candidates)
+            .map(|(c, list)| list.iter().position(|d| d.ticks == c.ticks).unwrap())
+            .collect();
+        assert!(
+            (total(&path) - best).abs() < 1e-12,
+            "cone {cone_deg}: {} vs {best}",
+            total(&path)
+        );
+        // The tick-by-tick error each point reports is that of its chosen transition.
+        for i in 1..path.len() {
+            assert_eq!(
+                chosen[i - 1].interpolated_tip_error_m,
+                costs.edges[i - 1][path[i - 1]][path[i]]
+            );
+        }
+    }
+}

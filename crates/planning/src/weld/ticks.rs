@@ -176,11 +176,33 @@ pub fn segment_tip_error(
         .fold(0.0, f64::max)
 }
 
-/// The ticks of one pass's seam keyframes, in order, with what they achieve.
-pub fn choose_pass(arm: &Arm, job: &WeldJob, nodes: &[FitNode]) -> Vec<ProgrammedPoint> {
+/// What the DP along a pass works on: each point's candidates with their node costs, and
+/// the tick-by-tick error of every transition between neighbours' candidates.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PassCosts {
+    /// Per point, the candidates (best first).
+    pub candidates: Vec<Vec<TickCandidate>>,
+    /// Per point and candidate, the node cost (objective, plus the extra weight beyond
+    /// the tolerance) \[m\].
+    pub node: Vec<Vec<f64>>,
+    /// `edges[i][a][b]`: the tick-by-tick tip error from candidate `a` of point `i` to
+    /// candidate `b` of point `i + 1` \[m\].
+    pub edges: Vec<Vec<Vec<f64>>>,
+    lattice_bound_m: Vec<f64>,
+    members: Vec<usize>,
+}
+
+impl PassCosts {
+    /// The transition cost the DP charges for a tick-by-tick error `e` \[m\].
+    pub fn priced(job: &WeldJob, e: f64) -> f64 {
+        e + OVER_TOLERANCE_WEIGHT * (e - job.tolerance_m).max(0.0)
+    }
+}
+
+/// The candidates and costs of one pass (the searches run in parallel over points).
+pub fn pass_costs(arm: &Arm, job: &WeldJob, nodes: &[FitNode]) -> PassCosts {
     let per: Vec<PointCandidates> = nodes.par_iter().map(|n| candidates(arm, job, n)).collect();
     let tol = job.tolerance_m;
-    let priced = |e: f64| e + OVER_TOLERANCE_WEIGHT * (e - tol).max(0.0);
     let node_cost: Vec<Vec<f64>> = per
         .iter()
         .map(|p| {
@@ -213,24 +235,43 @@ pub fn choose_pass(arm: &Arm, job: &WeldJob, nodes: &[FitNode]) -> Vec<Programme
                 .collect()
         })
         .collect();
+    PassCosts {
+        lattice_bound_m: per.iter().map(|p| p.lattice_bound_m).collect(),
+        members: per.iter().map(|p| p.members).collect(),
+        candidates: per.into_iter().map(|p| p.list).collect(),
+        node: node_cost,
+        edges,
+    }
+}
+
+/// The ticks of one pass's seam keyframes, in order, with what they achieve.
+pub fn choose_pass(arm: &Arm, job: &WeldJob, nodes: &[FitNode]) -> Vec<ProgrammedPoint> {
+    let PassCosts {
+        candidates,
+        node: node_cost,
+        edges,
+        lattice_bound_m,
+        members,
+    } = pass_costs(arm, job, nodes);
+    let priced = |e: f64| PassCosts::priced(job, e);
     let (path, _) = choose(&node_cost, |i, a, b| priced(edges[i][a][b]));
     path.iter()
         .enumerate()
         .map(|(i, &k)| {
-            let c = per[i].list[k];
+            let c = candidates[i][k];
             let (tip, _) = wire_of(arm, &nodes[i].eval.q, job.stick_out_m);
             ProgrammedPoint {
                 ticks: c.ticks,
                 continuous_tip_error_m: (tip - nodes[i].point.tip).norm(),
                 programmed_tip_error_m: c.tip_error_m,
                 programmed_wire_angle_rad: c.direction_error_rad,
-                lattice_bound_m: per[i].lattice_bound_m,
+                lattice_bound_m: lattice_bound_m[i],
                 interpolated_tip_error_m: if i + 1 < nodes.len() {
                     edges[i][k][path[i + 1]]
                 } else {
                     0.0
                 },
-                box_members: per[i].members,
+                box_members: members[i],
             }
         })
         .collect()
