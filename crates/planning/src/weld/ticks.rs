@@ -9,8 +9,14 @@
 //!
 //! **Box**: around the fitted pose, the 3⁵ neighbourhood of its rounded ticks plus, for
 //! each wrist roll and pitch tick within ±2 of its rounded ticks (without a cone) or
-//! within ±(⌈cone / rad per tick⌉ + 2) (with one, at most ±12), the bracketing ticks of the
-//! closed-form base, shoulder and elbow angles that put the tip exactly on the seam point.
+//! within ±(⌈k · cone / rad per tick⌉ + 2) with k = 4 for the roll and 3 for the pitch
+//! (with one, at most ±40), the bracketing ticks of the closed-form base, shoulder and
+//! elbow angles that put the tip exactly on the seam point. The wire's direction depends
+//! on all five joints: a wrist roll of several cone angles, made up for by the others,
+//! still leaves the wire inside the cone, and the best ticks lie there (with ±(cone + 2
+//! ticks) the examples' cone seams had 7 and 7 points over 0.5 mm; now 4 and 2, and a
+//! brute force over ±8 ticks of base, shoulder and elbow, ±24 of roll and ±16 of pitch
+//! finds nothing better at the worst points).
 //! Without a cone, only candidates whose tip error is at most that of the earlier 3⁵
 //! quantisation are kept, so no point is ever worse than before.
 //!
@@ -78,12 +84,15 @@ pub fn objective(job: &WeldJob, node: &FitNode) -> TickObjective {
     }
 }
 
+/// How many cone angles the wrist roll and pitch may turn (see the module documentation).
+const WIDEN: [f64; 2] = [4.0, 3.0];
+
 /// The box searched at `node` (see the module documentation).
 pub fn tick_box(arm: &Arm, job: &WeldJob, node: &FitNode) -> TickBox {
     let w = |j: usize| -> u8 {
         if job.cone_rad > 0.0 {
-            let t = (job.cone_rad / arm.joints[j].rad_per_tick()).ceil() + 2.0;
-            t.min(12.0) as u8 // in 3..=12
+            let t = (WIDEN[j - 3] * job.cone_rad / arm.joints[j].rad_per_tick()).ceil() + 2.0;
+            t.min(40.0) as u8 // 25 (roll) and 19 (pitch) for 5° on the nominal arm
         } else {
             2
         }
