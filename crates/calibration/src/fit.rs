@@ -330,21 +330,25 @@ pub(crate) fn solve(
         .with_ftol(1e-12)
         .with_xtol(1e-12)
         .with_gtol(1e-12);
+    // One weighted LM solve of the free parameters from `theta` (none when nothing is free).
+    let mut minimize = |theta: [f64; PARAM_COUNT], weights: &[f64]| {
+        if free.is_empty() {
+            return theta;
+        }
+        let (done, report) = solver.minimize(Problem {
+            model,
+            theta,
+            free,
+            weights,
+        });
+        evaluations += report.number_of_evaluations;
+        converged &= report.termination.was_successful();
+        termination = format!("{:?}", report.termination);
+        done.theta
+    };
     while rounds < MAX_ROUNDS {
         rounds += 1;
-        if !free.is_empty() {
-            let problem = Problem {
-                model,
-                theta,
-                free,
-                weights: &weights,
-            };
-            let (done, report) = solver.minimize(problem);
-            evaluations += report.number_of_evaluations;
-            converged &= report.termination.was_successful();
-            termination = format!("{:?}", report.termination);
-            theta = done.theta;
-        }
+        theta = minimize(theta, &weights);
         let (_, norms) = model.pose_norms(&theta);
         scale_m = robust_scale(&norms);
         let new: Vec<f64> = norms.iter().map(|d| loss.weight(d / scale_m)).collect();
@@ -372,19 +376,7 @@ pub(crate) fn solve(
                 break;
             }
             weights = flagged.iter().map(|&f| if f { 0.0 } else { 1.0 }).collect();
-            if !free.is_empty() {
-                let problem = Problem {
-                    model,
-                    theta,
-                    free,
-                    weights: &weights,
-                };
-                let (done, report) = solver.minimize(problem);
-                evaluations += report.number_of_evaluations;
-                converged &= report.termination.was_successful();
-                termination = format!("{:?}", report.termination);
-                theta = done.theta;
-            }
+            theta = minimize(theta, &weights);
             rounds += 1;
             let (_, norms) = model.pose_norms(&theta);
             let kept: Vec<f64> = norms
