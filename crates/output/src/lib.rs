@@ -23,5 +23,5 @@ mod registry;
 mod staging;
 
 pub use error::OutputError;
-pub use registry::abandon_all;
+pub use registry::{abandon_all, create_dir_all};
 pub use staging::{Staging, check_destination, write_atomic};

@@ -98,7 +98,7 @@ fn missing_dirs(dir: &Path) -> Vec<PathBuf> {
 /// (outermost first), so that a failure can take them away again.
 fn create_dirs(dir: &Path, created: &mut Vec<PathBuf>, dest: &Path) -> Result<(), OutputError> {
     for d in missing_dirs(dir) {
-        match fs::create_dir(&d) {
+        match registry::create_dir(&d) {
             Ok(()) => created.push(d),
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && d.is_dir() => {}
             Err(source) => {
@@ -221,7 +221,7 @@ impl Staging {
         }
         let staged = self.mirror(dest, &abs)?;
         if let Some(dir) = staged.parent() {
-            fs::create_dir_all(dir).map_err(io(dest))?;
+            registry::create_dir_all(dir).map_err(io(dest))?;
         }
         self.entries.push(Entry {
             dest: dest.to_path_buf(),
@@ -248,7 +248,7 @@ impl Staging {
             return Ok(e.staged.clone());
         }
         let staged = self.mirror(dest, &abs)?;
-        fs::create_dir_all(&staged).map_err(io(dest))?;
+        registry::create_dir_all(&staged).map_err(io(dest))?;
         self.dirs.push(Entry {
             dest: dest.to_path_buf(),
             abs,
@@ -405,7 +405,7 @@ fn make_root(dest: &Path) -> Result<PathBuf, OutputError> {
         // Registered before it exists, so that a signal that comes between the two still
         // finds it.
         registry::add(root.clone());
-        match fs::create_dir(&root) {
+        match registry::create_dir(&root) {
             Ok(()) => return Ok(root),
             Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => {
                 registry::remove(&root);

@@ -222,7 +222,7 @@ fn page(report: &HtmlReport, dir: &Path) -> Result<String, ReportError> {
 /// one leaving `dir`); nothing is written then.
 pub fn write_index(report: &HtmlReport, dir: &Path) -> Result<PathBuf, ReportError> {
     let text = page(report, dir)?;
-    std::fs::create_dir_all(dir).map_err(|source| ReportError::Io {
+    output::create_dir_all(dir).map_err(|source| ReportError::Io {
         file: dir.display().to_string(),
         source,
     })?;

@@ -209,7 +209,7 @@ pub(crate) fn thin_marks(points: &[(f64, f64)], px: (f64, f64)) -> Vec<(f64, f64
 pub(crate) fn prepare(path: &Path) -> Result<(), ReportError> {
     font::ensure()?;
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(|source| ReportError::Io {
+        output::create_dir_all(dir).map_err(|source| ReportError::Io {
             file: dir.display().to_string(),
             source,
         })?;
