@@ -147,6 +147,36 @@ fn reach_answers_with_exit_codes_and_the_nearest_cell() {
             String::from_utf8_lossy(&o.stderr)
         );
     }
+    // Decided by solving, not by the map's 40 directions: the tool point of (60.14°,
+    // −58.02°, −4.64°, −38.01°, 6.56°), inside every limit, links above the plane, was
+    // refused with "index 0.000"; the configuration printed reaches it.
+    let o = run(&[
+        "reach",
+        "--map",
+        map,
+        "--point",
+        "0.2032,0.3700,0.2502",
+        "--json",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["reachable"], true);
+    let q: Vec<f64> = v["configuration_deg"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_f64().unwrap().to_radians())
+        .collect();
+    let arm = arm::Arm::nominal();
+    let q = [q[0], q[1], q[2], q[3], q[4]];
+    assert!(arm.within_limits(&q, 1e-9));
+    let p = arm.tool_pose(&q).translation.vector;
+    assert!((p - nalgebra::Vector3::new(0.2032, 0.3700, 0.2502)).norm() < 1e-9);
     // A map made for another arm is refused.
     let other = d.join("other-arm.toml");
     std::fs::write(
@@ -266,6 +296,60 @@ fn limits_reports_the_change_sensitivity_and_task_points() {
         "{points:?}"
     );
     assert!(d.join("index.html").exists() && d.join("limits-overlay.png").exists());
+    // The counts agree with the volume: what is lost is in cells lost or in cells
+    // reachable over fewer azimuths, and the grid is the one computed.
+    assert_eq!(v["resolution_m"], 0.02);
+    let lost = v["volume_lost_m3"].as_f64().unwrap();
+    let gained = v["volume_gained_m3"].as_f64().unwrap();
+    assert!(((gained - lost) - (after - before)).abs() < 1e-12);
+    assert!(lost > 0.0);
+    assert!(v["cells_lost"].as_u64().unwrap() + v["cells_narrowed"].as_u64().unwrap() > 0);
+}
+
+#[test]
+fn limits_says_the_grid_it_computed_and_counts_what_the_volume_loses() {
+    // `limits` printed "grid: 10.0 mm cells" while its help said 5 mm, and "cells lost: 0,
+    // gained: 0" beside a volume drop.
+    let d = dir("limits-grid");
+    let o = run(&[
+        "limits",
+        "--set",
+        "shoulder.min=60",
+        "--directions",
+        "20",
+        "--pitch-step",
+        "10",
+        "--sensitivity-step",
+        "0",
+        "--out",
+        d.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(text.contains("grid: 10 mm cells, 20 directions"), "{text}");
+    let help = String::from_utf8_lossy(&run(&["limits", "--help"]).stdout).to_string();
+    assert!(
+        help.contains("for `limits`") && help.contains("10mm"),
+        "{help}"
+    );
+    let change: f64 = text
+        .split("m³ (")
+        .nth(1)
+        .and_then(|t| t.split(" m³)").next())
+        .unwrap()
+        .parse()
+        .unwrap();
+    if change < 0.0 {
+        assert!(
+            !text.contains("cells lost: 0, gained: 0; reachable over fewer azimuths: 0"),
+            "{text}"
+        );
+    }
 }
 
 #[test]

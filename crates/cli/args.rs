@@ -85,9 +85,10 @@ pub(crate) enum Command {
 
 #[derive(Debug, Clone, Args)]
 pub(crate) struct MapArgs {
-    /// Cell size in r and z (`5mm`, `0.5cm`, `0.005` = metres).
-    #[arg(long, default_value = "5mm", allow_hyphen_values = true)]
-    pub resolution: String,
+    /// Cell size in r and z (`5mm`, `0.5cm`, `0.005` = metres) [default: 5mm; for `limits`,
+    /// which computes a map per limit, 10mm].
+    #[arg(long, allow_hyphen_values = true)]
+    pub resolution: Option<String>,
 
     /// Approach directions per cell (a Fibonacci sphere).
     #[arg(long, default_value_t = 500)]

@@ -52,7 +52,7 @@ pub(crate) fn run(
     let started = Instant::now();
     let opts = animation_options(a.speed)?;
     // The workspace settings are checked before anything is written.
-    workspace::map_spec(&a.map)?;
+    workspace::map_spec(&a.map, workspace::DEFAULT_RESOLUTION)?;
     let bar = indicatif::ProgressBar::new(0);
     bar.set_style(
         indicatif::ProgressStyle::with_template(

@@ -12,6 +12,10 @@ use crate::Outcome;
 use crate::args::LimitsArgs;
 use crate::commands::workspace::{compute, map_spec};
 use crate::error::CliError;
+
+/// The cell size of the what-if maps when `--resolution` is not given: `limits` computes
+/// two maps and one per relaxed limit end, so a coarser grid than the report's.
+const DEFAULT_RESOLUTION: &str = "10mm";
 use crate::outputs::Outputs;
 use crate::table::{Table, f};
 
@@ -199,11 +203,8 @@ pub(crate) fn run(
     json: bool,
     out: &mut dyn Write,
 ) -> Result<Outcome, CliError> {
-    let mut spec = map_spec(&a.map)?;
     // The what-if maps are many: unless asked, a coarser grid than the report's.
-    if a.map.resolution == "5mm" {
-        spec.resolution_m = 0.01;
-    }
+    let spec = map_spec(&a.map, DEFAULT_RESOLUTION)?;
     let changes: Vec<LimitChange> = a
         .set
         .iter()
@@ -265,6 +266,15 @@ pub(crate) fn run(
                 "cells lost / gained".to_string(),
                 format!("{} / {}", cmp.cells_lost, cmp.cells_gained),
             ),
+            (
+                "cells reachable over fewer / more azimuths".to_string(),
+                format!("{} / {}", cmp.cells_narrowed, cmp.cells_widened),
+            ),
+            (
+                "volume lost / gained".to_string(),
+                format!("{:.4} / {:.4} m³", cmp.volume_lost_m3, cmp.volume_gained_m3),
+            ),
+            ("grid".to_string(), grid_line(&spec)),
         ],
         sections: vec![HtmlSection {
             heading: "Before and after".to_string(),
@@ -285,8 +295,14 @@ pub(crate) fn run(
             "changes": a.set,
             "before": {"volume_m3": sb.volume_m3, "mean_index": sb.mean_index, "max_reach_m": sb.max_reach_m},
             "after": {"volume_m3": sa.volume_m3, "mean_index": sa.mean_index, "max_reach_m": sa.max_reach_m},
+            "resolution_m": spec.resolution_m,
+            "directions": spec.directions,
             "cells_lost": cmp.cells_lost,
             "cells_gained": cmp.cells_gained,
+            "cells_narrowed": cmp.cells_narrowed,
+            "cells_widened": cmp.cells_widened,
+            "volume_lost_m3": cmp.volume_lost_m3,
+            "volume_gained_m3": cmp.volume_gained_m3,
             "sensitivity": sens.iter().map(|s| serde_json::json!({"joint": s.joint, "bound": s.bound.name(), "ticks": s.ticks, "volume_per_tick_m3": s.volume_per_tick_m3})).collect::<Vec<_>>(),
             "task_points": job_lines,
             "report": index.display().to_string(),
@@ -295,12 +311,7 @@ pub(crate) fn run(
         writeln!(out)?;
         return Ok(Outcome::Success);
     }
-    writeln!(
-        out,
-        "grid: {:.1} mm cells, {} directions",
-        spec.resolution_m * 1e3,
-        spec.directions
-    )?;
+    writeln!(out, "grid: {}", grid_line(&spec))?;
     writeln!(
         out,
         "reachable volume: {:.4} → {:.4} m³ ({:+.4} m³)",
@@ -313,8 +324,13 @@ pub(crate) fn run(
     )?;
     writeln!(
         out,
-        "cells lost: {}, gained: {}",
-        cmp.cells_lost, cmp.cells_gained
+        "cells lost: {}, gained: {}; reachable over fewer azimuths: {}, more: {}",
+        cmp.cells_lost, cmp.cells_gained, cmp.cells_narrowed, cmp.cells_widened
+    )?;
+    writeln!(
+        out,
+        "volume lost: {:.4} m³, gained: {:.4} m³",
+        cmp.volume_lost_m3, cmp.volume_gained_m3
     )?;
     if !sens.is_empty() {
         writeln!(out, "\nsensitivity (each limit relaxed alone):")?;
@@ -331,4 +347,11 @@ pub(crate) fn run(
     }
     writeln!(out, "report: {}", index.display())?;
     Ok(Outcome::Success)
+}
+
+/// "10 mm cells, 500 directions": the grid as computed, without needless decimals.
+fn grid_line(spec: &planning::workspace::MapSpec) -> String {
+    let mm = format!("{:.2}", spec.resolution_m * 1e3);
+    let mm = mm.trim_end_matches('0').trim_end_matches('.');
+    format!("{mm} mm cells, {} directions", spec.directions)
 }

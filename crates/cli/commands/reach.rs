@@ -1,10 +1,11 @@
-//! `pioneer-arm reach --map FILE --point x,y,z [--approach a]`: answers from a map.
+//! `pioneer-arm reach --map FILE --point x,y,z [--approach a]`: decides a point by solving
+//! for a configuration (the map gives its cell's numbers and the nearest reachable cell).
 
 use std::io::Write;
 
 use arm::Arm;
 use nalgebra::Vector3;
-use planning::workspace::Map;
+use planning::workspace::{Base, Clearance, Map, reach_point};
 
 use crate::Outcome;
 use crate::args::ReachArgs;
@@ -45,19 +46,22 @@ pub(crate) fn run(
             ),
         });
     }
-    let (r, theta) = (p.x.hypot(p.y), p.y.atan2(p.x));
+    let r = p.x.hypot(p.y);
     let cell = map
         .locate(r, p.z)
         .and_then(|(ir, iz)| map.cell(ir, iz).copied());
     let index = cell.map_or(0.0, |c| c.index);
-    // With an approach: the closed-form IK decides exactly (all limits, obstacles).
-    let reachable = match &approach {
+    // Decided by solving, never from the map's sample of directions: with an approach
+    // the closed-form IK (all limits, obstacles); without, the position-only problem.
+    let witness = match &approach {
         Some(u) => arm
             .ik_approach(&p, u)
             .valid()
-            .any(|s| map.spec.obstacles.clear(&arm.joint_points(&s.q))),
-        None => cell.is_some_and(|c| c.reachable_at(theta, map.yaw_limits)),
+            .find(|s| map.spec.obstacles.clear(&arm.joint_points(&s.q)))
+            .map(|s| s.q),
+        None => reach_point(arm, &map.spec.obstacles, &p, Base::Limited, Clearance::Here).witness,
     };
+    let reachable = witness.is_some();
     let nearest = map
         .nearest_reachable(r, p.z)
         .map(|(ir, iz)| map.center(ir, iz));
@@ -66,6 +70,7 @@ pub(crate) fn run(
             "point_m": [p.x, p.y, p.z],
             "approach": approach.map(|u| [u.x, u.y, u.z]),
             "reachable": reachable,
+            "configuration_deg": witness.map(|q| q.map(f64::to_degrees)),
             "cell_r_z_m": map.locate(r, p.z).map(|(ir, iz)| map.center(ir, iz)),
             "reachability_index": index,
             "pitch_range_rad": cell.and_then(|c| c.pitch_range),
@@ -90,6 +95,16 @@ pub(crate) fn run(
                 "not reachable"
             }
         )?;
+        if let Some(q) = witness {
+            writeln!(
+                out,
+                "for example at ({}) deg",
+                q.iter()
+                    .map(|a| format!("{:.2}", a.to_degrees()))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )?;
+        }
         writeln!(
             out,
             "cell at r = {r:.4} m, z = {:.4} m: reachability index {index:.3}",

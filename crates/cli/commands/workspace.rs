@@ -96,16 +96,18 @@ pub(crate) fn obstacles(
     Ok(obstacles)
 }
 
-/// The map specification of the common map flags.
-pub(crate) fn map_spec(a: &MapArgs) -> Result<MapSpec, CliError> {
-    let resolution_m = parse::length("--resolution", &a.resolution)?;
+/// The cell size of the report's maps when `--resolution` is not given.
+pub(crate) const DEFAULT_RESOLUTION: &str = "5mm";
+
+/// The map specification of the common map flags, with cells of `default_resolution`
+/// unless `--resolution` is given.
+pub(crate) fn map_spec(a: &MapArgs, default_resolution: &str) -> Result<MapSpec, CliError> {
+    let resolution = a.resolution.as_deref().unwrap_or(default_resolution);
+    let resolution_m = parse::length("--resolution", resolution)?;
     if resolution_m < 0.0005 {
         return Err(CliError::BadArgument {
             flag: "--resolution",
-            reason: format!(
-                "{} is finer than 0.5 mm, which no servo resolves",
-                a.resolution
-            ),
+            reason: format!("{resolution} is finer than 0.5 mm, which no servo resolves"),
         });
     }
     if a.directions == 0 {
@@ -168,7 +170,7 @@ pub(crate) fn run(
     json: bool,
     out: &mut dyn Write,
 ) -> Result<Outcome, CliError> {
-    let spec = map_spec(&a.map)?;
+    let spec = map_spec(&a.map, DEFAULT_RESOLUTION)?;
     let heights = parse::number_list("--heights", &a.heights)?;
     if !(a.pitch_tolerance.is_finite() && (0.0..=45.0).contains(&a.pitch_tolerance)) {
         return Err(CliError::BadArgument {

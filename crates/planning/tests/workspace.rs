@@ -14,7 +14,10 @@ use std::f64::consts::{PI, TAU};
 
 use arm::{Arm, JOINT_COUNT, JointAngles, NOMINAL_TOML};
 use nalgebra::{Rotation3, Unit, Vector3};
-use planning::workspace::{BoxObstacle, Cell, Map, MapError, MapSpec, Obstacles, fibonacci_sphere};
+use planning::workspace::{
+    Base, BoxObstacle, Cell, Clearance, Map, MapError, MapSpec, Obstacles, fibonacci_sphere,
+    reach_point,
+};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
@@ -307,6 +310,21 @@ fn every_cell_is_confirmed_by_ik_at_its_centre() {
             let c = *map.cell(ir, iz).unwrap();
             let (r, z) = map.center(ir, iz);
             let found = search_centre(&arm, &map, r, z);
+            if c.settled_by_position() && !found.any {
+                // Reached by no sampled direction: its one base angle is that of a
+                // configuration the position-only problem found; an independent solve.
+                let w = reach_point(
+                    &arm,
+                    &map.spec.obstacles,
+                    &Vector3::new(r, 0.0, z),
+                    Base::Free,
+                    Clearance::Here,
+                )
+                .witness;
+                assert!(w.is_some(), "cell ({ir}, {iz}) settled but not reachable");
+                reachable += 1;
+                continue;
+            }
             // Along the directions: the base-angle arc exists exactly when IK finds a
             // solution (cells reached only by the roll-0 pitch sweep are checked below).
             assert_eq!(
@@ -426,8 +444,10 @@ fn a_cell_with_a_pitch_range_is_reachable() {
 fn reachable_at_azimuth_zero_iff_the_index_is_positive() {
     let arm = Arm::nominal();
     let map = compute(&arm, &spec(0.02, 40, plane()));
+    // (Cells settled by the position-only problem have index 0 and no pitch range.)
     let bad = cells_where(&map, |c| {
-        c.reachable_at(0.0, map.yaw_limits) != (c.index > 0.0 || c.pitch_range.is_some())
+        !c.settled_by_position()
+            && c.reachable_at(0.0, map.yaw_limits) != (c.index > 0.0 || c.pitch_range.is_some())
     });
     assert!(
         bad.is_empty(),
@@ -683,8 +703,11 @@ fn narrower_limits_never_grow_the_map() {
         let mut lost = 0;
         for (i, (n, w)) in narrow.cells.iter().zip(&wide.cells).enumerate() {
             let at = (i % wide.nr, i / wide.nr);
+            // The edge cells settled by the position-only problem are searched from each
+            // map's own grid of wrist angles, so a single one may differ; the sampled
+            // reachability is monotone.
             assert!(
-                !n.reachable() || w.reachable(),
+                !n.reachable() || w.reachable() || n.settled_by_position(),
                 "{section}: cell {at:?} reachable only with the narrower limits"
             );
             assert!(
@@ -694,7 +717,10 @@ fn narrower_limits_never_grow_the_map() {
                 w.index
             );
             // The azimuths served only shrink (arcs are representations: compare the sets).
-            if let (Some(a), Some(b)) = (n.yaw_range, w.yaw_range) {
+            if let (Some(a), Some(b)) = (n.yaw_range, w.yaw_range)
+                && !n.settled_by_position()
+                && !w.settled_by_position()
+            {
                 assert!(
                     azimuths_inside(n, w, narrow.yaw_limits, wide.yaw_limits),
                     "{section}: cell {at:?} yaw range {a:?} outside {b:?}"
@@ -1119,6 +1145,14 @@ fn volume_counts_only_azimuths_that_are_reached() {
     let mut worst = (0.0, (0.0, 0.0));
     for (ir, iz) in cells_where(&map, Cell::reachable) {
         let (r, z) = map.center(ir, iz);
+        if map.cell(ir, iz).unwrap().settled_by_position() {
+            // One base angle: the base range's width of azimuths, exactly.
+            let (lo, hi) = map.yaw_limits;
+            let c = map.cell(ir, iz).unwrap().azimuth_coverage(map.yaw_limits);
+            assert!((c - (hi - lo)).abs() < 1e-12);
+            exact += r * res * res * c;
+            continue;
+        }
         let measured = agree_measure(
             &arm,
             &map,

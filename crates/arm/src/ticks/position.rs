@@ -47,6 +47,22 @@ impl Arm {
         out
     }
 
+    /// [`Arm::position_ik`] where it has solutions; where the target is out of reach of
+    /// the base, shoulder and elbow at these wrist angles, the (q1, q2, q3) that bring the
+    /// point nearest to it instead (the elbow straight or folded, the lateral offset taken
+    /// as far as it goes): a start for a solver that also moves the wrist.
+    pub fn position_ik_closest(
+        &self,
+        tip: &Vector3<f64>,
+        q4: f64,
+        q5: f64,
+        stick_out_m: f64,
+    ) -> Vec<[f64; 3]> {
+        let mut out = Vec::with_capacity(4);
+        self.position_ik_inner(tip, q4, q5, stick_out_m, true, |s| out.push(s));
+        out
+    }
+
     /// [`Arm::position_ik`] handing each solution to `f` (no allocation).
     pub(crate) fn position_ik_each(
         &self,
@@ -54,6 +70,18 @@ impl Arm {
         q4: f64,
         q5: f64,
         stick_out_m: f64,
+        f: impl FnMut([f64; 3]),
+    ) {
+        self.position_ik_inner(tip, q4, q5, stick_out_m, false, f);
+    }
+
+    fn position_ik_inner(
+        &self,
+        tip: &Vector3<f64>,
+        q4: f64,
+        q5: f64,
+        stick_out_m: f64,
+        closest: bool,
         mut f: impl FnMut([f64; 3]),
     ) {
         let g = &self.geometry;
@@ -63,9 +91,12 @@ impl Arm {
         let b = stick_out_m * c5 - g.hand() * s5;
         let lateral = b * s4;
         let rho2 = tip.x * tip.x + tip.y * tip.y;
-        let f2 = rho2 - lateral * lateral;
+        let mut f2 = rho2 - lateral * lateral;
         if f2 < 0.0 {
-            return;
+            if !closest {
+                return;
+            }
+            f2 = 0.0;
         }
         let (v0x, v0y) = (b * c4, a);
         let n = v0x.hypot(v0y);
@@ -78,9 +109,12 @@ impl Arm {
         for forward in [f2.sqrt(), -f2.sqrt()] {
             let q1 = wrap(azimuth - lateral.atan2(forward));
             let (pa, pb) = (forward - g.r_sk1, tip.z - g.h_sk1);
-            let k = (pa * pa + pb * pb - l1 * l1 - n * n) / (2.0 * l1 * n);
+            let mut k = (pa * pa + pb * pb - l1 * l1 - n * n) / (2.0 * l1 * n);
             if !(-1.0..=1.0).contains(&k) {
-                continue;
+                if !closest || !k.is_finite() {
+                    continue;
+                }
+                k = k.clamp(-1.0, 1.0);
             }
             let asin = k.asin();
             for q3 in [asin - psi, std::f64::consts::PI - asin - psi] {
@@ -99,6 +133,41 @@ impl Arm {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Where the exact IK has solutions the closest one gives them too; beyond reach it
+    /// still gives configurations, and the straight arm pointed at the target gets the
+    /// tool point to within the shortfall of the reach.
+    #[test]
+    fn position_ik_closest_extends_the_exact_solutions() {
+        let arm = Arm::nominal();
+        let q = [0.3, -0.6, -1.2, 0.1, -0.9];
+        let tip = arm.tool_pose(&q).translation.vector;
+        let closest = arm.position_ik_closest(&tip, q[3], q[4], 0.0);
+        for s in arm.position_ik(&tip, q[3], q[4], 0.0) {
+            assert!(closest.contains(&s));
+        }
+        let g = &arm.geometry;
+        let far = Vector3::new(2.0, 0.0, g.h_sk1);
+        assert!(arm.position_ik(&far, 0.0, 0.0, 0.0).is_empty());
+        let near = arm.position_ik_closest(&far, 0.0, 0.0, 0.0);
+        assert!(!near.is_empty());
+        let best = near
+            .iter()
+            .map(|s| {
+                (arm.tool_pose(&[s[0], s[1], s[2], 0.0, 0.0])
+                    .translation
+                    .vector
+                    - far)
+                    .norm()
+            })
+            .fold(f64::INFINITY, f64::min);
+        let reach = g.r_sk1 + g.l_cl1 + g.forearm() + g.hand();
+        assert!(
+            (best - (2.0 - reach)).abs() < 1e-9,
+            "{best} vs {}",
+            2.0 - reach
+        );
+    }
 
     /// FK round trip over a grid of poses and stick-outs: every returned solution puts the
     /// tip on the target, and the generating pose is among them.

@@ -57,13 +57,26 @@ pub fn with_limits(arm: &Arm, changes: &[LimitChange]) -> Result<Arm, LimitError
         .map_err(|e| LimitError::Invalid(e.kind.to_string()))
 }
 
-/// How two maps of the same grid differ.
+/// How two maps of the same grid differ. A cell of the (r, z) plane stands for the ring
+/// it sweeps about the yaw axis over the azimuths it is reachable at, so the volume
+/// changes both where cells are lost or gained and where a cell that stays reachable is
+/// reachable over fewer or more azimuths (a base limit, or a solution that needed a
+/// limit): `volume_lost_m3` and `volume_gained_m3` add up over both kinds, and
+/// `volume_change_m3` = gained − lost.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Comparison {
     /// Cells reachable before but not after.
     pub cells_lost: usize,
     /// Cells reachable after but not before.
     pub cells_gained: usize,
+    /// Cells reachable before and after, over fewer azimuths after.
+    pub cells_narrowed: usize,
+    /// Cells reachable before and after, over more azimuths after.
+    pub cells_widened: usize,
+    /// The volume reachable before and not after \[m³\].
+    pub volume_lost_m3: f64,
+    /// The volume reachable after and not before \[m³\].
+    pub volume_gained_m3: f64,
     /// Change in reachable volume \[m³\].
     pub volume_change_m3: f64,
     /// Change in the mean reachability index.
@@ -73,21 +86,35 @@ pub struct Comparison {
 /// Compares `after` with `before` (same spec, same grid).
 pub fn compare(before: &Map, after: &Map) -> Comparison {
     let (b, a) = (before.summary(), after.summary());
-    let mut lost = 0;
-    let mut gained = 0;
-    for (x, y) in before.cells.iter().zip(&after.cells) {
-        match (x.reachable(), y.reachable()) {
-            (true, false) => lost += 1,
-            (false, true) => gained += 1,
-            _ => {}
-        }
-    }
-    Comparison {
-        cells_lost: lost,
-        cells_gained: gained,
+    let mut cmp = Comparison {
+        cells_lost: 0,
+        cells_gained: 0,
+        cells_narrowed: 0,
+        cells_widened: 0,
+        volume_lost_m3: 0.0,
+        volume_gained_m3: 0.0,
         volume_change_m3: a.volume_m3 - b.volume_m3,
         mean_index_change: a.mean_index - b.mean_index,
+    };
+    for iz in 0..before.nz.min(after.nz) {
+        for ir in 0..before.nr.min(after.nr) {
+            let (Some(x), Some(y)) = (before.cell(ir, iz), after.cell(ir, iz)) else {
+                continue;
+            };
+            let (vx, vy) = (before.cell_volume(ir, iz), after.cell_volume(ir, iz));
+            match (x.reachable(), y.reachable()) {
+                (true, false) => cmp.cells_lost += 1,
+                (false, true) => cmp.cells_gained += 1,
+                // Coverage below a millionth of the ring's is rounding, not a change.
+                (true, true) if vy < vx * (1.0 - 1e-9) => cmp.cells_narrowed += 1,
+                (true, true) if vy > vx * (1.0 + 1e-9) => cmp.cells_widened += 1,
+                _ => {}
+            }
+            cmp.volume_lost_m3 += (vx - vy).max(0.0);
+            cmp.volume_gained_m3 += (vy - vx).max(0.0);
+        }
     }
+    cmp
 }
 
 /// The reachable volume gained per tick of relaxing one limit.

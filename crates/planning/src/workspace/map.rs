@@ -8,6 +8,7 @@ use rayon::prelude::*;
 
 use super::directions::fibonacci_sphere;
 use super::obstacles::Obstacles;
+use super::point::{Base, Clearance, Effort, reach_point_with};
 
 /// The most approach directions a map takes (bounds the work of one cell).
 pub const MAX_DIRECTIONS: usize = 100_000;
@@ -131,6 +132,15 @@ impl Cell {
     /// for some base angle (not only at azimuth 0).
     pub fn reachable(&self) -> bool {
         self.yaw_range.is_some() || self.pitch_range.is_some()
+    }
+
+    /// Whether the cell is reachable only by the position-only problem: no sampled
+    /// direction and no pitch of the sweep reach it, and its arc is the one base angle of
+    /// the configuration that does (see `Map::compute`).
+    pub fn settled_by_position(&self) -> bool {
+        self.index == 0.0
+            && self.pitch_range.is_none()
+            && self.yaw_range.is_some_and(|(lo, hi)| lo == hi)
     }
 
     /// Whether the cell is reachable at azimuth `theta` \[rad\] with base limits `yaw`.
@@ -442,7 +452,7 @@ impl Map {
             )
             .collect();
         let evaluations = results.iter().map(|(_, e)| *e).sum();
-        Ok(Map {
+        let mut map = Map {
             spec: spec.clone(),
             r0_m: r0,
             z0_m: z0,
@@ -451,7 +461,72 @@ impl Map {
             cells: results.into_iter().map(|(c, _)| c).collect(),
             yaw_limits: arm.all_limits()[0],
             evaluations,
-        })
+        };
+        map.settle_edges(arm);
+        Ok(map)
+    }
+
+    /// Settles the cells just outside the sampled region by the position-only problem:
+    /// a cell that no sampled direction and no pitch of the sweep reaches, next to one
+    /// that is reached, is solved for ([`reach_point_with`], the base free, clear at every
+    /// azimuth where there are boxes); one that some orientation reaches takes the base
+    /// angle of that configuration into its arc, and its own neighbours are tried in
+    /// turn, until no cell changes. The cells' reachability is then that of the
+    /// position-only problem (its index stays the sampled fraction, 0).
+    fn settle_edges(&mut self, arm: &Arm) {
+        let (nr, nz) = (self.nr, self.nz);
+        let clearance = if self.spec.obstacles.boxes.is_empty() {
+            Clearance::Here
+        } else {
+            Clearance::EveryAzimuth
+        };
+        let neighbours = |idx: usize| {
+            let (ir, iz) = ((idx % nr) as i64, (idx / nr) as i64);
+            (-1..=1i64)
+                .flat_map(move |dz| (-1..=1i64).map(move |dr| (ir + dr, iz + dz)))
+                .filter(move |&(r, z)| {
+                    (r, z) != (ir, iz) && r >= 0 && z >= 0 && r < nr as i64 && z < nz as i64
+                })
+                .map(move |(r, z)| z as usize * nr + r as usize)
+        };
+        let mut tried = vec![false; self.cells.len()];
+        let mut frontier: Vec<usize> = (0..self.cells.len())
+            .filter(|&i| {
+                !self.cells[i].reachable() && neighbours(i).any(|n| self.cells[n].reachable())
+            })
+            .collect();
+        while !frontier.is_empty() {
+            for &i in &frontier {
+                tried[i] = true;
+            }
+            let found: Vec<(usize, Option<f64>)> = frontier
+                .par_iter()
+                .map(|&i| {
+                    let (r, z) = self.center(i % nr, i / nr);
+                    let answer = reach_point_with(
+                        arm,
+                        &self.spec.obstacles,
+                        &Vector3::new(r, 0.0, z),
+                        Base::Free,
+                        clearance,
+                        Effort::CELL,
+                    );
+                    (i, answer.witness.map(|q| wrap(q[0])))
+                })
+                .collect();
+            // A position solve is about a thousand kinematic evaluations.
+            self.evaluations += 1000 * found.len() as u64;
+            let mut next = Vec::new();
+            for (i, q1) in found {
+                if let Some(q1) = q1 {
+                    self.cells[i].yaw_range = Some((q1, q1));
+                    next.extend(neighbours(i).filter(|&n| !tried[n] && !self.cells[n].reachable()));
+                }
+            }
+            next.sort_unstable();
+            next.dedup();
+            frontier = next;
+        }
     }
 
     /// The cell at column `ir`, row `iz`.
@@ -491,9 +566,22 @@ impl Map {
         best.map(|(_, c)| c)
     }
 
+    /// The volume the cell at column `ir`, row `iz` stands for \[m³\]: its area swept
+    /// about the yaw axis over the azimuths it is reachable at (Pappus), 0 when it is not
+    /// reachable or outside the grid.
+    pub fn cell_volume(&self, ir: usize, iz: usize) -> f64 {
+        let res = self.spec.resolution_m;
+        match self.cell(ir, iz) {
+            Some(c) if c.reachable() => {
+                let (r, _) = self.center(ir, iz);
+                r * res * res * c.azimuth_coverage(self.yaw_limits)
+            }
+            _ => 0.0,
+        }
+    }
+
     /// Volume, mean index, maximum reach.
     pub fn summary(&self) -> Summary {
-        let res = self.spec.resolution_m;
         let mut volume = 0.0;
         let mut weighted = 0.0;
         let mut max_reach = 0.0f64;
@@ -505,8 +593,7 @@ impl Map {
                     continue;
                 }
                 let (r, _) = self.center(ir, iz);
-                // Pappus: the cell's area swept about the axis over its azimuth coverage.
-                let v = r * res * res * c.azimuth_coverage(self.yaw_limits);
+                let v = self.cell_volume(ir, iz);
                 volume += v;
                 weighted += v * c.index;
                 max_reach = max_reach.max(r);

@@ -16,6 +16,13 @@
 //!   every joint at that configuration (the quantisation limit);
 //! - the range of base angles its solutions use (for the sweep).
 //!
+//! The sample of directions can miss a cell at the edge of the reachable region that
+//! some orientation reaches. After the sweep, every unreached cell next to a reached one
+//! is settled by the position-only problem ([`reach_point`]: the base free, a grid over the
+//! wrist angles and a least-squares polish); one that is reached takes its configuration's
+//! base angle as its arc ([`Cell::settled_by_position`]), and its neighbours are tried in
+//! turn. `reach --point` decides a point in space by [`reach_point`] itself.
+//!
 //! A separate layer ([`programmable_accuracy`]) gives per cell the smallest tool-point
 //! error integer ticks reach with the gripper pointing down within a pitch tolerance.
 //!
@@ -29,6 +36,7 @@ mod file;
 mod limits;
 mod map;
 mod obstacles;
+mod point;
 mod voxel;
 
 pub use accuracy::{AZIMUTHS, AccuracyLayer, best_tick_error, programmable_accuracy};
@@ -42,4 +50,8 @@ pub use map::{
     MapError, MapSpec, Summary,
 };
 pub use obstacles::{BoxObstacle, Obstacles};
+pub use point::{
+    Base, Clearance, Effort, PointReach, TOLERANCE as REACH_TOLERANCE, reach_point,
+    reach_point_with,
+};
 pub use voxel::VoxelMap;
