@@ -140,6 +140,15 @@ fn weld_programmed_errors_are_what_fk_of_the_written_ticks_gives() {
             }
             // The chosen ticks are members of the box: never better than its least error.
             assert!(p.programmed.lattice_bound_m <= err + 1e-15);
+            // And never beyond the tolerance where the box holds ticks within it, nor
+            // beyond the box's least error where it does not.
+            assert!(
+                err <= job.tolerance_m.max(p.programmed.lattice_bound_m) + 1e-15,
+                "{name} point {}: {err} m programmed, bound {} m, tolerance {} m",
+                p.index,
+                p.programmed.lattice_bound_m,
+                job.tolerance_m
+            );
             if err > job.tolerance_m {
                 over += 1;
             }

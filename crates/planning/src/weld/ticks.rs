@@ -23,7 +23,10 @@
 //! **Along a pass** the [`KEEP`] best candidates per point enter a DP whose cost is the sum
 //! of the programmed errors plus, between neighbours, the largest distance of the wire
 //! tip from the seam while the servos move linearly in ticks; both are charged
-//! [`OVER_TOLERANCE_WEIGHT`] times more beyond the job's tolerance.
+//! [`OVER_TOLERANCE_WEIGHT`] times more beyond the job's tolerance, and a keyframe
+//! beyond the tolerance is not taken at all where its point has a candidate within it,
+//! nor one worse than the lattice bound where none is (the keyframes are the programme's
+//! promise; the motion between them comes second).
 
 use arm::ticks::{DirectionTerm, TickBox, TickCandidate, TickObjective, ToolAxis};
 use arm::{Arm, JOINT_COUNT};
@@ -40,6 +43,12 @@ pub const KEEP: usize = 6;
 
 /// Extra weight on any error beyond the tolerance (so the DP first keeps within it).
 pub const OVER_TOLERANCE_WEIGHT: f64 = 10.0;
+
+/// The cost of a keyframe beyond the tolerance where another candidate of that point is
+/// within it, or beyond the best candidate where none is \[m\]: more than any motion
+/// between neighbours can cost, so a keyframe is never programmed beyond the tolerance
+/// when its searched box holds ticks within it, and at the lattice bound when it does not.
+const OUT_OF_TOLERANCE_M: f64 = 1.0;
 
 /// Samples per keyframe segment for the tick-interpolated error.
 const SEGMENT_SAMPLES: usize = 8;
@@ -215,9 +224,25 @@ pub fn pass_costs(arm: &Arm, job: &WeldJob, nodes: &[FitNode]) -> PassCosts {
     let node_cost: Vec<Vec<f64>> = per
         .iter()
         .map(|p| {
+            // No keyframe beyond the tolerance where a candidate is within it, and none
+            // worse than the best where none is.
+            let best = p
+                .list
+                .iter()
+                .map(|c| c.tip_error_m)
+                .fold(f64::INFINITY, f64::min);
+            let limit = tol.max(best);
             p.list
                 .iter()
-                .map(|c| c.cost + OVER_TOLERANCE_WEIGHT * (c.tip_error_m - tol).max(0.0))
+                .map(|c| {
+                    let over = (c.tip_error_m - tol).max(0.0);
+                    let refused = if c.tip_error_m > limit {
+                        OUT_OF_TOLERANCE_M
+                    } else {
+                        0.0
+                    };
+                    c.cost + OVER_TOLERANCE_WEIGHT * over + refused
+                })
                 .collect()
         })
         .collect();
