@@ -15,55 +15,141 @@ fn scratch(name: &str) -> PathBuf {
     common::scratch("cli-demo", name)
 }
 
-/// The values of `attr="…"` in `html`.
-fn attrs(html: &str, attr: &str) -> Vec<String> {
-    let key = format!("{attr}=\"");
-    html.match_indices(&key)
-        .map(|(i, _)| {
-            let rest = &html[i + key.len()..];
-            rest[..rest.find('"').unwrap()].to_string()
-        })
-        .collect()
+/// A URL path of a page as a relative file path (the pages percent-encode every byte
+/// outside the unreserved set).
+fn url_to_path(url: &str) -> PathBuf {
+    let bytes = url.as_bytes();
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i < bytes.len() {
+        if bytes[i] == b'%' {
+            let hex = std::str::from_utf8(&bytes[i + 1..i + 3]).unwrap();
+            out.push(u8::from_str_radix(hex, 16).unwrap());
+            i += 3;
+        } else {
+            out.push(bytes[i]);
+            i += 1;
+        }
+    }
+    PathBuf::from(String::from_utf8(out).unwrap())
 }
 
-/// Checks every page under `dir`: each `src` and `href` is a relative path to an existing
-/// file; returns the number of pages.
-fn check_pages(dir: &Path) -> usize {
-    let mut pages = 0;
+/// `path` with `.` and `..` folded lexically.
+fn fold(path: &Path) -> PathBuf {
+    let mut out = PathBuf::new();
+    for c in path.components() {
+        match c {
+            std::path::Component::ParentDir => {
+                assert!(out.pop(), "{} leaves the root", path.display());
+            }
+            std::path::Component::CurDir => {}
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// What the pages under a directory hold.
+#[derive(Debug, Default)]
+struct Pages {
+    /// The pages found.
+    pages: usize,
+    /// Pages with a link to the page above them.
+    with_up: usize,
+    /// Every `<img>` by its file, with its alt text.
+    images: Vec<(PathBuf, String)>,
+}
+
+/// Checks every page under `dir`, parsed (each is well-formed): each `src` and `href` is a
+/// relative path to a file that exists and stays inside `dir`, or `#id` of an element of
+/// the same page; nothing comes from the network and no script runs; every page has a
+/// table of contents listing each of its sections; every `<img>` has an alt text.
+fn check_pages(dir: &Path) -> Pages {
+    let root = fold(&std::fs::canonicalize(dir).unwrap());
+    let mut found = Pages::default();
     let mut stack = vec![dir.to_path_buf()];
     while let Some(d) = stack.pop() {
         for e in std::fs::read_dir(&d).unwrap() {
             let p = e.unwrap().path();
             if p.is_dir() {
                 stack.push(p);
-            } else if p.file_name().is_some_and(|n| n == "index.html") {
-                pages += 1;
-                let html = std::fs::read_to_string(&p).unwrap();
-                assert!(
-                    !html.contains("http://") && !html.contains("https://"),
-                    "{}",
-                    p.display()
-                );
-                assert!(!html.contains("<script"), "{}", p.display());
-                let links: Vec<String> = attrs(&html, "src")
-                    .into_iter()
-                    .chain(attrs(&html, "href"))
-                    .collect();
-                assert!(!links.is_empty(), "{}", p.display());
-                for url in links {
-                    let rel = url.replace("%20", " ");
-                    assert!(!rel.starts_with('/') && !rel.contains(".."), "{url}");
-                    let target = p.parent().unwrap().join(&rel);
+                continue;
+            }
+            if p.file_name().is_none_or(|n| n != "index.html") {
+                continue;
+            }
+            found.pages += 1;
+            let html = std::fs::read_to_string(&p).unwrap();
+            assert!(
+                !html.contains("http://") && !html.contains("https://"),
+                "{}",
+                p.display()
+            );
+            let doc = roxmltree::Document::parse_with_options(
+                &html,
+                roxmltree::ParsingOptions {
+                    allow_dtd: true,
+                    ..Default::default()
+                },
+            )
+            .unwrap_or_else(|e| panic!("{}: {e}", p.display()));
+            let page_dir = fold(&std::fs::canonicalize(p.parent().unwrap()).unwrap());
+            let ids: Vec<&str> = doc
+                .descendants()
+                .filter_map(|n| n.attribute("id"))
+                .collect();
+            let mut links = 0;
+            for n in doc.descendants().filter(|n| n.is_element()) {
+                assert!(!n.has_tag_name("script"), "{}", p.display());
+                for attr in ["src", "href"] {
+                    let Some(url) = n.attribute(attr) else {
+                        continue;
+                    };
+                    links += 1;
+                    if let Some(id) = url.strip_prefix('#') {
+                        assert!(ids.contains(&id), "{} links #{id}", p.display());
+                        continue;
+                    }
+                    assert!(!url.starts_with('/') && !url.contains(':'), "{url}");
+                    let target = fold(&page_dir.join(url_to_path(url)));
+                    assert!(
+                        target.starts_with(&root),
+                        "{} links {url}, outside {}",
+                        p.display(),
+                        dir.display()
+                    );
                     assert!(
                         target.is_file(),
                         "{} links {url}, which does not exist",
                         p.display()
                     );
+                    if n.has_tag_name("img") {
+                        let alt = n.attribute("alt").unwrap_or_default();
+                        assert!(!alt.trim().is_empty(), "{}: {url} has no alt", p.display());
+                        found.images.push((target, alt.to_string()));
+                    }
                 }
+            }
+            assert!(links > 0, "{}", p.display());
+            let toc = doc
+                .descendants()
+                .find(|n| n.has_tag_name("nav") && n.attribute("class") == Some("toc"))
+                .unwrap_or_else(|| panic!("{} has no contents", p.display()));
+            let sections = doc
+                .descendants()
+                .filter(|n| n.has_tag_name("section"))
+                .count();
+            let entries = toc.descendants().filter(|n| n.has_tag_name("a")).count();
+            assert_eq!(entries, sections, "{}", p.display());
+            if doc
+                .descendants()
+                .any(|n| n.has_tag_name("nav") && n.attribute("class") == Some("up"))
+            {
+                found.with_up += 1;
             }
         }
     }
-    pages
+    found
 }
 
 #[test]
@@ -86,8 +172,31 @@ fn the_demo_makes_every_report_and_links_only_what_exists() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    // The top page, three program pages and the workspace page.
-    assert_eq!(check_pages(&dir), 5);
+    // The top page, three program pages and the workspace page; every page below the
+    // top one links back to it; every figure says what it shows.
+    let pages = check_pages(&dir);
+    assert_eq!(pages.pages, 5);
+    assert_eq!(pages.with_up, 4);
+    assert!(pages.images.len() > 20, "{pages:?}");
+    for (file, alt) in &pages.images {
+        assert!(
+            report::captions::is_described(file),
+            "{}: {alt}",
+            file.display()
+        );
+        assert_eq!(*alt, report::captions::caption(file));
+    }
+    // The index shows each job's numbers as a table, and links the workspace map.
+    let index = std::fs::read_to_string(dir.join("index.html")).unwrap();
+    assert_eq!(
+        index.matches("<table").count(),
+        5,
+        "the headline and 4 jobs"
+    );
+    assert!(index.contains("href=\"workspace/reach-map.txt\""));
+    let ws = std::fs::read_to_string(dir.join("workspace/index.html")).unwrap();
+    assert!(ws.contains("href=\"reach-map.txt\""));
+    assert!(ws.contains("href=\"../index.html\""));
     for name in ["stacking", "weld-line", "weld-arc"] {
         let d = dir.join(name);
         for f in [
@@ -171,7 +280,9 @@ fn report_pages_for_a_weld_job_and_a_program_and_bad_input() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    assert_eq!(check_pages(&dir), 2);
+    let pages = check_pages(&dir);
+    assert_eq!(pages.pages, 2);
+    assert_eq!(pages.with_up, 0, "a page of its own has no page above");
     // Two sources at once, or none: exit 2, no page.
     let bad = dir.join("bad");
     let o = run(&[

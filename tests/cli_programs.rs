@@ -51,10 +51,10 @@ fn pick_place_writes_the_example_program_and_prints_its_summary() {
     let sum = stacking_plan().summary;
     assert!(
         text.contains(&format!(
-            "wrote {} ({} keyframes)",
+            "program: {} ({} keyframes)",
             out.display(),
             sum.keyframes
-        )),
+        )) && text.ends_with(&format!("\nwrote {}\n", out.display())),
         "{text}"
     );
     assert!(
@@ -182,11 +182,11 @@ fn an_unreachable_task_exits_1_names_the_object_and_writes_nothing() {
     );
 }
 
+/// The files a command says it wrote (`wrote PATH` lines).
 fn chart_files(text: &str) -> Vec<PathBuf> {
     text.lines()
-        .skip_while(|l| *l != "charts:")
-        .skip(1)
-        .map(|l| PathBuf::from(l.trim()))
+        .filter_map(|l| l.strip_prefix("wrote "))
+        .map(PathBuf::from)
         .collect()
 }
 

@@ -53,9 +53,18 @@ fn workspace_writes_the_map_the_charts_and_a_page_that_links_only_existing_files
     );
     let html = std::fs::read_to_string(d.join("index.html")).unwrap();
     assert!(html.contains("programmable-accuracy.png"));
+    assert!(
+        html.contains("href=\"reach-map.txt\""),
+        "the page links its map"
+    );
     for attr in ["src=\"", "href=\""] {
         for part in html.split(attr).skip(1) {
             let target = part.split('"').next().unwrap();
+            // The table of contents links the page's own sections.
+            if let Some(id) = target.strip_prefix('#') {
+                assert!(html.contains(&format!("id=\"{id}\"")), "no #{id}");
+                continue;
+            }
             assert!(
                 d.join(target).exists(),
                 "index.html links {target}, which does not exist"

@@ -81,6 +81,26 @@ pub(crate) enum Command {
     /// The paper's cases end to end: stacking, welding a line and an arc, the workspace,
     /// simulation and animation of every program, and one HTML page linking them.
     Demo(DemoArgs),
+    /// Print a shell completion script (bash, zsh, fish, elvish, powershell), generated
+    /// from these definitions.
+    Completions(CompletionsArgs),
+    /// Print the manual page (roff), or write one page per command into --out DIR.
+    Man(ManArgs),
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct CompletionsArgs {
+    /// The shell to complete for.
+    #[arg(value_enum, value_name = "SHELL")]
+    pub shell: clap_complete::Shell,
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct ManArgs {
+    /// Write pioneer-arm.1 and pioneer-arm-COMMAND.1 for every command into this
+    /// directory (default: print pioneer-arm.1 to standard output).
+    #[arg(long, value_name = "DIR")]
+    pub out: Option<PathBuf>,
 }
 
 #[derive(Debug, Clone, Args)]
@@ -133,6 +153,11 @@ pub(crate) struct WorkspaceArgs {
     /// Where the map, the charts and index.html go.
     #[arg(short, long, value_name = "DIR", default_value = "reports/workspace")]
     pub out: PathBuf,
+
+    /// The page above the report, `(text, relative path)`, when it is part of another
+    /// (the demo's index).
+    #[arg(skip)]
+    pub up: Option<(String, PathBuf)>,
 }
 
 #[derive(Debug, Args)]
@@ -152,7 +177,7 @@ pub(crate) struct ReachArgs {
 
 #[derive(Debug, Args)]
 pub(crate) struct UrdfArgs {
-    /// Where to write the URDF; default: standard output.
+    /// Where to write the URDF (the main file); default: standard output.
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
 }
@@ -272,10 +297,11 @@ pub(crate) struct RunArgs {
     #[arg(long)]
     pub dry_run: bool,
 
-    /// The execution log (CSV); default: reports/<program name>/execution-log.csv. It is
+    /// The execution log (CSV, the main file of a run); default:
+    /// reports/<program name>/execution-log.csv under the current directory. It is
     /// created (or truncated) only once the port is open; a run that cannot start leaves an
     /// existing log as it was and creates no directory. Rows are flushed as they happen.
-    #[arg(long, value_name = "FILE")]
+    #[arg(short = 'o', long, value_name = "FILE")]
     pub log: Option<PathBuf>,
 
     /// Continue an interrupted run at this keyframe (its label, or its number as the log
@@ -355,8 +381,9 @@ pub(crate) struct CalibrationArgs {
     #[arg(long, default_value_t = 5)]
     pub folds: usize,
 
-    /// Where the fit's HTML report and charts go; default reports/<measurements name>.
-    #[arg(long, value_name = "DIR")]
+    /// Where the fit's HTML report and charts go; default reports/<measurements name>/
+    /// beside the fitted description (-o).
+    #[arg(long = "out", visible_alias = "report", value_name = "DIR")]
     pub report: Option<PathBuf>,
 
     /// The measurement template of a plan; default <program stem>-measurements.csv.
@@ -399,7 +426,7 @@ pub(crate) struct SimulateArgs {
     pub rate: f64,
 
     /// Where the charts go; default: reports/<program name>/.
-    #[arg(long, value_name = "DIR")]
+    #[arg(short, long, value_name = "DIR")]
     pub out: Option<PathBuf>,
 }
 
@@ -499,7 +526,8 @@ pub(crate) struct WeldArgs {
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
 
-    /// Where the charts go; default: reports/<job name>/.
+    /// Where the charts and points.csv go; default: reports/<job name>/ beside the
+    /// program.
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
 

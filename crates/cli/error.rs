@@ -1,4 +1,6 @@
-//! Errors of the command line, each with its exit code.
+//! Errors of the command line, each with its exit code, and their JSON form: under
+//! `--json` an error is one JSON object on standard error (standard output stays empty
+//! or a whole result document).
 
 use std::path::PathBuf;
 
@@ -83,5 +85,147 @@ impl CliError {
             CliError::Fit(calibration::fit::FitError::Invalid(_)) => 1,
             _ => 2,
         }
+    }
+}
+
+/// Where an error is, as far as it is known: the file, line and key of an input, or the
+/// flag of a command-line value.
+#[derive(Debug, Default, Clone, PartialEq)]
+pub(crate) struct Location {
+    /// The file at fault (an input, or an output that could not be written).
+    pub file: Option<String>,
+    /// Its 1-based line.
+    pub line: Option<usize>,
+    /// The dotted key, or the column, at fault.
+    pub key: Option<String>,
+    /// The command-line flag at fault.
+    pub flag: Option<String>,
+}
+
+impl CliError {
+    /// Where the error is, as far as it is known.
+    pub(crate) fn location(&self) -> Location {
+        let file = |f: &dyn std::fmt::Display| Some(f.to_string());
+        match self {
+            CliError::ReadArm { path, .. }
+            | CliError::ReadInput { path, .. }
+            | CliError::WriteOutput { path, .. } => Location {
+                file: file(&path.display()),
+                ..Location::default()
+            },
+            CliError::Description(e) => Location {
+                file: file(&e.file),
+                line: e.line,
+                key: e.key.clone(),
+                flag: None,
+            },
+            CliError::Input(e) => Location {
+                file: file(&e.file),
+                line: e.line,
+                key: e.key.clone(),
+                flag: None,
+            },
+            CliError::Measurements(e) => Location {
+                file: file(&e.file),
+                line: e.line,
+                key: e.column.as_ref().map(|(_, name)| name.clone()),
+                flag: None,
+            },
+            CliError::Program(program::ProgramError::Invalid { file: f, faults }) => Location {
+                file: file(f),
+                line: faults.first().map(|x| x.line),
+                key: faults.first().and_then(|x| x.field.clone()),
+                flag: None,
+            },
+            CliError::Program(
+                program::ProgramError::Io { file: f, .. }
+                | program::ProgramError::Write { file: f, .. },
+            ) => Location {
+                file: file(f),
+                ..Location::default()
+            },
+            CliError::Write(e) => Location {
+                file: file(&output_path(e).display()),
+                ..Location::default()
+            },
+            CliError::BadArgument { flag, .. } => Location {
+                flag: Some((*flag).to_string()),
+                ..Location::default()
+            },
+            _ => Location::default(),
+        }
+    }
+
+    /// The error as one JSON object: `error` (the message as printed without `--json`),
+    /// `exit_code`, and `file`, `line`, `key`, `flag` where known; a program's faults
+    /// also as a `faults` list.
+    pub(crate) fn to_json(&self) -> serde_json::Value {
+        let mut doc = error_json(&self.to_string(), self.exit_code(), &self.location());
+        if let CliError::Program(program::ProgramError::Invalid { faults, .. }) = self {
+            doc["faults"] = faults
+                .iter()
+                .map(|f| serde_json::json!({"line": f.line, "field": f.field, "reason": f.reason}))
+                .collect();
+        }
+        doc
+    }
+}
+
+/// The destination an output error names.
+fn output_path(e: &output::OutputError) -> &std::path::Path {
+    match e {
+        output::OutputError::NotADirectory { path, .. }
+        | output::OutputError::IsADirectory { path }
+        | output::OutputError::NotAFile { path }
+        | output::OutputError::IsAnInput { path }
+        | output::OutputError::Io { path, .. } => path,
+    }
+}
+
+/// An error as a JSON object: the message, the exit code and what is known of where.
+pub(crate) fn error_json(message: &str, exit_code: u8, at: &Location) -> serde_json::Value {
+    let mut doc = serde_json::json!({"error": message, "exit_code": exit_code});
+    for (k, v) in [("file", &at.file), ("key", &at.key), ("flag", &at.flag)] {
+        if let Some(v) = v {
+            doc[k] = serde_json::Value::String(v.clone());
+        }
+    }
+    if let Some(line) = at.line {
+        doc["line"] = line.into();
+    }
+    doc
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_located_input_error_carries_file_line_and_key_in_json() {
+        let text = "[geometry]\nl_cl1 = \"long\"\n";
+        let Err(e) = arm::Arm::from_toml_str(text, "bad-arm.toml") else {
+            panic!("a string length is refused");
+        };
+        let doc = CliError::from(e).to_json();
+        assert_eq!(doc["file"], "bad-arm.toml");
+        assert_eq!(doc["line"], 2);
+        assert_eq!(doc["exit_code"], 2);
+        assert!(
+            doc["error"]
+                .as_str()
+                .is_some_and(|m| m.starts_with("bad-arm.toml:2"))
+        );
+    }
+
+    #[test]
+    fn a_bad_flag_is_named_and_no_file_is_claimed() {
+        let e = CliError::BadArgument {
+            flag: "--rate",
+            reason: "must be positive".to_string(),
+        };
+        let doc = e.to_json();
+        assert_eq!(doc["flag"], "--rate");
+        assert_eq!(doc["error"], "--rate: must be positive");
+        assert!(doc.get("file").is_none() && doc.get("line").is_none());
     }
 }

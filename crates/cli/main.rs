@@ -6,15 +6,17 @@
 mod args;
 mod commands;
 mod error;
+mod help;
 mod interrupt;
 mod outputs;
 mod parse;
+mod progress;
 mod table;
 
 use std::io::Write;
 use std::process::ExitCode;
 
-use clap::Parser;
+use clap::FromArgMatches;
 
 use crate::args::{Cli, Command};
 use crate::error::CliError;
@@ -42,16 +44,58 @@ fn run(cli: Cli, out: &mut dyn Write) -> Result<Outcome, CliError> {
         Command::Reach(a) => commands::reach::run(&arm, &a, cli.json, out),
         Command::Limits(a) => commands::limits::run(&arm, &a, cli.json, out),
         Command::Animate(a) => commands::animate::run(&arm, &a, cli.json, out),
-        Command::Urdf(a) => commands::urdf::run(&arm, &a, out),
+        Command::Urdf(a) => commands::urdf::run(&arm, &a, cli.json, out),
         Command::Weld(a) => commands::weld::run(&arm, &a, cli.json, out),
         Command::Report(a) => commands::report::run(&arm, &a, cli.json, out),
         Command::Demo(a) => commands::demo::run(&arm, &a, cli.json, out),
+        Command::Completions(a) => commands::completions::run(&a, out),
+        Command::Man(a) => commands::man::run(&a, cli.json, out),
+    }
+}
+
+/// Whether `--json` is among the arguments (for an error clap finds before parsing).
+fn json_asked() -> bool {
+    std::env::args_os().skip(1).any(|a| a == "--json")
+}
+
+/// The command line, parsed; a usage error ends the process (exit 2), as JSON on
+/// standard error under `--json`.
+fn parse() -> Cli {
+    let parsed = help::command()
+        .try_get_matches()
+        .and_then(|m| Cli::from_arg_matches(&m));
+    match parsed {
+        Ok(cli) => cli,
+        Err(e) if e.use_stderr() && json_asked() => {
+            // clap's message without its usage and hint lines, on one line.
+            let rendered = e.render().to_string();
+            let message = rendered
+                .split("\n\n")
+                .next()
+                .unwrap_or_default()
+                .trim_start_matches("error: ")
+                .split_whitespace()
+                .collect::<Vec<_>>()
+                .join(" ");
+            let flag = e
+                .get(clap::error::ContextKind::InvalidArg)
+                .map(|v| v.to_string());
+            let at = error::Location {
+                flag,
+                ..error::Location::default()
+            };
+            let doc = error::error_json(&message, 2, &at);
+            eprintln!("{doc}");
+            std::process::exit(2);
+        }
+        Err(e) => e.exit(),
     }
 }
 
 fn main() -> ExitCode {
     interrupt::install();
-    let cli = Cli::parse();
+    let cli = parse();
+    let json = cli.json;
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
     match run(cli, &mut out) {
@@ -65,7 +109,11 @@ fn main() -> ExitCode {
         },
         Err(e) => {
             let _ = out.flush();
-            eprintln!("error: {e}");
+            if json {
+                eprintln!("{}", e.to_json());
+            } else {
+                eprintln!("error: {e}");
+            }
             ExitCode::from(e.exit_code())
         }
     }

@@ -2,17 +2,66 @@
 //! crate): a command that fails at any step, after any number of files, leaves every
 //! existing file as it was and creates no directory.
 //!
-//! The rule for output paths, the same for every command: `-o FILE` names the main file
-//! (a program, a GIF, a description), `--out DIR` the directory of charts and pages; each
-//! has a default the command's `--help` states. Every path written is printed (or listed
-//! under `--json`) once the files are in place.
+//! The rule for output paths, the same for every command, is [`RULE`]: `-o FILE` names
+//! the main file (a program, a GIF, a description), `--out DIR` the directory of charts
+//! and pages (for a command whose main output is a page, `-o` is `--out`); without
+//! `--out`, charts and pages go to `reports/<name>/` beside the main file (the one `-o`
+//! names, or its default), or under the current directory for a command without one
+//! ([`side_dir`]). Every path written is printed
+//! ([`print_written`]) or listed under `--json` ([`written_json`]) once the files are in
+//! place.
 
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use arm::Arm;
 use program::Program;
 
 use crate::error::CliError;
+
+/// The rule for output paths, as every command's long help states it.
+pub(crate) const RULE: &str = "\
+Output paths (one rule for every command):
+  -o FILE    the main file of a command that makes one: the program (pick-place,
+             weld, calibrate --plan), the GIF (animate), the description
+             (calibrate), the URDF (urdf), the execution log (run, also --log)
+  --out DIR  the directory of charts and pages; for simulate, workspace, limits,
+             report and demo, whose main output is that directory, -o DIR is the
+             same flag
+Without --out, charts and pages go to reports/<name>/ beside the main file (the
+one -o names, or its default), or under the current directory for a command
+without one. Missing directories are made; the files of a run land together or
+not at all, and no output may be one of the run's inputs. Every path written is
+printed on standard output, one `wrote PATH` line each, after the summary; with
+--json they are listed under \"written\" instead.";
+
+/// The directory of a command's charts and pages: `--out DIR` when given, else
+/// `reports/<name>` in the directory of the main file (as `-o` names it or by its
+/// default), else, for a command without a main file, `reports/<name>` under the
+/// current directory.
+pub(crate) fn side_dir(out: Option<&Path>, main: Option<&Path>, name: &str) -> PathBuf {
+    if let Some(dir) = out {
+        return dir.to_path_buf();
+    }
+    let beside = main.and_then(Path::parent).unwrap_or(Path::new(""));
+    beside.join("reports").join(name)
+}
+
+/// Prints each path written, `wrote PATH` on a line of its own.
+pub(crate) fn print_written(out: &mut dyn Write, written: &[PathBuf]) -> std::io::Result<()> {
+    for path in written {
+        writeln!(out, "wrote {}", path.display())?;
+    }
+    Ok(())
+}
+
+/// The paths written, for the `"written"` list of a JSON document.
+pub(crate) fn written_json(written: &[PathBuf]) -> serde_json::Value {
+    written
+        .iter()
+        .map(|p| serde_json::Value::String(p.display().to_string()))
+        .collect()
+}
 
 /// The files this run reads: no output may be one of them.
 static INPUTS: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
@@ -105,5 +154,41 @@ impl Outputs {
     pub(crate) fn commit(mut self) -> Result<Vec<PathBuf>, CliError> {
         self.protect_inputs();
         Ok(self.staging.commit()?)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn charts_go_to_out_else_beside_the_main_file_else_under_the_current_directory() {
+        let out = Path::new("/tmp/charts");
+        let main = Path::new("/data/jobs/line.csv");
+        assert_eq!(side_dir(Some(out), Some(main), "line"), out);
+        assert_eq!(
+            side_dir(None, Some(main), "line"),
+            Path::new("/data/jobs/reports/line")
+        );
+        assert_eq!(
+            side_dir(None, Some(Path::new("line.csv")), "line"),
+            Path::new("reports/line")
+        );
+        assert_eq!(side_dir(None, None, "line"), Path::new("reports/line"));
+    }
+
+    #[test]
+    fn every_written_path_is_printed_once_in_order() {
+        let written = vec![PathBuf::from("a/b.csv"), PathBuf::from("a b/c.png")];
+        let mut text = Vec::new();
+        print_written(&mut text, &written).ok();
+        assert_eq!(
+            String::from_utf8_lossy(&text),
+            "wrote a/b.csv\nwrote a b/c.png\n"
+        );
+        assert_eq!(
+            written_json(&written),
+            serde_json::json!(["a/b.csv", "a b/c.png"])
+        );
     }
 }

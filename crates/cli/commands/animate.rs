@@ -78,17 +78,6 @@ pub(crate) fn load_task(path: &Path) -> Result<Task, CliError> {
     Ok(Task::from_toml_str(&text, &path.display().to_string())?)
 }
 
-/// A progress bar of frames on standard error.
-pub(crate) fn frame_bar(message: &str) -> indicatif::ProgressBar {
-    let bar = indicatif::ProgressBar::new(0);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{msg} {bar:30} {pos}/{len} frames  {elapsed}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    bar.set_message(message.to_string());
-    bar
-}
-
 fn options(a: &AnimateArgs) -> Result<AnimationOptions, CliError> {
     let opts = AnimationOptions {
         view: match a.view {
@@ -163,7 +152,10 @@ pub(crate) fn run(
     let staged_gif = outputs.file(&gif)?;
     let staged_strip = outputs.file(&strip)?;
 
-    let bar = frame_bar("rendering");
+    let bar = crate::progress::frames(
+        "rendering",
+        report::frame_times(&program, &opts).len() as u64,
+    );
     let started = std::time::Instant::now();
     let animation = report::animate_gif_with_progress(
         arm,
@@ -176,7 +168,10 @@ pub(crate) fn run(
             bar.set_position(done as u64);
         },
     );
-    bar.finish_and_clear();
+    match &animation {
+        Ok(_) => crate::progress::finish(&bar),
+        Err(_) => bar.finish_and_clear(),
+    }
     let mut animation = outputs.check(animation)?;
     let render_s = started.elapsed().as_secs_f64();
     let mut keys = outputs.check(report::key_frame_strip(
@@ -186,7 +181,7 @@ pub(crate) fn run(
         &opts,
         &staged_strip,
     ))?;
-    outputs.commit()?;
+    let written = outputs.commit()?;
     animation.file = gif;
     keys.file = strip;
 
@@ -204,6 +199,7 @@ pub(crate) fn run(
             "strip_keyframes": keys.keyframes,
             "strip_times_s": keys.times_s,
             "strip_size_px": [keys.size.0, keys.size.1],
+            "written": crate::outputs::written_json(&written),
         });
         serde_json::to_writer_pretty(&mut *out, &doc)?;
         writeln!(out)?;
@@ -211,7 +207,7 @@ pub(crate) fn run(
     }
     writeln!(
         out,
-        "wrote {}: {} frames of {}×{} px, {} ms each ({:.1} fps), {}× speed: {:.2} s of program in {:.2} s",
+        "{}: {} frames of {}×{} px, {} ms each ({:.1} fps), {}× speed: {:.2} s of program in {:.2} s",
         animation.file.display(),
         animation.frames,
         animation.size.0,
@@ -225,7 +221,7 @@ pub(crate) fn run(
     let times: Vec<String> = keys.times_s.iter().map(|t| format!("{t:.2}")).collect();
     writeln!(
         out,
-        "wrote {}: {} key frames ({}×{} px) at t = {} s",
+        "{}: {} key frames ({}×{} px) at t = {} s",
         keys.file.display(),
         keys.keyframes.len(),
         keys.size.0,
@@ -233,5 +229,6 @@ pub(crate) fn run(
         times.join(", "),
     )?;
     writeln!(out, "rendered in {render_s:.2} s")?;
+    crate::outputs::print_written(out, &written)?;
     Ok(Outcome::Success)
 }

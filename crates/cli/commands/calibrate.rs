@@ -3,7 +3,6 @@
 //! `calibrate_plan`).
 
 use std::io::Write;
-use std::path::Path;
 
 use arm::Arm;
 use executor::run::{RunOptions, read_arm_info};
@@ -11,12 +10,6 @@ use executor::run::{RunOptions, read_arm_info};
 use crate::Outcome;
 use crate::args::CalibrateArgs;
 use crate::error::CliError;
-
-/// Writes one output file of the command (every file `calibrate` writes goes through
-/// here, so that the writing mechanism is one place).
-pub(crate) fn write_output(path: &Path, text: &str) -> Result<(), CliError> {
-    Ok(output::write_atomic(path, text.as_bytes())?)
-}
 
 pub(crate) fn run(
     arm: &Arm,
@@ -53,8 +46,21 @@ pub(crate) fn run(
     let text = calibrated.to_toml();
     match &a.output {
         Some(path) => {
-            write_output(path, &text)?;
-            writeln!(out, "wrote {} (firmware {})", path.display(), info.version)?;
+            let mut outputs = crate::outputs::Outputs::new();
+            outputs.text(path, &text)?;
+            let written = outputs.commit()?;
+            if json {
+                let doc = serde_json::json!({
+                    "firmware": info.version.to_string(),
+                    "description": path.display().to_string(),
+                    "written": crate::outputs::written_json(&written),
+                });
+                serde_json::to_writer_pretty(&mut *out, &doc)?;
+                writeln!(out)?;
+            } else {
+                writeln!(out, "firmware: {}", info.version)?;
+                crate::outputs::print_written(out, &written)?;
+            }
         }
         None => write!(out, "{text}")?,
     }

@@ -47,6 +47,7 @@ struct FitJson<'a> {
     measurements: String,
     output: &'a Path,
     report: PathBuf,
+    written: Vec<PathBuf>,
     poses: usize,
     loss: Loss,
     parameters: Vec<ParamJson>,
@@ -258,12 +259,10 @@ pub(crate) fn run(
     // The description must read back as it is (the same checks as any --arm file).
     Arm::from_toml_str(&toml, &output.display().to_string())?;
     let rows = summary(&f, groups);
-    let report_dir = c.report.clone().unwrap_or_else(|| {
-        let stem = path
-            .file_stem()
-            .map_or("calibration".into(), |s| s.to_string_lossy().into_owned());
-        PathBuf::from("reports").join(stem)
-    });
+    let stem = path
+        .file_stem()
+        .map_or("calibration".into(), |s| s.to_string_lossy().into_owned());
+    let report_dir = crate::outputs::side_dir(c.report.as_deref(), Some(output), &stem);
     let undetermined: Vec<String> = f.undetermined.iter().map(|u| u.describe()).collect();
     let frame = f.frame();
     // The description, the charts and the page land together, or not at all.
@@ -330,11 +329,13 @@ pub(crate) fn run(
             },
             images,
             links: Vec::new(),
+            ..Default::default()
         }],
+        ..Default::default()
     };
     let index = outputs.check(report::write_index(&page, &staged))?;
     let index = outputs.dest(&index);
-    outputs.commit()?;
+    let written = outputs.commit()?;
     let per_pose = pose_rows(&data, &f, cv.as_ref());
     if json {
         let outliers = per_pose
@@ -346,6 +347,7 @@ pub(crate) fn run(
             measurements: file.clone(),
             output,
             report: index,
+            written: written.clone(),
             poses: data.poses.len(),
             loss,
             parameters: rows
@@ -455,7 +457,7 @@ pub(crate) fn run(
         f.solved.evaluations,
         fit_time_s * 1e3
     )?;
-    writeln!(out, "wrote {}", output.display())?;
     writeln!(out, "report: {}", index.display())?;
+    crate::outputs::print_written(out, &written)?;
     Ok(Outcome::Success)
 }

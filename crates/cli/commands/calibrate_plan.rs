@@ -18,6 +18,7 @@ use crate::outputs::Outputs;
 struct PlanJson<'a> {
     program: &'a Path,
     template: &'a Path,
+    written: &'a [PathBuf],
     poses: &'a [[u8; 5]],
     keyframes: usize,
     duration_s: f64,
@@ -114,11 +115,12 @@ pub(crate) fn run(
     let mut outputs = Outputs::new();
     outputs.text(output, &csv)?;
     outputs.text(&template_path, &tmpl)?;
-    outputs.commit()?;
+    let written = outputs.commit()?;
     if json {
         let doc = PlanJson {
             program: output,
             template: &template_path,
+            written: &written,
             poses: &planned.poses,
             keyframes: prog.keyframes.len(),
             duration_s: prog.duration_s(),
@@ -131,7 +133,7 @@ pub(crate) fn run(
     } else {
         writeln!(
             out,
-            "wrote {} ({} poses, {} keyframes, {:.1} s with a {:.1} s dwell at each pose)",
+            "program: {} ({} poses, {} keyframes, {:.1} s with a {:.1} s dwell at each pose)",
             output.display(),
             planned.poses.len(),
             prog.keyframes.len(),
@@ -140,7 +142,7 @@ pub(crate) fn run(
         )?;
         writeln!(
             out,
-            "wrote {} (fill in x,y,z [m] at each pose, then: calibrate --fit {} -o FITTED.toml)",
+            "template: {} (fill in x,y,z [m] at each pose, then: calibrate --fit {} -o FITTED.toml)",
             template_path.display(),
             template_path.display()
         )?;
@@ -149,6 +151,7 @@ pub(crate) fn run(
             "poses: A-optimal for all 23 parameters, from {} clear of {} random candidates (seed {})",
             planned.clear_candidates, c.candidates, c.seed
         )?;
+        crate::outputs::print_written(out, &written)?;
     }
     Ok(Outcome::Success)
 }

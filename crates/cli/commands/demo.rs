@@ -26,6 +26,28 @@ const WELD_ARC: &str = include_str!("../../../programs/weld-arc.toml");
 /// Steps of the demo (three jobs, the workspace, the index).
 const STEPS: usize = 5;
 
+/// The link back from each report to the demo's page.
+fn up() -> Option<(String, PathBuf)> {
+    Some((
+        "all of the demo".to_string(),
+        PathBuf::from("../index.html"),
+    ))
+}
+
+/// What each job of the demo is, for its section of the index.
+fn about(name: &str) -> &'static str {
+    match name {
+        "stacking" => {
+            "Pick and place (the paper's section 6): three blocks moved into a stack with the gripper vertical, straight descents and lifts, transfers above the clearance height."
+        }
+        "weld-line" => {
+            "Welding along a straight seam (the paper's section 7): the sweep of the gripper direction θ, refined by a continuous fit, the ticks chosen by an exact search."
+        }
+        "weld-arc" => "Welding along an arc (the paper's section 7), planned as the line is.",
+        _ => "",
+    }
+}
+
 fn jobs() -> Result<Vec<Job>, CliError> {
     Ok(vec![
         Job::Task(
@@ -53,33 +75,35 @@ pub(crate) fn run(
     let opts = animation_options(a.speed)?;
     // The workspace settings are checked before anything is written.
     workspace::map_spec(&a.map)?;
-    let bar = indicatif::ProgressBar::new(0);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template(
-            "{prefix} {msg:40} {bar:30} {pos}/{len}  {elapsed}",
-        )
-        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
+    let bar = crate::progress::steps(STEPS as u64);
     // Every page, chart and animation lands together, or not at all.
     let mut outputs = Outputs::new();
     let out_dir = outputs.dir(&a.out)?;
     let mut pages: Vec<Page> = Vec::new();
     for (k, job) in jobs()?.into_iter().enumerate() {
-        bar.set_prefix(format!("[{}/{STEPS}]", k + 1));
+        bar.set_position(k as u64);
         let name = match &job {
             Job::Task(t, _) => t.name.clone(),
             Job::Weld(j, _) => j.name.clone(),
             Job::Program(_, n) => n.clone(),
         };
+        let step = std::sync::Mutex::new(String::new());
         let p = page(
             arm,
             job,
             &out_dir.join(&name),
+            up(),
             &opts,
-            &|m| bar.set_message(m.to_string()),
+            &|m| {
+                if let Ok(mut s) = step.lock() {
+                    *s = m.to_string();
+                }
+                bar.set_message(m.to_string());
+            },
             &|done, all| {
-                bar.set_length(all as u64);
-                bar.set_position(done as u64);
+                if let Ok(s) = step.lock() {
+                    bar.set_message(format!("{s} {done}/{all} frames"));
+                }
             },
         );
         let mut p = match outputs.check(p) {
@@ -92,9 +116,8 @@ pub(crate) fn run(
         p.index = outputs.dest(&p.index);
         pages.push(p);
     }
-    bar.set_prefix(format!("[4/{STEPS}]"));
+    bar.set_position(3);
     bar.set_message("workspace report");
-    bar.set_length(0);
     let ws_dir = a.out.join("workspace");
     // The workspace command stages its own files into the demo's staged directory.
     let ws_args = WorkspaceArgs {
@@ -102,6 +125,7 @@ pub(crate) fn run(
         heights: "0.02,0.1,0.2".to_string(),
         pitch_tolerance: 0.0,
         out: out_dir.join("workspace"),
+        up: up(),
     };
     let mut ws_json = Vec::new();
     let ws = bar.suspend(|| workspace::run(arm, &ws_args, true, &mut ws_json));
@@ -111,7 +135,7 @@ pub(crate) fn run(
     }
     let ws_json = outputs.unstage(&String::from_utf8_lossy(&ws_json));
     let ws: serde_json::Value = serde_json::from_str(&ws_json)?;
-    bar.set_prefix(format!("[5/{STEPS}]"));
+    bar.set_position(4);
     bar.set_message("index");
     let number = |k: &str| {
         ws.get(k)
@@ -123,33 +147,50 @@ pub(crate) fn run(
         .iter()
         .map(|p| HtmlSection {
             heading: p.name.clone(),
-            text: p
-                .headline
-                .iter()
-                .skip(1)
-                .map(|(k, v)| format!("{k}: {v}"))
-                .collect::<Vec<_>>()
-                .join("\n"),
+            text: about(&p.name).to_string(),
+            // The arm is the index's own headline.
+            table: p.headline.iter().skip(1).cloned().collect(),
             images: vec![PathBuf::from(&p.name).join(&p.strip)],
-            links: vec![(
-                format!("the {} report", p.name),
-                PathBuf::from(&p.name).join("index.html"),
-            )],
+            links: vec![
+                (
+                    format!("the {} report: charts, animation, every number", p.name),
+                    PathBuf::from(&p.name).join("index.html"),
+                ),
+                (
+                    format!("the {} program (CSV)", p.name),
+                    PathBuf::from(&p.name).join("program.csv"),
+                ),
+            ],
         })
         .collect();
     sections.push(HtmlSection {
         heading: "workspace".to_string(),
-        text: format!(
-            "Reachable volume {:.4} m³, mean reachability index {:.3}, maximum reach {:.4} m.",
-            number("volume_m3"),
-            number("mean_index"),
-            number("max_reach_m")
-        ),
+        text: "Where the tool point can go and with which approach directions, in the arm's plane, the base swept over its range.".to_string(),
+        table: vec![
+            (
+                "reachable volume".to_string(),
+                format!("{:.4} m³", number("volume_m3")),
+            ),
+            (
+                "mean reachability index".to_string(),
+                format!("{:.3}", number("mean_index")),
+            ),
+            (
+                "maximum reach".to_string(),
+                format!("{:.4} m", number("max_reach_m")),
+            ),
+        ],
         images: vec![PathBuf::from("workspace/reachability-index.png")],
-        links: vec![(
-            "the workspace report".to_string(),
-            PathBuf::from("workspace/index.html"),
-        )],
+        links: vec![
+            (
+                "the workspace report: every map and top view".to_string(),
+                PathBuf::from("workspace/index.html"),
+            ),
+            (
+                "the map (text; `pioneer-arm reach --map` reads it)".to_string(),
+                PathBuf::from("workspace/reach-map.txt"),
+            ),
+        ],
     });
     let index = report::write_index(
         &HtmlReport {
@@ -162,18 +203,26 @@ pub(crate) fn run(
                 ("made in".to_string(), format!("{elapsed:.1} s")),
             ],
             sections,
+            up: None,
         },
         &out_dir,
     );
-    bar.finish_and_clear();
+    match &index {
+        Ok(_) => {
+            bar.set_message("done");
+            crate::progress::finish(&bar);
+        }
+        Err(_) => bar.finish_and_clear(),
+    }
     let index = outputs.dest(&outputs.check(index)?);
-    outputs.commit()?;
+    let written = outputs.commit()?;
     if json {
         let doc = serde_json::json!({
             "index": index.display().to_string(),
             "pages": pages.iter().map(|p| serde_json::json!({"name": p.name, "index": p.index.display().to_string(), "headline": p.headline})).collect::<Vec<_>>(),
             "workspace": ws,
             "elapsed_s": elapsed,
+            "written": crate::outputs::written_json(&written),
         });
         serde_json::to_writer_pretty(&mut *out, &doc)?;
         writeln!(out)?;
@@ -184,5 +233,6 @@ pub(crate) fn run(
     }
     writeln!(out, "workspace: {}", ws_dir.join("index.html").display())?;
     writeln!(out, "demo: {} ({elapsed:.1} s)", index.display())?;
+    crate::outputs::print_written(out, &written)?;
     Ok(Outcome::Success)
 }

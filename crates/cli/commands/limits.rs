@@ -275,11 +275,13 @@ pub(crate) fn run(
                     .unwrap_or_default(),
             ],
             links: Vec::new(),
+            ..Default::default()
         }],
+        ..Default::default()
     };
     let index = outputs.check(report::write_index(&page, &dir))?;
     let index = outputs.dest(&index);
-    outputs.commit()?;
+    let written = outputs.commit()?;
     if json {
         let doc = serde_json::json!({
             "changes": a.set,
@@ -290,6 +292,7 @@ pub(crate) fn run(
             "sensitivity": sens.iter().map(|s| serde_json::json!({"joint": s.joint, "bound": s.bound.name(), "ticks": s.ticks, "volume_per_tick_m3": s.volume_per_tick_m3})).collect::<Vec<_>>(),
             "task_points": job_lines,
             "report": index.display().to_string(),
+            "written": crate::outputs::written_json(&written),
         });
         serde_json::to_writer_pretty(&mut *out, &doc)?;
         writeln!(out)?;
@@ -330,5 +333,6 @@ pub(crate) fn run(
         }
     }
     writeln!(out, "report: {}", index.display())?;
+    crate::outputs::print_written(out, &written)?;
     Ok(Outcome::Success)
 }

@@ -43,7 +43,7 @@ pub(crate) fn run(
     let path = output_path(a);
     let mut outputs = Outputs::new();
     outputs.program(&plan.program, &path, arm)?;
-    outputs.commit()?;
+    let written = outputs.commit()?;
     let s = &plan.summary;
     if json {
         let doc = serde_json::json!({
@@ -55,12 +55,18 @@ pub(crate) fn run(
             "quantisation": s.quantisation.iter().map(|q| serde_json::json!({"object": q.object, "point": q.point, "error_m": q.error_m, "approach_from_vertical_rad": q.approach_from_vertical_rad, "pitch_rad": q.pitch_rad})).collect::<Vec<_>>(),
             "max_line_deviation_m": s.max_line_deviation_m,
             "min_transfer_height_m": s.min_transfer_height_m,
+            "written": crate::outputs::written_json(&written),
         });
         serde_json::to_writer_pretty(&mut *out, &doc)?;
         writeln!(out)?;
         return Ok(Outcome::Success);
     }
-    writeln!(out, "wrote {} ({} keyframes)", path.display(), s.keyframes)?;
+    writeln!(
+        out,
+        "program: {} ({} keyframes)",
+        path.display(),
+        s.keyframes
+    )?;
     writeln!(out, "cycle time: {:.3} s", s.cycle_time_s)?;
     if let Some((lim, t)) = s.pace.first() {
         writeln!(
@@ -103,5 +109,7 @@ pub(crate) fn run(
         ]);
     }
     write!(out, "{}", t.render())?;
+    writeln!(out)?;
+    crate::outputs::print_written(out, &written)?;
     Ok(Outcome::Success)
 }

@@ -187,24 +187,33 @@ pub(crate) fn run(
             out.flush()?;
         }
     }
-    let bar = indicatif::ProgressBar::new(program.keyframes.len() as u64);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:30} keyframe {pos}/{len}  {msg}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
+    let bar = crate::progress::keyframes(program.keyframes.len() as u64);
+    bar.set_message(crate::progress::keyframe_message(
+        0.0,
+        program.duration_s(),
+        program.keyframes.first().map_or("", |k| k.label.as_str()),
+    ));
     let mut progress = |p: Progress| {
         bar.set_position(p.reached as u64);
-        bar.set_message(format!(
-            "t = {:.1} s, ETA {:.1} s",
+        // The keyframe the arm is heading to (the last one once it is there).
+        let next = p.reached.min(program.keyframes.len().saturating_sub(1));
+        let label = program.keyframes.get(next).map_or("", |k| k.label.as_str());
+        bar.set_message(crate::progress::keyframe_message(
             p.program_s,
-            (p.duration_s - p.program_s).max(0.0)
+            p.duration_s,
+            label,
         ));
     };
     let report = match a.protocol {
         ProtocolArg::Arcos => run_arcos(&mut port, &program, arm, &opts, log, &stop, &mut progress),
         ProtocolArg::Ssc => run_ssc(&mut port, &program, arm, &opts, log, &stop, &mut progress),
     };
-    bar.finish_and_clear();
+    // Full only when every keyframe was reached; a stopped run keeps where it stopped.
+    if report.fault.is_none() {
+        crate::progress::finish(&bar);
+    } else {
+        crate::progress::abandon(&bar);
+    }
     let k = &program.keyframes;
     if json {
         let doc = serde_json::json!({
@@ -217,11 +226,11 @@ pub(crate) fn run(
             "stop": report.stop.as_ref().map(ToString::to_string),
             "last_reached": report.last_reached,
             "read_back": a.protocol == ProtocolArg::Arcos,
+            "written": crate::outputs::written_json(std::slice::from_ref(&log_path)),
         });
         serde_json::to_writer_pretty(&mut *out, &doc)?;
         writeln!(out)?;
     } else {
-        writeln!(out, "log: {}", log_path.display())?;
         writeln!(
             out,
             "reached {} of {} keyframes; largest timing error {:.1} ms; {} bytes sent",
@@ -244,6 +253,7 @@ pub(crate) fn run(
                 None => writeln!(out, "nothing was reached; run again from the start")?,
             }
         }
+        crate::outputs::print_written(out, std::slice::from_ref(&log_path))?;
     }
     Ok(if report.fault.is_some() {
         Outcome::NoSolution

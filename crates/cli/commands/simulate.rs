@@ -1,7 +1,7 @@
 //! `pioneer-arm simulate program.csv`: sample a program, check its constraints, chart it.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use arm::Arm;
 use program::{Checks, Program, Trace};
@@ -56,10 +56,7 @@ pub(crate) fn run(
     let trace = Trace::sample(&program, arm, a.rate);
     let checks = Checks::measure(&program, &trace);
     let name = stem(&a.program);
-    let dir = a
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("reports").join(&name));
+    let dir = crate::outputs::side_dir(a.out.as_deref(), None, &name);
     let title = program.meta("task").unwrap_or(&name).to_string();
     // The charts land together, or not at all.
     let mut outputs = Outputs::new();
@@ -76,7 +73,7 @@ pub(crate) fn run(
         let drawn = outputs.check(report::render(&chart, &staged.join(file), SIZE))?;
         files.extend(drawn.iter().map(|f| outputs.dest(f)));
     }
-    outputs.commit()?;
+    let written = outputs.commit()?;
     let tolerance: Option<f64> = program
         .meta("line-tolerance-m")
         .and_then(|v| v.parse().ok());
@@ -102,6 +99,7 @@ pub(crate) fn run(
             "line_tolerance_m": tolerance,
             "above": checks.above.iter().map(|c| serde_json::json!({"label": c.label, "keyframe": c.keyframe, "required_m": c.required_m, "lowest_m": c.lowest_m, "violated": c.violated()})).collect::<Vec<_>>(),
             "charts": files.iter().map(|f| f.display().to_string()).collect::<Vec<_>>(),
+            "written": crate::outputs::written_json(&written),
         });
         serde_json::to_writer_pretty(&mut *out, &doc)?;
         writeln!(out)?;
@@ -169,9 +167,6 @@ pub(crate) fn run(
             )?;
         }
     }
-    writeln!(out, "charts:")?;
-    for f in &files {
-        writeln!(out, "  {}", f.display())?;
-    }
+    crate::outputs::print_written(out, &written)?;
     Ok(outcome)
 }

@@ -9,12 +9,28 @@ use crate::Outcome;
 use crate::args::UrdfArgs;
 use crate::error::CliError;
 
-pub(crate) fn run(arm: &Arm, a: &UrdfArgs, out: &mut dyn Write) -> Result<Outcome, CliError> {
+pub(crate) fn run(
+    arm: &Arm,
+    a: &UrdfArgs,
+    json: bool,
+    out: &mut dyn Write,
+) -> Result<Outcome, CliError> {
     let text = arm.to_urdf();
     match &a.output {
         Some(path) => {
-            output::write_atomic(path, text.as_bytes())?;
-            writeln!(out, "wrote {}", path.display())?;
+            let mut outputs = crate::outputs::Outputs::new();
+            outputs.text(path, &text)?;
+            let written = outputs.commit()?;
+            if json {
+                let doc = serde_json::json!({
+                    "urdf": path.display().to_string(),
+                    "written": crate::outputs::written_json(&written),
+                });
+                serde_json::to_writer_pretty(&mut *out, &doc)?;
+                writeln!(out)?;
+            } else {
+                crate::outputs::print_written(out, &written)?;
+            }
         }
         None => write!(out, "{text}")?,
     }

@@ -1,7 +1,7 @@
 //! `pioneer-arm weld JOB.toml -o program.csv`: plan a weld along a seam.
 
 use std::io::Write;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 use arm::Arm;
 use planning::weld::WeldJob;
@@ -58,10 +58,7 @@ pub(crate) fn run(
         .output
         .clone()
         .unwrap_or_else(|| a.job.with_extension("csv"));
-    let dir = a
-        .out
-        .clone()
-        .unwrap_or_else(|| PathBuf::from("reports").join(&job.name));
+    let dir = crate::outputs::side_dir(a.out.as_deref(), Some(&path), &job.name);
     // The program and the charts land together, or not at all.
     let mut outputs = Outputs::new();
     outputs.program(&plan.program, &path, arm)?;
@@ -72,7 +69,7 @@ pub(crate) fn run(
         let files = outputs.check(weld_charts::write(arm, &job, &plan, a.fig11_point, &staged))?;
         files.iter().map(|f| outputs.dest(f)).collect()
     };
-    outputs.commit()?;
+    let written = outputs.commit()?;
     if json {
         let doc = serde_json::json!({
             "program": path.display().to_string(),
@@ -93,6 +90,7 @@ pub(crate) fn run(
             "max_program_tip_error_m": plan.max_program_tip_error_m,
             "slowest_travel_m_s": plan.slowest_travel_m_s,
             "charts": files.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+            "written": crate::outputs::written_json(&written),
         });
         serde_json::to_writer_pretty(&mut *out, &doc)?;
         writeln!(out)?;
@@ -103,9 +101,8 @@ pub(crate) fn run(
         writeln!(out)?;
         points_table(&plan, out)?;
     }
-    if !files.is_empty() {
-        writeln!(out, "\ncharts: {} files in {}", files.len(), dir.display())?;
-    }
+    writeln!(out)?;
+    crate::outputs::print_written(out, &written)?;
     Ok(Outcome::Success)
 }
 
@@ -144,7 +141,7 @@ fn summary(
 ) -> Result<(), CliError> {
     writeln!(
         out,
-        "wrote {} ({} keyframes, {:.2} s)",
+        "program: {} ({} keyframes, {:.2} s)",
         path.display(),
         plan.program.keyframes.len(),
         plan.duration_s

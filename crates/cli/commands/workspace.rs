@@ -133,20 +133,24 @@ pub(crate) fn map_spec(a: &MapArgs) -> Result<MapSpec, CliError> {
 
 /// Computes a map with a progress bar on standard error.
 pub(crate) fn compute(arm: &Arm, spec: &MapSpec, what: &str) -> Result<Map, CliError> {
-    let bar = indicatif::ProgressBar::new(0);
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{msg} {bar:30} {pos}/{len} cells  {elapsed}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    bar.set_message(what.to_string());
-    let g = &arm.geometry;
-    let reach = g.r_sk1 + g.l_cl1 + g.forearm() + g.hand();
-    let approx = ((reach / spec.resolution_m).ceil() + 1.0)
-        * ((2.0 * (g.l_cl1 + g.forearm() + g.hand()) / spec.resolution_m).ceil() + 2.0);
-    bar.set_length(approx as u64);
+    let bar = crate::progress::cells(what, cell_count(arm, spec));
     let map = Map::compute_with_progress(arm, spec, &|| bar.inc(1));
-    bar.finish_and_clear();
+    match &map {
+        Ok(_) => crate::progress::finish(&bar),
+        Err(_) => bar.finish_and_clear(),
+    }
     map.map_err(map_error)
+}
+
+/// The cells `Map::compute` visits (its grid over r and z), for the progress bar's total.
+fn cell_count(arm: &Arm, spec: &MapSpec) -> u64 {
+    let g = &arm.geometry;
+    let res = spec.resolution_m;
+    let arm_len = g.l_cl1 + g.forearm() + g.hand();
+    let nr = ((g.r_sk1 + arm_len) / res).ceil() + 1.0;
+    let z0 = ((g.h_sk1 - arm_len) / res).floor() * res + res / 2.0;
+    let nz = ((g.h_sk1 + arm_len - z0) / res).ceil() + 1.0;
+    (nr * nz).max(0.0) as u64
 }
 
 /// A map that cannot be computed, as the flag that asked for it.
@@ -228,9 +232,10 @@ pub(crate) fn run(
         &charts,
         &dir,
         compute_s,
+        a.up.clone(),
     ))?;
     let index = outputs.dest(&index);
-    outputs.commit()?;
+    let written = outputs.commit()?;
     let voxel_numbers = voxels.as_ref().map(|v| {
         (
             v.volume_and_mean_index(),
@@ -252,6 +257,7 @@ pub(crate) fn run(
             "compute_s": compute_s,
             "programmable_accuracy": accuracy,
             "charts": charts.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+            "written": crate::outputs::written_json(&written),
         });
         serde_json::to_writer_pretty(&mut *out, &doc)?;
         writeln!(out)?;
@@ -293,5 +299,6 @@ pub(crate) fn run(
     }
     writeln!(out, "map: {}", map_path.display())?;
     writeln!(out, "report: {}", index.display())?;
+    crate::outputs::print_written(out, &written)?;
     Ok(Outcome::Success)
 }

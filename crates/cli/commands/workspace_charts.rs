@@ -206,7 +206,9 @@ pub(crate) fn render_accuracy(
     ))
 }
 
-/// Writes `index.html` for the charts.
+/// Writes `index.html` for the charts; `up` links the page above (the demo's).
+// The page's parts, each a value of its own.
+#[allow(clippy::too_many_arguments)]
 pub(crate) fn index_html(
     arm: &Arm,
     map: &Map,
@@ -215,6 +217,7 @@ pub(crate) fn index_html(
     charts: &[PathBuf],
     dir: &Path,
     compute_s: f64,
+    up: Option<(String, PathBuf)>,
 ) -> Result<PathBuf, CliError> {
     let spec = &map.spec;
     let mut headline = vec![
@@ -282,9 +285,10 @@ pub(crate) fn index_html(
         intro: "Where the tool point can go, with which approach directions, at what pitch, how well conditioned and how finely quantised. The map lies in the arm's plane over (r, z) and is swept over the base range.".to_string(),
         headline,
         sections: vec![
-            HtmlSection { heading: "Side views".to_string(), text: "The reachability index is the fraction of 500 near-uniform approach directions the closed-form 5-D IK reaches inside all joint limits at azimuth 0. Programmable accuracy is the smallest tool-point error integer ticks reach with the gripper pointing down (within the pitch tolerance), the median over 9 azimuths across the base range: where things can be placed precisely.".to_string(), images: side, links: Vec::new() },
-            HtmlSection { heading: "Top views".to_string(), text: "The reachable area at chosen heights, the base swept over its range.".to_string(), images: top, links: Vec::new() },
+            HtmlSection { heading: "Side views".to_string(), text: "The reachability index is the fraction of 500 near-uniform approach directions the closed-form 5-D IK reaches inside all joint limits at azimuth 0. Programmable accuracy is the smallest tool-point error integer ticks reach with the gripper pointing down (within the pitch tolerance), the median over 9 azimuths across the base range: where things can be placed precisely.".to_string(), images: side, links: vec![("the map (text; `pioneer-arm reach --map` reads it)".to_string(), PathBuf::from("reach-map.txt"))], ..Default::default() },
+            HtmlSection { heading: "Top views".to_string(), text: "The reachable area at chosen heights, the base swept over its range.".to_string(), images: top, links: Vec::new(), ..Default::default() },
         ],
+        up,
     };
     Ok(report::write_index(&page, dir)?)
 }

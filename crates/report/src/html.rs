@@ -1,5 +1,8 @@
 //! A self-contained HTML report page: inline CSS, no scripts, nothing from the network,
-//! linking only files that exist beside it.
+//! linking only files that exist beside it. Every page has a table of contents, a link
+//! to the page above it (when there is one), and each figure an alt text and a caption
+//! that say what it shows ([`crate::captions`]). The markup is also well-formed XML
+//! (void elements closed), so that a strict parser can check it.
 
 use std::fmt::Write as _;
 use std::path::{Component, Path, PathBuf};
@@ -18,6 +21,11 @@ pub struct HtmlReport {
     pub headline: Vec<(String, String)>,
     /// The sections, in order.
     pub sections: Vec<HtmlSection>,
+    /// The page above this one, `(text, relative path)` (for example
+    /// `("the demo", "../index.html")`), linked at the top and the bottom. It may lead
+    /// out of the page's directory and is not checked (the page above is usually
+    /// written after this one); the page's own links are.
+    pub up: Option<(String, PathBuf)>,
 }
 
 /// One section of a report page.
@@ -33,6 +41,8 @@ pub struct HtmlSection {
     /// Links to other files (for example other report pages), as `(text, relative
     /// path)`; each must exist like an image.
     pub links: Vec<(String, PathBuf)>,
+    /// Numbers shown as a table of `(quantity, value with unit)`, after the text.
+    pub table: Vec<(String, String)>,
 }
 
 const STYLE: &str = "\
@@ -46,6 +56,8 @@ td.value{font-variant-numeric:tabular-nums}
 figure{margin:1em 0}
 figure img{max-width:100%;height:auto;border:1px solid #ddd}
 figcaption{font-size:.9em;color:#555}
+nav.up{margin:.5em 0;font-size:.95em}
+nav.toc ul{margin:.3em 0}
 ";
 
 /// Escapes `&`, `<`, `>`, `"` and `'` for HTML text and attribute values.
@@ -118,6 +130,38 @@ fn url_of(path: &Path) -> Result<String, String> {
     Ok(parts.join("/"))
 }
 
+/// The URL of the page above: a relative path, which may start with `..`.
+fn up_url(dir: &Path, rel: &Path) -> Result<String, ReportError> {
+    let inside: PathBuf = rel
+        .components()
+        .skip_while(|c| matches!(c, Component::ParentDir))
+        .collect();
+    let ups = rel.components().count() - inside.components().count();
+    let url = url_of(&inside).map_err(|reason| ReportError::Draw {
+        file: dir.join("index.html").display().to_string(),
+        reason,
+    })?;
+    Ok(format!("{}{url}", "../".repeat(ups)))
+}
+
+/// A table of `(quantity, value)` rows.
+fn table(out: &mut String, class: &str, rows: &[(String, String)]) {
+    let _ = write!(
+        out,
+        "<table class=\"{class}\">\n<thead><tr><th scope=\"col\">quantity</th>\
+         <th scope=\"col\">value</th></tr></thead>\n<tbody>\n"
+    );
+    for (name, value) in rows {
+        let _ = writeln!(
+            out,
+            "<tr><th scope=\"row\">{}</th><td class=\"value\">{}</td></tr>",
+            escape(name),
+            escape(value)
+        );
+    }
+    out.push_str("</tbody>\n</table>\n");
+}
+
 /// Checks that `rel` names a file inside `dir`; its URL.
 fn linked(dir: &Path, rel: &Path) -> Result<String, ReportError> {
     let draw = |reason: String| ReportError::Draw {
@@ -139,25 +183,37 @@ fn page(report: &HtmlReport, dir: &Path) -> Result<String, ReportError> {
     let title = escape(&report.title);
     let _ = write!(
         out,
-        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n\
-         <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">\n\
-         <title>{title}</title>\n<style>\n{STYLE}</style>\n</head>\n<body>\n<h1>{title}</h1>\n"
+        "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\" />\n\
+         <meta name=\"viewport\" content=\"width=device-width, initial-scale=1\" />\n\
+         <title>{title}</title>\n<style>\n{STYLE}</style>\n</head>\n<body>\n"
     );
+    let up = match &report.up {
+        Some((text, rel)) => Some(format!(
+            "<nav class=\"up\"><a href=\"{}\">↑ {}</a></nav>\n",
+            escape(&up_url(dir, rel)?),
+            escape(text)
+        )),
+        None => None,
+    };
+    if let Some(up) = &up {
+        out.push_str(up);
+    }
+    let _ = writeln!(out, "<h1>{title}</h1>");
     paragraphs(&mut out, &report.intro);
     if !report.headline.is_empty() {
-        out.push_str(
-            "<table class=\"headline\">\n<thead><tr><th scope=\"col\">quantity</th>\
-             <th scope=\"col\">value</th></tr></thead>\n<tbody>\n",
-        );
-        for (name, value) in &report.headline {
+        table(&mut out, "headline", &report.headline);
+    }
+    if !report.sections.is_empty() {
+        out.push_str("<nav class=\"toc\">\n<h2>Contents</h2>\n<ul>\n");
+        for (i, s) in report.sections.iter().enumerate() {
             let _ = writeln!(
                 out,
-                "<tr><th scope=\"row\">{}</th><td class=\"value\">{}</td></tr>",
-                escape(name),
-                escape(value)
+                "<li><a href=\"#section-{}\">{}</a></li>",
+                i + 1,
+                escape(&s.heading)
             );
         }
-        out.push_str("</tbody>\n</table>\n");
+        out.push_str("</ul>\n</nav>\n");
     }
     for (i, s) in report.sections.iter().enumerate() {
         let _ = writeln!(
@@ -167,6 +223,9 @@ fn page(report: &HtmlReport, dir: &Path) -> Result<String, ReportError> {
             escape(&s.heading)
         );
         paragraphs(&mut out, &s.text);
+        if !s.table.is_empty() {
+            table(&mut out, "numbers", &s.table);
+        }
         if !s.links.is_empty() {
             out.push_str("<ul>\n");
             for (text, rel) in &s.links {
@@ -182,15 +241,11 @@ fn page(report: &HtmlReport, dir: &Path) -> Result<String, ReportError> {
         }
         for img in &s.images {
             let src = linked(dir, img)?;
-            let name = img
-                .file_name()
-                .map(|n| n.to_string_lossy().into_owned())
-                .unwrap_or_default();
+            let caption = escape(&crate::captions::caption(img));
             let _ = write!(
                 out,
-                "<figure>\n<img src=\"{}\" alt=\"{}\">\n",
+                "<figure>\n<img src=\"{}\" alt=\"{caption}\" />\n",
                 escape(&src),
-                escape(&name)
             );
             let svg = img.with_extension("svg");
             let is_svg = img
@@ -200,16 +255,18 @@ fn page(report: &HtmlReport, dir: &Path) -> Result<String, ReportError> {
                 let href = linked(dir, &svg)?;
                 let _ = writeln!(
                     out,
-                    "<figcaption>{} (<a href=\"{}\">SVG</a>)</figcaption>",
-                    escape(&name),
+                    "<figcaption>{caption} (<a href=\"{}\">SVG</a>)</figcaption>",
                     escape(&href)
                 );
             } else {
-                let _ = writeln!(out, "<figcaption>{}</figcaption>", escape(&name));
+                let _ = writeln!(out, "<figcaption>{caption}</figcaption>");
             }
             out.push_str("</figure>\n");
         }
         out.push_str("</section>\n");
+    }
+    if let Some(up) = &up {
+        out.push_str(up);
     }
     out.push_str("</body>\n</html>\n");
     Ok(out)

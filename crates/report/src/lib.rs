@@ -6,6 +6,7 @@
 //! into PNG and SVG files.
 
 mod animation;
+pub mod captions;
 mod chart;
 mod error;
 mod font;

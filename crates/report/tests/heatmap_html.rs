@@ -428,14 +428,17 @@ fn report_dir(name: &str) -> (PathBuf, HtmlReport) {
                     "the joints' page".into(),
                     PathBuf::from("plots/joint q.png"),
                 )],
+                ..Default::default()
             },
             HtmlSection {
                 heading: "Joints".into(),
                 text: String::new(),
                 images: vec![PathBuf::from("plots/joint q.png")],
                 links: Vec::new(),
+                ..Default::default()
             },
         ],
+        ..Default::default()
     };
     (dir, report)
 }
@@ -450,10 +453,17 @@ fn the_page_links_only_existing_files_and_the_svg_beside_a_png() {
         html.starts_with("<!DOCTYPE html>\n<html lang=\"en\">"),
         "{html}"
     );
-    assert!(html.contains("<meta charset=\"utf-8\">"));
+    assert!(html.contains("<meta charset=\"utf-8\" />"));
     assert!(html.trim_end().ends_with("</html>"));
     let srcs = attr_values(&html, "src");
-    let hrefs = attr_values(&html, "href");
+    // The table of contents links the sections.
+    let (toc, hrefs): (Vec<String>, Vec<String>) = attr_values(&html, "href")
+        .into_iter()
+        .partition(|h| h.starts_with('#'));
+    assert_eq!(toc, ["#section-1", "#section-2"]);
+    for id in &toc {
+        assert!(html.contains(&format!("id=\"{}\"", &id[1..])), "{id}");
+    }
     assert_eq!(srcs, ["reach.png", "plots/joint%20q.png"]);
     assert_eq!(
         hrefs,
@@ -565,6 +575,80 @@ fn a_page_linking_a_missing_file_is_refused_and_not_written() {
     write_index(&report, &dir).unwrap();
     let html = std::fs::read_to_string(dir.join("index.html")).unwrap();
     assert!(html.contains("src=\"plots/joint%20q.png\""));
+}
+
+#[test]
+fn the_page_is_well_formed_with_contents_a_way_up_tables_and_described_figures() {
+    let (dir, mut report) = report_dir("structure");
+    report.up = Some(("the demo".into(), PathBuf::from("../index.html")));
+    report.sections[1].table = vec![("cycle time".into(), "35.086 s".into())];
+    let html = std::fs::read_to_string(write_index(&report, &dir).unwrap()).unwrap();
+    // Well-formed as XML too: every element closed, every attribute quoted.
+    let doc = roxmltree::Document::parse_with_options(
+        &html,
+        roxmltree::ParsingOptions {
+            allow_dtd: true,
+            ..Default::default()
+        },
+    )
+    .unwrap_or_else(|e| panic!("{e}: {html}"));
+    let all = |tag: &str| -> Vec<roxmltree::Node<'_, '_>> {
+        doc.descendants().filter(|n| n.has_tag_name(tag)).collect()
+    };
+    // The way up, at the top and at the bottom.
+    let up: Vec<_> = all("nav")
+        .into_iter()
+        .filter(|n| n.attribute("class") == Some("up"))
+        .collect();
+    assert_eq!(up.len(), 2);
+    for n in &up {
+        let a = n.children().find(|c| c.has_tag_name("a")).unwrap();
+        assert_eq!(a.attribute("href"), Some("../index.html"));
+        assert!(a.text().unwrap_or_default().contains("the demo"));
+    }
+    // The contents list every section by its heading, and each anchor exists.
+    let toc = all("nav")
+        .into_iter()
+        .find(|n| n.attribute("class") == Some("toc"))
+        .unwrap();
+    let entries: Vec<(String, String)> = toc
+        .descendants()
+        .filter(|n| n.has_tag_name("a"))
+        .map(|a| {
+            (
+                a.attribute("href").unwrap().to_string(),
+                a.text().unwrap().to_string(),
+            )
+        })
+        .collect();
+    let sections = all("section");
+    assert_eq!(entries.len(), sections.len());
+    for ((href, text), s) in entries.iter().zip(&sections) {
+        assert_eq!(Some(&href[1..]), s.attribute("id"));
+        let h2 = s.children().find(|c| c.has_tag_name("h2")).unwrap();
+        assert_eq!(h2.text(), Some(text.as_str()));
+    }
+    // The section's numbers are a table of their own.
+    let tables = all("table");
+    assert_eq!(tables.len(), 2, "the headline and the section's numbers");
+    assert!(
+        sections[1]
+            .descendants()
+            .any(|n| n.text() == Some("35.086 s"))
+    );
+    // Every figure's alt text and caption say what it shows.
+    for img in all("img") {
+        let alt = img.attribute("alt").unwrap();
+        let src = img.attribute("src").unwrap();
+        assert!(!alt.is_empty(), "{src}");
+        let caption = img
+            .parent()
+            .unwrap()
+            .children()
+            .find(|c| c.has_tag_name("figcaption"))
+            .unwrap();
+        assert!(caption.text().unwrap_or_default().starts_with(alt), "{src}");
+    }
 }
 
 #[test]

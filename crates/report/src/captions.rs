@@ -1,0 +1,145 @@
+//! What each figure the toolkit draws shows, by its file name: the alt text and the
+//! caption of the figure on a report page. A file of a kind not listed here is described
+//! by its name.
+
+use std::path::Path;
+
+/// Figures by file stem: what the reader sees.
+const KNOWN: &[(&str, &str)] = &[
+    (
+        "inputs",
+        "The six servo inputs (base, shoulder, elbow, wrist roll, wrist pitch, gripper) in ticks over the program's time, as the paper's Fig. 5",
+    ),
+    (
+        "path-side",
+        "The tool point's path seen from the side (distance from the yaw axis against height), sampled through the servos' interpolation",
+    ),
+    (
+        "path-top",
+        "The tool point's path seen from above (x against y in the base frame)",
+    ),
+    (
+        "animation",
+        "Animation of the arm as 3-D solids driven by the program's six inputs, with the task's objects or the seam",
+    ),
+    (
+        "keyframes",
+        "Key frames of the animation side by side, each labelled with its program time",
+    ),
+    (
+        "fig11-l-star",
+        "The paper's Fig. 11 at one seam point: the upper-arm length a pose would need, l*_ČL1, against the gripper direction θ, with the real l_ČL1 as a line and the roots where they meet",
+    ),
+    (
+        "l-star-strip",
+        "l*_ČL1 − l_ČL1 as a heat strip over θ and the seam points: where the roots lie along the seam",
+    ),
+    (
+        "wire-top",
+        "The wire tip as programmed against the seam, seen from above",
+    ),
+    (
+        "wire-side",
+        "The wire tip as programmed against the seam, seen from the side",
+    ),
+    (
+        "errors",
+        "The wire tip's distance from the seam and the torch direction's error along the seam, for each solver stage",
+    ),
+    (
+        "theta",
+        "The gripper direction θ chosen at each seam point, stage 1 and after the fit",
+    ),
+    (
+        "programmed-error",
+        "The wire tip's error as programmed in ticks at each seam point against the tolerance, with the best tick vector of the searched box and the tick-by-tick motion to the next keyframe",
+    ),
+    (
+        "reachability-index",
+        "Reachability index over the arm's plane (distance from the yaw axis against height): the fraction of approach directions the tool point reaches at each cell",
+    ),
+    (
+        "pitch-range",
+        "The range of tool pitch available with the wrist roll at 0, over the arm's plane",
+    ),
+    (
+        "quantisation-error",
+        "The tool-point error one servo tick on every joint causes, over the arm's plane",
+    ),
+    (
+        "manipulability",
+        "The best manipulability of the tool point over the arm's plane: how well the joints can move it in every direction",
+    ),
+    (
+        "programmable-accuracy",
+        "Programmable accuracy over the arm's plane: the smallest tool-point error integer ticks reach with the gripper pointing down within the pitch tolerance",
+    ),
+    (
+        "limits-overlay",
+        "The arm's plane before and after the joint-limit change: the cells it keeps, loses and gains",
+    ),
+    (
+        "residuals",
+        "The tool-point residual of every measured pose before and after the calibration fit, outliers marked",
+    ),
+    (
+        "residuals-after",
+        "The tool-point residual of every measured pose after the fit, and held out (k-fold cross-validation)",
+    ),
+];
+
+/// What the figure in `file` shows, for its alt text and caption: never empty.
+pub fn caption(file: &Path) -> String {
+    let stem = file
+        .file_stem()
+        .map(|s| s.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    if let Some((_, text)) = KNOWN.iter().find(|(k, _)| *k == stem) {
+        return (*text).to_string();
+    }
+    // A top view at a height: `top-z20mm`.
+    if let Some(mm) = stem
+        .strip_prefix("top-z")
+        .and_then(|rest| rest.strip_suffix("mm"))
+    {
+        return format!(
+            "Top view at {mm} mm height: where the tool point can reach with the base swept over its range"
+        );
+    }
+    // An animation's own key-frame strip: `<GIF name>-keyframes`.
+    if stem.ends_with("-keyframes") {
+        return caption(Path::new("keyframes.png"));
+    }
+    let name = file
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    if name.is_empty() {
+        "figure".to_string()
+    } else {
+        format!("figure {name}")
+    }
+}
+
+/// Whether [`caption`] knows what the figure in `file` shows (it does not only name it).
+pub fn is_described(file: &Path) -> bool {
+    !caption(file).starts_with("figure")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn known_figures_are_described_and_others_named() {
+        assert!(caption(Path::new("weld/fig11-l-star.png")).contains("Fig. 11"));
+        assert!(caption(Path::new("top-z100mm.png")).contains("100 mm"));
+        assert!(is_described(Path::new("stacking/keyframes.png")));
+        assert!(is_described(Path::new("a/s-keyframes.png")));
+        assert_eq!(caption(Path::new("odd.png")), "figure odd.png");
+        assert!(!is_described(Path::new("odd.png")));
+        for (stem, text) in KNOWN {
+            assert!(!text.is_empty() && !text.ends_with('.'), "{stem}");
+        }
+    }
+}
