@@ -157,6 +157,7 @@ fn charts(data: &Measurements, f: &Fit, cv: Option<&CrossValidation>) -> [(Strin
                     .fold(1e-6, f64::max),
         )),
         equal_aspect: false,
+        ..Default::default()
     };
     let mut after = vec![series("after (fitted)", 1, &|i| Some(f.after_m[i]))];
     if let Some(c) = cv {
@@ -181,6 +182,7 @@ fn charts(data: &Measurements, f: &Fit, cv: Option<&CrossValidation>) -> [(Strin
         series: after,
         y_range: Some((0.0, 1.4e3 * kept_max)),
         equal_aspect: false,
+        ..Default::default()
     };
     [
         ("residuals".to_string(), both),

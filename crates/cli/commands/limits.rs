@@ -6,7 +6,7 @@ use arm::{Arm, Joint};
 use nalgebra::Vector3;
 use planning::pick_place::Task;
 use planning::workspace::{Bound, LimitChange, Map, compare, sensitivity, with_limits};
-use report::{Heatmap, HtmlReport, HtmlSection, Palette, render_heatmap};
+use report::{Category, Heatmap, HtmlReport, HtmlSection, render_heatmap};
 
 use crate::Outcome;
 use crate::args::LimitsArgs;
@@ -163,33 +163,61 @@ fn check_tasks(before: &Arm, after: &Arm, a: &LimitsArgs) -> Result<Vec<String>,
     Ok(lines)
 }
 
-fn overlay(before: &Map, after: &Map) -> Heatmap {
-    let values = before
+/// The overlay's categories: the value of a cell, its legend text and colour.
+const LOST: (f64, (u8, u8, u8)) = (-1.0, (178, 24, 43));
+const KEPT: (f64, (u8, u8, u8)) = (0.0, (190, 190, 190));
+const GAINED: (f64, (u8, u8, u8)) = (1.0, (33, 102, 172));
+
+/// The cells of the arm's plane that a limit change loses, keeps and gains, as three
+/// categories (unreachable before and after: blank), with the base and the mounting
+/// plane; the legend counts the cells of each.
+fn overlay(arm: &Arm, before: &Map, after: &Map) -> Heatmap {
+    let values: Vec<Option<f64>> = before
         .cells
         .iter()
         .zip(&after.cells)
         .map(|(b, a)| match (b.reachable(), a.reachable()) {
-            (true, true) => Some(0.0),
-            (true, false) => Some(-1.0),
-            (false, true) => Some(1.0),
+            (true, true) => Some(KEPT.0),
+            (true, false) => Some(LOST.0),
+            (false, true) => Some(GAINED.0),
             (false, false) => None,
         })
         .collect();
+    let count = |v: f64| values.iter().filter(|c| **c == Some(v)).count();
+    let category = |(value, color): (f64, (u8, u8, u8)), what: &str| Category {
+        value,
+        name: format!("{what} ({} cells)", count(value)),
+        color,
+    };
+    let res = before.spec.resolution_m;
+    let r = (
+        before.r0_m - res / 2.0,
+        before.r0_m + (before.nr as f64 - 0.5) * res,
+    );
     Heatmap {
-        title: "limit change: lost (−1), kept (0), gained (+1)".to_string(),
-        x_label: "r: distance from the yaw axis [m]".to_string(),
-        y_label: "z: height [m]".to_string(),
+        title: "limit change: cells lost, kept and gained (side view)".to_string(),
+        x_label: crate::commands::workspace_charts::R_LABEL.to_string(),
+        y_label: "z: height above the mounting plane [m]".to_string(),
         x0: before.r0_m,
-        dx: before.spec.resolution_m,
+        dx: res,
         nx: before.nr,
         y0: before.z0_m,
-        dy: before.spec.resolution_m,
+        dy: res,
         ny: before.nz,
+        categories: vec![
+            category(LOST, "lost"),
+            category(KEPT, "kept"),
+            category(GAINED, "gained"),
+        ],
         values,
-        value_label: "change".to_string(),
-        range: Some((-1.0, 1.0)),
-        palette: Palette::Diverging,
+        value_label: "reachable cells".to_string(),
         equal_aspect: true,
+        overlays: crate::commands::workspace_charts::side_overlays(
+            arm,
+            before.spec.obstacles.mounting_plane,
+            r,
+        ),
+        ..Heatmap::default()
     }
 }
 
@@ -230,7 +258,7 @@ pub(crate) fn run(
     let mut outputs = Outputs::new();
     let dir = outputs.dir(&a.out)?;
     let [png, _] = outputs.check(render_heatmap(
-        &overlay(&before, &after),
+        &overlay(arm, &before, &after),
         &dir.join("limits-overlay"),
         (900, 800),
     ))?;
@@ -265,17 +293,51 @@ pub(crate) fn run(
                 "cells lost / gained".to_string(),
                 format!("{} / {}", cmp.cells_lost, cmp.cells_gained),
             ),
+        ]
+        .into_iter()
+        .chain(sens.iter().map(|s| {
+            (
+                format!(
+                    "volume gained per tick, {}.{} relaxed by {} ticks alone",
+                    s.joint,
+                    s.bound.name(),
+                    s.ticks
+                ),
+                format!("{} cm³/tick", f(s.volume_per_tick_m3 * 1e6, 2)),
+            )
+        }))
+        .collect(),
+        sections: vec![
+            HtmlSection {
+                heading: "Before and after".to_string(),
+                text: "Cells in the arm's plane (r, z) that the change loses (red), keeps (grey) and gains (blue); blank cells are unreachable before and after. The arm's base and the mounting plane are drawn for reference.".to_string(),
+                images: vec![
+                    png.file_name()
+                        .map(std::path::PathBuf::from)
+                        .unwrap_or_default(),
+                ],
+                links: Vec::new(),
+            },
+            HtmlSection {
+                heading: "Task checks".to_string(),
+                text: if a.check.is_empty() {
+                    "No task was checked (--check TASK.toml names one).".to_string()
+                } else if job_lines.is_empty() {
+                    format!(
+                        "Checked {}: no task point changes reachability.",
+                        a.check
+                            .iter()
+                            .map(|p| p.display().to_string())
+                            .collect::<Vec<_>>()
+                            .join(", ")
+                    )
+                } else {
+                    job_lines.join("\n\n")
+                },
+                images: Vec::new(),
+                links: Vec::new(),
+            },
         ],
-        sections: vec![HtmlSection {
-            heading: "Before and after".to_string(),
-            text: "Cells in the arm's plane that the change loses, keeps and gains.".to_string(),
-            images: vec![
-                png.file_name()
-                    .map(std::path::PathBuf::from)
-                    .unwrap_or_default(),
-            ],
-            links: Vec::new(),
-        }],
     };
     let index = outputs.check(report::write_index(&page, &dir))?;
     let index = outputs.dest(&index);

@@ -38,6 +38,7 @@ fn chart(title: String, x: &str, y: &str, series: Vec<Series>, equal_aspect: boo
         series,
         y_range: None,
         equal_aspect,
+        ..Chart::default()
     }
 }
 
@@ -157,6 +158,7 @@ pub(crate) fn heat_strip(arm: &Arm, job: &WeldJob, plan: &WeldPlan) -> Heatmap {
         range: Some((-3.0, 2.0)),
         palette: Palette::Sequential,
         equal_aspect: false,
+        ..Heatmap::default()
     }
 }
 

@@ -203,11 +203,12 @@ pub(crate) fn run(
         &map,
         voxels.as_ref(),
         &heights,
+        a.pitch_tolerance.to_radians(),
         &dir,
     ))?;
     charts.push(
         outputs.check(crate::commands::workspace_charts::render_accuracy(
-            &map, &layer, &dir,
+            arm, &map, &layer, &dir,
         ))?,
     );
     let mut accurate: Vec<f64> = layer.values_m.iter().flatten().copied().collect();

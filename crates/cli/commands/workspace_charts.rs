@@ -3,27 +3,98 @@
 use std::path::{Path, PathBuf};
 
 use arm::Arm;
+use nalgebra::Vector3;
 use planning::workspace::{AccuracyLayer, Map, Summary, VoxelMap};
-use report::{Heatmap, HtmlReport, HtmlSection, Palette, render_heatmap};
+use report::{
+    BASE_RADIUS_M, Category, Heatmap, HtmlReport, HtmlSection, Palette, Series, SeriesStyle,
+    render_heatmap,
+};
 
 use crate::error::CliError;
 
 /// Chart size \[px\].
 const SIZE: (u32, u32) = (900, 800);
 
-/// A heat map over the map's (r, z) grid of `value(cell)`.
+/// The r axis of the side views: signed, so that the half-plane behind the yaw axis
+/// (where the base is turned back) has its own side.
+pub(crate) const R_LABEL: &str = "r: signed distance from the yaw axis [m] (r < 0: behind it)";
+
+/// Colours of the categories of yes/no and three-way maps.
+const YES: (u8, u8, u8) = (33, 145, 140);
+const NO: (u8, u8, u8) = (225, 225, 225);
+const DOWN: (u8, u8, u8) = (253, 231, 37);
+
+/// Points of a circle of `radius` about the origin, closed.
+fn circle(radius: f64) -> Vec<(f64, f64)> {
+    (0..=72)
+        .map(|k| {
+            let a = f64::from(k) * std::f64::consts::TAU / 72.0;
+            (radius * a.cos(), radius * a.sin())
+        })
+        .collect()
+}
+
+/// The arm's base (a cylinder about the yaw axis up to the shoulder height, then the
+/// shoulder offset) and, when it is an obstacle, the mounting plane at z = 0, as seen in
+/// the (r, z) plane, over `r` (the r range shown).
+pub(crate) fn side_overlays(arm: &Arm, mounting_plane: bool, r: (f64, f64)) -> Vec<Series> {
+    let g = &arm.geometry;
+    let b = BASE_RADIUS_M;
+    let mut out = vec![Series {
+        name: "arm base and shoulder offset".to_string(),
+        points: vec![
+            (-b, 0.0),
+            (-b, g.h_sk1),
+            (b, g.h_sk1),
+            (b, 0.0),
+            (-b, 0.0),
+            (-b, g.h_sk1),
+            (g.r_sk1, g.h_sk1),
+        ],
+        style: SeriesStyle::Line,
+        color: 3,
+    }];
+    if mounting_plane {
+        out.push(Series {
+            name: "mounting plane (z = 0, an obstacle)".to_string(),
+            points: vec![(r.0.min(-b), 0.0), (r.1.max(b), 0.0)],
+            style: SeriesStyle::Dashed,
+            color: 7,
+        });
+    }
+    out
+}
+
+/// The base seen from above.
+fn top_overlays() -> Vec<Series> {
+    vec![Series {
+        name: "arm base".to_string(),
+        points: circle(BASE_RADIUS_M),
+        style: SeriesStyle::Line,
+        color: 3,
+    }]
+}
+
+/// The r range of the map's grid \[m\].
+fn r_span(map: &Map) -> (f64, f64) {
+    let res = map.spec.resolution_m;
+    (map.r0_m - res / 2.0, map.r0_m + (map.nr as f64 - 0.5) * res)
+}
+
+/// A heat map over the map's (r, z) grid of `value(cell)`, with the base and the
+/// mounting plane drawn over it; the colour scale is fitted to the data unless `range`.
 fn side_view(
+    arm: &Arm,
     map: &Map,
     title: &str,
     label: &str,
     value: impl Fn(&planning::workspace::Cell) -> Option<f64>,
-    palette: Palette,
     range: Option<(f64, f64)>,
 ) -> Heatmap {
     Heatmap {
         title: title.to_string(),
-        x_label: "r: distance from the yaw axis [m]".to_string(),
-        y_label: "z: height [m]".to_string(),
+        x_label: R_LABEL.to_string(),
+        y_label: "z: height above the mounting plane [m]".to_string(),
         x0: map.r0_m,
         dx: map.spec.resolution_m,
         nx: map.nr,
@@ -33,9 +104,27 @@ fn side_view(
         values: map.cells.iter().map(value).collect(),
         value_label: label.to_string(),
         range,
-        palette,
+        palette: Palette::Sequential,
         equal_aspect: true,
+        overlays: side_overlays(arm, map.spec.obstacles.mounting_plane, r_span(map)),
+        ..Heatmap::default()
     }
+}
+
+/// The categories of a yes/no map.
+fn yes_no(yes: &str, no: &str) -> Vec<Category> {
+    vec![
+        Category {
+            value: 1.0,
+            name: yes.to_string(),
+            color: YES,
+        },
+        Category {
+            value: 0.0,
+            name: no.to_string(),
+            color: NO,
+        },
+    ]
 }
 
 /// The reachable area at height `z` from the voxel grid's nearest layer (exact with box
@@ -46,7 +135,7 @@ fn voxel_top_view(v: &VoxelMap, z: f64) -> Heatmap {
     let iz = (((z - v.origin_m[2]) / res).round().max(0.0) as usize).min(nz.saturating_sub(1));
     let values = (0..ny)
         .flat_map(|iy| (0..nx).map(move |ix| (ix, iy)))
-        .map(|(ix, iy)| (v.at(ix, iy, iz) > 0.0).then_some(1.0))
+        .map(|(ix, iy)| Some(if v.at(ix, iy, iz) > 0.0 { 1.0 } else { 0.0 }))
         .collect();
     Heatmap {
         title: format!(
@@ -62,30 +151,52 @@ fn voxel_top_view(v: &VoxelMap, z: f64) -> Heatmap {
         dy: res,
         ny,
         values,
-        value_label: "reachable".to_string(),
-        range: Some((0.0, 1.0)),
-        palette: Palette::Sequential,
+        value_label: "tool point".to_string(),
         equal_aspect: true,
+        categories: yes_no("reachable", "not reachable"),
+        overlays: top_overlays(),
+        ..Heatmap::default()
     }
 }
 
-/// The reachable area at height `z`, seen from above: a cell (x, y) is reachable when
-/// the map's cell at (hypot(x, y), z) is reachable at that azimuth.
-fn top_view(map: &Map, z: f64) -> Heatmap {
-    let reach = (map.nr as f64) * map.spec.resolution_m;
+/// The grid of a top view of `map`: `(x0, step, n)`, the square holding the map's reach.
+fn top_grid(map: &Map) -> (f64, f64, usize) {
+    let (lo, hi) = r_span(map);
+    let reach = lo.abs().max(hi.abs());
     let step = map.spec.resolution_m * 2.0;
     let n = (2.0 * reach / step).ceil() as usize;
-    let x0 = -reach + step / 2.0;
+    (-reach + step / 2.0, step, n)
+}
+
+/// Whether the map says the point at distance `r` ≥ 0 and azimuth `theta` \[rad\] at
+/// height `z` is reachable: its cell at +r at that azimuth, or, when the map holds the
+/// half-plane behind the yaw axis (r < 0), its cell at −r with the base turned by π.
+pub(crate) fn map_reaches(map: &Map, r: f64, theta: f64, z: f64) -> bool {
+    let at = |r: f64, theta: f64| {
+        map.locate(r, z)
+            .and_then(|(ir, iz)| map.cell(ir, iz))
+            .is_some_and(|c| c.reachable_at(theta, map.yaw_limits))
+    };
+    at(r, theta) || (map.r0_m < 0.0 && at(-r, theta + std::f64::consts::PI))
+}
+
+/// The reachable area at height `z`, seen from above: a cell (x, y) is reachable when
+/// the map's cell at (hypot(x, y), z) is reachable at that azimuth (or its cell behind
+/// the yaw axis, with the base turned back).
+fn top_view(map: &Map, z: f64) -> Heatmap {
+    let (x0, step, n) = top_grid(map);
+    let (_, reach) = r_span(map);
     let mut values = Vec::with_capacity(n * n);
     for iy in 0..n {
         for ix in 0..n {
             let (x, y) = (x0 + ix as f64 * step, x0 + iy as f64 * step);
             let r = x.hypot(y);
-            let ok = map
-                .locate(r, z)
-                .and_then(|(ir, iz)| map.cell(ir, iz))
-                .is_some_and(|c| c.reachable_at(y.atan2(x), map.yaw_limits));
-            values.push(ok.then_some(1.0));
+            let ok = map_reaches(map, r, y.atan2(x), z);
+            values.push(if ok {
+                Some(1.0)
+            } else {
+                (r <= reach).then_some(0.0)
+            });
         }
     }
     Heatmap {
@@ -99,63 +210,159 @@ fn top_view(map: &Map, z: f64) -> Heatmap {
         dy: step,
         ny: n,
         values,
-        value_label: "reachable".to_string(),
-        range: Some((0.0, 1.0)),
-        palette: Palette::Sequential,
+        value_label: "tool point".to_string(),
         equal_aspect: true,
+        categories: yes_no("reachable", "not reachable"),
+        overlays: top_overlays(),
+        notes: vec![format!(
+            "Seen from above at z = {z:.3} m; the base swept over its range ({:.0}° to {:.0}°).",
+            map.yaw_limits.0.to_degrees(),
+            map.yaw_limits.1.to_degrees()
+        )],
+        ..Heatmap::default()
+    }
+}
+
+/// The tool pitches tried for "gripper down within `tol`" \[rad\]: 0, then ±tol/2, ±tol.
+fn down_pitches(tol: f64) -> Vec<f64> {
+    if tol > 0.0 {
+        vec![0.0, 0.5 * tol, -0.5 * tol, tol, -tol]
+    } else {
+        vec![0.0]
+    }
+}
+
+/// Whether the tool point reaches `p` with the gripper pointing down within `tol` \[rad\]
+/// (a pick-and-place IK solution, paper §6, inside every joint limit and clear of the
+/// map's obstacles).
+pub(crate) fn reaches_down(arm: &Arm, map: &Map, p: &Vector3<f64>, tol: f64) -> bool {
+    down_pitches(tol).into_iter().any(|phi| {
+        arm.ik_pitch(p, phi)
+            .valid()
+            .any(|s| map.spec.obstacles.clear(&arm.joint_points(&s.q)))
+    })
+}
+
+/// The pick-and-place view at height `z`: where the gripper can point down (within
+/// `tol` \[rad\]), where the tool point is reachable only otherwise, and where not at all.
+pub(crate) fn gripper_down_view(arm: &Arm, map: &Map, z: f64, tol: f64) -> Heatmap {
+    let (x0, step, n) = top_grid(map);
+    let (_, reach) = r_span(map);
+    let mut values = Vec::with_capacity(n * n);
+    for iy in 0..n {
+        for ix in 0..n {
+            let (x, y) = (x0 + ix as f64 * step, x0 + iy as f64 * step);
+            let r = x.hypot(y);
+            let v = if reaches_down(arm, map, &Vector3::new(x, y, z), tol) {
+                Some(2.0)
+            } else if map_reaches(map, r, y.atan2(x), z) {
+                Some(1.0)
+            } else {
+                (r <= reach).then_some(0.0)
+            };
+            values.push(v);
+        }
+    }
+    let within = if tol > 0.0 {
+        format!("within {:.1}°", tol.to_degrees())
+    } else {
+        "straight".to_string()
+    };
+    Heatmap {
+        title: format!("where the gripper can point down at z = {z:.3} m (top view)"),
+        x_label: "x [m]".to_string(),
+        y_label: "y [m]".to_string(),
+        x0,
+        dx: step,
+        nx: n,
+        y0: x0,
+        dy: step,
+        ny: n,
+        values,
+        value_label: "tool point".to_string(),
+        equal_aspect: true,
+        categories: vec![
+            Category {
+                value: 2.0,
+                name: format!("gripper down {within}"),
+                color: DOWN,
+            },
+            Category {
+                value: 1.0,
+                name: "reachable, gripper not down".to_string(),
+                color: YES,
+            },
+            Category {
+                value: 0.0,
+                name: "not reachable".to_string(),
+                color: NO,
+            },
+        ],
+        overlays: top_overlays(),
+        notes: vec![format!(
+            "Pick and place: the tool point at z = {z:.3} m with the gripper vertical {within} (wrist roll 0), inside every joint limit{}.",
+            if map.spec.obstacles.mounting_plane {
+                ", links above the mounting plane"
+            } else {
+                ""
+            }
+        )],
+        ..Heatmap::default()
     }
 }
 
 /// Renders the map's charts into `dir`; returns the PNG paths (relative to `dir`).
+/// `pitch_tolerance_rad` is the "gripper down" tolerance of the pick-and-place views.
 pub(crate) fn render(
-    _arm: &Arm,
+    arm: &Arm,
     map: &Map,
     voxels: Option<&VoxelMap>,
     heights: &[f64],
+    pitch_tolerance_rad: f64,
     dir: &Path,
 ) -> Result<Vec<PathBuf>, CliError> {
     let mut charts: Vec<(String, Heatmap)> = vec![
         (
             "reachability-index".to_string(),
             side_view(
+                arm,
                 map,
                 "reachability index (fraction of approach directions), side view",
                 "reachability index",
                 |c| c.reachable().then_some(c.index),
-                Palette::Sequential,
-                Some((0.0, 1.0)),
+                None,
             ),
         ),
         (
             "pitch-range".to_string(),
             side_view(
+                arm,
                 map,
                 "tool pitch range with the wrist roll at 0",
                 "pitch range [deg]",
                 |c| c.pitch_range.map(|(a, b)| (b - a).to_degrees()),
-                Palette::Sequential,
                 None,
             ),
         ),
         (
             "quantisation-error".to_string(),
             side_view(
+                arm,
                 map,
                 "tool-point error of one tick on every joint",
                 "error [mm]",
                 |c| (c.index > 0.0).then_some(c.tick_error_m * 1e3),
-                Palette::Sequential,
                 None,
             ),
         ),
         (
             "manipulability".to_string(),
             side_view(
+                arm,
                 map,
                 "best manipulability of the tool point",
                 "manipulability [mm³/rad³]",
                 |c| (c.index > 0.0).then_some(c.manipulability * 1e9),
-                Palette::Sequential,
                 None,
             ),
         ),
@@ -167,6 +374,12 @@ pub(crate) fn render(
             None => top_view(map, *z),
         };
         charts.push((format!("top-z{:.0}mm", z * 1e3), view));
+    }
+    for z in heights {
+        charts.push((
+            format!("down-z{:.0}mm", z * 1e3),
+            gripper_down_view(arm, map, *z, pitch_tolerance_rad),
+        ));
     }
     let mut out = Vec::new();
     for (stem, h) in charts {
@@ -182,11 +395,13 @@ pub(crate) fn render(
 
 /// The "programmable accuracy" heat map; returns the PNG's file name.
 pub(crate) fn render_accuracy(
+    arm: &Arm,
     map: &Map,
     layer: &AccuracyLayer,
     dir: &Path,
 ) -> Result<PathBuf, CliError> {
     let mut h = side_view(
+        arm,
         map,
         &format!(
             "programmable accuracy: best tool-point error by ticks, gripper down within {:.1}°",
@@ -194,7 +409,6 @@ pub(crate) fn render_accuracy(
         ),
         "error [mm]",
         |_| None,
-        Palette::Sequential,
         None,
     );
     h.values = layer.values_m.iter().map(|v| v.map(|e| e * 1e3)).collect();
@@ -273,17 +487,30 @@ pub(crate) fn index_html(
             ),
         ));
     }
-    let (side, top): (Vec<PathBuf>, Vec<PathBuf>) = charts
+    let starts = |p: &PathBuf, prefix: &str| p.to_string_lossy().starts_with(prefix);
+    let side: Vec<PathBuf> = charts
         .iter()
+        .filter(|p| !starts(p, "top-") && !starts(p, "down-"))
         .cloned()
-        .partition(|p| !p.to_string_lossy().starts_with("top-"));
+        .collect();
+    let top: Vec<PathBuf> = charts
+        .iter()
+        .filter(|p| starts(p, "top-"))
+        .cloned()
+        .collect();
+    let down: Vec<PathBuf> = charts
+        .iter()
+        .filter(|p| starts(p, "down-"))
+        .cloned()
+        .collect();
     let page = HtmlReport {
         title: format!("Workspace of {}", arm.name),
-        intro: "Where the tool point can go, with which approach directions, at what pitch, how well conditioned and how finely quantised. The map lies in the arm's plane over (r, z) and is swept over the base range.".to_string(),
+        intro: "Where the tool point can go, with which approach directions, at what pitch, how well conditioned and how finely quantised. The map lies in the arm's plane over (r, z), r signed (r < 0 behind the yaw axis), and is swept over the base range; the side views draw the arm's base and the mounting plane.".to_string(),
         headline,
         sections: vec![
             HtmlSection { heading: "Side views".to_string(), text: "The reachability index is the fraction of 500 near-uniform approach directions the closed-form 5-D IK reaches inside all joint limits at azimuth 0. Programmable accuracy is the smallest tool-point error integer ticks reach with the gripper pointing down (within the pitch tolerance), the median over 9 azimuths across the base range: where things can be placed precisely.".to_string(), images: side, links: Vec::new() },
             HtmlSection { heading: "Top views".to_string(), text: "The reachable area at chosen heights, the base swept over its range.".to_string(), images: top, links: Vec::new() },
+            HtmlSection { heading: "Where the gripper can point down".to_string(), text: "For pick and place: at each height, where the tool point is reached with the gripper vertical (within the pitch tolerance), where it is reached only with the gripper tilted, and where not at all.".to_string(), images: down, links: Vec::new() },
         ],
     };
     Ok(report::write_index(&page, dir)?)

@@ -1,16 +1,24 @@
 //! Heatmaps: a grid of values over a rectangle, drawn as coloured cells beside a colour
-//! bar, into PNG and SVG.
+//! bar (or, for a grid of categories, a legend of them), with outlines drawn over the
+//! cells, into an SVG and the same picture as a PNG.
 
 use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use crate::{ReportError, font};
+use crate::chart::{Series, with_margin};
+use crate::render::{
+    Axis, LABEL_PX, PALETTE, TICK_SPACING_PX, X_LABEL_AREA_PX, Y_LABEL_AREA_PX, axis, axis_ticks,
+    draw_legend, draw_notes, e, equalise, split_notes, write_file,
+};
+use crate::ticks::Ticks;
+use crate::{ReportError, font, raster};
 
 /// Colour scales.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Palette {
+    #[default]
     /// Dark violet through blue and green to yellow (viridis), for magnitudes: the
     /// luminance grows monotonically from the low to the high end of the range.
     Sequential,
@@ -19,8 +27,22 @@ pub enum Palette {
     Diverging,
 }
 
-/// A grid of values over a rectangle, drawn as coloured cells with a colour bar.
+/// One value of a categorical grid: the cells holding `value` take `color`, and the
+/// legend names it.
 #[derive(Debug, Clone, PartialEq)]
+pub struct Category {
+    /// The cell value that stands for the category.
+    pub value: f64,
+    /// Legend text.
+    pub name: String,
+    /// The cells' colour `(r, g, b)`.
+    pub color: (u8, u8, u8),
+}
+
+/// A grid of values over a rectangle, drawn as coloured cells with a colour bar.
+///
+/// The axes are cropped to the drawn cells and the overlays, with margins.
+#[derive(Debug, Clone, PartialEq, Default)]
 pub struct Heatmap {
     /// The caption.
     pub title: String,
@@ -52,6 +74,15 @@ pub struct Heatmap {
     pub palette: Palette,
     /// Draw one unit as long on both axes (for geometric grids).
     pub equal_aspect: bool,
+    /// When not empty, the grid is categorical: a cell whose value is a category's takes
+    /// its colour (a cell matching none is blank), and a legend of the categories
+    /// replaces the colour bar.
+    pub categories: Vec<Category>,
+    /// Lines and markers drawn over the cells (e.g. the arm's base, the mounting plane),
+    /// in the charts' palette, named in a legend under the plot.
+    pub overlays: Vec<Series>,
+    /// Lines of text under the plot.
+    pub notes: Vec<String>,
 }
 
 /// Viridis at 0, 1/8, …, 1 (matplotlib's values); interpolated linearly in between.
@@ -197,16 +228,56 @@ impl Heatmap {
         Ok(())
     }
 
-    /// The extent of the cells: `((x_lo, x_hi), (y_lo, y_hi))`, widened where empty.
-    fn extent(&self) -> ((f64, f64), (f64, f64)) {
-        let ext = |c0: f64, d: f64, n: usize| {
-            let lo = c0 - d / 2.0;
-            widen((lo, lo + d * n as f64))
-        };
-        (
-            ext(self.x0, self.dx, self.nx),
-            ext(self.y0, self.dy, self.ny),
-        )
+    /// The colour of cell value `v` (`None`: not drawn).
+    fn cell_color(&self, scale: &Scale, v: f64) -> Option<(u8, u8, u8)> {
+        if self.categories.is_empty() {
+            return Some(scale.color_of(v));
+        }
+        self.categories
+            .iter()
+            .find(|c| (c.value - v).abs() <= 1e-9 * (1.0 + c.value.abs()))
+            .map(|c| c.color)
+    }
+
+    /// The box shown: `((x_lo, x_hi), (y_lo, y_hi))`, the drawn cells and the overlays'
+    /// points with a margin of 4 % at each side; the whole grid when nothing is drawn.
+    pub fn extent(&self) -> ((f64, f64), (f64, f64)) {
+        let scale = self.scale();
+        let nx = self.nx.max(1);
+        let mut x = (f64::INFINITY, f64::NEG_INFINITY);
+        let mut y = (f64::INFINITY, f64::NEG_INFINITY);
+        for (i, v) in self.values.iter().enumerate() {
+            let Some(v) = v.filter(|v| v.is_finite()) else {
+                continue;
+            };
+            if self.cell_color(&scale, v).is_none() {
+                continue;
+            }
+            let (ix, iy) = ((i % nx) as f64, (i / nx) as f64);
+            let (xa, ya) = (
+                self.x0 + (ix - 0.5) * self.dx,
+                self.y0 + (iy - 0.5) * self.dy,
+            );
+            x = (x.0.min(xa), x.1.max(xa + self.dx));
+            y = (y.0.min(ya), y.1.max(ya + self.dy));
+        }
+        for p in self.overlays.iter().flat_map(|s| &s.points) {
+            if p.0.is_finite() && p.1.is_finite() {
+                x = (x.0.min(p.0), x.1.max(p.0));
+                y = (y.0.min(p.1), y.1.max(p.1));
+            }
+        }
+        if !x.0.is_finite() {
+            let ext = |c0: f64, d: f64, n: usize| {
+                let lo = c0 - d / 2.0;
+                widen((lo, lo + d * n as f64))
+            };
+            return (
+                ext(self.x0, self.dx, self.nx),
+                ext(self.y0, self.dy, self.ny),
+            );
+        }
+        (with_margin(x), with_margin(y))
     }
 }
 
@@ -243,77 +314,159 @@ fn rgb((r, g, b): (u8, u8, u8)) -> RGBColor {
     RGBColor(r, g, b)
 }
 
-fn e<E: std::fmt::Display>(err: E) -> String {
-    err.to_string()
-}
-
 fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, h: &Heatmap) -> Result<(), String> {
     h.check()?;
     area.fill(&WHITE).map_err(e)?;
     let body = area.titled(&h.title, (font::FAMILY, 20)).map_err(e)?;
+    let overlays: Vec<&Series> = h.overlays.iter().filter(|s| !s.name.is_empty()).collect();
+    let (body, under) = split_notes(body, overlays.len() + h.notes.len());
     let (w, _) = body.dim_in_pixel();
     let bar_w = BAR_AREA_WIDTH.min(w / 3);
     let (main, bar) = body.split_horizontally(w - bar_w);
 
     let ((mut x0, mut x1), (mut y0, mut y1)) = h.extent();
-    let builder = |x: (f64, f64), y: (f64, f64)| {
+    let builder = |x: Axis, y: Axis| {
         ChartBuilder::on(&main)
             .margin(12)
-            .x_label_area_size(40)
-            .y_label_area_size(60)
-            .build_cartesian_2d(x.0..x.1, y.0..y.1)
+            .x_label_area_size(X_LABEL_AREA_PX)
+            .y_label_area_size(Y_LABEL_AREA_PX)
+            .build_cartesian_2d(x, y)
     };
+    let none = Ticks {
+        values: Vec::new(),
+        labels: Vec::new(),
+    };
+    // Building draws nothing without a caption: build once to learn the plot size.
+    let (pw, ph) = builder(axis((x0, x1), &none), axis((y0, y1), &none))
+        .map_err(e)?
+        .plotting_area()
+        .dim_in_pixel();
     if h.equal_aspect {
-        // Building draws nothing without a caption: build once to learn the plot size,
-        // then grow the narrower range so one unit is as long on both axes.
-        let probe = builder((x0, x1), (y0, y1)).map_err(e)?;
-        let (pw, ph) = probe.plotting_area().dim_in_pixel();
-        let (pw, ph) = (f64::from(pw.max(1)), f64::from(ph.max(1)));
-        let scale = ((x1 - x0) / pw).max((y1 - y0) / ph);
-        let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
-        (x0, x1) = (cx - scale * pw / 2.0, cx + scale * pw / 2.0);
-        (y0, y1) = (cy - scale * ph / 2.0, cy + scale * ph / 2.0);
+        ((x0, x1), (y0, y1)) = equalise((x0, x1), (y0, y1), (pw, ph));
     }
-    let mut ctx = builder((x0, x1), (y0, y1)).map_err(e)?;
+    let xt = axis_ticks((x0, x1), pw, TICK_SPACING_PX.0, false);
+    let yt = axis_ticks((y0, y1), ph, TICK_SPACING_PX.1, false);
+    let mut ctx = builder(axis((x0, x1), &xt), axis((y0, y1), &yt)).map_err(e)?;
     let scale = h.scale();
     let nx = h.nx.max(1);
     let cells = h.values.iter().enumerate().filter_map(|(i, v)| {
         let v = v.filter(|v| v.is_finite())?;
+        let color = h.cell_color(&scale, v)?;
         let (ix, iy) = (i % nx, i / nx);
         let xa = h.x0 + (ix as f64 - 0.5) * h.dx;
         let ya = h.y0 + (iy as f64 - 0.5) * h.dy;
         Some(Rectangle::new(
             [(xa, ya), (xa + h.dx, ya + h.dy)],
-            rgb(scale.color_of(v)).filled(),
+            rgb(color).filled(),
         ))
     });
     ctx.draw_series(cells).map_err(e)?;
     // The mesh over the cells: major lines only, faint, so the colours stay readable.
+    let x_fmt = |v: &f64| xt.label_at(*v);
+    let y_fmt = |v: &f64| yt.label_at(*v);
     ctx.configure_mesh()
         .x_desc(&h.x_label)
         .y_desc(&h.y_label)
-        .label_style((font::FAMILY, 13))
+        .label_style((font::FAMILY, LABEL_PX))
         .bold_line_style(BLACK.mix(0.18))
-        .max_light_lines(0)
+        .light_line_style(TRANSPARENT)
+        .x_label_formatter(&x_fmt)
+        .y_label_formatter(&y_fmt)
         .draw()
         .map_err(e)?;
-
-    draw_bar(&bar, h)?;
+    let (xr, yr) = ((x0.min(x1), x0.max(x1)), (y0.min(y1), y0.max(y1)));
+    for s in &h.overlays {
+        let color = PALETTE[s.color % PALETTE.len()];
+        let style = color.stroke_width(2);
+        match s.style {
+            crate::SeriesStyle::Line | crate::SeriesStyle::Dashed => {
+                for part in crate::chart::clip_polyline(&s.points, xr, yr) {
+                    if s.style == crate::SeriesStyle::Line {
+                        ctx.draw_series(LineSeries::new(part, style)).map_err(e)?;
+                    } else {
+                        ctx.draw_series(DashedLineSeries::new(part, 9, 6, style))
+                            .map_err(e)?;
+                    }
+                }
+            }
+            crate::SeriesStyle::Points => {
+                ctx.draw_series(s.points.iter().map(|p| Circle::new(*p, 3, color.filled())))
+                    .map_err(e)?;
+            }
+            crate::SeriesStyle::Hollow => {
+                ctx.draw_series(s.points.iter().map(|p| Circle::new(*p, 5, style)))
+                    .map_err(e)?;
+            }
+            crate::SeriesStyle::Cross => {
+                ctx.draw_series(s.points.iter().map(|p| Cross::new(*p, 5, style)))
+                    .map_err(e)?;
+            }
+        }
+    }
+    if h.categories.is_empty() {
+        draw_bar(&bar, h)?;
+    } else {
+        draw_categories(&bar, h)?;
+    }
+    if let Some(under) = under {
+        let left = i32::try_from(Y_LABEL_AREA_PX).unwrap_or(0);
+        draw_legend(&under.margin(0, 0, left, 0), &overlays, 0)?;
+        let (_, uh) = under.dim_in_pixel();
+        let used = overlays.len() as u32 * 18;
+        if used < uh {
+            let (_, rest) = under.split_vertically(used);
+            draw_notes(&rest, &h.notes, left + 6)?;
+        }
+    }
     area.present().map_err(e)
+}
+
+/// The legend of a categorical grid: a swatch and a name per category.
+fn draw_categories<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    h: &Heatmap,
+) -> Result<(), String> {
+    area.draw(&Text::new(
+        h.value_label.clone(),
+        (4, 14),
+        (font::FAMILY, LABEL_PX),
+    ))
+    .map_err(e)?;
+    for (i, c) in h.categories.iter().enumerate() {
+        let y = 40 + 24 * i as i32;
+        area.draw(&Rectangle::new(
+            [(4, y), (22, y + 16)],
+            rgb(c.color).filled(),
+        ))
+        .map_err(e)?;
+        area.draw(&Rectangle::new(
+            [(4, y), (22, y + 16)],
+            BLACK.stroke_width(1),
+        ))
+        .map_err(e)?;
+        area.draw(&Text::new(
+            c.name.clone(),
+            (28, y + 1),
+            (font::FAMILY, LABEL_PX),
+        ))
+        .map_err(e)?;
+    }
+    Ok(())
 }
 
 /// The colour bar: bands of the scale from the low to the high end, ticks at the right.
 fn draw_bar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, h: &Heatmap) -> Result<(), String> {
     let scale = h.scale();
     let (lo, hi) = (scale.lo, scale.hi);
-    let (w, _) = area.dim_in_pixel();
+    let (w, bh) = area.dim_in_pixel();
+    let ticks = axis_ticks((lo, hi), bh.saturating_sub(64), TICK_SPACING_PX.1, false);
     let mut bar = ChartBuilder::on(area)
         .margin_top(12)
         .margin_bottom(52)
         .margin_left(8)
         .margin_right(10)
         .right_y_label_area_size(w.saturating_sub(8 + 10 + 22).max(1))
-        .build_cartesian_2d(0.0..1.0, lo..hi)
+        .build_cartesian_2d(0.0..1.0, axis((lo, hi), &ticks))
         .map_err(e)?;
     let step = (hi - lo) / BAR_BANDS as f64;
     bar.draw_series((0..BAR_BANDS).map(|i| {
@@ -325,13 +478,14 @@ fn draw_bar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, h: &Heatmap) -> R
         )
     }))
     .map_err(e)?;
+    let fmt = |v: &f64| ticks.label_at(*v);
     bar.configure_mesh()
         .disable_mesh()
         .disable_x_axis()
         .x_labels(0)
-        .y_labels(8)
         .y_desc(&h.value_label)
-        .label_style((font::FAMILY, 13))
+        .y_label_formatter(&fmt)
+        .label_style((font::FAMILY, LABEL_PX))
         .draw()
         .map_err(e)?;
     bar.draw_series(std::iter::once(Rectangle::new(
@@ -340,6 +494,19 @@ fn draw_bar<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, h: &Heatmap) -> R
     )))
     .map_err(e)?;
     Ok(())
+}
+
+/// The SVG text of `h` at `size` pixels.
+fn svg_text(h: &Heatmap, size: (u32, u32), file: &Path) -> Result<String, ReportError> {
+    let mut text = String::new();
+    {
+        let area = SVGBackend::with_string(&mut text, size).into_drawing_area();
+        draw(&area, h).map_err(|reason| ReportError::Draw {
+            file: file.display().to_string(),
+            reason,
+        })?;
+    }
+    Ok(raster::with_crisp_cells(text))
 }
 
 /// Draws `h` as `<stem>.png` and `<stem>.svg` of `size` pixels (creating the parent
@@ -358,19 +525,9 @@ pub fn render_heatmap(
         reason,
     })?;
     crate::render::prepare(&png)?;
-    {
-        let area = BitMapBackend::new(&png, size).into_drawing_area();
-        draw(&area, h).map_err(|reason| ReportError::Draw {
-            file: png.display().to_string(),
-            reason,
-        })?;
-    }
-    {
-        let area = SVGBackend::new(&svg, size).into_drawing_area();
-        draw(&area, h).map_err(|reason| ReportError::Draw {
-            file: svg.display().to_string(),
-            reason,
-        })?;
-    }
+    let text = svg_text(h, size, &svg)?;
+    let bytes = raster::png_of_svg(&text, &png)?;
+    write_file(&png, &bytes)?;
+    write_file(&svg, text.as_bytes())?;
     Ok([png, svg])
 }

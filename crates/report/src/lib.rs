@@ -3,7 +3,8 @@
 //!
 //! Each chart is built in two steps: a data module turns a program or trace into plain
 //! series ([`Chart`]), which tests can check against the program; [`render`] draws a chart
-//! into PNG and SVG files.
+//! into an SVG, and the PNG is that SVG rasterised (resvg, with the same embedded font),
+//! so both show the same picture.
 
 mod animation;
 mod chart;
@@ -12,7 +13,9 @@ mod font;
 mod heatmap;
 mod html;
 mod program_charts;
+mod raster;
 mod render;
+mod ticks;
 
 pub use animation::{
     AnimationOptions, AnimationSummary, BASE_RADIUS_M, CAMERA_PADDING_M, CarriedObject,
@@ -24,7 +27,8 @@ pub use animation::{
 };
 pub use chart::{Chart, Series, SeriesStyle};
 pub use error::ReportError;
-pub use heatmap::{Heatmap, Palette, render_heatmap};
+pub use heatmap::{Category, Heatmap, Palette, render_heatmap};
 pub use html::{HtmlReport, HtmlSection, write_index};
 pub use program_charts::{inputs_chart, side_view_chart, top_view_chart};
 pub use render::{render, render_png, render_svg};
+pub use ticks::{Ticks, linear_ticks, log_ticks, tick_labels};

@@ -28,8 +28,9 @@ pub fn inputs_chart(program: &Program, title: &str) -> Chart {
         x_label: "time [s]".to_string(),
         y_label: "input [ticks]".to_string(),
         series,
-        y_range: Some((0.0, 255.0)),
+        y_range: None,
         equal_aspect: false,
+        ..Chart::default()
     }
 }
 
@@ -74,6 +75,7 @@ fn path_chart(
         ],
         y_range: None,
         equal_aspect: true,
+        ..Chart::default()
     }
 }
 

@@ -1,14 +1,19 @@
-//! Drawing a [`Chart`] with plotters into PNG and SVG.
+//! Drawing a [`Chart`] with plotters into an SVG, and that SVG into a PNG (so both files
+//! show the same picture: plotters' own bitmap backend breaks thick lines into dashes).
 
 use std::path::{Path, PathBuf};
 
 use plotters::coord::Shift;
+use plotters::coord::ranged1d::{DefaultFormatting, KeyPointHint, Ranged};
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
-use crate::chart::{Chart, SeriesStyle};
-use crate::{ReportError, font};
+use crate::chart::{Chart, Series, SeriesStyle, clip_polyline};
+use crate::ticks::{Ticks, linear_ticks, log_ticks};
+use crate::{ReportError, font, raster};
 
-const PALETTE: [RGBColor; 8] = [
+/// The colours of series, by [`Series::color`] (modulo its length).
+pub(crate) const PALETTE: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
     RGBColor(44, 160, 44),
@@ -19,82 +24,308 @@ const PALETTE: [RGBColor; 8] = [
     RGBColor(127, 127, 127),
 ];
 
-fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Chart) -> Result<(), String> {
-    area.fill(&WHITE).map_err(|e| e.to_string())?;
-    let ((mut x0, mut x1), (mut y0, mut y1)) = chart.bounds();
-    if chart.equal_aspect {
-        // Grow the narrower range so one metre is as long on both axes.
-        let (w, h) = area.dim_in_pixel();
-        let (pw, ph) = (
-            f64::from(w.saturating_sub(110)).max(1.0),
-            f64::from(h.saturating_sub(90)).max(1.0),
-        );
-        let scale = ((x1 - x0) / pw).max((y1 - y0) / ph);
-        let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
-        (x0, x1) = (cx - scale * pw / 2.0, cx + scale * pw / 2.0);
-        (y0, y1) = (cy - scale * ph / 2.0, cy + scale * ph / 2.0);
+/// Text sizes \[px\].
+pub(crate) const TITLE_PX: u32 = 20;
+/// Tick labels, legend and notes.
+pub(crate) const LABEL_PX: u32 = 13;
+/// Height of a note or legend line \[px\].
+const LINE_PX: u32 = 18;
+/// Width of the y tick label area \[px\].
+pub(crate) const Y_LABEL_AREA_PX: u32 = 72;
+/// Height of the x tick label area \[px\].
+pub(crate) const X_LABEL_AREA_PX: u32 = 42;
+/// Pixels per tick at most, along x and along y.
+pub(crate) const TICK_SPACING_PX: (u32, u32) = (90, 50);
+
+/// A chart axis: linear over f64, with our own ticks (and so our own labels).
+pub(crate) struct Axis {
+    inner: RangedCoordf64,
+    ticks: Vec<f64>,
+}
+
+impl Ranged for Axis {
+    type FormatOption = DefaultFormatting;
+    type ValueType = f64;
+
+    fn map(&self, value: &f64, limit: (i32, i32)) -> i32 {
+        self.inner.map(value, limit)
     }
-    let mut ctx = ChartBuilder::on(area)
-        .caption(&chart.title, (font::FAMILY, 20))
-        .margin(12)
-        .x_label_area_size(40)
-        .y_label_area_size(60)
-        .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| e.to_string())?;
+
+    fn key_points<Hint: KeyPointHint>(&self, hint: Hint) -> Vec<f64> {
+        // Mesh lines at the ticks only; no light lines between them.
+        if hint.weight().allow_light_points() {
+            Vec::new()
+        } else {
+            self.ticks.clone()
+        }
+    }
+
+    fn range(&self) -> std::ops::Range<f64> {
+        self.inner.range()
+    }
+}
+
+pub(crate) fn e<E: std::fmt::Display>(err: E) -> String {
+    err.to_string()
+}
+
+/// The ticks of an axis over `range` drawn `pixels` long.
+pub(crate) fn axis_ticks(range: (f64, f64), pixels: u32, spacing: u32, log: bool) -> Ticks {
+    if log {
+        log_ticks(range.0, range.1)
+    } else {
+        linear_ticks(
+            range.0,
+            range.1,
+            (pixels / spacing.max(1)).clamp(2, 12) as usize,
+        )
+    }
+}
+
+/// One axis with its ticks, for `build_cartesian_2d`.
+pub(crate) fn axis(range: (f64, f64), ticks: &Ticks) -> Axis {
+    Axis {
+        inner: (range.0..range.1).into(),
+        ticks: ticks.values.clone(),
+    }
+}
+
+/// Grows the narrower of the two ranges so that one unit is as long on both axes in a
+/// plot of `(w, h)` pixels.
+pub(crate) fn equalise(
+    (x0, x1): (f64, f64),
+    (y0, y1): (f64, f64),
+    (w, h): (u32, u32),
+) -> ((f64, f64), (f64, f64)) {
+    let (pw, ph) = (f64::from(w.max(1)), f64::from(h.max(1)));
+    let scale = ((x1 - x0) / pw).max((y1 - y0) / ph);
+    let (cx, cy) = ((x0 + x1) / 2.0, (y0 + y1) / 2.0);
+    (
+        (cx - scale * pw / 2.0, cx + scale * pw / 2.0),
+        (cy - scale * ph / 2.0, cy + scale * ph / 2.0),
+    )
+}
+
+/// The legend's rows: swatch drawn as the series is, then its name; `area` is a column
+/// beside the plot, so the legend never covers data.
+pub(crate) fn draw_legend<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    series: &[&Series],
+    top_px: i32,
+) -> Result<(), String> {
+    for (i, s) in series.iter().enumerate() {
+        let color = PALETTE[s.color % PALETTE.len()];
+        let y = top_px + (i as i32) * LINE_PX as i32 + LINE_PX as i32 / 2;
+        let (x0, x1) = (6, 30);
+        let mid = (x0 + x1) / 2;
+        match s.style {
+            SeriesStyle::Line => area
+                .draw(&PathElement::new(
+                    vec![(x0, y), (x1, y)],
+                    color.stroke_width(2),
+                ))
+                .map_err(e)?,
+            SeriesStyle::Dashed => {
+                for k in 0..3 {
+                    let a = x0 + k * 9;
+                    area.draw(&PathElement::new(
+                        vec![(a, y), (a + 5, y)],
+                        color.stroke_width(2),
+                    ))
+                    .map_err(e)?;
+                }
+            }
+            SeriesStyle::Points => area
+                .draw(&Circle::new((mid, y), 4, color.filled()))
+                .map_err(e)?,
+            SeriesStyle::Hollow => area
+                .draw(&Circle::new((mid, y), 5, color.stroke_width(2)))
+                .map_err(e)?,
+            SeriesStyle::Cross => area
+                .draw(&Cross::new((mid, y), 5, color.stroke_width(2)))
+                .map_err(e)?,
+        }
+        area.draw(&Text::new(
+            s.name.clone(),
+            (x1 + 8, y - LABEL_PX as i32 / 2 - 1),
+            (font::FAMILY, LABEL_PX),
+        ))
+        .map_err(e)?;
+    }
+    Ok(())
+}
+
+/// The width a legend of these series takes \[px\].
+pub(crate) fn legend_width<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    series: &[&Series],
+) -> u32 {
+    let style = TextStyle::from((font::FAMILY, LABEL_PX).into_font());
+    let widest = series
+        .iter()
+        .filter_map(|s| area.estimate_text_size(&s.name, &style).ok())
+        .map(|(w, _)| w)
+        .max()
+        .unwrap_or(0);
+    widest + 30 + 8 + 12
+}
+
+/// Lines of text at the top left of `area`.
+pub(crate) fn draw_notes<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    notes: &[String],
+    left_px: i32,
+) -> Result<(), String> {
+    for (i, n) in notes.iter().enumerate() {
+        area.draw(&Text::new(
+            n.clone(),
+            (left_px, 2 + (i as i32) * LINE_PX as i32),
+            (font::FAMILY, LABEL_PX),
+        ))
+        .map_err(e)?;
+    }
+    Ok(())
+}
+
+/// Splits off a band of `lines` text lines at the bottom of `area` (none when 0).
+pub(crate) fn split_notes<DB: DrawingBackend>(
+    area: DrawingArea<DB, Shift>,
+    lines: usize,
+) -> (DrawingArea<DB, Shift>, Option<DrawingArea<DB, Shift>>) {
+    if lines == 0 {
+        return (area, None);
+    }
+    let (_, h) = area.dim_in_pixel();
+    let band = (LINE_PX * lines as u32 + 6).min(h / 3);
+    let (top, bottom) = area.split_vertically(h - band);
+    (top, Some(bottom))
+}
+
+/// Splits off a legend column at the right of `area` for `series` (none if unneeded).
+pub(crate) fn split_legend<DB: DrawingBackend>(
+    area: DrawingArea<DB, Shift>,
+    series: &[&Series],
+) -> (DrawingArea<DB, Shift>, Option<DrawingArea<DB, Shift>>) {
+    if series.is_empty() {
+        return (area, None);
+    }
+    let (w, _) = area.dim_in_pixel();
+    let lw = legend_width(&area, series).min(w * 2 / 5);
+    let (main, legend) = area.split_horizontally(w - lw);
+    (main, Some(legend))
+}
+
+fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Chart) -> Result<(), String> {
+    area.fill(&WHITE).map_err(e)?;
+    let body = area
+        .titled(&chart.title, (font::FAMILY, TITLE_PX))
+        .map_err(e)?;
+    let (body, notes) = split_notes(body, chart.notes.len());
+    // Every named series is in the legend when there is more than one series.
+    let named: Vec<&Series> = chart.series.iter().filter(|s| !s.name.is_empty()).collect();
+    let named = if chart.series.len() > 1 {
+        named
+    } else {
+        Vec::new()
+    };
+    let (main, legend) = split_legend(body, &named);
+
+    let ((mut x0, mut x1), (mut y0, mut y1)) = chart.bounds();
+    let builder = |x: Axis, y: Axis| {
+        ChartBuilder::on(&main)
+            .margin(12)
+            .x_label_area_size(X_LABEL_AREA_PX)
+            .y_label_area_size(Y_LABEL_AREA_PX)
+            .build_cartesian_2d(x, y)
+    };
+    let none = Ticks {
+        values: Vec::new(),
+        labels: Vec::new(),
+    };
+    // Building draws nothing without a caption: build once to learn the plot's size.
+    let (pw, ph) = builder(axis((x0, x1), &none), axis((y0, y1), &none))
+        .map_err(e)?
+        .plotting_area()
+        .dim_in_pixel();
+    if chart.equal_aspect {
+        ((x0, x1), (y0, y1)) = equalise((x0, x1), (y0, y1), (pw, ph));
+    }
+    let xt = axis_ticks((x0, x1), pw, TICK_SPACING_PX.0, false);
+    let yt = axis_ticks((y0, y1), ph, TICK_SPACING_PX.1, chart.y_log);
+    let mut ctx = builder(axis((x0, x1), &xt), axis((y0, y1), &yt)).map_err(e)?;
+    let x_fmt = |v: &f64| xt.label_at(*v);
+    let y_fmt = |v: &f64| yt.label_at(*v);
     ctx.configure_mesh()
         .x_desc(&chart.x_label)
         .y_desc(&chart.y_label)
-        .label_style((font::FAMILY, 13))
+        .label_style((font::FAMILY, LABEL_PX))
+        .bold_line_style(BLACK.mix(0.15))
+        .light_line_style(TRANSPARENT)
+        .x_label_formatter(&x_fmt)
+        .y_label_formatter(&y_fmt)
         .draw()
-        .map_err(|e| e.to_string())?;
+        .map_err(e)?;
     // Pixels per unit on each axis, for thinning long series to what can be seen.
-    let (w, h) = area.dim_in_pixel();
     let px = (
-        f64::from(w.saturating_sub(110)).max(1.0) / (x1 - x0).abs().max(f64::MIN_POSITIVE),
-        f64::from(h.saturating_sub(90)).max(1.0) / (y1 - y0).abs().max(f64::MIN_POSITIVE),
+        f64::from(pw.max(1)) / (x1 - x0).abs().max(f64::MIN_POSITIVE),
+        f64::from(ph.max(1)) / (y1 - y0).abs().max(f64::MIN_POSITIVE),
     );
+    let (xr, yr) = ((x0.min(x1), x0.max(x1)), (y0.min(y1), y0.max(y1)));
     for s in &chart.series {
         let color = PALETTE[s.color % PALETTE.len()];
-        let drawn = match s.style {
-            SeriesStyle::Line => {
-                // A long line as runs that never redraw a segment already drawn; the first
-                // run carries the legend entry.
-                let runs = unique_runs(&thin(&s.points, px), px);
-                let mut first = None;
-                for run in runs.iter().skip(1) {
-                    ctx.draw_series(LineSeries::new(run.iter().copied(), color.stroke_width(2)))
-                        .map_err(|e| e.to_string())?;
+        let pts: Vec<(f64, f64)> = s
+            .points
+            .iter()
+            .filter_map(|&(x, y)| Some((x, chart.plotted_y(y)?)))
+            .filter(|(x, y)| x.is_finite() && y.is_finite())
+            .collect();
+        match s.style {
+            SeriesStyle::Line | SeriesStyle::Dashed => {
+                // A long line as runs that never redraw a segment already drawn, each
+                // cut at the frame.
+                for run in unique_runs(&thin(&pts, px), px) {
+                    for part in clip_polyline(&run, xr, yr) {
+                        if s.style == SeriesStyle::Line {
+                            ctx.draw_series(LineSeries::new(part, color.stroke_width(2)))
+                                .map_err(e)?;
+                        } else {
+                            ctx.draw_series(DashedLineSeries::new(
+                                part,
+                                9,
+                                6,
+                                color.stroke_width(2),
+                            ))
+                            .map_err(e)?;
+                        }
+                    }
                 }
-                let run = runs.first().cloned().unwrap_or_default();
-                first.get_or_insert(
-                    ctx.draw_series(LineSeries::new(run, color.stroke_width(2)))
-                        .map_err(|e| e.to_string())?,
-                );
-                first.take()
             }
-            SeriesStyle::Points => {
-                let pts = thin_marks(&s.points, px);
-                Some(
-                    ctx.draw_series(pts.into_iter().map(|p| Circle::new(p, 3, color.filled())))
-                        .map_err(|e| e.to_string())?,
-                )
+            SeriesStyle::Points | SeriesStyle::Hollow | SeriesStyle::Cross => {
+                let inside = thin_marks(&pts, px)
+                    .into_iter()
+                    .filter(|p| p.0 >= xr.0 && p.0 <= xr.1 && p.1 >= yr.0 && p.1 <= yr.1);
+                match s.style {
+                    SeriesStyle::Points => ctx
+                        .draw_series(inside.map(|p| Circle::new(p, 3, color.filled())))
+                        .map(|_| ()),
+                    SeriesStyle::Hollow => ctx
+                        .draw_series(inside.map(|p| Circle::new(p, 5, color.stroke_width(2))))
+                        .map(|_| ()),
+                    _ => ctx
+                        .draw_series(inside.map(|p| Cross::new(p, 5, color.stroke_width(2))))
+                        .map(|_| ()),
+                }
+                .map_err(e)?;
             }
-        };
-        let Some(drawn) = drawn else { continue };
-        drawn.label(s.name.clone()).legend(move |(x, y)| {
-            PathElement::new(vec![(x, y), (x + 18, y)], color.stroke_width(2))
-        });
+        }
     }
-    if chart.series.len() > 1 {
-        ctx.configure_series_labels()
-            .background_style(WHITE.mix(0.85))
-            .border_style(BLACK)
-            .label_font((font::FAMILY, 13))
-            .position(SeriesLabelPosition::UpperRight)
-            .draw()
-            .map_err(|e| e.to_string())?;
+    if let Some(legend) = legend {
+        draw_legend(&legend, &named, 12)?;
     }
-    area.present().map_err(|e| e.to_string())
+    if let Some(notes) = notes {
+        draw_notes(&notes, &chart.notes, 12)?;
+    }
+    area.present().map_err(e)
 }
 
 /// The points of a line that differ on the page, so that a trace of a million samples
@@ -217,32 +448,51 @@ pub(crate) fn prepare(path: &Path) -> Result<(), ReportError> {
     Ok(())
 }
 
-/// Draws `chart` into a PNG of `size` pixels.
+/// Draws `chart` into SVG text of `size` pixels.
+fn svg_text(chart: &Chart, size: (u32, u32), file: &Path) -> Result<String, ReportError> {
+    let mut text = String::new();
+    {
+        let area = SVGBackend::with_string(&mut text, size).into_drawing_area();
+        draw(&area, chart).map_err(|reason| ReportError::Draw {
+            file: file.display().to_string(),
+            reason,
+        })?;
+    }
+    Ok(raster::with_crisp_cells(text))
+}
+
+/// Writes `bytes` to `path`.
+pub(crate) fn write_file(path: &Path, bytes: &[u8]) -> Result<(), ReportError> {
+    std::fs::write(path, bytes).map_err(|source| ReportError::Io {
+        file: path.display().to_string(),
+        source,
+    })
+}
+
+/// Draws `chart` into a PNG of `size` pixels (its SVG, rasterised).
 pub fn render_png(chart: &Chart, path: &Path, size: (u32, u32)) -> Result<(), ReportError> {
     prepare(path)?;
-    let area = BitMapBackend::new(path, size).into_drawing_area();
-    draw(&area, chart).map_err(|reason| ReportError::Draw {
-        file: path.display().to_string(),
-        reason,
-    })
+    let svg = svg_text(chart, size, path)?;
+    write_file(path, &raster::png_of_svg(&svg, path)?)
 }
 
 /// Draws `chart` into an SVG of `size` pixels.
 pub fn render_svg(chart: &Chart, path: &Path, size: (u32, u32)) -> Result<(), ReportError> {
     prepare(path)?;
-    let area = SVGBackend::new(path, size).into_drawing_area();
-    draw(&area, chart).map_err(|reason| ReportError::Draw {
-        file: path.display().to_string(),
-        reason,
-    })
+    let svg = svg_text(chart, size, path)?;
+    write_file(path, svg.as_bytes())
 }
 
-/// Draws `chart` as `<stem>.png` and `<stem>.svg`; returns both paths.
+/// Draws `chart` as `<stem>.svg` and the same picture as `<stem>.png`; returns both
+/// paths (PNG first).
 pub fn render(chart: &Chart, stem: &Path, size: (u32, u32)) -> Result<[PathBuf; 2], ReportError> {
     let png = stem.with_extension("png");
     let svg = stem.with_extension("svg");
-    render_png(chart, &png, size)?;
-    render_svg(chart, &svg, size)?;
+    prepare(&png)?;
+    let text = svg_text(chart, size, &svg)?;
+    let bytes = raster::png_of_svg(&text, &png)?;
+    write_file(&png, &bytes)?;
+    write_file(&svg, text.as_bytes())?;
     Ok([png, svg])
 }
 

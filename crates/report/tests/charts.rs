@@ -34,7 +34,14 @@ fn the_inputs_chart_holds_every_keyframe_of_every_servo() {
     let c = inputs_chart(&p, "stacking");
     assert_eq!(c.series.len(), 6);
     assert!(c.title.starts_with("stacking"), "{}", c.title);
-    assert_eq!(c.y_range, Some((0.0, 255.0)));
+    // The y axis is fitted to the inputs used (with margins), not the whole 0..255.
+    assert_eq!(c.y_range, None);
+    let lo = p.keyframes.iter().flat_map(|k| k.ticks).min().unwrap();
+    let hi = p.keyframes.iter().flat_map(|k| k.ticks).max().unwrap();
+    let (_, (y0, y1)) = c.bounds();
+    let pad = 0.04 * f64::from(hi - lo);
+    assert!((y0 - (f64::from(lo) - pad)).abs() < 1e-9, "{y0} vs {lo}");
+    assert!((y1 - (f64::from(hi) + pad)).abs() < 1e-9, "{y1} vs {hi}");
     for (i, s) in c.series.iter().enumerate() {
         let want: Vec<(f64, f64)> = p
             .keyframes
@@ -196,6 +203,7 @@ fn chart(series: Vec<Vec<(f64, f64)>>, equal_aspect: bool) -> Chart {
             .collect(),
         y_range: None,
         equal_aspect,
+        ..Default::default()
     }
 }
 
@@ -301,4 +309,168 @@ fn an_unwritable_path_is_an_io_error() {
     let deep = dir.join("new/deeper/chart");
     let [png, svg] = render(&c, &deep, (200, 100)).unwrap();
     assert!(png.is_file() && svg.is_file());
+}
+
+/// The PNG's pixels as RGB, with its width and height.
+fn decode_png(path: &Path) -> (Vec<[u8; 3]>, usize, usize) {
+    let decoder = png::Decoder::new(std::io::BufReader::new(std::fs::File::open(path).unwrap()));
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    let channels = info.color_type.samples();
+    let (w, h) = (info.width as usize, info.height as usize);
+    let pixels = buf[..info.buffer_size()]
+        .chunks(channels)
+        .map(|c| [c[0], c[1], c[2]])
+        .collect();
+    (pixels, w, h)
+}
+
+/// The 8-connected components of the pixels that match `color` (within a small distance,
+/// for the stroke's core); their sizes, largest first.
+fn components(pixels: &[[u8; 3]], w: usize, h: usize, color: [u8; 3]) -> Vec<usize> {
+    let near = |p: &[u8; 3]| {
+        p.iter()
+            .zip(color)
+            .map(|(a, b)| i32::from(*a).abs_diff(i32::from(b)))
+            .sum::<u32>()
+            <= 40
+    };
+    let mut seen = vec![false; pixels.len()];
+    let mut sizes = Vec::new();
+    for start in 0..pixels.len() {
+        if seen[start] || !near(&pixels[start]) {
+            continue;
+        }
+        seen[start] = true;
+        let mut stack = vec![start];
+        let mut size = 0;
+        while let Some(i) = stack.pop() {
+            size += 1;
+            let (x, y) = ((i % w) as i64, (i / w) as i64);
+            for dy in -1..=1 {
+                for dx in -1..=1 {
+                    let (nx, ny) = (x + dx, y + dy);
+                    if nx < 0 || ny < 0 || nx >= w as i64 || ny >= h as i64 {
+                        continue;
+                    }
+                    let j = ny as usize * w + nx as usize;
+                    if !seen[j] && near(&pixels[j]) {
+                        seen[j] = true;
+                        stack.push(j);
+                    }
+                }
+            }
+        }
+        sizes.push(size);
+    }
+    sizes.sort_unstable_by(|a, b| b.cmp(a));
+    sizes
+}
+
+/// plotters' bitmap backend drew thick polylines as dashes (a path's PNG broke where the
+/// SVG was whole): a drawn line must be one connected stroke in the PNG.
+#[test]
+fn a_thick_line_is_one_connected_stroke_in_the_png() {
+    let dir = scratch("stroke");
+    // A path like a tool path: a spiral with steps of every direction, and a long
+    // program's worth of samples (the thinning is on).
+    let spiral: Vec<(f64, f64)> = (0..20_000)
+        .map(|i| {
+            let t = f64::from(i) * 6e-4;
+            (0.05 * t * (3.0 * t).cos(), 0.05 * t * (3.0 * t).sin())
+        })
+        .collect();
+    let zigzag: Vec<(f64, f64)> = (0..200)
+        .map(|i| (f64::from(i) * 1e-3, if i % 2 == 0 { 0.0 } else { 0.02 }))
+        .collect();
+    for (name, points, equal_aspect) in [("spiral", spiral, true), ("zigzag", zigzag, false)] {
+        let c = Chart {
+            title: format!("{name}: one stroke"),
+            x_label: "x [m]".into(),
+            y_label: "y [m]".into(),
+            series: vec![Series {
+                name: "path".into(),
+                points,
+                style: SeriesStyle::Line,
+                color: 0,
+            }],
+            equal_aspect,
+            ..Chart::default()
+        };
+        let [png, _] = render(&c, &dir.join(name), (800, 600)).unwrap();
+        let (pixels, w, h) = decode_png(&png);
+        // The first palette colour, (31, 119, 180); nothing else in the chart has it.
+        let sizes = components(&pixels, w, h, [31, 119, 180]);
+        assert!(!sizes.is_empty(), "{name}: the line is not drawn");
+        assert!(sizes[0] > 500, "{name}: {sizes:?}");
+        assert_eq!(
+            sizes.len(),
+            1,
+            "{name}: the stroke is broken into {} pieces (sizes {:?})",
+            sizes.len(),
+            &sizes[..sizes.len().min(10)]
+        );
+    }
+}
+
+#[test]
+fn every_series_is_in_the_legend_drawn_as_the_series_is_and_beside_the_plot() {
+    let dir = scratch("legend");
+    let styles = [
+        SeriesStyle::Line,
+        SeriesStyle::Points,
+        SeriesStyle::Hollow,
+        SeriesStyle::Cross,
+        SeriesStyle::Dashed,
+    ];
+    let c = Chart {
+        title: "legend".into(),
+        x_label: "x".into(),
+        y_label: "y".into(),
+        series: styles
+            .iter()
+            .enumerate()
+            .map(|(i, s)| Series {
+                name: format!("series {i} ({s:?})"),
+                points: vec![(0.0, i as f64), (1.0, i as f64 + 0.5)],
+                style: *s,
+                color: i,
+            })
+            .collect(),
+        ..Chart::default()
+    };
+    let [png, svg] = render(&c, &dir.join("legend"), (900, 500)).unwrap();
+    let text = std::fs::read_to_string(svg).unwrap();
+    for s in &c.series {
+        assert!(text.contains(&s.name), "{} is not in the legend", s.name);
+    }
+    // Every colour appears right of the plot (the legend column), none of it over data.
+    // The plot ends where the x axis (the row with the longest black run) ends.
+    let (pixels, w, h) = decode_png(&png);
+    let black = |x: usize, y: usize| pixels[y * w + x].iter().all(|c| *c < 60);
+    let axis_row = (0..h)
+        .max_by_key(|&y| (0..w).filter(|&x| black(x, y)).count())
+        .unwrap();
+    let frame_right = (0..w).rev().find(|&x| black(x, axis_row)).unwrap();
+    assert!(
+        frame_right < w * 9 / 10,
+        "the plot ends at x = {frame_right} of {w}"
+    );
+    for (i, rgb) in [
+        [31, 119, 180],
+        [255, 127, 14],
+        [44, 160, 44],
+        [214, 39, 40],
+        [148, 103, 189],
+    ]
+    .iter()
+    .enumerate()
+    {
+        let right = (0..h)
+            .flat_map(|y| (frame_right + 2..w).map(move |x| (x, y)))
+            .filter(|&(x, y)| pixels[y * w + x] == *rgb)
+            .count();
+        assert!(right >= 4, "series {i}: {right} legend pixels of {rgb:?}");
+    }
 }

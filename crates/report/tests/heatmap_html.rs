@@ -78,6 +78,7 @@ fn field(nx: usize, ny: usize, palette: Palette) -> report::Heatmap {
         range: None,
         palette,
         equal_aspect: true,
+        ..Default::default()
     }
 }
 
@@ -97,6 +98,7 @@ fn small(values: Vec<Option<f64>>, nx: usize, ny: usize) -> report::Heatmap {
         range: Some((0.0, 1.0)),
         palette: Palette::Sequential,
         equal_aspect: false,
+        ..Default::default()
     }
 }
 
@@ -410,6 +412,7 @@ fn report_dir(name: &str) -> (PathBuf, HtmlReport) {
         }],
         y_range: None,
         equal_aspect: false,
+        ..Default::default()
     };
     render_png(&chart, &dir.join("plots").join("joint q.png"), (400, 300)).unwrap();
     let report = HtmlReport {
