@@ -228,3 +228,76 @@ fn a_tolerance_the_ticks_cannot_meet_is_planned_with_the_shortfall_reported() {
         }
     }
 }
+
+/// `--fig11-point N --json` carries the curve of the paper's Fig. 11 at that point: the
+/// four branches, every root (each where its branch's curve crosses l_ČL1), the chosen
+/// roots and the θ reference.
+#[test]
+fn weld_json_carries_the_fig11_curve_of_the_point_asked() {
+    let dir = scratch("fig11-json");
+    let csv = dir.join("w.csv");
+    let o = run(&[
+        "weld",
+        "programs/weld-line.toml",
+        "-o",
+        csv.to_str().unwrap(),
+        "--no-charts",
+        "--fig11-point",
+        "7",
+        "--json",
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let f = &v["fig11"];
+    assert_eq!(f["point"], 7);
+    assert!(f["theta_reference"].as_str().unwrap().contains("θ = 0"));
+    let l = f["l_cl1_m"].as_f64().unwrap();
+    let curves = f["curves"].as_array().unwrap();
+    assert_eq!(curves.len(), 4);
+    let roots = f["roots"].as_array().unwrap();
+    assert!(!roots.is_empty());
+    for r in roots {
+        let theta = r["theta_rad"].as_f64().unwrap();
+        let b = &r["branch"];
+        let curve = curves.iter().find(|c| c["branch"] == *b).unwrap()["theta_rad_l_star_m"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|p| (p[0].as_f64().unwrap(), p[1].as_f64().unwrap()))
+            .collect::<Vec<_>>();
+        // The samples either side of the root lie on either side of l_ČL1.
+        let step = std::f64::consts::TAU / 720.0;
+        let near: Vec<f64> = curve
+            .iter()
+            .filter(|(t, _)| (t - theta).abs() <= step)
+            .map(|(_, v)| v - l)
+            .collect();
+        assert!(
+            near.iter().any(|d| *d <= 1e-9) && near.iter().any(|d| *d >= -1e-9),
+            "root at {theta} rad on {b}: {near:?}"
+        );
+    }
+    // The chosen root is among the roots inside the limits, to the fit's precision.
+    let chosen = f["fitted"]["theta_rad"].as_f64().unwrap();
+    assert!(
+        roots.iter().any(|r| r["inside_limits"] == true
+            && (r["theta_rad"].as_f64().unwrap() - chosen).abs() < 0.02),
+        "{chosen} vs {roots:?}"
+    );
+    // Without --fig11-point there is none.
+    let o = run(&[
+        "weld",
+        "programs/weld-line.toml",
+        "-o",
+        csv.to_str().unwrap(),
+        "--no-charts",
+        "--json",
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v["fig11"].is_null());
+}

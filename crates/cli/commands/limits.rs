@@ -394,3 +394,54 @@ pub(crate) fn run(
     writeln!(out, "report: {}", index.display())?;
     Ok(Outcome::Success)
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)] // test code: a panic is a test failure
+
+    use super::*;
+    use planning::workspace::{Cell, MapSpec};
+
+    fn map(reachable: &[bool]) -> Map {
+        Map {
+            spec: MapSpec::default_for_report(),
+            r0_m: 0.0,
+            z0_m: 0.0,
+            nr: reachable.len(),
+            nz: 1,
+            cells: reachable
+                .iter()
+                .map(|&r| Cell {
+                    pitch_range: r.then_some((0.0, 0.0)),
+                    ..Cell::default()
+                })
+                .collect(),
+            yaw_limits: (-1.0, 1.0),
+            evaluations: 0,
+        }
+    }
+
+    /// "kept" was white on white: the overlay of an unchanged map was blank.
+    #[test]
+    fn the_overlay_draws_lost_kept_and_gained_as_three_visible_categories() {
+        let before = map(&[true, true, false, true, false]);
+        let after = map(&[true, false, true, true, false]);
+        let h = overlay(&Arm::nominal(), &before, &after);
+        assert_eq!(
+            h.values,
+            [Some(0.0), Some(-1.0), Some(1.0), Some(0.0), None]
+        );
+        let names: Vec<&str> = h.categories.iter().map(|c| c.name.as_str()).collect();
+        assert_eq!(
+            names,
+            ["lost (1 cells)", "kept (2 cells)", "gained (1 cells)"]
+        );
+        // Distinct colours, none of them the white of the background.
+        for (i, c) in h.categories.iter().enumerate() {
+            assert_ne!(c.color, (255, 255, 255), "{}", c.name);
+            for d in &h.categories[i + 1..] {
+                assert_ne!(c.color, d.color);
+            }
+        }
+    }
+}

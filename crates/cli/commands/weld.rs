@@ -93,6 +93,7 @@ pub(crate) fn run(
             "max_program_tip_error_m": plan.max_program_tip_error_m,
             "slowest_travel_m_s": plan.slowest_travel_m_s,
             "charts": files.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
+            "fig11": a.fig11_point.map(|i| weld_charts::fig11_json(&weld_charts::fig11_data(arm, &job, &plan, i))),
         });
         serde_json::to_writer_pretty(&mut *out, &doc)?;
         writeln!(out)?;

@@ -51,60 +51,215 @@ fn grip_and_wire(job: &WeldJob, s: f64) -> (Vector3<f64>, nalgebra::UnitVector3<
     )
 }
 
-/// The paper's Fig. 11 at seam point `i`: l*_ČL1 against θ per branch, the real l_ČL1,
-/// and the roots of stage 1 and of the fit.
-pub(crate) fn fig11(arm: &Arm, job: &WeldJob, plan: &WeldPlan, i: usize) -> Chart {
+/// The θ reference, said on the charts: where θ = 0 points and which way θ grows.
+pub(crate) const THETA_REFERENCE: &str = "θ = 0: the gripper along ŝ0 × ẑ (horizontal, ⊥ the wire ŝ0; x ⊥ ŝ0 for a vertical wire); θ grows right-handed about ŝ0 (grip → tip)";
+
+/// A root of l*_ČL1(θ) = l_ČL1 on one branch.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Fig11Root {
+    /// The branch.
+    pub branch: planning::weld::SweepBranch,
+    /// θ \[rad\].
+    pub theta_rad: f64,
+    /// Whether the pose there is inside every joint limit.
+    pub inside_limits: bool,
+}
+
+/// The data of the paper's Fig. 11 at one seam point.
+#[derive(Debug, Clone, PartialEq)]
+pub(crate) struct Fig11 {
+    /// The seam point.
+    pub point: usize,
+    /// Its arc length \[m\].
+    pub s_m: f64,
+    /// The real upper-arm length \[m\].
+    pub l_cl1_m: f64,
+    /// l*_ČL1 \[m\] per θ sample \[rad\] and branch, where the branch exists.
+    pub curve: Vec<(f64, planning::weld::SweepBranch, f64)>,
+    /// Every root of the sweep at the curve's θ step, on every branch.
+    pub roots: Vec<Fig11Root>,
+    /// Stage 1's chosen root: θ \[rad\] and l*_ČL1 there \[m\].
+    pub stage1: (f64, f64),
+    /// The fit's θ \[rad\].
+    pub fitted_theta_rad: f64,
+    /// Whether the point's pose is the planar one.
+    pub planar: bool,
+}
+
+/// The Fig. 11 data at seam point `i` of the plan.
+pub(crate) fn fig11_data(arm: &Arm, job: &WeldJob, plan: &WeldPlan, i: usize) -> Fig11 {
     let p = &plan.points[i];
     let (grip, wire) = grip_and_wire(job, p.s_m);
     let curve = l_star_curve(arm, &grip, &wire, THETA_SAMPLES);
+    let roots = planning::weld::sweep(
+        arm,
+        &grip,
+        &wire,
+        std::f64::consts::TAU / THETA_SAMPLES as f64,
+    )
+    .into_iter()
+    .map(|r| {
+        let g = arm::gripper_direction(&wire, r.theta);
+        let inside_limits = arm
+            .weld_candidates(&grip, &wire, &g)
+            .into_iter()
+            .find(|c| c.yaw == r.branch.yaw && c.forearm_sign == r.branch.forearm_sign)
+            .is_some_and(|c| c.violation.is_none());
+        Fig11Root {
+            branch: r.branch,
+            theta_rad: r.theta,
+            inside_limits,
+        }
+    })
+    .collect();
+    Fig11 {
+        point: i,
+        s_m: p.s_m,
+        l_cl1_m: arm.geometry.l_cl1,
+        curve,
+        roots,
+        stage1: (p.theta_rad[0], arm.geometry.l_cl1 + p.stage1.residual_m),
+        fitted_theta_rad: p.theta_rad[1],
+        planar: p.planar,
+    }
+}
+
+/// The Fig. 11 data as JSON: the curve per branch, the roots, the chosen ones.
+pub(crate) fn fig11_json(f: &Fig11) -> serde_json::Value {
+    let branch = |b: &planning::weld::SweepBranch| serde_json::json!({"yaw": format!("{:?}", b.yaw).to_lowercase(), "forearm_sign": b.forearm_sign});
+    let curves: Vec<serde_json::Value> = planning::weld::BRANCHES
+        .iter()
+        .map(|b| {
+            let pts: Vec<[f64; 2]> = f
+                .curve
+                .iter()
+                .filter(|(_, br, _)| br == b)
+                .map(|(t, _, l)| [*t, *l])
+                .collect();
+            serde_json::json!({"branch": branch(b), "theta_rad_l_star_m": pts})
+        })
+        .collect();
+    serde_json::json!({
+        "point": f.point,
+        "s_m": f.s_m,
+        "l_cl1_m": f.l_cl1_m,
+        "theta_reference": THETA_REFERENCE,
+        "curves": curves,
+        "roots": f.roots.iter().map(|r| serde_json::json!({
+            "branch": branch(&r.branch),
+            "theta_rad": r.theta_rad,
+            "inside_limits": r.inside_limits,
+        })).collect::<Vec<_>>(),
+        "stage1": {"theta_rad": f.stage1.0, "l_star_m": f.stage1.1},
+        "fitted": {"theta_rad": f.fitted_theta_rad},
+        "planar": f.planar,
+    })
+}
+
+/// One branch's curve as a line in degrees, broken (by a NaN point) where the branch
+/// does not exist at a sample or jumps.
+fn branch_line(f: &Fig11, b: &planning::weld::SweepBranch) -> Vec<(f64, f64)> {
+    let step = 360.0 / THETA_SAMPLES as f64;
+    let mut out: Vec<(f64, f64)> = Vec::new();
+    for (t, _, l) in f.curve.iter().filter(|(_, br, _)| br == b) {
+        let (x, y) = (t.to_degrees(), *l);
+        if let Some(&(px, py)) = out.last()
+            && (x - px > 1.5 * step || (y - py).abs() > 0.25 * f.l_cl1_m)
+        {
+            out.push((f64::NAN, f64::NAN));
+        }
+        out.push((x, y));
+    }
+    out
+}
+
+/// The paper's Fig. 11 of [`Fig11`] data: l*_ČL1 against θ per branch, the real l_ČL1,
+/// every root (inside the limits or blocked by one), and the roots chosen by stage 1 and
+/// by the fit.
+pub(crate) fn fig11_chart(f: &Fig11) -> Chart {
+    let l = f.l_cl1_m;
+    let top = 3.0 * l;
     let mut out = Vec::new();
     for (n, b) in planning::weld::BRANCHES.iter().enumerate() {
-        // Split each branch's curve where it does not exist or jumps.
-        let pts: Vec<(f64, f64)> = curve
-            .iter()
-            .filter(|(_, br, l)| br == b && *l <= 3.0 * arm.geometry.l_cl1)
-            .map(|(t, _, l)| (t.to_degrees(), *l))
-            .collect();
         out.push(series(
-            &format!("l*_ČL1, {:?} yaw, forearm {:+}", b.yaw, b.forearm_sign),
-            pts,
-            SeriesStyle::Points,
+            &format!(
+                "l*_ČL1, {} yaw, forearm {:+}",
+                format!("{:?}", b.yaw).to_lowercase(),
+                b.forearm_sign
+            ),
+            branch_line(f, b),
+            SeriesStyle::Line,
             n,
         ));
     }
     out.push(series(
         "l_ČL1 (the real upper arm)",
-        vec![(-180.0, arm.geometry.l_cl1), (180.0, arm.geometry.l_cl1)],
-        SeriesStyle::Line,
-        4,
+        vec![(-180.0, l), (180.0, l)],
+        SeriesStyle::Dashed,
+        7,
+    ));
+    let roots = |inside: bool| -> Vec<(f64, f64)> {
+        f.roots
+            .iter()
+            .filter(|r| r.inside_limits == inside)
+            .map(|r| (r.theta_rad.to_degrees(), l))
+            .collect()
+    };
+    out.push(series(
+        "root inside the joint limits",
+        roots(true),
+        SeriesStyle::Hollow,
+        2,
     ));
     out.push(series(
-        "stage 1 root (sweep + interpolation)",
-        vec![(
-            p.theta_rad[0].to_degrees(),
-            arm.geometry.l_cl1 + p.stage1.residual_m,
-        )],
-        SeriesStyle::Points,
-        5,
+        "root blocked by a joint limit",
+        roots(false),
+        SeriesStyle::Cross,
+        7,
     ));
     out.push(series(
-        "chosen root after the fit",
-        vec![(p.theta_rad[1].to_degrees(), arm.geometry.l_cl1)],
+        "stage 1's root (sweep + interpolation)",
+        vec![(f.stage1.0.to_degrees(), f.stage1.1)],
+        SeriesStyle::Cross,
+        3,
+    ));
+    out.push(series(
+        "the fit's root (chosen)",
+        vec![(f.fitted_theta_rad.to_degrees(), l)],
         SeriesStyle::Points,
-        6,
+        3,
     ));
     let mut c = chart(
         format!(
-            "l*_ČL1(θ) at seam point {i} (s = {:.1} mm), the paper's Fig. 11",
-            p.s_m * 1e3
+            "l*_ČL1(θ) at seam point {} (s = {:.1} mm), the paper's Fig. 11",
+            f.point,
+            f.s_m * 1e3
         ),
         "θ: gripper direction around the wire [deg]",
         "l*_ČL1 [m]",
         out,
         false,
     );
-    let l = arm.geometry.l_cl1;
-    c.y_range = Some((0.0, 3.0 * l));
+    c.y_range = Some((0.0, top));
+    c.x_range = Some((-180.0, 180.0));
+    c.notes.push(THETA_REFERENCE.to_string());
+    let above = f.curve.iter().filter(|(_, _, v)| *v > top).count();
+    if above > 0 {
+        c.notes.push(format!(
+            "Clipped: l*_ČL1 above {top:.3} m (3 l_ČL1) runs off the top ({above} of {} samples).",
+            f.curve.len()
+        ));
+    }
+    let branches_missing = planning::weld::BRANCHES
+        .iter()
+        .any(|b| f.curve.iter().filter(|(_, br, _)| br == b).count() < THETA_SAMPLES);
+    if f.planar {
+        c.notes.push("Planar point: the wire–gripper plane is the arm's vertical plane, eq. 11's cross product vanishes; the pose is solved like pick and place with the tool pitch.".to_string());
+    } else if branches_missing {
+        c.notes.push(
+            "Gaps: where eq. 11 degenerates (the wire–gripper plane is the arm's plane, the planar case) a branch does not exist.".to_string(),
+        );
+    }
     c
 }
 
@@ -162,15 +317,49 @@ pub(crate) fn heat_strip(arm: &Arm, job: &WeldJob, plan: &WeldPlan) -> Heatmap {
     }
 }
 
-/// The wire tip of the program as the servos move, in top and side views, with the seam.
+/// Whether the program welds between keyframes `k` and `k + 1` (both on the seam).
+fn welding(program: &program::Program, k: usize) -> bool {
+    let seam = |k: usize| {
+        program
+            .keyframes
+            .get(k)
+            .is_some_and(|kf| kf.label.starts_with("seam "))
+    };
+    seam(k) && seam(k + 1)
+}
+
+/// The frame of a view on the seam: the seam's extent in `x` and `y` with a margin of a
+/// quarter of it, at least 10 mm \[m\].
+fn seam_frame(seam: &[(f64, f64)]) -> ((f64, f64), (f64, f64)) {
+    let span = |pick: fn(&(f64, f64)) -> f64| {
+        let lo = seam.iter().map(pick).fold(f64::INFINITY, f64::min);
+        let hi = seam.iter().map(pick).fold(f64::NEG_INFINITY, f64::max);
+        let pad = (0.25 * (hi - lo)).max(0.01);
+        (lo - pad, hi + pad)
+    };
+    (span(|p| p.0), span(|p| p.1))
+}
+
+/// The wire tip of the program as the servos move, in top and side views, with the seam:
+/// framed on the seam, the tip coloured along the seam and grey in the air.
 pub(crate) fn path_views(arm: &Arm, job: &WeldJob, plan: &WeldPlan) -> [Chart; 2] {
     let trace = Trace::sample(&plan.program, arm, 100.0);
-    let tips: Vec<Vector3<f64>> = trace
+    let kf = &plan.program.keyframes;
+    let mut k = 0usize;
+    let tips: Vec<(Vector3<f64>, bool)> = trace
         .samples
         .iter()
         .map(|s| {
+            while k + 1 < kf.len() && kf[k + 1].time_s <= s.time_s {
+                k += 1;
+            }
+            // A sample at a keyframe closes the segment before it.
+            let on = welding(&plan.program, k)
+                || (k > 0
+                    && (kf[k].time_s - s.time_s).abs() < 1e-9
+                    && welding(&plan.program, k - 1));
             let q: JointAngles = std::array::from_fn(|j| arm.joints[j].angle(s.ticks[j]));
-            wire_of(arm, &q, job.stick_out_m).0
+            (wire_of(arm, &q, job.stick_out_m).0, on)
         })
         .collect();
     let n = 400;
@@ -182,26 +371,57 @@ pub(crate) fn path_views(arm: &Arm, job: &WeldJob, plan: &WeldPlan) -> [Chart; 2
                 y: fn(&Vector3<f64>) -> f64,
                 xl: &str,
                 yl: &str| {
-        chart(
+        let seam_xy: Vec<(f64, f64)> = seam.iter().map(|p| (x(p), y(p))).collect();
+        let (fx, fy) = seam_frame(&seam_xy);
+        // Each part as a line broken (NaN) where the other part runs; the samples at the
+        // switch belong to both, so the two lines meet.
+        let part = |along: bool| -> Vec<(f64, f64)> {
+            tips.iter()
+                .enumerate()
+                .map(|(i, (p, on))| {
+                    let near = |j: usize| tips.get(j).is_some_and(|t| t.1 == along);
+                    if *on == along || near(i + 1) || (i > 0 && near(i - 1)) {
+                        (x(p), y(p))
+                    } else {
+                        (f64::NAN, f64::NAN)
+                    }
+                })
+                .collect()
+        };
+        let outside = tips.iter().any(|(p, _)| {
+            let (a, b) = (x(p), y(p));
+            a < fx.0 || a > fx.1 || b < fy.0 || b > fy.1
+        });
+        let mut c = chart(
             format!("{}: wire tip as programmed, {name}", job.name),
             xl,
             yl,
             vec![
+                series("seam", seam_xy, SeriesStyle::Line, 0),
                 series(
-                    "seam",
-                    seam.iter().map(|p| (x(p), y(p))).collect(),
+                    "wire tip between passes (approach, retreat)",
+                    part(false),
                     SeriesStyle::Line,
-                    0,
+                    7,
                 ),
                 series(
-                    "wire tip (ticks, servo motion)",
-                    tips.iter().map(|p| (x(p), y(p))).collect(),
+                    "wire tip along the seam (ticks, servo motion)",
+                    part(true),
                     SeriesStyle::Line,
                     1,
                 ),
             ],
             true,
-        )
+        );
+        c.x_range = Some(fx);
+        c.y_range = Some(fy);
+        if outside {
+            c.notes.push(
+                "Framed on the seam: the approach from home and the retreat run out of the frame."
+                    .to_string(),
+            );
+        }
+        c
     };
     [
         view("top view", |p| p.x, |p| p.y, "x [m]", "y [m]"),
@@ -215,15 +435,42 @@ pub(crate) fn path_views(arm: &Arm, job: &WeldJob, plan: &WeldPlan) -> [Chart; 2
     ]
 }
 
-/// Errors along the seam, stage 1 and final, before and after quantisation.
+/// The tolerance as a dashed line over the seam's arc length \[mm\].
+fn tolerance_line(job: &WeldJob, plan: &WeldPlan) -> Series {
+    let ends = (
+        plan.points.first().map_or(0.0, |p| p.s_m * 1e3),
+        plan.points.last().map_or(0.0, |p| p.s_m * 1e3),
+    );
+    let tol = job.tolerance_m * 1e3;
+    series(
+        &format!("tolerance ({tol} mm)"),
+        vec![(ends.0, tol), (ends.1, tol)],
+        SeriesStyle::Dashed,
+        7,
+    )
+}
+
+/// The note of a log axis whose data hold zeros.
+fn zeros_note(c: &Chart) -> Option<String> {
+    let zeros = c
+        .series
+        .iter()
+        .flat_map(|s| &s.points)
+        .filter(|p| p.1 <= 0.0)
+        .count();
+    (zeros > 0).then(|| format!("Log axis: {zeros} values of exactly 0 are not drawn."))
+}
+
+/// Errors along the seam, stage 1 and final, before and after quantisation (tip errors on
+/// a log axis, against the tolerance).
 pub(crate) fn errors(job: &WeldJob, plan: &WeldPlan) -> [Chart; 2] {
     let s = |f: &dyn Fn(&planning::weld::plan::PointReport) -> f64| -> Vec<(f64, f64)> {
         plan.points.iter().map(|p| (p.s_m * 1e3, f(p))).collect()
     };
-    let tip = chart(
+    let mut tip = chart(
         format!("{}: wire-tip error along the seam", job.name),
         "s: along the seam [mm]",
-        "wire tip to seam point [mm]",
+        "wire tip to seam point [mm] (log)",
         vec![
             series(
                 "stage 1, angles",
@@ -249,10 +496,13 @@ pub(crate) fn errors(job: &WeldJob, plan: &WeldPlan) -> [Chart; 2] {
                 SeriesStyle::Line,
                 3,
             ),
+            tolerance_line(job, plan),
         ],
         false,
     );
-    let theta = chart(
+    tip.y_log = true;
+    tip.notes.extend(zeros_note(&tip));
+    let mut theta = chart(
         format!("{}: gripper direction θ along the seam", job.name),
         "s: along the seam [mm]",
         "θ [deg]",
@@ -260,7 +510,7 @@ pub(crate) fn errors(job: &WeldJob, plan: &WeldPlan) -> [Chart; 2] {
             series(
                 "stage 1",
                 s(&|p| p.theta_rad[0].to_degrees()),
-                SeriesStyle::Points,
+                SeriesStyle::Hollow,
                 0,
             ),
             series(
@@ -272,11 +522,12 @@ pub(crate) fn errors(job: &WeldJob, plan: &WeldPlan) -> [Chart; 2] {
         ],
         false,
     );
+    theta.notes.push(THETA_REFERENCE.to_string());
     [tip, theta]
 }
 
-/// The programmed tip error along the seam against the tolerance, with the best the
-/// searched box holds and the tick-interpolated error to the next keyframe.
+/// The programmed tip error along the seam against the tolerance (log axis), with the
+/// best the searched box holds and the tick-interpolated error to the next keyframe.
 pub(crate) fn programmed(job: &WeldJob, plan: &WeldPlan) -> Chart {
     let s = |f: &dyn Fn(&planning::weld::ticks::ProgrammedPoint) -> f64| -> Vec<(f64, f64)> {
         plan.points
@@ -284,20 +535,15 @@ pub(crate) fn programmed(job: &WeldJob, plan: &WeldPlan) -> Chart {
             .map(|p| (p.s_m * 1e3, f(&p.programmed) * 1e3))
             .collect()
     };
-    let ends = (
-        plan.points.first().map_or(0.0, |p| p.s_m * 1e3),
-        plan.points.last().map_or(0.0, |p| p.s_m * 1e3),
-    );
-    let tol = job.tolerance_m * 1e3;
     let mut c = chart(
         format!("{}: wire-tip error as programmed in ticks", job.name),
         "s: along the seam [mm]",
-        "wire tip to seam [mm]",
+        "wire tip to seam [mm] (log)",
         vec![
             series(
                 "least in the searched box (lattice bound)",
                 s(&|p| p.lattice_bound_m),
-                SeriesStyle::Points,
+                SeriesStyle::Hollow,
                 1,
             ),
             series(
@@ -316,40 +562,35 @@ pub(crate) fn programmed(job: &WeldJob, plan: &WeldPlan) -> Chart {
                 SeriesStyle::Line,
                 0,
             ),
-            series(
-                "tolerance",
-                vec![(ends.0, tol), (ends.1, tol)],
-                SeriesStyle::Line,
-                2,
-            ),
+            tolerance_line(job, plan),
         ],
         false,
     );
-    // Headroom above the data for the legend.
-    let top = c
-        .series
-        .iter()
-        .flat_map(|s| s.points.iter().map(|p| p.1))
-        .fold(tol, f64::max);
-    c.y_range = Some((0.0, top * 1.4));
+    c.y_log = true;
+    c.notes.extend(zeros_note(&c));
     c
 }
 
-/// The per-point table as CSV.
-fn points_csv(plan: &WeldPlan) -> String {
+/// The per-point table as CSV. θ's reference is in the last six columns: the nominal wire
+/// direction ŝ0 (θ grows right-handed about it) and the gripper direction at θ = 0, both
+/// in the base frame.
+fn points_csv(job: &WeldJob, plan: &WeldPlan) -> String {
     let mut out = String::from(
-        "point,s_m,tip_x,tip_y,tip_z,theta1_rad,theta_rad,tilt_rad,planar,residual1_m,residual_m,tip_error1_m,tip_error_m,tip_error1_ticks_m,tip_error_ticks_m,torch_error1_rad,torch_error_rad,torch_error1_ticks_rad,torch_error_ticks_rad,joint_motion_rad,base,shoulder,elbow,wrist_roll,wrist_pitch,gripper,lattice_bound_m,interpolated_tip_error_m\n",
+        "point,s_m,tip_x,tip_y,tip_z,theta1_rad,theta_rad,tilt_rad,planar,residual1_m,residual_m,tip_error1_m,tip_error_m,tip_error1_ticks_m,tip_error_ticks_m,torch_error1_rad,torch_error_rad,torch_error1_ticks_rad,torch_error_ticks_rad,joint_motion_rad,base,shoulder,elbow,wrist_roll,wrist_pitch,gripper,lattice_bound_m,interpolated_tip_error_m,wire_x,wire_y,wire_z,theta0_x,theta0_y,theta0_z\n",
     );
     for p in &plan.points {
         let t = p.ticks;
+        let (_, wire) = grip_and_wire(job, p.s_m);
+        let zero = arm::gripper_direction(&wire, 0.0);
         out.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{},{},{},{},{},{:e},{:e}\n",
+            "{},{},{},{},{},{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{},{},{},{},{},{:e},{:e},{},{},{},{},{},{}\n",
             p.index, p.s_m, p.tip[0], p.tip[1], p.tip[2], p.theta_rad[0], p.theta_rad[1], p.tilt_rad, p.planar,
             p.stage1.residual_m, p.fitted.residual_m, p.stage1.tip_error_m, p.fitted.tip_error_m,
             p.stage1.tip_error_quantised_m, p.fitted.tip_error_quantised_m, p.stage1.torch_error_rad,
             p.fitted.torch_error_rad, p.stage1.torch_error_quantised_rad, p.fitted.torch_error_quantised_rad,
             p.joint_motion_rad, t[0], t[1], t[2], t[3], t[4], t[5],
-            p.programmed.lattice_bound_m, p.programmed.interpolated_tip_error_m
+            p.programmed.lattice_bound_m, p.programmed.interpolated_tip_error_m,
+            wire.x, wire.y, wire.z, zero.x, zero.y, zero.z
         ));
     }
     out
@@ -375,7 +616,7 @@ pub(crate) fn write(
         });
     }
     files.extend(render(
-        &fig11(arm, job, plan, i),
+        &fig11_chart(&fig11_data(arm, job, plan, i)),
         &dir.join("fig11-l-star"),
         SIZE,
     )?);
@@ -401,7 +642,7 @@ pub(crate) fn write(
         SIZE,
     )?);
     let csv = dir.join("points.csv");
-    std::fs::write(&csv, points_csv(plan)).map_err(|source| CliError::WriteOutput {
+    std::fs::write(&csv, points_csv(job, plan)).map_err(|source| CliError::WriteOutput {
         path: csv.clone(),
         source,
     })?;

@@ -515,3 +515,166 @@ pub(crate) fn index_html(
     };
     Ok(report::write_index(&page, dir)?)
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)] // test code: a panic is a test failure
+
+    use super::*;
+    use planning::workspace::{Cell, MapSpec};
+
+    /// A coarse map of the nominal arm (20 mm cells, 40 directions), as the CLI tests use.
+    fn coarse() -> (Arm, Map) {
+        let arm = Arm::nominal();
+        let spec = MapSpec {
+            resolution_m: 0.02,
+            directions: 40,
+            ..MapSpec::default_for_report()
+        };
+        let map = Map::compute(&arm, &spec).unwrap();
+        (arm, map)
+    }
+
+    #[test]
+    fn the_colour_scales_of_the_side_views_are_the_data_ranges() {
+        let (arm, map) = coarse();
+        let index = side_view(
+            &arm,
+            &map,
+            "index",
+            "index",
+            |c| c.reachable().then_some(c.index),
+            None,
+        );
+        let drawn: Vec<f64> = map
+            .cells
+            .iter()
+            .filter(|c| c.reachable())
+            .map(|c| c.index)
+            .collect();
+        let lo = drawn.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = drawn.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        assert!(hi < 1.0 && hi > lo, "index {lo}..{hi}");
+        assert_eq!(index.value_range(), (lo, hi));
+        // Every side view: the scale's ends are the least and the largest value drawn.
+        for (name, h) in [
+            ("index", index),
+            (
+                "manipulability",
+                side_view(
+                    &arm,
+                    &map,
+                    "m",
+                    "m",
+                    |c| (c.index > 0.0).then_some(c.manipulability * 1e9),
+                    None,
+                ),
+            ),
+        ] {
+            let vals: Vec<f64> = h.values.iter().flatten().copied().collect();
+            let want = (
+                vals.iter().copied().fold(f64::INFINITY, f64::min),
+                vals.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            );
+            assert_eq!(h.value_range(), want, "{name}");
+            // The base and the mounting plane are drawn over it, inside the frame.
+            assert_eq!(h.overlays.len(), 2, "{name}");
+            let ((x0, x1), (y0, y1)) = h.extent();
+            for p in h.overlays.iter().flat_map(|s| &s.points) {
+                assert!(p.0 >= x0 && p.0 <= x1 && p.1 >= y0 && p.1 <= y1, "{p:?}");
+            }
+        }
+    }
+
+    #[test]
+    fn gripper_down_cells_are_reached_with_the_gripper_down_and_every_value_has_a_category() {
+        let (arm, map) = coarse();
+        for (z, tol) in [(0.02, 0.0), (0.1, 5f64.to_radians())] {
+            let h = gripper_down_view(&arm, &map, z, tol);
+            let categories: Vec<f64> = h.categories.iter().map(|c| c.value).collect();
+            let mut down = 0;
+            for (i, v) in h.values.iter().enumerate() {
+                let Some(v) = v else { continue };
+                assert!(categories.contains(v), "value {v} has no category");
+                let (ix, iy) = (i % h.nx, i / h.nx);
+                let p = Vector3::new(h.x0 + ix as f64 * h.dx, h.y0 + iy as f64 * h.dy, z);
+                if *v != 2.0 {
+                    continue;
+                }
+                down += 1;
+                // FK round trip of a solution that puts the tool point there with the
+                // approach within the tolerance of straight down.
+                let ok = down_pitches(tol).into_iter().any(|phi| {
+                    arm.ik_pitch(&p, phi).valid().any(|s| {
+                        let (tool, approach) = arm.tool_point_and_approach(&s.q);
+                        let angle = approach.angle(&-Vector3::z());
+                        (tool - p).norm() < 1e-6 && angle <= tol + 1e-6
+                    })
+                });
+                assert!(ok, "{p:?} is marked down but no pose reaches it so");
+            }
+            assert!(down > 0, "z = {z}: no cell with the gripper down");
+        }
+    }
+
+    #[test]
+    fn cells_behind_the_yaw_axis_are_drawn_at_their_side() {
+        // A hand-made map whose only reachable cells lie at r < 0 (the base turned back):
+        // the top view finds them at azimuth π from where the base points.
+        let res = 0.02;
+        let spec = MapSpec {
+            resolution_m: res,
+            ..MapSpec::default_for_report()
+        };
+        let (nr, nz) = (21, 3);
+        let mut cells = vec![Cell::default(); nr * nz];
+        let r0 = -0.2;
+        for ir in 0..nr / 2 {
+            cells[nr + ir] = Cell {
+                index: 0.5,
+                pitch_range: Some((0.0, 0.0)),
+                ..Cell::default()
+            };
+        }
+        let map = Map {
+            spec,
+            r0_m: r0,
+            z0_m: 0.0,
+            nr,
+            nz,
+            cells,
+            yaw_limits: (-0.5, 0.5),
+            evaluations: 0,
+        };
+        // Azimuth π (x < 0): the cell at −r with the base at 0.
+        assert!(map_reaches(&map, 0.1, std::f64::consts::PI, 0.02));
+        assert!(!map_reaches(&map, 0.1, 0.0, 0.02));
+        let arm = Arm::nominal();
+        let side = side_view(
+            &arm,
+            &map,
+            "t",
+            "i",
+            |c| c.reachable().then_some(c.index),
+            None,
+        );
+        let ((x0, x1), _) = side.extent();
+        assert!(
+            x0 < -0.1 && x1 > 0.0,
+            "the r < 0 cell and the base are shown: {x0}..{x1}"
+        );
+        let top = top_view(&map, 0.02);
+        let reached: Vec<(f64, f64)> = top
+            .values
+            .iter()
+            .enumerate()
+            .filter(|(_, v)| **v == Some(1.0))
+            .map(|(i, _)| {
+                let (ix, iy) = (i % top.nx, i / top.nx);
+                (top.x0 + ix as f64 * top.dx, top.y0 + iy as f64 * top.dy)
+            })
+            .collect();
+        assert!(!reached.is_empty());
+        assert!(reached.iter().all(|p| p.0 < 0.0), "{reached:?}");
+    }
+}

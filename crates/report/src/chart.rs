@@ -20,7 +20,7 @@ pub enum SeriesStyle {
 pub struct Series {
     /// Legend text.
     pub name: String,
-    /// The points, in drawing order.
+    /// The points, in drawing order; a non-finite point breaks a line there.
     pub points: Vec<(f64, f64)>,
     /// Line or markers.
     pub style: SeriesStyle,

@@ -321,7 +321,16 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, h: &Heatmap) -> Resul
     let overlays: Vec<&Series> = h.overlays.iter().filter(|s| !s.name.is_empty()).collect();
     let (body, under) = split_notes(body, overlays.len() + h.notes.len());
     let (w, _) = body.dim_in_pixel();
-    let bar_w = BAR_AREA_WIDTH.min(w / 3);
+    // A colour bar's column, or one as wide as the longest category name.
+    let style = TextStyle::from((font::FAMILY, LABEL_PX).into_font());
+    let widest = h
+        .categories
+        .iter()
+        .filter_map(|c| body.estimate_text_size(&c.name, &style).ok())
+        .map(|(tw, _)| tw + 40)
+        .max()
+        .unwrap_or(0);
+    let bar_w = BAR_AREA_WIDTH.max(widest).min(w / 3);
     let (main, bar) = body.split_horizontally(w - bar_w);
 
     let ((mut x0, mut x1), (mut y0, mut y1)) = h.extent();

@@ -35,7 +35,7 @@ pub(crate) const Y_LABEL_AREA_PX: u32 = 72;
 /// Height of the x tick label area \[px\].
 pub(crate) const X_LABEL_AREA_PX: u32 = 42;
 /// Pixels per tick at most, along x and along y.
-pub(crate) const TICK_SPACING_PX: (u32, u32) = (90, 50);
+pub(crate) const TICK_SPACING_PX: (u32, u32) = (70, 50);
 
 /// A chart axis: linear over f64, with our own ticks (and so our own labels).
 pub(crate) struct Axis {
@@ -273,17 +273,22 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Chart) -> Res
     let (xr, yr) = ((x0.min(x1), x0.max(x1)), (y0.min(y1), y0.max(y1)));
     for s in &chart.series {
         let color = PALETTE[s.color % PALETTE.len()];
-        let pts: Vec<(f64, f64)> = s
-            .points
-            .iter()
-            .filter_map(|&(x, y)| Some((x, chart.plotted_y(y)?)))
-            .filter(|(x, y)| x.is_finite() && y.is_finite())
-            .collect();
         match s.style {
             SeriesStyle::Line | SeriesStyle::Dashed => {
-                // A long line as runs that never redraw a segment already drawn, each
-                // cut at the frame.
-                for run in unique_runs(&thin(&pts, px), px) {
+                // A non-finite point breaks the line; a long line is drawn as runs that
+                // never redraw a segment already drawn, each cut at the frame.
+                let pieces = s
+                    .points
+                    .split(|&(x, y)| {
+                        !(x.is_finite() && chart.plotted_y(y).is_some_and(f64::is_finite))
+                    })
+                    .map(|piece| {
+                        piece
+                            .iter()
+                            .filter_map(|&(x, y)| Some((x, chart.plotted_y(y)?)))
+                            .collect::<Vec<_>>()
+                    });
+                for run in pieces.flat_map(|piece| unique_runs(&thin(&piece, px), px)) {
                     for part in clip_polyline(&run, xr, yr) {
                         if s.style == SeriesStyle::Line {
                             ctx.draw_series(LineSeries::new(part, color.stroke_width(2)))
@@ -301,6 +306,12 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Chart) -> Res
                 }
             }
             SeriesStyle::Points | SeriesStyle::Hollow | SeriesStyle::Cross => {
+                let pts: Vec<(f64, f64)> = s
+                    .points
+                    .iter()
+                    .filter_map(|&(x, y)| Some((x, chart.plotted_y(y)?)))
+                    .filter(|(x, y)| x.is_finite() && y.is_finite())
+                    .collect();
                 let inside = thin_marks(&pts, px)
                     .into_iter()
                     .filter(|p| p.0 >= xr.0 && p.0 <= xr.1 && p.1 >= yr.0 && p.1 <= yr.1);

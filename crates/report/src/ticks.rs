@@ -89,8 +89,11 @@ pub fn log_ticks(lo: f64, hi: f64) -> Ticks {
         .iter()
         .map(|v| {
             let x = 10f64.powf(*v);
-            // The value rounded to its one significant digit, written plainly.
-            tick_labels(&[x]).pop().unwrap_or_default()
+            // The value written plainly; a power of ten alone as `10ⁿ`.
+            let label = tick_labels(&[x]).pop().unwrap_or_default();
+            label
+                .strip_prefix("1×")
+                .map_or(label.clone(), str::to_string)
         })
         .collect();
     Ticks { values, labels }
@@ -274,6 +277,17 @@ mod tests {
         let t = log_ticks(-1.5, 0.5);
         assert_eq!(t.labels, ["0.05", "0.1", "0.2", "0.5", "1", "2"]);
         let t = log_ticks(-7.0, -5.0);
-        assert_eq!(t.labels[0], "1×10⁻⁷");
+        assert_eq!(
+            t.labels,
+            [
+                "10⁻⁷",
+                "2×10⁻⁷",
+                "5×10⁻⁷",
+                "10⁻⁶",
+                "2×10⁻⁶",
+                "5×10⁻⁶",
+                "10⁻⁵"
+            ]
+        );
     }
 }
