@@ -276,18 +276,11 @@ mod tests {
         assert_eq!(t.values, [-3.0, -2.0, -1.0, 0.0, 1.0]);
         let t = log_ticks(-1.5, 0.5);
         assert_eq!(t.labels, ["0.05", "0.1", "0.2", "0.5", "1", "2"]);
-        let t = log_ticks(-7.0, -5.0);
+        // Three decades: decades only; fewer: 2 and 5 times them, small values as m×10ⁿ.
+        assert_eq!(log_ticks(-7.0, -5.0).labels, ["10⁻⁷", "10⁻⁶", "10⁻⁵"]);
         assert_eq!(
-            t.labels,
-            [
-                "10⁻⁷",
-                "2×10⁻⁷",
-                "5×10⁻⁷",
-                "10⁻⁶",
-                "2×10⁻⁶",
-                "5×10⁻⁶",
-                "10⁻⁵"
-            ]
+            log_ticks(-6.8, -5.2).labels,
+            ["2×10⁻⁷", "5×10⁻⁷", "10⁻⁶", "2×10⁻⁶", "5×10⁻⁶"]
         );
     }
 }

@@ -588,3 +588,58 @@ fn an_empty_report_is_a_valid_page() {
     assert!(!html.contains("<table"), "no headline, no table");
     assert!(html.contains("<h1>empty</h1>"));
 }
+
+#[test]
+fn a_categorical_grid_has_a_legend_of_its_categories_and_the_axes_crop_to_what_is_drawn() {
+    let dir = scratch("categories");
+    // A 10 × 10 grid whose drawn cells are a 3 × 2 block; 2 is no category (blank).
+    let mut values = vec![None; 100];
+    for iy in 4..6 {
+        for ix in 6..9 {
+            values[iy * 10 + ix] = Some(if ix == 6 { 0.0 } else { 1.0 });
+        }
+    }
+    values[0] = Some(2.0);
+    let h = report::Heatmap {
+        categories: vec![
+            report::Category {
+                value: 1.0,
+                name: "reachable".into(),
+                color: (33, 145, 140),
+            },
+            report::Category {
+                value: 0.0,
+                name: "not reachable".into(),
+                color: (225, 225, 225),
+            },
+        ],
+        ..small(values, 10, 10)
+    };
+    let ((x0, x1), (y0, y1)) = h.extent();
+    // Cells 6..8 (edges 5.5..8.5) and 4..5 (edges 3.5..5.5), with 4 % margins.
+    assert!(
+        (x0 - (5.5 - 0.12)).abs() < 1e-9 && (x1 - (8.5 + 0.12)).abs() < 1e-9,
+        "{x0} {x1}"
+    );
+    assert!(
+        (y0 - (3.5 - 0.08)).abs() < 1e-9 && (y1 - (5.5 + 0.08)).abs() < 1e-9,
+        "{y0} {y1}"
+    );
+    let [_, svg] = render_heatmap(&h, &dir.join("mask"), (600, 400)).unwrap();
+    let text = std::fs::read_to_string(svg).unwrap();
+    for (name, hex) in [("reachable", "#21918C"), ("not reachable", "#E1E1E1")] {
+        assert!(
+            text.lines().any(|l| l.trim() == name),
+            "{name} is not in the legend"
+        );
+        // The cells and the legend's swatch.
+        assert!(count(&text, hex) >= 2, "{hex}");
+    }
+    // No colour bar: no band of the sequential scale (0.9 is no category's colour).
+    let (r, g, b) = report::Heatmap {
+        categories: Vec::new(),
+        ..h.clone()
+    }
+    .color_of(0.9);
+    assert_eq!(count(&text, &format!("#{r:02X}{g:02X}{b:02X}")), 0);
+}
