@@ -42,6 +42,11 @@ fn workspace_writes_the_map_the_charts_and_a_page_that_links_only_existing_files
         "quantisation-error",
         "manipulability",
         "programmable-accuracy",
+        "top-z20mm",
+        // Where the gripper can point down, per height.
+        "down-z20mm",
+        "down-z100mm",
+        "down-z200mm",
     ] {
         for ext in ["png", "svg"] {
             assert!(d.join(format!("{stem}.{ext}")).exists(), "{stem}.{ext}");
@@ -53,6 +58,7 @@ fn workspace_writes_the_map_the_charts_and_a_page_that_links_only_existing_files
     );
     let html = std::fs::read_to_string(d.join("index.html")).unwrap();
     assert!(html.contains("programmable-accuracy.png"));
+    assert!(html.contains("down-z100mm.png") && html.contains("gripper can point down"));
     for attr in ["src=\"", "href=\""] {
         for part in html.split(attr).skip(1) {
             let target = part.split('"').next().unwrap();

@@ -313,6 +313,7 @@ pub(crate) fn heat_strip(arm: &Arm, job: &WeldJob, plan: &WeldPlan) -> Heatmap {
         range: Some((-3.0, 2.0)),
         palette: Palette::Sequential,
         equal_aspect: false,
+        notes: vec![THETA_REFERENCE.to_string()],
         ..Heatmap::default()
     }
 }

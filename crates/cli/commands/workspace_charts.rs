@@ -23,6 +23,8 @@ pub(crate) const R_LABEL: &str = "r: signed distance from the yaw axis [m] (r < 
 const YES: (u8, u8, u8) = (33, 145, 140);
 const NO: (u8, u8, u8) = (225, 225, 225);
 const DOWN: (u8, u8, u8) = (253, 231, 37);
+/// The palette index of the base's outline (orange: apart from every category colour).
+const BASE_COLOR: usize = 1;
 
 /// Points of a circle of `radius` about the origin, closed.
 fn circle(radius: f64) -> Vec<(f64, f64)> {
@@ -52,7 +54,7 @@ pub(crate) fn side_overlays(arm: &Arm, mounting_plane: bool, r: (f64, f64)) -> V
             (g.r_sk1, g.h_sk1),
         ],
         style: SeriesStyle::Line,
-        color: 3,
+        color: BASE_COLOR,
     }];
     if mounting_plane {
         out.push(Series {
@@ -71,7 +73,7 @@ fn top_overlays() -> Vec<Series> {
         name: "arm base".to_string(),
         points: circle(BASE_RADIUS_M),
         style: SeriesStyle::Line,
-        color: 3,
+        color: BASE_COLOR,
     }]
 }
 
