@@ -93,7 +93,7 @@ fn side_view(
     value: impl Fn(&planning::workspace::Cell) -> Option<f64>,
     range: Option<(f64, f64)>,
 ) -> Heatmap {
-    Heatmap {
+    let h = Heatmap {
         title: title.to_string(),
         x_label: R_LABEL.to_string(),
         y_label: "z: height above the mounting plane [m]".to_string(),
@@ -108,9 +108,27 @@ fn side_view(
         range,
         palette: Palette::Sequential,
         equal_aspect: true,
-        overlays: side_overlays(arm, map.spec.obstacles.mounting_plane, r_span(map)),
         ..Heatmap::default()
-    }
+    };
+    with_base(h, arm, map)
+}
+
+/// `h` (a side view of `map`) with the base drawn over it, and the mounting plane under
+/// the cells drawn (so that the plane does not widen the frame).
+fn with_base(mut h: Heatmap, arm: &Arm, map: &Map) -> Heatmap {
+    let res = map.spec.resolution_m;
+    let drawn = h
+        .values
+        .iter()
+        .enumerate()
+        .filter(|(_, v)| v.is_some_and(f64::is_finite))
+        .map(|(i, _)| map.r0_m + (i % map.nr.max(1)) as f64 * res);
+    let r = drawn.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| {
+        (lo.min(r - res / 2.0), hi.max(r + res / 2.0))
+    });
+    let r = if r.0.is_finite() { r } else { r_span(map) };
+    h.overlays = side_overlays(arm, map.spec.obstacles.mounting_plane, r);
+    h
 }
 
 /// The categories of a yes/no map.
@@ -414,6 +432,7 @@ pub(crate) fn render_accuracy(
         None,
     );
     h.values = layer.values_m.iter().map(|v| v.map(|e| e * 1e3)).collect();
+    let h = with_base(h, arm, map);
     let [png, _svg] = render_heatmap(&h, &dir.join("programmable-accuracy"), SIZE)?;
     Ok(PathBuf::from(
         png.file_name()
