@@ -25,12 +25,12 @@ pub use self::gif::{AnimationSummary, animate_gif, animate_gif_with_progress};
 pub use self::overlay::{
     CarriedObject, GRASP_DISTANCE_M, GRASP_MARGIN_M, Overlay, OverlaySim, OverlayState,
 };
-pub use self::scene::{
-    BASE_RADIUS_M, FINGER_THICKNESS_M, FINGER_WIDTH_M, FOREARM_SECTION_M, HAND_SECTION_M,
-    PALM_SECTION_M, Part, Polyline, SHOULDER_OFFSET_WIDTH_M, Scene, Shape, Solid,
-    UPPER_ARM_SECTION_M, WIRE_RADIUS_M, WRIST_SECTION_M,
-};
+pub use self::scene::{Part, Polyline, Scene, Shape, Solid, WIRE_RADIUS_M};
 pub use self::strip::{MAX_STRIP_FRAMES, StripSummary, key_frame_strip};
+pub use collision::{
+    BASE_RADIUS_M, FINGER_THICKNESS_M, FINGER_WIDTH_M, FOREARM_SECTION_M, HAND_SECTION_M,
+    PALM_SECTION_M, SHOULDER_OFFSET_WIDTH_M, UPPER_ARM_SECTION_M, WRIST_SECTION_M,
+};
 
 use self::camera::Camera;
 

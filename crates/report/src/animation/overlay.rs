@@ -40,6 +40,11 @@ pub struct Overlay {
     /// A welding wire held in the fingers along +x_T, sticking out this far from the tool
     /// point \[m\]; its tip leaves a trace.
     pub wire_stick_out_m: Option<f64>,
+    /// Fixed boxes of the scene (the robot's deck, fixtures), drawn as solids.
+    pub boxes: Vec<collision::Shape>,
+    /// The tool point's path over the whole program \[m\] (the descents, lifts and the
+    /// transfers between them), drawn as a line.
+    pub tool_path: Option<Vec<Vector3<f64>>>,
 }
 
 /// The overlay at one frame.

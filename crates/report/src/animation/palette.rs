@@ -63,7 +63,8 @@ const SOLID_PARTS: [Part; 15] = [
 /// The full-brightness colour of a part.
 pub(crate) fn part_color(part: Part) -> RGBColor {
     let (r, g, b) = match part {
-        Part::Base => (95, 95, 105),
+        // The scene's boxes (the robot's deck) share the base's grey: the palette is full.
+        Part::Base | Part::SceneBox => (95, 95, 105),
         Part::ShoulderOffset | Part::Wrist => (235, 150, 40),
         Part::UpperArm => (60, 110, 190),
         Part::Forearm => (85, 145, 215),
@@ -74,6 +75,7 @@ pub(crate) fn part_color(part: Part) -> RGBColor {
         Part::Wire => (200, 120, 50),
         Part::Seam => (200, 30, 160),
         Part::WireTrace => (20, 150, 60),
+        Part::ToolPath => (230, 120, 0),
     };
     RGBColor(r, g, b)
 }
@@ -122,6 +124,7 @@ impl Palette {
             AXIS,
             part_color(Part::Seam),
             part_color(Part::WireTrace),
+            part_color(Part::ToolPath),
         ] {
             colors.push((c.0, c.1, c.2));
         }

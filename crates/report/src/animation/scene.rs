@@ -9,30 +9,13 @@
 //! arm description; they are the documented constants below.
 
 use arm::{Arm, JOINT_COUNT};
-use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
+use collision::{Link, arm_solids};
+use nalgebra::Vector3;
+
+pub use collision::Shape;
 
 use super::overlay::{Overlay, OverlayState};
 
-/// Radius of the base turret, a cylinder on the yaw axis from the mounting plane up to the
-/// shoulder height h_SK1 \[m\].
-pub const BASE_RADIUS_M: f64 = 0.04;
-/// Side of the square cross-section of the shoulder offset (yaw axis → shoulder) \[m\].
-pub const SHOULDER_OFFSET_WIDTH_M: f64 = 0.035;
-/// Cross-section of the upper arm ČL1: (in the arm's plane, along the pitch axis) \[m\].
-pub const UPPER_ARM_SECTION_M: (f64, f64) = (0.026, 0.04);
-/// Cross-section of the forearm ČL2 (elbow → wrist roll) \[m\].
-pub const FOREARM_SECTION_M: (f64, f64) = (0.024, 0.034);
-/// Cross-section of the wrist ČL3 (wrist roll → wrist pitch; turns with the roll) \[m\].
-pub const WRIST_SECTION_M: (f64, f64) = (0.03, 0.03);
-/// Cross-section of the hand ČL4 (wrist pitch → gripper base) \[m\].
-pub const HAND_SECTION_M: (f64, f64) = (0.022, 0.03);
-/// Size of the palm at the gripper base along (x_T, z_T) \[m\]; along the closing direction
-/// y_T it spans the fully open fingers.
-pub const PALM_SECTION_M: (f64, f64) = (0.02, 0.008);
-/// Finger thickness along the closing direction y_T \[m\].
-pub const FINGER_THICKNESS_M: f64 = 0.006;
-/// Finger width along x_T \[m\].
-pub const FINGER_WIDTH_M: f64 = 0.014;
 /// Radius of the welding wire \[m\].
 pub const WIRE_RADIUS_M: f64 = 0.0015;
 
@@ -63,29 +46,10 @@ pub enum Part {
     Seam,
     /// The path of the wire tip so far (a line).
     WireTrace,
-}
-
-/// A convex shape in the base frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Shape {
-    /// A box.
-    Box {
-        /// Its centre \[m\].
-        centre: Vector3<f64>,
-        /// Its orientation: the columns are the box's local axes in the base frame.
-        rotation: UnitQuaternion<f64>,
-        /// Half the edge lengths along the local x, y, z axes \[m\].
-        half_extents: Vector3<f64>,
-    },
-    /// A circular cylinder.
-    Cylinder {
-        /// The centre of one end face \[m\].
-        start: Vector3<f64>,
-        /// The centre of the other end face \[m\].
-        end: Vector3<f64>,
-        /// Its radius \[m\].
-        radius: f64,
-    },
+    /// A fixed box of the scene (the robot's deck, a fixture).
+    SceneBox,
+    /// The tool point's path over the whole program (a line).
+    ToolPath,
 }
 
 /// A coloured shape.
@@ -134,29 +98,17 @@ pub struct Scene {
     pub lines: Vec<Polyline>,
 }
 
-/// The rotation whose columns are `x`, `y`, `z` (orthonormal, right-handed).
-fn rotation(x: Vector3<f64>, y: Vector3<f64>, z: Vector3<f64>) -> UnitQuaternion<f64> {
-    UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix_unchecked(Matrix3::from_columns(
-        &[x, y, z],
-    )))
-}
-
-/// A box along the segment `a → b` (its local z), oriented by `r` (whose z must be along
-/// `b − a`), with the cross-section `(along local x, along local y)`.
-fn link(
-    part: Part,
-    a: Vector3<f64>,
-    b: Vector3<f64>,
-    r: UnitQuaternion<f64>,
-    s: (f64, f64),
-) -> Solid {
-    Solid {
-        part,
-        shape: Shape::Box {
-            centre: (a + b) / 2.0,
-            rotation: r,
-            half_extents: Vector3::new(s.0 / 2.0, s.1 / 2.0, (b - a).norm() / 2.0),
-        },
+/// The part a solid of the arm is drawn as.
+fn part_of(link: Link) -> Part {
+    match link {
+        Link::Base => Part::Base,
+        Link::ShoulderOffset => Part::ShoulderOffset,
+        Link::UpperArm => Part::UpperArm,
+        Link::Forearm => Part::Forearm,
+        Link::Wrist => Part::Wrist,
+        Link::Hand => Part::Hand,
+        Link::Palm => Part::Palm,
+        Link::FingerMinus | Link::FingerPlus => Part::Finger,
     }
 }
 
@@ -168,7 +120,8 @@ impl Scene {
     /// Ticks become model angles through the calibration (`arm.joints[i].angle`), the
     /// gripper tick a finger gap through `arm.gripper.gap`. Solids, in this order: base,
     /// shoulder offset, upper arm, forearm, wrist, hand, palm, the two fingers (−y_T then
-    /// +y_T), the objects (in overlay order), the wire (with a stick-out).
+    /// +y_T), the objects (in overlay order), the wire (with a stick-out), the scene's
+    /// boxes; lines: the tool path, the seam, the wire-tip trace.
     ///
     /// ```
     /// use approx::assert_relative_eq;
@@ -184,89 +137,17 @@ impl Scene {
     pub fn at(arm: &Arm, ticks: &[f64; 6], overlay: &Overlay, state: &OverlayState) -> Scene {
         let q: [f64; JOINT_COUNT] = std::array::from_fn(|i| arm.joints[i].angle(ticks[i]));
         let gap = arm.gripper.gap(ticks[5]);
-        let g = &arm.geometry;
-        let f = arm.frames(&q);
-        let p = |iso: &nalgebra::Isometry3<f64>| iso.translation.vector;
-        let yaw = f.base_t_yaw.rotation;
-        let (heading, left, up) = (yaw * Vector3::x(), yaw * Vector3::y(), Vector3::z());
-        let tool = f.base_t_tool;
-        let (x_t, y_t, z_t) = (
-            tool.rotation * Vector3::x(),
-            tool.rotation * Vector3::y(),
-            tool.rotation * Vector3::z(),
-        );
-        let tool_point = p(&tool);
-        let gripper_base = p(&f.base_t_wrist_pitch) + z_t * g.l_cl4;
-        let mut solids = vec![
-            Solid {
-                part: Part::Base,
-                shape: Shape::Cylinder {
-                    start: Vector3::zeros(),
-                    end: up * g.h_sk1,
-                    radius: BASE_RADIUS_M,
-                },
-            },
-            link(
-                Part::ShoulderOffset,
-                up * g.h_sk1,
-                p(&f.base_t_shoulder),
-                rotation(-up, left, heading),
-                (SHOULDER_OFFSET_WIDTH_M, SHOULDER_OFFSET_WIDTH_M),
-            ),
-            link(
-                Part::UpperArm,
-                p(&f.base_t_shoulder),
-                p(&f.base_t_elbow),
-                f.base_t_shoulder.rotation,
-                UPPER_ARM_SECTION_M,
-            ),
-            link(
-                Part::Forearm,
-                p(&f.base_t_elbow),
-                p(&f.base_t_wrist_roll),
-                f.base_t_elbow.rotation,
-                FOREARM_SECTION_M,
-            ),
-            link(
-                Part::Wrist,
-                p(&f.base_t_wrist_roll),
-                p(&f.base_t_wrist_pitch),
-                f.base_t_wrist_pitch.rotation,
-                WRIST_SECTION_M,
-            ),
-            link(
-                Part::Hand,
-                p(&f.base_t_wrist_pitch),
-                gripper_base,
-                tool.rotation,
-                HAND_SECTION_M,
-            ),
-            Solid {
-                part: Part::Palm,
-                shape: Shape::Box {
-                    centre: gripper_base,
-                    rotation: tool.rotation,
-                    half_extents: Vector3::new(
-                        PALM_SECTION_M.0 / 2.0,
-                        arm.gripper.gap_open_m.max(arm.gripper.gap_closed_m) / 2.0
-                            + FINGER_THICKNESS_M,
-                        PALM_SECTION_M.1 / 2.0,
-                    ),
-                },
-            },
-        ];
-        // The fingers' inner faces are `gap` apart, centred on the tool axis; they run from
-        // the gripper base to the tool point, so the tool point is between the fingertips.
-        for side in [-1.0, 1.0] {
-            let offset = y_t * (side * (gap + FINGER_THICKNESS_M) / 2.0);
-            solids.push(link(
-                Part::Finger,
-                gripper_base + offset,
-                tool_point + offset,
-                tool.rotation,
-                (FINGER_WIDTH_M, FINGER_THICKNESS_M),
-            ));
-        }
+        // The collision checks use these very solids.
+        let (links, tool) = arm_solids(arm, &q, gap);
+        let x_t = tool.rotation * Vector3::x();
+        let tool_point = tool.translation.vector;
+        let mut solids: Vec<Solid> = links
+            .iter()
+            .map(|l| Solid {
+                part: part_of(l.link),
+                shape: l.shape,
+            })
+            .collect();
         for (i, (o, pose)) in overlay
             .objects
             .iter()
@@ -292,7 +173,17 @@ impl Scene {
                 },
             });
         }
+        solids.extend(overlay.boxes.iter().map(|&shape| Solid {
+            part: Part::SceneBox,
+            shape,
+        }));
         let mut lines = Vec::new();
+        if let Some(path) = &overlay.tool_path {
+            lines.push(Polyline {
+                part: Part::ToolPath,
+                points: path.clone(),
+            });
+        }
         if let Some(seam) = &overlay.seam {
             lines.push(Polyline {
                 part: Part::Seam,
