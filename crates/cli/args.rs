@@ -450,6 +450,14 @@ pub(crate) struct AnimateArgs {
     /// gripper and the trace of its tip.
     #[arg(long, value_name = "JOB.toml")]
     pub weld: Option<PathBuf>,
+
+    /// A scene file (TOML, as for `workspace`) whose boxes are drawn.
+    #[arg(long, value_name = "FILE")]
+    pub scene: Option<PathBuf>,
+
+    /// A box obstacle (the robot's deck) to draw: x0,y0,z0,x1,y1,z1 in metres.
+    #[arg(long, value_name = "X0,Y0,Z0,X1,Y1,Z1", allow_hyphen_values = true)]
+    pub deck: Option<String>,
 }
 
 #[derive(Debug, Args)]
@@ -487,6 +495,16 @@ pub(crate) struct ReportArgs {
     /// Playback speed of the animation (2 = twice as fast as the program).
     #[arg(long, allow_negative_numbers = true, default_value_t = 1.0)]
     pub speed: f64,
+
+    /// A scene file (TOML, as for `workspace`): the mounting plane and `[[box]]` obstacles
+    /// the arm and the carried objects must stay clear of
+    /// (with --task), drawn in the animation.
+    #[arg(long, value_name = "FILE")]
+    pub scene: Option<PathBuf>,
+
+    /// A box obstacle (the robot's deck): x0,y0,z0,x1,y1,z1 in metres.
+    #[arg(long, value_name = "X0,Y0,Z0,X1,Y1,Z1", allow_hyphen_values = true)]
+    pub deck: Option<String>,
 }
 
 #[derive(Debug, Args)]
@@ -529,6 +547,29 @@ pub(crate) struct PickPlaceArgs {
     /// The program to write; default: the task file with the extension .csv.
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
+
+    /// A scene file (TOML, as for `workspace`): the mounting plane and `[[box]]` obstacles
+    /// the arm and the carried objects must stay clear of.
+    #[arg(long, value_name = "FILE")]
+    pub scene: Option<PathBuf>,
+
+    /// A box obstacle (the robot's deck): x0,y0,z0,x1,y1,z1 in metres.
+    #[arg(long, value_name = "X0,Y0,Z0,X1,Y1,Z1", allow_hyphen_values = true)]
+    pub deck: Option<String>,
+
+    /// The order the objects are moved in: as the task file lists them, or the shortest
+    /// feasible order the stack allows.
+    #[arg(long, value_enum, default_value_t = OrderArg::File)]
+    pub order: OrderArg,
+}
+
+/// The order of a pick-and-place task's objects.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum OrderArg {
+    /// As the task file lists them.
+    File,
+    /// The shortest feasible order.
+    Auto,
 }
 
 #[derive(Debug, Args)]

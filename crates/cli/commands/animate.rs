@@ -146,11 +146,17 @@ pub(crate) fn run(
             arm.name
         );
     }
-    let overlay = match (&a.task, &a.weld) {
-        (Some(t), _) => task_overlay(&load_task(t)?),
+    let mut overlay = match (&a.task, &a.weld) {
+        (Some(t), _) => {
+            let mut o = task_overlay(&load_task(t)?);
+            o.tool_path = Some(report::tool_path(arm, &program));
+            o
+        }
         (None, Some(w)) => weld_overlay(&crate::commands::weld::load_job(w)?),
         (None, None) => Overlay::default(),
     };
+    let env = crate::commands::pick_place::environment(a.scene.as_deref(), a.deck.as_deref())?;
+    overlay.boxes = env.fixed.iter().map(|f| f.shape).collect();
     opts.check_program(&program)
         .map_err(|reason| CliError::BadArgument {
             flag: "--speed",

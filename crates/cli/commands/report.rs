@@ -5,7 +5,8 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use arm::Arm;
-use planning::pick_place::Task;
+use collision::Environment;
+use planning::pick_place::{Order, PlanOptions, Task};
 use planning::weld::WeldJob;
 use program::{Checks, Program, Trace};
 use report::{AnimationOptions, HtmlReport, HtmlSection, Overlay};
@@ -58,6 +59,28 @@ pub(crate) fn page(
     progress: &dyn Fn(&str),
     frames: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Page, CliError> {
+    page_in(
+        arm,
+        job,
+        &PlanOptions::default().env,
+        dir,
+        opts,
+        progress,
+        frames,
+    )
+}
+
+/// [`page`] among the surroundings `env` (a task is planned among them; their boxes are
+/// drawn).
+pub(crate) fn page_in(
+    arm: &Arm,
+    job: Job,
+    env: &Environment,
+    dir: &Path,
+    opts: &AnimationOptions,
+    progress: &dyn Fn(&str),
+    frames: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Page, CliError> {
     let mut headline: Vec<(String, String)> = vec![("arm".to_string(), arm.name.clone())];
     let mut sections = Vec::new();
     let program_path = dir.join("program.csv");
@@ -65,7 +88,15 @@ pub(crate) fn page(
     let (name, program, overlay): (String, Program, Overlay) = match job {
         Job::Task(task, source) => {
             progress(&format!("{}: planning", task.name));
-            let plan = planning::pick_place::plan(&task, arm, &source)?;
+            let plan = planning::pick_place::plan_with(
+                &task,
+                arm,
+                &source,
+                &PlanOptions {
+                    env: env.clone(),
+                    order: Order::File,
+                },
+            )?;
             let s = &plan.summary;
             headline.push(("cycle time".to_string(), format!("{:.3} s", s.cycle_time_s)));
             headline.push(("keyframes".to_string(), s.keyframes.to_string()));
@@ -79,11 +110,39 @@ pub(crate) fn page(
                     format!("{:.3} mm ({} {})", w.error_m * 1e3, w.object, w.point),
                 ));
             }
-            (
-                task.name.clone(),
-                plan.program,
-                animate::task_overlay(&task),
-            )
+            for h in s.approach.iter().filter(|h| h.limited_by.is_some()) {
+                headline.push((
+                    format!("{} {}: descent from", h.object, h.point),
+                    format!(
+                        "{:.4} m, below the clearance height {:.4} m",
+                        h.height_m, task.clearance_height_m
+                    ),
+                ));
+            }
+            let around = s.transfers.iter().filter(|t| t.waypoints > 0).count();
+            headline.push((
+                "transfers".to_string(),
+                format!(
+                    "{} straight in joint space, {around} around obstacles",
+                    s.transfers.len() - around
+                ),
+            ));
+            for o in &s.objects {
+                headline.push((
+                    format!("smallest clearance to {}", o.object),
+                    format!("{:.1} mm ({})", o.clearance_m * 1e3, o.at),
+                ));
+            }
+            headline.push((
+                "collision check".to_string(),
+                format!(
+                    "clear at {} configurations, one tick apart",
+                    s.checked_configurations
+                ),
+            ));
+            let mut overlay = animate::task_overlay(&task);
+            overlay.tool_path = Some(report::tool_path(arm, &plan.program));
+            (task.name.clone(), plan.program, overlay)
         }
         Job::Weld(job, source) => {
             progress(&format!("{}: planning the weld", job.name));
@@ -162,6 +221,8 @@ pub(crate) fn page(
         }
         Job::Program(p, name) => (name, p, Overlay::default()),
     };
+    let mut overlay = overlay;
+    overlay.boxes = env.fixed.iter().map(|f| f.shape).collect();
     opts.check_program(&program)
         .map_err(|reason| CliError::BadArgument {
             flag: "--speed",
@@ -309,9 +370,11 @@ pub(crate) fn run(
     let mut outputs = Outputs::new();
     let staged = outputs.dir(&dir)?;
     let bar = animate::frame_bar("");
-    let page = page(
+    let env = crate::commands::pick_place::environment(a.scene.as_deref(), a.deck.as_deref())?;
+    let page = page_in(
         arm,
         job,
+        &env,
         &staged,
         &opts,
         &|m| bar.set_message(m.to_string()),

@@ -90,10 +90,13 @@ pub struct World<'a> {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Clearances {
     /// Per block, then per fixed box, then the plane: the distance \[m\] (capped at the
-    /// value it started at) and the body nearest it.
+    /// value it started at; the carried block's true distance, 0 where it presses into its
+    /// support within the allowance).
     pub distance_m: Vec<f64>,
     /// The body nearest each.
     pub nearest: Vec<Option<Body>>,
+    /// The first contact measured: the body and the index of what it touches.
+    pub contact: Option<(Body, usize)>,
 }
 
 impl Clearances {
@@ -103,16 +106,14 @@ impl Clearances {
         Clearances {
             distance_m: vec![cap_m; n],
             nearest: vec![None; n],
+            contact: None,
         }
     }
 
-    /// The first pair closer than [`COLLISION_DISTANCE_M`], if any.
+    /// The first pair measured closer than [`COLLISION_DISTANCE_M`] (for the carried
+    /// block: its shape less the contact allowance), if any.
     pub fn collision(&self) -> Option<(Body, usize)> {
-        self.distance_m
-            .iter()
-            .zip(&self.nearest)
-            .enumerate()
-            .find_map(|(k, (d, b))| (*d < COLLISION_DISTANCE_M).then_some((*b)?).map(|b| (b, k)))
+        self.contact
     }
 }
 
@@ -259,7 +260,12 @@ impl<'a> World<'a> {
         for f in &self.env.fixed {
             obstacles.push(Some((f.shape, bounds(&f.shape))));
         }
-        let mut visit = |body: Body, shape: &Shape, skip_block: Option<usize>, plane_ok: bool| {
+        // `checked`: the shape contacts are judged by (the carried block's is smaller).
+        let mut visit = |body: Body,
+                         shape: &Shape,
+                         checked: &Shape,
+                         skip_block: Option<usize>,
+                         plane_ok: bool| {
             let bb = bounds(shape);
             for (k, o) in obstacles.iter().enumerate() {
                 let Some((s, ob)) = o else { continue };
@@ -274,12 +280,21 @@ impl<'a> World<'a> {
                     out.distance_m[k] = d;
                     out.nearest[k] = Some(body);
                 }
+                if d < COLLISION_DISTANCE_M
+                    && out.contact.is_none()
+                    && (checked == shape || distance(checked, s) < COLLISION_DISTANCE_M)
+                {
+                    out.contact = Some((body, k));
+                }
             }
             if plane_ok && self.env.mounting_plane {
                 let d = bb.0.z.max(0.0);
                 if d < out.distance_m[plane] {
                     out.distance_m[plane] = d;
                     out.nearest[plane] = Some(body);
+                }
+                if checked.lowest_z() < COLLISION_DISTANCE_M && out.contact.is_none() {
+                    out.contact = Some((body, plane));
                 }
             }
         };
@@ -288,11 +303,12 @@ impl<'a> World<'a> {
             // The base stands on the mounting plane.
             let plane_ok = s.link != Link::Base;
             let skip = if s.link.is_finger() { touching } else { None };
-            visit(Body::Link(s.link), &s.shape, skip, plane_ok);
+            visit(Body::Link(s.link), &s.shape, &s.shape, skip, plane_ok);
         }
         if let Some((i, pose)) = held {
-            let shape = block_shape(&self.blocks[i], &pose, CONTACT_ALLOWANCE_M);
-            visit(Body::Carried(i), &shape, None, true);
+            let shape = block_shape(&self.blocks[i], &pose, 0.0);
+            let checked = block_shape(&self.blocks[i], &pose, CONTACT_ALLOWANCE_M);
+            visit(Body::Carried(i), &shape, &checked, None, true);
         }
     }
 

@@ -20,7 +20,7 @@ pub use animation::{
     HAND_SECTION_M, MAX_FPS, MAX_FRAMES, MAX_STRIP_FRAMES, Overlay, OverlaySim, OverlayState,
     PALM_SECTION_M, Part, Polyline, SHOULDER_OFFSET_WIDTH_M, SPEED_RANGE, Scene, Shape, Solid,
     StripSummary, UPPER_ARM_SECTION_M, View, WIRE_RADIUS_M, WRIST_SECTION_M, animate_gif,
-    animate_gif_with_progress, frame_times, key_frame_strip, keyframe_label, scenes,
+    animate_gif_with_progress, frame_times, key_frame_strip, keyframe_label, scenes, tool_path,
 };
 pub use chart::{Chart, Series, SeriesStyle};
 pub use error::ReportError;

@@ -4,12 +4,23 @@ use std::fmt;
 
 use arm::ticks::{DirectionTerm, TickBox, TickObjective, TipLine, ToolAxis};
 use arm::{Arm, IkStatus, JOINT_COUNT, JointAngles, Reach, Servo, Ticks};
+use collision::{Block, Environment, World};
 use nalgebra::Vector3;
 use program::{Constraint, Keyframe, Program};
+use rayon::prelude::*;
 
+use super::order::{Order, orders};
 use super::task::Task;
+use super::transfer::{MAX_SAMPLES, config_contact, plan_path, segment_contact};
 use crate::path::{max_deviation_from_line, min_height};
 use crate::timing::{ceil_ms, joint_move_time};
+
+/// Steps of the scan for the highest reachable approach height \[m\].
+const HEIGHT_SCAN_STEP_M: f64 = 0.001;
+/// Bisections of the last scan step (0.001 m / 2¹⁰ ≈ 1 µm).
+const HEIGHT_BISECTIONS: u32 = 10;
+/// The seed of the transfers' random samples (each transfer adds its index).
+const TRANSFER_SEED: u64 = 0x5eed_0f_7a5c;
 
 /// Deepest bisection of one move before the planner gives up on a tolerance.
 const MAX_DEPTH: u32 = 12;
@@ -79,6 +90,71 @@ pub struct Summary {
     pub max_line_deviation_m: f64,
     /// The lowest tool height during the transfer moves \[m\].
     pub min_transfer_height_m: f64,
+    /// The objects in the order they are moved.
+    pub order: Vec<String>,
+    /// Where each descent starts and each lift ends: per object, pick then place.
+    pub approach: Vec<ApproachHeight>,
+    /// Every transfer: how it was found and how many waypoints it has.
+    pub transfers: Vec<TransferPath>,
+    /// The smallest clearance of every move, from the check of the written program.
+    pub moves: Vec<MoveClearance>,
+    /// The smallest clearance between the arm (and the carried object) and each object
+    /// over the program, in the task's order.
+    pub objects: Vec<ObjectClearance>,
+    /// Configurations the program check sampled (one per tick of the servo that moves
+    /// most, over every move).
+    pub checked_configurations: usize,
+}
+
+/// The height a descent starts at and its lift ends at.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ApproachHeight {
+    /// The object.
+    pub object: String,
+    /// "pick" or "place".
+    pub point: &'static str,
+    /// The tool point's height there \[m\].
+    pub height_m: f64,
+    /// Why it is below the task's clearance height, if it is (the reach above it).
+    pub limited_by: Option<String>,
+}
+
+/// How a transfer was found.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TransferPath {
+    /// The move's label.
+    pub label: String,
+    /// Waypoints between its ends (0: the straight joint-space move).
+    pub waypoints: usize,
+}
+
+/// The smallest clearance of one move (the arm's solids and the carried object against
+/// the objects, the scene's boxes and the mounting plane).
+#[derive(Debug, Clone, PartialEq)]
+pub struct MoveClearance {
+    /// The label of the keyframe that ends the move.
+    pub label: String,
+    /// The smallest distance \[m\].
+    pub clearance_m: f64,
+    /// The moving body nearest it.
+    pub body: String,
+    /// What it is nearest.
+    pub other: String,
+    /// The smallest distance to each object \[m\], in the task's order (`None` while the
+    /// object is carried).
+    pub objects_m: Vec<Option<f64>>,
+}
+
+/// The smallest clearance to one object over the program.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ObjectClearance {
+    /// The object.
+    pub object: String,
+    /// The smallest distance of the arm or the carried object to it \[m\] (not counting
+    /// the moves that carry it).
+    pub clearance_m: f64,
+    /// The label of the move where it is smallest.
+    pub at: String,
 }
 
 impl Summary {
@@ -148,20 +224,75 @@ pub enum PlanError {
         /// The keyframe spacing reached \[m\].
         spacing_m: f64,
     },
-    /// A transfer could not be kept above the clearance height.
-    #[error(
-        "{step}: the tool dips to {:.4} m, below the clearance height {:.4} m",
-        low_m,
-        clearance_m
-    )]
-    Clearance {
-        /// The move.
+    /// A pose or move of the task touches an object, a scene box or the mounting plane.
+    #[error("{step}: {body} strikes {other}")]
+    Collision {
+        /// The object whose step it is ("home" for the move home).
+        object: String,
+        /// The move (its label).
         step: String,
-        /// The lowest height reached \[m\].
-        low_m: f64,
-        /// The clearance height \[m\].
-        clearance_m: f64,
+        /// The moving body (a link, a finger or the carried object).
+        body: String,
+        /// What it strikes.
+        other: String,
+        /// The servo positions where it first touches \[fractional ticks of servos 1–6\].
+        ticks: [f64; 6],
     },
+    /// No collision-free transfer was found within the search's effort.
+    #[error(
+        "{step}: no collision-free path found within {samples} random samples (the straight move: {body} strikes {other})"
+    )]
+    NoPath {
+        /// The object whose step it is ("home" for the move home).
+        object: String,
+        /// The move (its label).
+        step: String,
+        /// What touches on the straight joint-space move: the moving body …
+        body: String,
+        /// … and what it strikes.
+        other: String,
+        /// The samples drawn.
+        samples: usize,
+        /// The transfer's start \[ticks\].
+        from: Ticks,
+        /// The transfer's end \[ticks\].
+        to: Ticks,
+    },
+}
+
+/// How to plan: the surroundings and the order of the objects.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PlanOptions {
+    /// The mounting plane and the scene's fixed boxes.
+    pub env: Environment,
+    /// The order the objects are moved in.
+    pub order: Order,
+}
+
+impl Default for PlanOptions {
+    /// The mounting plane as the only obstacle besides the objects; the file's order.
+    fn default() -> PlanOptions {
+        PlanOptions {
+            env: Environment {
+                mounting_plane: true,
+                fixed: Vec::new(),
+            },
+            order: Order::File,
+        }
+    }
+}
+
+/// The task's objects as blocks for the collision checks: cubes of their width, centred on
+/// their pick points.
+pub fn blocks(task: &Task) -> Vec<Block> {
+    task.objects
+        .iter()
+        .map(|o| Block {
+            name: o.name.clone(),
+            size_m: o.width_m,
+            start: Vector3::from(o.pick),
+        })
+        .collect()
 }
 
 fn describe(status: &IkStatus) -> String {
@@ -197,6 +328,10 @@ struct Planner<'a> {
     min_transfer: f64,
     /// The tool pitch of the current descent and lift \[rad\] (0: straight down).
     pitch: f64,
+    /// The blocks where they stand, and the one carried.
+    world: World<'a>,
+    /// The transfers so far.
+    transfers: Vec<TransferPath>,
 }
 
 impl<'a> Planner<'a> {
@@ -300,14 +435,13 @@ impl<'a> Planner<'a> {
             let rho = at.x.hypot(at.y).max(1e-12);
             let radial = Vector3::new(at.x / rho, at.y / rho, 0.0);
             let pitch = z.dot(&radial).atan2(-z.z);
-            let tilted = Planner {
-                pitch,
-                keyframes: Vec::new(),
-                pace: Vec::new(),
-                ..*self
+            let solves = |at: &Vector3<f64>| {
+                self.arm
+                    .ik_pitch(at, pitch)
+                    .nearest_valid(&self.q)
+                    .is_some()
             };
-            if tilted.solve(object, point, p).is_ok() && tilted.solve(object, point, above).is_ok()
-            {
+            if solves(p) && solves(above) {
                 return Ok((c.ticks, pitch));
             }
         }
@@ -431,47 +565,90 @@ impl<'a> Planner<'a> {
         self.arm.tool_point_and_approach(&q).0
     }
 
-    /// A transfer from the current pose to `ticks` (pose `q`, tool at `to`) that keeps the
-    /// tool at or above the clearance height, with Cartesian waypoints where the joint
-    /// motion would dip.
+    /// A collision-free transfer from the current pose to `to_ticks` (pose `to_q`): the
+    /// straight joint-space move where it is clear, otherwise the waypoints of the search
+    /// in ticks (see `transfer.rs`). Free orientation: only the ends are fixed.
     fn transfer(
         &mut self,
         object: &str,
-        step: &str,
+        label: String,
         to_q: JointAngles,
         to_ticks: Ticks,
-        to: Vector3<f64>,
     ) -> Result<(), PlanError> {
-        let clearance = self.task.clearance_height_m;
-        let transfer_z = clearance + self.task.motion.line_tolerance_m;
-        let label = format!("{step} {}", Constraint::Above { z_m: clearance });
-        let mut targets: Vec<(JointAngles, Ticks, Vector3<f64>, u32)> =
-            vec![(to_q, to_ticks, to, 0)];
-        while let Some((q, t, p, depth)) = targets.pop() {
+        let end = to_ticks.map(f64::from);
+        if let Some((body, other)) = config_contact(self.arm, &self.world, &end) {
+            return Err(PlanError::Collision {
+                object: object.to_string(),
+                step: format!("{label} (its end)"),
+                body: self.world.body_name(body),
+                other: self.world.other_name(other),
+                ticks: end,
+            });
+        }
+        let from = self.ticks;
+        let seed = TRANSFER_SEED.wrapping_add(self.transfers.len() as u64);
+        let Some(path) = plan_path(self.arm, &self.world, &from, &to_ticks, seed) else {
+            let (body, other) = segment_contact(self.arm, &self.world, &from, &to_ticks)
+                .map_or_else(
+                    || ("nothing".to_string(), "nothing".to_string()),
+                    |(_, b, o)| (self.world.body_name(b), self.world.other_name(o)),
+                );
+            return Err(PlanError::NoPath {
+                object: object.to_string(),
+                step: label,
+                body,
+                other,
+                samples: MAX_SAMPLES,
+                from,
+                to: to_ticks,
+            });
+        };
+        self.transfers.push(TransferPath {
+            label: label.clone(),
+            waypoints: path.len().saturating_sub(2),
+        });
+        for t in path.into_iter().skip(1) {
             let low = min_height(self.arm, &self.ticks, &t);
-            if low < clearance {
-                if depth >= MAX_DEPTH {
-                    return Err(PlanError::Clearance {
-                        step: label,
-                        low_m: low,
-                        clearance_m: clearance,
-                    });
-                }
-                // A waypoint halfway, lifted to the transfer height.
-                let here = self.arm.tool_point_and_approach(&self.q).0;
-                let mut mid = (here + p) / 2.0;
-                mid.z = mid.z.max(transfer_z);
-                let qm = self.solve(object, "transfer waypoint", &mid)?;
-                let tm = self.ticks_for(&qm, t[5]);
-                targets.push((q, t, p, depth + 1));
-                targets.push((qm, tm, mid, depth + 1));
-                continue;
-            }
             self.min_transfer = self.min_transfer.min(low);
-            self.q = q;
             self.joint_move(t, label.clone());
         }
+        self.q = to_q;
         Ok(())
+    }
+
+    /// The highest tool height above `p`, up to the task's clearance height, from which the
+    /// vertical descent to `p` is reachable all the way (scanned every
+    /// [`HEIGHT_SCAN_STEP_M`] from `p` up, the last step bisected); with the reason when it
+    /// is below the clearance height.
+    fn approach_height(&self, p: &Vector3<f64>) -> (f64, Option<String>) {
+        let top = self.task.clearance_height_m;
+        let at = |z: f64| Vector3::new(p.x, p.y, z);
+        let ok = |z: f64| {
+            self.arm
+                .ik_pitch(&at(z), 0.0)
+                .nearest_valid(&self.q)
+                .is_some()
+        };
+        let steps = ((top - p.z) / HEIGHT_SCAN_STEP_M).ceil().max(0.0) as u32;
+        let mut good = p.z;
+        for k in 1..=steps {
+            let z = (p.z + f64::from(k) * HEIGHT_SCAN_STEP_M).min(top);
+            if !ok(z) {
+                let (mut lo, mut hi) = (good, z);
+                for _ in 0..HEIGHT_BISECTIONS {
+                    let mid = (lo + hi) / 2.0;
+                    if ok(mid) {
+                        lo = mid;
+                    } else {
+                        hi = mid;
+                    }
+                }
+                let why = describe(&self.arm.ik_pitch(&at(hi), 0.0).status());
+                return (lo, Some(format!("the point above at {:.4} m {why}", hi)));
+            }
+            good = z;
+        }
+        (top.max(p.z), None)
     }
 
     /// Holds the pose while the gripper moves to `gripper`, then dwells.
@@ -494,9 +671,59 @@ impl<'a> Planner<'a> {
     }
 }
 
-/// Plans a pick-and-place task for `arm`. `source` names the task file in the program's
-/// metadata. Nothing is returned unless every object can be moved.
+/// Plans a pick-and-place task for `arm` with the default options (the mounting plane as
+/// the only fixed obstacle, the file's order). `source` names the task file in the
+/// program's metadata. Nothing is returned unless every object can be moved.
 pub fn plan(task: &Task, arm: &Arm, source: &str) -> Result<Plan, PlanError> {
+    plan_with(task, arm, source, &PlanOptions::default())
+}
+
+/// Plans a pick-and-place task for `arm` among `opts.env`, in the order `opts.order` asks
+/// for. With [`Order::Auto`], every order the stack allows is planned and the shortest
+/// feasible program wins (the first in the file's order on a tie); when none is feasible,
+/// the file order's reason is returned.
+pub fn plan_with(
+    task: &Task,
+    arm: &Arm,
+    source: &str,
+    opts: &PlanOptions,
+) -> Result<Plan, PlanError> {
+    match opts.order {
+        Order::File => plan_in_order(task, arm, source, &opts.env),
+        Order::Auto => {
+            let candidates = orders(task);
+            let plans: Vec<Result<Plan, PlanError>> = candidates
+                .par_iter()
+                .map(|order| {
+                    let mut t = task.clone();
+                    t.objects = order.iter().map(|&i| task.objects[i].clone()).collect();
+                    plan_in_order(&t, arm, source, &opts.env)
+                })
+                .collect();
+            let mut best: Option<Plan> = None;
+            for p in plans.into_iter().flatten() {
+                if best
+                    .as_ref()
+                    .is_none_or(|b| p.summary.cycle_time_s < b.summary.cycle_time_s)
+                {
+                    best = Some(p);
+                }
+            }
+            match best {
+                Some(p) => Ok(p),
+                None => plan_in_order(task, arm, source, &opts.env),
+            }
+        }
+    }
+}
+
+/// Plans the objects in the task's order.
+fn plan_in_order(
+    task: &Task,
+    arm: &Arm,
+    source: &str,
+    env: &Environment,
+) -> Result<Plan, PlanError> {
     let cal = arm.servos();
     let home: Ticks = arm.home_ticks();
     let home_q = arm.home_angles();
@@ -514,6 +741,7 @@ pub fn plan(task: &Task, arm: &Arm, source: &str) -> Result<Plan, PlanError> {
             asked: task.gripper.open_gap_m.is_some_and(|g| g > widest),
         });
     }
+    let blocks = blocks(task);
     let mut p = Planner {
         arm,
         task,
@@ -525,67 +753,74 @@ pub fn plan(task: &Task, arm: &Arm, source: &str) -> Result<Plan, PlanError> {
         max_line_dev: 0.0,
         min_transfer: f64::INFINITY,
         pitch: 0.0,
+        world: World::new(env, &blocks),
+        transfers: Vec::new(),
     };
     p.keyframes.push(Keyframe {
         time_s: 0.0,
         ticks: home,
         label: "start".to_string(),
     });
-    let transfer_z = task.clearance_height_m + task.motion.line_tolerance_m;
     let mut targets = Vec::new();
-    for o in &task.objects {
+    let mut approach = Vec::new();
+    for (index, o) in task.objects.iter().enumerate() {
         let pick = Vector3::from(o.pick);
         let place = Vector3::from(o.place);
-        let above_pick = Vector3::new(pick.x, pick.y, transfer_z);
-        let above_place = Vector3::new(place.x, place.y, transfer_z);
         let close_tick = arm
             .gripper
             .tick_for_gap((o.width_m - task.gripper.squeeze_m).max(0.0));
-        // Check every point first, so an unreachable object fails before any planning.
+        // Check both points first, so an unreachable object fails before any planning.
         p.pitch = 0.0;
-        for (point, at) in [
-            ("pick", &pick),
-            ("place", &place),
-            ("above pick", &above_pick),
-            ("above place", &above_place),
-        ] {
+        for (point, at) in [("pick", &pick), ("place", &place)] {
             p.solve(&o.name, point, at)?;
         }
+        let (pick_z, pick_limit) = p.approach_height(&pick);
+        let (place_z, place_limit) = p.approach_height(&place);
+        let above_pick = Vector3::new(pick.x, pick.y, pick_z);
+        let above_place = Vector3::new(place.x, place.y, place_z);
+        approach.push(ApproachHeight {
+            object: o.name.clone(),
+            point: "pick",
+            height_m: pick_z,
+            limited_by: pick_limit,
+        });
+        approach.push(ApproachHeight {
+            object: o.name.clone(),
+            point: "place",
+            height_m: place_z,
+            limited_by: place_limit,
+        });
         let (pick_ticks, pick_pitch) = p.grasp(&o.name, "pick", &pick, &above_pick)?;
         p.pitch = pick_pitch;
         let qa = p.solve(&o.name, "above pick", &above_pick)?;
         let ta = p.ticks_for(&qa, open_tick);
         p.transfer(
             &o.name,
-            &format!("{}: to above pick (gripper open)", o.name),
+            format!("{}: to above pick (gripper open)", o.name),
             qa,
             ta,
-            above_pick,
         )?;
         p.line(&o.name, "down to pick", "pick", pick, Some(pick_ticks))?;
         targets.push((o.name.clone(), "pick", pick, p.ticks, pick_pitch));
         p.grip(close_tick, format!("{}: close", o.name));
+        let tool = arm.tool_pose_from_ticks(&five(&p.ticks));
+        p.world.grasp(index, &tool);
         p.line(&o.name, "lift", "above pick", above_pick, None)?;
         p.pitch = 0.0;
         let (place_ticks, place_pitch) = p.grasp(&o.name, "place", &place, &above_place)?;
         p.pitch = place_pitch;
         let qb = p.solve(&o.name, "above place", &above_place)?;
         let tb = p.ticks_for(&qb, close_tick);
-        p.transfer(
-            &o.name,
-            &format!("{}: to above place", o.name),
-            qb,
-            tb,
-            above_place,
-        )?;
+        p.transfer(&o.name, format!("{}: to above place", o.name), qb, tb)?;
         p.line(&o.name, "down to place", "place", place, Some(place_ticks))?;
         targets.push((o.name.clone(), "place", place, p.ticks, place_pitch));
         p.grip(open_tick, format!("{}: open", o.name));
+        let tool = arm.tool_pose_from_ticks(&five(&p.ticks));
+        p.world.release(&tool);
         p.line(&o.name, "lift", "above place", above_place, None)?;
         p.pitch = 0.0;
     }
-    let home_point = arm.tool_point_and_approach(&home_q).0;
-    p.transfer("home", "home", home_q, home, home_point)?;
+    p.transfer("home", "home".to_string(), home_q, home)?;
 
     let mut program = Program {
         keyframes: p.keyframes,
@@ -600,10 +835,47 @@ pub fn plan(task: &Task, arm: &Arm, source: &str) -> Result<Plan, PlanError> {
         &format!("{}", task.motion.line_tolerance_m),
     );
 
+    // The written program, checked as a whole at tick resolution (what the servos do).
+    let check = collision::check_program(arm, &program, env, &blocks);
+    if let Some(c) = check.contacts.first() {
+        let object = c.label.split(':').next().unwrap_or("home").to_string();
+        return Err(PlanError::Collision {
+            object,
+            step: c.label.clone(),
+            body: c.body.clone(),
+            other: c.other.clone(),
+            ticks: c.ticks,
+        });
+    }
+    let moves = check
+        .moves
+        .iter()
+        .map(|m| MoveClearance {
+            label: m.label.clone(),
+            clearance_m: m.clearance_m,
+            body: m.nearest.0.clone(),
+            other: m.nearest.1.clone(),
+            objects_m: m.block_clearance_m.clone(),
+        })
+        .collect();
+    let objects = check
+        .block_clearances()
+        .into_iter()
+        .zip(&task.objects)
+        .map(|(c, o)| {
+            let (clearance_m, at) = c.unwrap_or((f64::INFINITY, String::new()));
+            ObjectClearance {
+                object: o.name.clone(),
+                clearance_m,
+                at,
+            }
+        })
+        .collect();
+
     let quantisation = targets
         .into_iter()
         .map(|(object, point, target, ticks, pitch_rad)| {
-            let q = arm.angles_from_ticks(&[ticks[0], ticks[1], ticks[2], ticks[3], ticks[4]]);
+            let q = arm.angles_from_ticks(&five(&ticks));
             let (at, z) = arm.tool_point_and_approach(&q);
             let down = -Vector3::z();
             QuantisationError {
@@ -644,6 +916,17 @@ pub fn plan(task: &Task, arm: &Arm, source: &str) -> Result<Plan, PlanError> {
         quantisation,
         max_line_deviation_m: p.max_line_dev,
         min_transfer_height_m: p.min_transfer,
+        order: task.objects.iter().map(|o| o.name.clone()).collect(),
+        approach,
+        transfers: p.transfers,
+        moves,
+        objects,
+        checked_configurations: check.samples,
     };
     Ok(Plan { program, summary })
+}
+
+/// Servos 1–5 of a tick vector.
+fn five(t: &Ticks) -> [u8; JOINT_COUNT] {
+    [t[0], t[1], t[2], t[3], t[4]]
 }

@@ -175,6 +175,34 @@ pub fn scenes(arm: &Arm, program: &Program, overlay: &Overlay, times_s: &[f64]) 
         .collect()
 }
 
+/// The tool point's path through `program` \[m\]: every keyframe and, between them, one
+/// point per tick of the servo that moves most (what [`Overlay::tool_path`] draws).
+pub fn tool_path(arm: &Arm, program: &Program) -> Vec<nalgebra::Vector3<f64>> {
+    let point = |t: &[f64; 6]| {
+        let q: [f64; arm::JOINT_COUNT] = std::array::from_fn(|i| arm.joints[i].angle(t[i]));
+        arm.tool_point_and_approach(&q).0
+    };
+    let k = &program.keyframes;
+    let mut out: Vec<nalgebra::Vector3<f64>> = k
+        .first()
+        .map(|f| point(&f.ticks.map(f64::from)))
+        .into_iter()
+        .collect();
+    for w in k.windows(2) {
+        let (a, b) = (w[0].ticks.map(f64::from), w[1].ticks.map(f64::from));
+        let n = (0..5)
+            .map(|j| (b[j] - a[j]).abs().ceil() as usize)
+            .max()
+            .unwrap_or(0)
+            .max(1);
+        for s in 1..=n {
+            let f = s as f64 / n as f64;
+            out.push(point(&std::array::from_fn(|j| a[j] + (b[j] - a[j]) * f)));
+        }
+    }
+    out
+}
+
 /// Rate of the samples that fix the camera \[Hz\] (besides every keyframe).
 const CAMERA_SAMPLE_HZ: f64 = 10.0;
 
