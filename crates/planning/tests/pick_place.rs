@@ -1,9 +1,10 @@
 //! The pick-and-place planner, on the example task and on random tasks inside the arm's
 //! gripper-vertical workspace: every plan is a valid program whose keyframes reach their
 //! targets within the quantisation error, whose descents and lifts are straight within
-//! the tolerance and whose transfers stay above the clearance height, as an independent
-//! simulation measures; the summary's numbers are recomputed from the program; bad tasks
-//! fail with the object, the point and the numbers, or with the file's line and key.
+//! the tolerance, as an independent simulation measures, and that touches nothing at tick
+//! resolution, as the independent program check finds; the summary's numbers are
+//! recomputed from the program; bad tasks fail with the object, the point and the numbers,
+//! or with the file's line and key.
 
 #![allow(clippy::unwrap_used)] // test code: a panic is a test failure
 
@@ -11,8 +12,9 @@ use std::path::Path;
 
 use arm::{Arm, IkStatus, Joint, Reach, SERVO_COUNT, Servo, Ticks};
 use nalgebra::Vector3;
+use collision::{Block, Environment};
 use planning::pick_place::{Plan, PlanError, Task, plan};
-use program::{Checks, Constraint, Keyframe, Program, Trace};
+use program::{Checks, Keyframe, Program, Trace};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
 
@@ -52,8 +54,29 @@ fn groups(k: &[Keyframe]) -> Vec<(String, usize, usize)> {
     out
 }
 
+/// The task's objects as the program check sees them, built here from the task.
+fn task_blocks(task: &Task) -> Vec<Block> {
+    task.objects
+        .iter()
+        .map(|o| Block {
+            name: o.name.clone(),
+            size_m: o.width_m,
+            start: Vector3::from(o.pick),
+        })
+        .collect()
+}
+
 /// Every property of a plan, recomputed from its program.
 fn check_plan(ctx: &str, task: &Task, arm: &Arm, plan: &Plan) {
+    let env = Environment {
+        mounting_plane: true,
+        fixed: Vec::new(),
+    };
+    check_plan_in(ctx, task, arm, plan, &env);
+}
+
+/// [`check_plan`] among `env`.
+fn check_plan_in(ctx: &str, task: &Task, arm: &Arm, plan: &Plan, env: &Environment) {
     let p = &plan.program;
     let s = &plan.summary;
     let k = &p.keyframes;
@@ -61,7 +84,6 @@ fn check_plan(ctx: &str, task: &Task, arm: &Arm, plan: &Plan) {
     let home: Ticks = arm.home_ticks();
     let c = task.clearance_height_m;
     let tol = task.motion.line_tolerance_m;
-    let transfer_z = c + tol;
 
     // A valid program for the arm, that reads back.
     let faults = p.validate(arm);
@@ -90,22 +112,21 @@ fn check_plan(ctx: &str, task: &Task, arm: &Arm, plan: &Plan) {
 
     // The steps, in order.
     let g = groups(k);
-    let above = Constraint::Above { z_m: c };
     let mut want = vec!["start".to_string()];
     for o in &task.objects {
         let n = &o.name;
         want.extend([
-            format!("{n}: to above pick (gripper open) {above}"),
+            format!("{n}: to above pick (gripper open)"),
             format!("{n}: down to pick [line]"),
             format!("{n}: close"),
             format!("{n}: lift [line]"),
-            format!("{n}: to above place {above}"),
+            format!("{n}: to above place"),
             format!("{n}: down to place [line]"),
             format!("{n}: open"),
             format!("{n}: lift [line]"),
         ]);
     }
-    want.push(format!("home {above}"));
+    want.push("home".to_string());
     let got: Vec<&str> = g.iter().map(|x| x.0.as_str()).collect();
     assert_eq!(got, want, "{ctx}: the steps");
 
@@ -138,8 +159,33 @@ fn check_plan(ctx: &str, task: &Task, arm: &Arm, plan: &Plan) {
         let last = |m: usize| &k[step(m).2];
         let pick = Vector3::from(o.pick);
         let place = Vector3::from(o.place);
-        let above_pick = Vector3::new(pick.x, pick.y, transfer_z);
-        let above_place = Vector3::new(place.x, place.y, transfer_z);
+        // The approach heights: the clearance height, or the highest from which the
+        // whole vertical descent is reachable (just above it, it is not).
+        let mut heights = [0.0; 2];
+        for (h, (a, p)) in heights.iter_mut().zip([
+            (&s.approach[2 * n], o.pick),
+            (&s.approach[2 * n + 1], o.place),
+        ]) {
+            assert_eq!(a.object, o.name, "{ctx}");
+            assert!(a.height_m <= c + 1e-12 && a.height_m >= p[2], "{ctx}: {a:?}");
+            let mut z = p[2];
+            while z < a.height_m {
+                assert!(reachable(arm, [p[0], p[1], z]), "{ctx}: {a:?} at {z}");
+                z += 0.0005;
+            }
+            assert!(reachable(arm, [p[0], p[1], a.height_m]), "{ctx}: {a:?}");
+            match &a.limited_by {
+                None => assert!((a.height_m - c).abs() <= 1e-12, "{ctx}: {a:?}"),
+                Some(why) => {
+                    assert!(a.height_m < c, "{ctx}: {a:?}");
+                    assert!(!reachable(arm, [p[0], p[1], a.height_m + 1e-5]), "{ctx}: {a:?}");
+                    assert!(why.contains("m is"), "{ctx}: {why}");
+                }
+            }
+            *h = a.height_m;
+        }
+        let above_pick = Vector3::new(pick.x, pick.y, heights[0]);
+        let above_place = Vector3::new(place.x, place.y, heights[1]);
         // Where each step ends: its target, within the quantisation error (< 3 mm).
         for (m, target, what) in [
             (0, above_pick, "above pick"),
@@ -224,30 +270,27 @@ fn check_plan(ctx: &str, task: &Task, arm: &Arm, plan: &Plan) {
         "{ctx}: {}",
         s.max_line_deviation_m
     );
-    assert_eq!(checks.above.len(), 2 * task.objects.len() + 1, "{ctx}");
-    assert!(
-        checks.clearance_violations().next().is_none(),
-        "{ctx}: {:?}",
-        checks.above
-    );
-    // Every [above Z] move, densely and with its start, stays at or above Z and the
-    // task's clearance height.
-    for (i, w) in k.windows(2).enumerate() {
-        if let Some(Constraint::Above { z_m }) = w[1].constraint() {
-            assert!((z_m - c).abs() <= 5e-5, "{ctx}: label height {z_m} vs {c}");
-            let low = (0..=400)
-                .map(|m| tool_between(arm, &w[0].ticks, &w[1].ticks, f64::from(m) / 400.0).z)
-                .fold(f64::INFINITY, f64::min);
-            assert!(
-                low >= c - 1e-9 && low >= z_m - 1e-9,
-                "{ctx}: move {} → {} ({:?}) dips to {low} m below {c}",
-                i,
-                i + 1,
-                w[1].label
-            );
-        }
+    assert!(checks.above.is_empty(), "{ctx}: {:?}", checks.above);
+
+    // No contact at tick resolution, by the program check (which knows only the program,
+    // the blocks' start and the scene); every block picked up once and left within the
+    // quantisation error of its place point.
+    let blocks = task_blocks(task);
+    let check = collision::check_program(arm, p, env, &blocks);
+    assert!(check.contacts.is_empty(), "{ctx}: {:?}", check.contacts);
+    let picked: Vec<usize> = check.grasps.iter().map(|g| g.0).collect();
+    assert_eq!(picked, (0..task.objects.len()).collect::<Vec<_>>(), "{ctx}");
+    for (o, pose) in task.objects.iter().zip(&check.final_poses) {
+        let err = (pose.translation.vector - Vector3::from(o.place)).norm();
+        assert!(err < 0.003, "{ctx}: {} left {err} m from its place", o.name);
     }
-    assert!(s.min_transfer_height_m >= c, "{ctx}");
+    assert_eq!(s.checked_configurations, check.samples, "{ctx}");
+    assert_eq!(s.moves.len(), k.len() - 1, "{ctx}");
+    for (m, c) in s.moves.iter().zip(&check.moves) {
+        assert_eq!(m.label, c.label, "{ctx}");
+        assert_eq!(m.clearance_m, c.clearance_m, "{ctx}");
+        assert!(m.clearance_m >= 0.0, "{ctx}");
+    }
 
     // The summary, recomputed.
     assert_eq!(s.cycle_time_s, p.duration_s(), "{ctx}");
@@ -304,7 +347,7 @@ fn the_example_task_plans_a_program_with_every_property() {
     // The example's own numbers.
     assert_eq!(arm.gripper.tick_for_gap(0.016), 93);
     assert_eq!(tick_for_gap(&arm, 0.016), 93);
-    assert_eq!(pl.summary.cycle_time_s, 35.086);
+    assert_eq!(pl.summary.cycle_time_s, 34.854);
     assert!(pl.summary.worst_quantisation().unwrap().error_m < 0.003);
 }
 
@@ -369,67 +412,205 @@ fn the_gripper_vertical_band_holds_the_box_random_tasks_draw_from() {
     }
 }
 
-/// A random task with points inside the band and its TOML text (for the failure message).
+/// Whether the vertical gripper reaches `p` with every solid of the arm above the
+/// mounting plane.
+fn reachable_and_clear(arm: &Arm, p: [f64; 3]) -> bool {
+    let env = Environment {
+        mounting_plane: true,
+        fixed: Vec::new(),
+    };
+    let world = collision::World::new(&env, &[]);
+    arm.ik_pitch(&Vector3::from(p), 0.0)
+        .valid()
+        .any(|s| world.contact(arm, &s.q, 0.05).is_none())
+}
+
+/// A random task and its TOML text (for the failure message): 3 to 5 cubes standing on the
+/// mounting plane at points inside the band, each put down on the plane or on a cube
+/// already put down; cubes and places at least 60 mm apart (the open fingers fit between).
 fn random_task(rng: &mut StdRng, arm: &Arm, case: usize) -> (String, Task) {
-    let clearance: f64 = rng.random_range(0.04..0.062);
-    let tol: f64 = rng.random_range(0.001..0.002);
-    let mut text = format!("name = \"random {case}\"\nclearance_height_m = {clearance}\n");
-    text += "[gripper]\n";
-    if rng.random_bool(0.5) {
-        text += &format!("open_gap_m = {}\n", rng.random_range(0.045..0.05));
-    }
-    text += &format!(
-        "squeeze_m = {}\ndwell_s = {}\n",
-        rng.random_range(0.0..0.005),
-        rng.random_range(0.0..1.0)
-    );
-    text += &format!(
-        "[motion]\njoint_speed_fraction = {}\nvertical_speed_m_s = {}\nline_tolerance_m = {tol}\n",
-        rng.random_range(0.2..=1.0),
-        rng.random_range(0.02..0.1)
-    );
-    for i in 0..rng.random_range(1..=3) {
-        let mut point = || {
-            let rho: f64 = rng.random_range(RHO.0..RHO.1);
-            let az: f64 = rng.random_range(-AZIMUTH_DEG..AZIMUTH_DEG).to_radians();
-            let z: f64 = rng.random_range(0.0..clearance - 0.01);
-            let p = [rho * az.cos(), rho * az.sin(), z];
-            // The whole descent must be reachable, up to above the clearance height.
-            for m in 0..=20 {
-                let zz = z + (clearance + tol - z) * f64::from(m) / 20.0;
-                assert!(reachable(arm, [p[0], p[1], zz]), "generator: {p:?} at {zz}");
-            }
-            p
-        };
-        let (a, b) = (point(), point());
+    'task: loop {
+        let clearance: f64 = rng.random_range(0.05..0.066);
+        let tol: f64 = rng.random_range(0.001..0.002);
+        let mut text = format!("name = \"random {case}\"\nclearance_height_m = {clearance}\n");
         text += &format!(
-            "[[object]]\nname = \"o{i}\"\npick = [{}, {}, {}]\nplace = [{}, {}, {}]\nwidth_m = {}\n",
-            a[0],
-            a[1],
-            a[2],
-            b[0],
-            b[1],
-            b[2],
-            rng.random_range(0.005..0.04)
+            "[gripper]\nsqueeze_m = {}\ndwell_s = {}\n",
+            rng.random_range(0.001..0.004),
+            rng.random_range(0.0..1.0)
         );
+        text += &format!(
+            "[motion]\njoint_speed_fraction = {}\nvertical_speed_m_s = {}\nline_tolerance_m = {tol}\n",
+            rng.random_range(0.2..=1.0),
+            rng.random_range(0.02..0.1)
+        );
+        let n = rng.random_range(3..=5);
+        let widths: Vec<f64> = (0..n).map(|_| rng.random_range(0.015..0.025)).collect();
+        // Spots on the plane taken so far (x, y), and the places (x, y, height of the top).
+        let mut spots: Vec<[f64; 2]> = Vec::new();
+        let mut places: Vec<[f64; 3]> = Vec::new();
+        let spot = |rng: &mut StdRng, spots: &mut Vec<[f64; 2]>, w: f64| {
+            for _ in 0..200 {
+                let rho: f64 = rng.random_range(RHO.0..RHO.1);
+                let az: f64 = rng.random_range(-AZIMUTH_DEG..AZIMUTH_DEG).to_radians();
+                let xy = [rho * az.cos(), rho * az.sin()];
+                let far = spots
+                    .iter()
+                    .all(|s| (s[0] - xy[0]).hypot(s[1] - xy[1]) >= 0.06);
+                if far && reachable_and_clear(arm, [xy[0], xy[1], w / 2.0]) {
+                    spots.push(xy);
+                    return Some(xy);
+                }
+            }
+            None
+        };
+        let mut picks = Vec::new();
+        for &w in &widths {
+            let Some(xy) = spot(rng, &mut spots, w) else {
+                continue 'task;
+            };
+            picks.push([xy[0], xy[1], w / 2.0]);
+        }
+        let mut objects = String::new();
+        for (i, &w) in widths.iter().enumerate() {
+            // On top of an earlier place, where that stays in the band and below the
+            // clearance height; else a new spot.
+            let on = if !places.is_empty() && rng.random_bool(0.4) {
+                let j = rng.random_range(0..places.len());
+                let top = places[j];
+                let p = [top[0], top[1], top[2] + w / 2.0];
+                (p[2] + w / 2.0 < clearance.min(Z_MAX) && reachable_and_clear(arm, p))
+                    .then_some((j, p))
+            } else {
+                None
+            };
+            let p = match on {
+                Some((j, p)) => {
+                    places[j][2] = p[2] + w / 2.0;
+                    p
+                }
+                None => {
+                    let Some(xy) = spot(rng, &mut spots, w) else {
+                        continue 'task;
+                    };
+                    places.push([xy[0], xy[1], w]);
+                    [xy[0], xy[1], w / 2.0]
+                }
+            };
+            let a = picks[i];
+            objects += &format!(
+                "[[object]]\nname = \"o{i}\"\npick = [{}, {}, {}]\nplace = [{}, {}, {}]\nwidth_m = {w}\n",
+                a[0], a[1], a[2], p[0], p[1], p[2],
+            );
+        }
+        text += &objects;
+        let t = task(&text);
+        return (text, t);
     }
-    let t = task(&text);
-    (text, t)
+}
+
+/// The world as a reader of the task reconstructs it at a configuration of object
+/// `current`'s steps: the objects before it at their place points, it in the gripper
+/// (centred on the tool point) while the fingers are closed on it after its pick, the
+/// others at their pick points.
+fn reconstructed<'a>(
+    task: &Task,
+    env: &'a Environment,
+    blocks: &'a [Block],
+    current: usize,
+    step: &str,
+    gap_m: f64,
+) -> collision::World<'a> {
+    let mut w = collision::World::new(env, blocks);
+    for (i, o) in task.objects.iter().enumerate().take(current) {
+        w.poses[i].translation.vector = Vector3::from(o.place);
+    }
+    if let Some(o) = task.objects.get(current) {
+        let before_pick = [": to above pick", ": down to pick", ": close"]
+            .iter()
+            .any(|s| step.starts_with(&format!("{}{s}", o.name)));
+        if !before_pick && gap_m <= o.width_m + collision::GRASP_MARGIN_M {
+            w.held = Some((current, nalgebra::Isometry3::identity()));
+        }
+    }
+    w
 }
 
 #[test]
-fn random_tasks_in_the_band_plan_programs_with_every_property() {
+fn two_hundred_random_tasks_are_planned_or_refused_with_a_confirmed_reason() {
     let arm = Arm::nominal();
+    let env = Environment {
+        mounting_plane: true,
+        fixed: Vec::new(),
+    };
     let mut rng = StdRng::seed_from_u64(0x00c0_ffee);
-    let mut objects = 0;
-    for case in 0..40 {
+    let (mut planned, mut refused, mut searched, mut objects) = (0, 0, 0, 0);
+    for case in 0..200 {
         let (text, t) = random_task(&mut rng, &arm, case);
         objects += t.objects.len();
         let ctx = format!("case {case}:\n{text}\n");
-        let pl = plan(&t, &arm, "random.toml").unwrap_or_else(|e| panic!("{ctx}{e}"));
-        check_plan(&ctx, &t, &arm, &pl);
+        match plan(&t, &arm, "random.toml") {
+            Ok(pl) => {
+                check_plan(&ctx, &t, &arm, &pl);
+                planned += 1;
+                searched += pl
+                    .summary
+                    .transfers
+                    .iter()
+                    .filter(|x| x.waypoints > 0)
+                    .count();
+            }
+            Err(e) => {
+                refused += 1;
+                confirm_refusal(&ctx, &t, &arm, &env, &e);
+            }
+        }
     }
-    assert!(objects >= 60, "{objects} objects");
+    eprintln!(
+        "200 random tasks, {objects} objects: {planned} planned ({searched} transfers around obstacles), {refused} refused"
+    );
+    assert!(objects >= 700, "{objects} objects");
+    // Every point is reachable and the cubes stand apart: none is refused.
+    assert_eq!(refused, 0);
+}
+
+/// Confirms a refusal independently: an unreachable point by the IK; a contact by the
+/// solids at the configuration the planner names, in the world the task implies (within
+/// 3 mm: the reconstruction puts objects at their task points, not where the quantised
+/// ticks left them).
+fn confirm_refusal(ctx: &str, t: &Task, arm: &Arm, env: &Environment, e: &PlanError) {
+    let blocks = task_blocks(t);
+    match e {
+        PlanError::Unreachable { target, .. } => {
+            assert!(!reachable(arm, *target), "{ctx}{e}: but the IK reaches it");
+        }
+        PlanError::Collision {
+            object,
+            step,
+            ticks,
+            body,
+            other,
+        } => {
+            let current = t
+                .objects
+                .iter()
+                .position(|o| &o.name == object)
+                .unwrap_or(t.objects.len());
+            let q: [f64; 5] = std::array::from_fn(|i| arm.joints[i].angle(ticks[i]));
+            let gap = arm.gripper.gap(ticks[5]);
+            let w = reconstructed(t, env, &blocks, current, step, gap);
+            let mut c = collision::Clearances::new(&w, f64::INFINITY);
+            w.measure(arm, &q, gap, &mut c);
+            let k = (0..w.others())
+                .find(|&k| w.other_name(w.other(k)) == *other)
+                .unwrap_or_else(|| panic!("{ctx}{e}: no such obstacle"));
+            assert!(
+                c.distance_m[k] < 0.003,
+                "{ctx}{e}: {body} is {} m from {other}",
+                c.distance_m[k]
+            );
+        }
+        other => panic!("{ctx}unexpected refusal: {other}"),
+    }
 }
 
 fn plan_err(text: &str) -> PlanError {
@@ -521,25 +702,21 @@ fn an_object_blocked_by_the_joint_limits_says_so() {
 }
 
 #[test]
-fn a_pick_reachable_only_below_the_clearance_names_the_point_above_it() {
+fn a_pick_reachable_only_below_the_clearance_descends_from_as_high_as_it_reaches() {
+    // What broke: the task was refused because the point above the pick at the clearance
+    // height was out of reach, though the pick itself was reachable.
     let arm = Arm::nominal();
-    // Reachable at the floor, but not up at the clearance height.
-    let pick = [0.33, 0.0, 0.0];
+    let pick = [0.33, 0.0, 0.010];
     assert!(reachable(&arm, pick));
-    assert!(!reachable(&arm, [0.33, 0.0, 0.066]));
-    let text = stacking_text().replace("pick = [0.22, -0.14, 0.010]", "pick = [0.33, 0.0, 0.0]");
-    match plan_err(&text) {
-        PlanError::Unreachable {
-            object,
-            point,
-            target,
-            ..
-        } => {
-            assert_eq!((object.as_str(), point), ("red", "above pick"));
-            assert_eq!(target, [0.33, 0.0, 0.066]);
-        }
-        e => panic!("expected Unreachable, got {e:?}"),
-    }
+    assert!(!reachable(&arm, [0.33, 0.0, 0.065]));
+    let text = stacking_text().replace("pick = [0.22, -0.14, 0.010]", "pick = [0.33, 0.0, 0.010]");
+    let t = task(&text);
+    let pl = plan(&t, &arm, "t.toml").unwrap();
+    check_plan("lowered approach", &t, &arm, &pl);
+    let a = &pl.summary.approach[0];
+    assert_eq!((a.object.as_str(), a.point), ("red", "pick"));
+    assert!(a.height_m < 0.065 && a.height_m > 0.0, "{a:?}");
+    assert!(a.limited_by.as_deref().unwrap().contains("blocked by the joint limits") || a.limited_by.as_deref().unwrap().contains("out of reach"), "{a:?}");
 }
 
 fn input_err(text: &str) -> toml_input::InputError {
