@@ -61,7 +61,7 @@ fn pick_place_writes_the_example_program_and_prints_its_summary() {
         text.contains(&format!("cycle time: {:.3} s", sum.cycle_time_s)),
         "{text}"
     );
-    assert!(text.contains("cycle time: 35.086 s"), "{text}");
+    assert!(text.contains("cycle time: 34.854 s"), "{text}");
     let (lim, t) = &sum.pace[0];
     assert!(
         text.contains(&format!(
@@ -113,7 +113,7 @@ fn pick_place_json_gives_the_same_numbers() {
     let sum = stacking_plan().summary;
     assert_eq!(v["program"], s(&out));
     assert_eq!(v["cycle_time_s"].as_f64(), Some(sum.cycle_time_s));
-    assert_eq!(v["cycle_time_s"].as_f64(), Some(35.086));
+    assert_eq!(v["cycle_time_s"].as_f64(), Some(34.854));
     assert_eq!(v["keyframes"].as_u64(), Some(sum.keyframes as u64));
     assert_eq!(
         v["max_line_deviation_m"].as_f64(),
@@ -198,14 +198,15 @@ fn simulate_charts_the_example_and_exits_0() {
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     let text = stdout(&o);
     assert!(
-        text.contains("38 keyframes, 35.086 s, sampled at 100 Hz"),
+        text.contains("34 keyframes, 34.854 s, sampled at 100 Hz"),
         "{text}"
     );
     assert!(
         text.contains("12 runs") && text.contains("within the 1.000 mm tolerance"),
         "{text}"
     );
-    assert!(text.contains("7 moves, all above their height"), "{text}");
+    // The transfers are checked for collisions by the planner, not held above a height.
+    assert!(text.contains("clearance: no moves ask for it"), "{text}");
     let files = chart_files(&text);
     let mut names: Vec<String> = files
         .iter()
@@ -308,8 +309,8 @@ fn simulate_exits_2_on_an_invalid_program_naming_file_and_line() {
     let path = dir.join("bad.csv");
     let text = std::fs::read_to_string(root().join("programs/stacking.csv")).unwrap();
     let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
-    assert!(lines[10].starts_with("2.714,163,152,220,"), "{}", lines[10]);
-    lines[10] = lines[10].replacen("2.714,163,152,220,", "2.714,163,152,240,", 1); // elbow above max
+    assert!(lines[10].starts_with("2.705,163,152,220,"), "{}", lines[10]);
+    lines[10] = lines[10].replacen("2.705,163,152,220,", "2.705,163,152,240,", 1); // elbow above max
     std::fs::write(&path, lines.join("\n") + "\n").unwrap();
     let charts = dir.join("charts");
     let o = run(&["simulate", s(&path), "--out", s(&charts)]);
@@ -381,4 +382,98 @@ fn a_bad_pitch_tolerance_exits_2_naming_the_file_line_and_key() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--pitch-tolerance"));
+}
+
+#[test]
+fn pick_place_around_a_scene_writes_the_wall_example_and_reports_clearances() {
+    let dir = scratch("pick-place-scene");
+    let out = dir.join("w.csv");
+    let o = run(&[
+        "--json",
+        "pick-place",
+        "programs/stacking.toml",
+        "--scene",
+        "programs/wall-scene.toml",
+        "-o",
+        s(&out),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let written = std::fs::read_to_string(&out).unwrap();
+    let committed = std::fs::read_to_string(root().join("programs/stacking-wall.csv")).unwrap();
+    assert!(
+        written == committed,
+        "differs from programs/stacking-wall.csv"
+    );
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["order"], serde_json::json!(["red", "green", "blue"]));
+    let approach = v["approach"].as_array().unwrap();
+    assert_eq!(approach.len(), 6);
+    for a in approach {
+        assert_eq!(a["height_m"].as_f64(), Some(0.065), "{a}");
+        assert!(a["limited_by"].is_null(), "{a}");
+    }
+    let transfers = v["transfers"].as_array().unwrap();
+    assert_eq!(transfers.len(), 7);
+    assert!(transfers.iter().any(|t| t["waypoints"].as_u64() > Some(0)));
+    // One clearance row per move, with every object's distance (null while carried).
+    let moves = v["moves"].as_array().unwrap();
+    assert_eq!(moves.len() as u64 + 1, v["keyframes"].as_u64().unwrap());
+    for m in moves {
+        assert!(m["clearance_m"].as_f64().unwrap() >= 0.0, "{m}");
+        assert_eq!(m["objects_m"].as_object().unwrap().len(), 3, "{m}");
+    }
+    let held = moves
+        .iter()
+        .find(|m| m["label"] == "red: to above place")
+        .unwrap();
+    assert!(held["objects_m"]["red"].is_null(), "{held}");
+    assert!(held["objects_m"]["green"].as_f64().unwrap() > 0.0, "{held}");
+    assert_eq!(v["objects"].as_array().unwrap().len(), 3);
+    assert!(v["checked_configurations"].as_u64().unwrap() > 1000);
+}
+
+#[test]
+fn a_valid_task_the_planner_refuses_exits_1_with_the_objects_named_and_keeps_the_output() {
+    let dir = scratch("pick-place-refused");
+    let task = dir.join("occupied.toml");
+    // Red is to be put down where green still stands.
+    let text = std::fs::read_to_string(root().join("programs/stacking.toml"))
+        .unwrap()
+        .replace(
+            "place = [0.26, 0.05, 0.010]",
+            "place = [0.275, -0.03, 0.010]",
+        );
+    std::fs::write(&task, text).unwrap();
+    let out = dir.join("o.csv");
+    std::fs::write(&out, "keep me").unwrap();
+    let o = run(&["pick-place", s(&task), "-o", s(&out)]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let err = stderr(&o);
+    assert!(
+        err.contains("red: ") && err.contains("strikes object `green`"),
+        "{err}"
+    );
+    assert_eq!(std::fs::read_to_string(&out).unwrap(), "keep me");
+    // In the automatic order green leaves first, and the task is planned.
+    let o = run(&["pick-place", s(&task), "--order", "auto", "-o", s(&out)]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stdout(&o).contains("order: green, "), "{}", stdout(&o));
+}
+
+#[test]
+fn a_deck_that_blocks_every_pick_is_refused_with_exit_1() {
+    let dir = scratch("pick-place-deck");
+    let out = dir.join("d.csv");
+    // A slab over the whole reach, 10 cm up: the blocks are under it.
+    let o = run(&[
+        "pick-place",
+        "programs/stacking.toml",
+        "--deck",
+        "0.1,-0.3,0.1,0.5,0.3,0.12",
+        "-o",
+        s(&out),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(stderr(&o).contains("scene box `deck`"), "{}", stderr(&o));
+    assert!(!out.exists());
 }

@@ -28,6 +28,43 @@ fn stacking_program_is_regenerated_byte_for_byte() {
     );
 }
 
+/// The wall example: the stacking task planned around programs/wall-scene.toml (what
+/// `pick-place --scene` reads), one transfer passing over the wall.
+#[test]
+fn stacking_around_the_wall_is_regenerated_byte_for_byte_and_is_clear() {
+    let arm = Arm::nominal();
+    let text = std::fs::read_to_string(root().join("programs/stacking.toml")).unwrap();
+    let task = Task::from_toml_str(&text, "programs/stacking.toml").unwrap();
+    let env = collision::Environment {
+        mounting_plane: true,
+        fixed: vec![collision::Fixed {
+            name: "box 1".to_string(),
+            shape: collision::Shape::aabb([0.18, -0.095, 0.0], [0.34, -0.085, 0.08]),
+        }],
+    };
+    let scene = std::fs::read_to_string(root().join("programs/wall-scene.toml")).unwrap();
+    assert!(
+        scene.contains("min = [0.18, -0.095, 0.0]") && scene.contains("max = [0.34, -0.085, 0.08]")
+    );
+    let opts = planning::pick_place::PlanOptions {
+        env: env.clone(),
+        order: planning::pick_place::Order::File,
+    };
+    let mut planned = planning::pick_place::plan_with(&task, &arm, "stacking.toml", &opts).unwrap();
+    planned.program.set_meta("scene", "wall-scene.toml");
+    let committed = std::fs::read_to_string(root().join("programs/stacking-wall.csv")).unwrap();
+    assert!(
+        planned.program.to_csv() == committed,
+        "programs/stacking-wall.csv differs from what the planner makes; regenerate it with \
+         `cargo run --release -- pick-place programs/stacking.toml --scene programs/wall-scene.toml -o programs/stacking-wall.csv`"
+    );
+    assert!(planned.summary.transfers.iter().any(|t| t.waypoints > 0));
+    let program = Program::read(&root().join("programs/stacking-wall.csv"), &arm).unwrap();
+    let check =
+        collision::check_program(&arm, &program, &env, &planning::pick_place::blocks(&task));
+    assert!(check.contacts.is_empty(), "{:?}", check.contacts);
+}
+
 #[test]
 fn stacking_program_reads_back_and_keeps_its_constraints() {
     let arm = Arm::nominal();

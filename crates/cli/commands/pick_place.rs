@@ -135,7 +135,14 @@ pub(crate) fn run(
         OrderArg::File => Order::File,
         OrderArg::Auto => Order::Auto,
     };
-    let plan = plan(arm, &task, env, order, &file_name(&a.task))?;
+    let mut plan = plan(arm, &task, env, order, &file_name(&a.task))?;
+    // The program names the surroundings it was planned among.
+    if let Some(scene) = &a.scene {
+        plan.program.set_meta("scene", &file_name(scene));
+    }
+    if let Some(deck) = &a.deck {
+        plan.program.set_meta("deck", deck);
+    }
     let path = output_path(a);
     let mut outputs = Outputs::new();
     outputs.program(&plan.program, &path, arm)?;

@@ -272,7 +272,8 @@ impl<'a> World<'a> {
                 if k < nb && skip_block == Some(k) {
                     continue;
                 }
-                if bounds_gap(&bb, ob) >= out.distance_m[k] {
+                // Farther than the distance already found, and too far to touch.
+                if bounds_gap(&bb, ob) >= out.distance_m[k].max(COLLISION_DISTANCE_M) {
                     continue;
                 }
                 let d = distance(shape, s);

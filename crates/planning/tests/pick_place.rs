@@ -11,12 +11,13 @@
 use std::path::Path;
 
 use arm::{Arm, IkStatus, Joint, Reach, SERVO_COUNT, Servo, Ticks};
-use nalgebra::Vector3;
 use collision::{Block, Environment};
+use nalgebra::Vector3;
 use planning::pick_place::{Plan, PlanError, Task, plan};
 use program::{Checks, Keyframe, Program, Trace};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
+use rayon::prelude::*;
 
 fn stacking_text() -> String {
     std::fs::read_to_string(
@@ -167,7 +168,10 @@ fn check_plan_in(ctx: &str, task: &Task, arm: &Arm, plan: &Plan, env: &Environme
             (&s.approach[2 * n + 1], o.place),
         ]) {
             assert_eq!(a.object, o.name, "{ctx}");
-            assert!(a.height_m <= c + 1e-12 && a.height_m >= p[2], "{ctx}: {a:?}");
+            assert!(
+                a.height_m <= c + 1e-12 && a.height_m >= p[2],
+                "{ctx}: {a:?}"
+            );
             let mut z = p[2];
             while z < a.height_m {
                 assert!(reachable(arm, [p[0], p[1], z]), "{ctx}: {a:?} at {z}");
@@ -178,7 +182,10 @@ fn check_plan_in(ctx: &str, task: &Task, arm: &Arm, plan: &Plan, env: &Environme
                 None => assert!((a.height_m - c).abs() <= 1e-12, "{ctx}: {a:?}"),
                 Some(why) => {
                     assert!(a.height_m < c, "{ctx}: {a:?}");
-                    assert!(!reachable(arm, [p[0], p[1], a.height_m + 1e-5]), "{ctx}: {a:?}");
+                    assert!(
+                        !reachable(arm, [p[0], p[1], a.height_m + 1e-5]),
+                        "{ctx}: {a:?}"
+                    );
                     assert!(why.contains("m is"), "{ctx}: {why}");
                 }
             }
@@ -327,14 +334,6 @@ fn distance_to_segment(p: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> 
         0.0
     };
     (p - (a + s * d)).norm()
-}
-
-/// The tool point at fraction `s` of the linear-in-ticks move `a` → `b`.
-fn tool_between(arm: &Arm, a: &Ticks, b: &Ticks, s: f64) -> Vector3<f64> {
-    let q = std::array::from_fn(|i| {
-        arm.joints[i].angle(f64::from(a[i]) + s * (f64::from(b[i]) - f64::from(a[i])))
-    });
-    arm.tool_point_and_approach(&q).0
 }
 
 #[test]
@@ -543,28 +542,37 @@ fn two_hundred_random_tasks_are_planned_or_refused_with_a_confirmed_reason() {
         fixed: Vec::new(),
     };
     let mut rng = StdRng::seed_from_u64(0x00c0_ffee);
-    let (mut planned, mut refused, mut searched, mut objects) = (0, 0, 0, 0);
-    for case in 0..200 {
-        let (text, t) = random_task(&mut rng, &arm, case);
-        objects += t.objects.len();
-        let ctx = format!("case {case}:\n{text}\n");
-        match plan(&t, &arm, "random.toml") {
-            Ok(pl) => {
-                check_plan(&ctx, &t, &arm, &pl);
-                planned += 1;
-                searched += pl
-                    .summary
-                    .transfers
-                    .iter()
-                    .filter(|x| x.waypoints > 0)
-                    .count();
+    let tasks: Vec<(String, Task)> = (0..200)
+        .map(|case| random_task(&mut rng, &arm, case))
+        .collect();
+    let objects: usize = tasks.iter().map(|(_, t)| t.objects.len()).sum();
+    // (planned, transfers around obstacles) per task, on every core.
+    let outcomes: Vec<(bool, usize)> = tasks
+        .par_iter()
+        .enumerate()
+        .map(|(case, (text, t))| {
+            let ctx = format!("case {case}:\n{text}\n");
+            match plan(t, &arm, "random.toml") {
+                Ok(pl) => {
+                    check_plan(&ctx, t, &arm, &pl);
+                    let around = pl
+                        .summary
+                        .transfers
+                        .iter()
+                        .filter(|x| x.waypoints > 0)
+                        .count();
+                    (true, around)
+                }
+                Err(e) => {
+                    confirm_refusal(&ctx, t, &arm, &env, &e);
+                    (false, 0)
+                }
             }
-            Err(e) => {
-                refused += 1;
-                confirm_refusal(&ctx, &t, &arm, &env, &e);
-            }
-        }
-    }
+        })
+        .collect();
+    let planned = outcomes.iter().filter(|o| o.0).count();
+    let refused = outcomes.len() - planned;
+    let searched: usize = outcomes.iter().map(|o| o.1).sum();
     eprintln!(
         "200 random tasks, {objects} objects: {planned} planned ({searched} transfers around obstacles), {refused} refused"
     );
@@ -716,7 +724,14 @@ fn a_pick_reachable_only_below_the_clearance_descends_from_as_high_as_it_reaches
     let a = &pl.summary.approach[0];
     assert_eq!((a.object.as_str(), a.point), ("red", "pick"));
     assert!(a.height_m < 0.065 && a.height_m > 0.0, "{a:?}");
-    assert!(a.limited_by.as_deref().unwrap().contains("blocked by the joint limits") || a.limited_by.as_deref().unwrap().contains("out of reach"), "{a:?}");
+    assert!(
+        a.limited_by
+            .as_deref()
+            .unwrap()
+            .contains("blocked by the joint limits")
+            || a.limited_by.as_deref().unwrap().contains("out of reach"),
+        "{a:?}"
+    );
 }
 
 fn input_err(text: &str) -> toml_input::InputError {

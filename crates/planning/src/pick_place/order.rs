@@ -1,8 +1,8 @@
 //! The orders the objects may be moved in: every permutation that respects the stack.
 //!
 //! Object `a` must come before `b` when `b` is set on top of `a` (its place lies above
-//! `a`'s place, their footprints overlapping), when `a` is set where `b` stands at the
-//! start (`b` must leave first), or when `a` stands on top of `b` at the start.
+//! `a`'s place, their footprints overlapping), when `b` is set where `a` stands at the
+//! start (`a` must leave first), or when `a` stands on top of `b` at the start.
 
 use super::task::{Object, Task};
 
@@ -30,8 +30,8 @@ pub fn must_precede(a: &Object, b: &Object) -> bool {
     let half = (a.width_m + b.width_m) / 2.0;
     // b is stacked on a.
     (footprints_overlap(a, &a.place, b, &b.place) && b.place[2] > a.place[2])
-        // a is set where b stands.
-        || (footprints_overlap(a, &a.place, b, &b.pick) && (a.place[2] - b.pick[2]).abs() < half)
+        // b is set where a stands.
+        || (footprints_overlap(b, &b.place, a, &a.pick) && (b.place[2] - a.pick[2]).abs() < half)
         // a stands on b at the start.
         || (footprints_overlap(a, &a.pick, b, &b.pick) && a.pick[2] > b.pick[2])
 }

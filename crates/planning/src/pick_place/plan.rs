@@ -20,7 +20,7 @@ const HEIGHT_SCAN_STEP_M: f64 = 0.001;
 /// Bisections of the last scan step (0.001 m / 2¹⁰ ≈ 1 µm).
 const HEIGHT_BISECTIONS: u32 = 10;
 /// The seed of the transfers' random samples (each transfer adds its index).
-const TRANSFER_SEED: u64 = 0x5eed_0f_7a5c;
+const TRANSFER_SEED: u64 = 0x005e_ed0f_7a5c;
 
 /// Deepest bisection of one move before the planner gives up on a tolerance.
 const MAX_DEPTH: u32 = 12;
@@ -236,7 +236,7 @@ pub enum PlanError {
         /// What it strikes.
         other: String,
         /// The servo positions where it first touches \[fractional ticks of servos 1–6\].
-        ticks: [f64; 6],
+        ticks: Box<[f64; 6]>,
     },
     /// No collision-free transfer was found within the search's effort.
     #[error(
@@ -582,7 +582,7 @@ impl<'a> Planner<'a> {
                 step: format!("{label} (its end)"),
                 body: self.world.body_name(body),
                 other: self.world.other_name(other),
-                ticks: end,
+                ticks: Box::new(end),
             });
         }
         let from = self.ticks;
@@ -844,7 +844,7 @@ fn plan_in_order(
             step: c.label.clone(),
             body: c.body.clone(),
             other: c.other.clone(),
-            ticks: c.ticks,
+            ticks: Box::new(c.ticks),
         });
     }
     let moves = check

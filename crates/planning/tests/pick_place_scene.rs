@@ -1,0 +1,190 @@
+//! Pick and place among scene boxes and other objects: a wall the straight transfer would
+//! strike is passed by the search, and the independent program check finds the program
+//! clear; a place point that another object still occupies is refused naming both; the
+//! automatic order finds the order a stack needs.
+
+#![allow(clippy::unwrap_used)] // test code: a panic is a test failure
+
+use std::path::Path;
+
+use arm::Arm;
+use collision::{Block, Environment, Fixed, Shape};
+use nalgebra::Vector3;
+use planning::pick_place::{Order, PlanError, PlanOptions, Task, blocks, plan_with};
+
+fn stacking() -> Task {
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../programs/stacking.toml"),
+    )
+    .unwrap();
+    Task::from_toml_str(&text, "stacking.toml").unwrap()
+}
+
+fn wall() -> Environment {
+    Environment {
+        mounting_plane: true,
+        fixed: vec![Fixed {
+            name: "wall".to_string(),
+            shape: Shape::aabb([0.18, -0.095, 0.0], [0.34, -0.085, 0.08]),
+        }],
+    }
+}
+
+fn task_blocks(t: &Task) -> Vec<Block> {
+    t.objects
+        .iter()
+        .map(|o| Block {
+            name: o.name.clone(),
+            size_m: o.width_m,
+            start: Vector3::from(o.pick),
+        })
+        .collect()
+}
+
+#[test]
+fn a_wall_in_the_way_is_passed_by_the_search_and_the_program_is_clear() {
+    let arm = Arm::nominal();
+    let t = stacking();
+    let env = wall();
+    let opts = PlanOptions {
+        env: env.clone(),
+        order: Order::File,
+    };
+    let plan = plan_with(&t, &arm, "stacking.toml", &opts).unwrap();
+    // Without the wall every transfer is straight; with it, one is not.
+    let free = plan_with(&t, &arm, "stacking.toml", &PlanOptions::default()).unwrap();
+    assert!(free.summary.transfers.iter().all(|x| x.waypoints == 0));
+    let around: Vec<_> = plan
+        .summary
+        .transfers
+        .iter()
+        .filter(|x| x.waypoints > 0)
+        .collect();
+    assert!(!around.is_empty());
+    // The straight version of that transfer strikes the wall: the check of the plan
+    // without the wall, in the scene with it, finds the contact.
+    let blocks = task_blocks(&t);
+    assert_eq!(blocks, planning::pick_place::blocks(&t));
+    let unplanned = collision::check_program(&arm, &free.program, &env, &blocks);
+    assert!(
+        unplanned
+            .contacts
+            .iter()
+            .any(|c| c.other == "scene box `wall`"),
+        "{:?}",
+        unplanned.contacts
+    );
+    // The planned program, by the independent check, at tick resolution.
+    let check = collision::check_program(&arm, &plan.program, &env, &blocks);
+    assert!(check.contacts.is_empty(), "{:?}", check.contacts);
+    assert_eq!(check.grasps.len(), 3);
+    // Deterministic: the same input gives the same program.
+    let again = plan_with(&t, &arm, "stacking.toml", &opts).unwrap();
+    assert_eq!(again.program.to_csv(), plan.program.to_csv());
+}
+
+#[test]
+fn a_place_point_still_occupied_is_refused_naming_both_objects() {
+    let arm = Arm::nominal();
+    let mut t = stacking();
+    // Red is put down where green still stands.
+    t.objects[0].place = t.objects[1].pick;
+    let e = plan_with(&t, &arm, "t.toml", &PlanOptions::default()).unwrap_err();
+    let PlanError::Collision {
+        object,
+        step,
+        other,
+        ticks,
+        ..
+    } = &e
+    else {
+        panic!("expected a collision, got {e}");
+    };
+    assert_eq!(object, "red", "{e}");
+    // What broke: once the carried block's true shape touched green (within the contact
+    // allowance), the deeper samples were skipped as "no nearer", and the contact surfaced
+    // only later, at the fingers as they opened.
+    assert_eq!(step, "red: down to place [line]", "{e}");
+    assert!(
+        matches!(&e, PlanError::Collision { body, .. } if body == "the carried object `red`"),
+        "{e}"
+    );
+    assert_eq!(other, "object `green`", "{e}");
+    // Independently: at those ticks, the arm or red in the gripper meets green where it
+    // stands.
+    let blocks = blocks(&t);
+    let env = Environment {
+        mounting_plane: true,
+        fixed: Vec::new(),
+    };
+    let mut w = collision::World::new(&env, &blocks);
+    let q: [f64; 5] = std::array::from_fn(|i| arm.joints[i].angle(ticks[i]));
+    w.held = Some((0, nalgebra::Isometry3::identity()));
+    let mut c = collision::Clearances::new(&w, f64::INFINITY);
+    w.measure(&arm, &q, arm.gripper.gap(ticks[5]), &mut c);
+    assert!(c.distance_m[1] < 0.003, "{}", c.distance_m[1]);
+    assert!(e.to_string().contains("strikes object `green`"), "{e}");
+}
+
+#[test]
+fn the_automatic_order_builds_a_stack_given_top_first() {
+    let arm = Arm::nominal();
+    let mut t = stacking();
+    t.objects.reverse(); // blue (top of the stack) first
+    let file = plan_with(&t, &arm, "t.toml", &PlanOptions::default());
+    assert!(
+        matches!(file, Err(PlanError::Collision { .. })),
+        "the top block first cannot work: {file:?}"
+    );
+    let auto = plan_with(
+        &t,
+        &arm,
+        "t.toml",
+        &PlanOptions {
+            order: Order::Auto,
+            ..PlanOptions::default()
+        },
+    )
+    .unwrap();
+    assert_eq!(auto.summary.order, ["red", "green", "blue"]);
+    // The only order the stack allows.
+    assert_eq!(planning::pick_place::orders(&t), vec![vec![2, 1, 0]]);
+    let check =
+        collision::check_program(&arm, &auto.program, &wall_free(), &task_blocks(&stacking()));
+    assert!(check.contacts.is_empty(), "{:?}", check.contacts);
+}
+
+fn wall_free() -> Environment {
+    PlanOptions::default().env
+}
+
+#[test]
+fn the_automatic_order_is_never_slower_than_the_file_order() {
+    let arm = Arm::nominal();
+    let mut t = stacking();
+    // Three blocks side by side: every order is allowed.
+    for (i, o) in t.objects.iter_mut().enumerate() {
+        o.place = [0.27, -0.08 + 0.08 * i as f64, 0.010];
+    }
+    assert_eq!(planning::pick_place::orders(&t).len(), 6);
+    let file = plan_with(&t, &arm, "t.toml", &PlanOptions::default()).unwrap();
+    let auto = plan_with(
+        &t,
+        &arm,
+        "t.toml",
+        &PlanOptions {
+            order: Order::Auto,
+            ..PlanOptions::default()
+        },
+    )
+    .unwrap();
+    assert!(auto.summary.cycle_time_s <= file.summary.cycle_time_s);
+    // It is the shortest of all orders, each planned on its own.
+    for order in planning::pick_place::orders(&t) {
+        let mut u = t.clone();
+        u.objects = order.iter().map(|&i| t.objects[i].clone()).collect();
+        if let Ok(p) = plan_with(&u, &arm, "t.toml", &PlanOptions::default()) {
+            assert!(auto.summary.cycle_time_s <= p.summary.cycle_time_s);
+        }
+    }
+}
