@@ -30,9 +30,8 @@ pub fn distance(a: &Shape, b: &Shape) -> f64 {
     if v.norm_squared() == 0.0 {
         v = Vector3::x();
     }
-    let mut simplex: Vec<Vector3<f64>> = Vec::with_capacity(4);
     let first = support(&-v);
-    simplex.push(first);
+    let mut simplex = Simplex::of(&[first]);
     v = first;
     for _ in 0..MAX_ITERATIONS {
         let vv = v.norm_squared();
@@ -45,12 +44,16 @@ pub fn distance(a: &Shape, b: &Shape) -> f64 {
         if norm - v.dot(&w) / norm <= DISTANCE_TOLERANCE_M {
             return norm;
         }
-        if simplex.iter().any(|s| (s - w).norm_squared() <= 1e-30) {
+        if simplex
+            .points()
+            .iter()
+            .any(|s| (s - w).norm_squared() <= 1e-30)
+        {
             return norm;
         }
         simplex.push(w);
-        let (closest, kept) = closest_on_simplex(&simplex);
-        if kept.len() == 4 {
+        let (closest, kept) = closest_on_simplex(simplex.points());
+        if kept.n == 4 {
             return 0.0; // the origin is inside the tetrahedron: A and B overlap
         }
         simplex = kept;
@@ -63,68 +66,96 @@ pub fn distance(a: &Shape, b: &Shape) -> f64 {
     v.norm()
 }
 
+/// Up to four points of A − B (kept on the stack: GJK runs in the inner loop of every
+/// collision check).
+#[derive(Debug, Clone, Copy)]
+struct Simplex {
+    p: [Vector3<f64>; 4],
+    n: usize,
+}
+
+impl Simplex {
+    fn of(points: &[Vector3<f64>]) -> Simplex {
+        let mut s = Simplex {
+            p: [Vector3::zeros(); 4],
+            n: 0,
+        };
+        for q in points {
+            s.push(*q);
+        }
+        s
+    }
+
+    fn push(&mut self, q: Vector3<f64>) {
+        if self.n < 4 {
+            self.p[self.n] = q;
+            self.n += 1;
+        }
+    }
+
+    fn points(&self) -> &[Vector3<f64>] {
+        &self.p[..self.n]
+    }
+}
+
 /// The point of the simplex (1 to 4 points) nearest the origin, and the smallest subset
 /// of its points whose hull holds that point (all four when the origin is inside).
-fn closest_on_simplex(s: &[Vector3<f64>]) -> (Vector3<f64>, Vec<Vector3<f64>>) {
+fn closest_on_simplex(s: &[Vector3<f64>]) -> (Vector3<f64>, Simplex) {
     match s.len() {
-        1 => (s[0], s.to_vec()),
+        1 => (s[0], Simplex::of(s)),
         2 => segment(s[0], s[1]),
         3 => triangle(s[0], s[1], s[2]),
         _ => tetrahedron(s[0], s[1], s[2], s[3]),
     }
 }
 
-fn segment(a: Vector3<f64>, b: Vector3<f64>) -> (Vector3<f64>, Vec<Vector3<f64>>) {
+fn segment(a: Vector3<f64>, b: Vector3<f64>) -> (Vector3<f64>, Simplex) {
     let ab = b - a;
     let l2 = ab.norm_squared();
     if l2 <= 0.0 {
-        return (a, vec![a]);
+        return (a, Simplex::of(&[a]));
     }
     let t = -a.dot(&ab) / l2;
     if t <= 0.0 {
-        (a, vec![a])
+        (a, Simplex::of(&[a]))
     } else if t >= 1.0 {
-        (b, vec![b])
+        (b, Simplex::of(&[b]))
     } else {
-        (a + ab * t, vec![a, b])
+        (a + ab * t, Simplex::of(&[a, b]))
     }
 }
 
 /// Ericson's ClosestPtPointTriangle with the query point at the origin.
-fn triangle(
-    a: Vector3<f64>,
-    b: Vector3<f64>,
-    c: Vector3<f64>,
-) -> (Vector3<f64>, Vec<Vector3<f64>>) {
+fn triangle(a: Vector3<f64>, b: Vector3<f64>, c: Vector3<f64>) -> (Vector3<f64>, Simplex) {
     let (ab, ac, ap) = (b - a, c - a, -a);
     let (d1, d2) = (ab.dot(&ap), ac.dot(&ap));
     if d1 <= 0.0 && d2 <= 0.0 {
-        return (a, vec![a]);
+        return (a, Simplex::of(&[a]));
     }
     let bp = -b;
     let (d3, d4) = (ab.dot(&bp), ac.dot(&bp));
     if d3 >= 0.0 && d4 <= d3 {
-        return (b, vec![b]);
+        return (b, Simplex::of(&[b]));
     }
     let vc = d1 * d4 - d3 * d2;
     if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
         let t = d1 / (d1 - d3);
-        return (a + ab * t, vec![a, b]);
+        return (a + ab * t, Simplex::of(&[a, b]));
     }
     let cp = -c;
     let (d5, d6) = (ab.dot(&cp), ac.dot(&cp));
     if d6 >= 0.0 && d5 <= d6 {
-        return (c, vec![c]);
+        return (c, Simplex::of(&[c]));
     }
     let vb = d5 * d2 - d1 * d6;
     if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
         let t = d2 / (d2 - d6);
-        return (a + ac * t, vec![a, c]);
+        return (a + ac * t, Simplex::of(&[a, c]));
     }
     let va = d3 * d6 - d5 * d4;
     if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
         let t = (d4 - d3) / ((d4 - d3) + (d5 - d6));
-        return (b + (c - b) * t, vec![b, c]);
+        return (b + (c - b) * t, Simplex::of(&[b, c]));
     }
     let sum = va + vb + vc;
     if sum.abs() <= 1e-300 {
@@ -138,7 +169,7 @@ fn triangle(
         return best;
     }
     let (v, w) = (vb / sum, vc / sum);
-    (a + ab * v + ac * w, vec![a, b, c])
+    (a + ab * v + ac * w, Simplex::of(&[a, b, c]))
 }
 
 /// Whether the origin and `d` lie on opposite sides of the plane through `a`, `b`, `c`
@@ -155,9 +186,9 @@ fn tetrahedron(
     b: Vector3<f64>,
     c: Vector3<f64>,
     d: Vector3<f64>,
-) -> (Vector3<f64>, Vec<Vector3<f64>>) {
+) -> (Vector3<f64>, Simplex) {
     let faces = [(a, b, c, d), (a, c, d, b), (a, d, b, c), (b, d, c, a)];
-    let mut best: Option<(Vector3<f64>, Vec<Vector3<f64>>)> = None;
+    let mut best: Option<(Vector3<f64>, Simplex)> = None;
     for (p, q, r, opposite) in faces {
         if outside(p, q, r, opposite) {
             let cand = triangle(p, q, r);
@@ -182,7 +213,7 @@ fn tetrahedron(
             }
             best
         }
-        None => (Vector3::zeros(), vec![a, b, c, d]),
+        None => (Vector3::zeros(), Simplex::of(&[a, b, c, d])),
     }
 }
 
