@@ -2,7 +2,7 @@
 //!
 //! - [`pick_place`]: the paper's section 6 — move objects with the gripper vertical and
 //!   the wrist roll at 0, in five steps per object, with straight vertical descents and
-//!   lifts and transfer moves above a clearance height.
+//!   lifts from per-object approach heights and collision-free transfers between them.
 //! - [`ticks`]: the choice of tick vectors along a path (dynamic programming).
 //! - [`timing`]: how long a move takes at a fraction of each servo's maximum speed.
 //! - [`workspace`]: reachability and orientation maps over the arm's plane, in parallel.

@@ -33,11 +33,11 @@ fn the_example_program_round_trips_byte_for_byte() {
     read.write(&out, &arm).unwrap();
     assert_eq!(std::fs::read_to_string(&out).unwrap(), text);
     // What the example holds.
-    assert_eq!(p.keyframes.len(), 38);
+    assert_eq!(p.keyframes.len(), 34);
     assert_eq!(p.meta("task"), Some("stacking"));
     assert_eq!(p.meta("line-tolerance-m"), Some("0.001"));
     assert_eq!(p.keyframes[0].label, "start");
-    assert_eq!(p.duration_s(), 35.086);
+    assert_eq!(p.duration_s(), 34.854);
     assert!(p.body_comments.is_empty());
 }
 

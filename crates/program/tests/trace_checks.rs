@@ -144,8 +144,8 @@ fn the_example_is_sampled_in_order_with_every_keyframe_and_fk_tool_points() {
         check_trace(&format!("stacking at {rate} Hz"), &p, &arm, rate);
     }
     let t = Trace::sample(&p, &arm, 100.0);
-    // 35.086 s at 100 Hz: the grid points plus the keyframes that fall between them.
-    let on_grid = (0..=3508).count();
+    // 34.854 s at 100 Hz: the grid points plus the keyframes that fall between them.
+    let on_grid = (0..=3485).count();
     let off_grid = p
         .keyframes
         .iter()
@@ -447,7 +447,8 @@ fn the_example_keeps_its_lines_and_heights() {
     let p = stacking();
     let c = Checks::measure(&p, &Trace::sample(&p, &arm, 200.0));
     assert_eq!(c.lines.len(), 12);
-    assert_eq!(c.above.len(), 7);
+    // Its transfers are collision-checked by the planner; none asks to stay above a height.
+    assert!(c.above.is_empty());
     for l in &c.lines {
         assert!(l.max_deviation_m <= 0.001, "{l:?}");
         assert!(
@@ -459,10 +460,6 @@ fn the_example_keeps_its_lines_and_heights() {
             p.keyframes[l.from_keyframe].constraint(),
             Some(Constraint::Line)
         );
-    }
-    for a in &c.above {
-        assert_eq!(a.required_m, 0.065);
-        assert!(!a.violated(), "{a:?}");
     }
 }
 

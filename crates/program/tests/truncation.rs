@@ -62,17 +62,17 @@ fn a_cut_file_names_the_truncation_and_the_counts() {
         .to_string();
     assert!(err.contains("out.csv"), "{err}");
     assert!(err.contains("truncated"), "{err}");
-    assert!(err.contains("of the 38 keyframes it declares"), "{err}");
+    assert!(err.contains("of the 34 keyframes it declares"), "{err}");
 }
 
 #[test]
 fn a_count_that_does_not_match_the_rows_is_refused() {
     let arm = Arm::nominal();
-    let text = stacking().replace("# keyframes: 38\n", "# keyframes: 39\n");
+    let text = stacking().replace("# keyframes: 34\n", "# keyframes: 35\n");
     let err = Program::parse(&text, "p.csv", &arm)
         .unwrap_err()
         .to_string();
-    assert!(err.contains("declares 39 keyframes but holds 38"), "{err}");
+    assert!(err.contains("declares 35 keyframes but holds 34"), "{err}");
     // A dropped row with the count and the marker intact.
     let text = stacking();
     let mut lines: Vec<&str> = text.split_inclusive('\n').collect();
@@ -80,7 +80,7 @@ fn a_count_that_does_not_match_the_rows_is_refused() {
     let err = Program::parse(&lines.concat(), "p.csv", &arm)
         .unwrap_err()
         .to_string();
-    assert!(err.contains("declares 38 keyframes but holds 37"), "{err}");
+    assert!(err.contains("declares 34 keyframes but holds 33"), "{err}");
 }
 
 #[test]
@@ -92,7 +92,7 @@ fn a_file_without_the_framing_reads_as_before() {
         .filter(|l| !l.starts_with("# keyframes:") && !l.starts_with(END))
         .collect();
     assert_eq!(
-        legacy.len() + "# keyframes: 38\n".len() + END.len() + 1,
+        legacy.len() + "# keyframes: 34\n".len() + END.len() + 1,
         text.len()
     );
     let old = Program::parse(&legacy, "old.csv", &arm).unwrap();

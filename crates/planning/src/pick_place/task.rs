@@ -47,7 +47,8 @@ pub struct Motion {
 pub struct Task {
     /// The task's name.
     pub name: String,
-    /// Transfer moves keep the tool point at or above this height \[m\].
+    /// Descents start and lifts end at this tool height where the whole vertical line is
+    /// reachable (lower where it is not) \[m\].
     pub clearance_height_m: f64,
     /// Gripper use.
     pub gripper: GripperSpec,
