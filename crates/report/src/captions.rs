@@ -106,6 +106,15 @@ pub fn caption(file: &Path) -> String {
             "Top view at {mm} mm height: where the tool point can reach with the base swept over its range"
         );
     }
+    // The pick-and-place view at a height: `down-z20mm`.
+    if let Some(mm) = stem
+        .strip_prefix("down-z")
+        .and_then(|rest| rest.strip_suffix("mm"))
+    {
+        return format!(
+            "Top view at {mm} mm height: where the gripper can point straight down (within the pitch tolerance), where the point is reached only with the gripper tilted, and where not at all"
+        );
+    }
     // An animation's own key-frame strip: `<GIF name>-keyframes`.
     if stem.ends_with("-keyframes") {
         return caption(Path::new("keyframes.png"));
@@ -134,6 +143,7 @@ mod tests {
     fn known_figures_are_described_and_others_named() {
         assert!(caption(Path::new("weld/fig11-l-star.png")).contains("Fig. 11"));
         assert!(caption(Path::new("top-z100mm.png")).contains("100 mm"));
+        assert!(caption(Path::new("down-z20mm.png")).contains("straight down"));
         assert!(is_described(Path::new("stacking/keyframes.png")));
         assert!(is_described(Path::new("a/s-keyframes.png")));
         assert_eq!(caption(Path::new("odd.png")), "figure odd.png");
