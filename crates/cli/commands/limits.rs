@@ -446,6 +446,7 @@ mod tests {
                 .collect(),
             yaw_limits: (-1.0, 1.0),
             evaluations: 0,
+            behind: false,
         }
     }
 

@@ -50,7 +50,19 @@ pub(crate) fn run(
     let cell = map
         .locate(r, p.z)
         .and_then(|(ir, iz)| map.cell(ir, iz).copied());
-    let index = cell.map_or(0.0, |c| c.index);
+    // The map's numbers of the side of the yaw axis the point is on: in front (azimuth 0,
+    // x ≥ 0) or behind it (azimuth π), where the map holds that half.
+    let behind = map.behind && p.x < 0.0;
+    let (index, pitch_range) = match cell {
+        Some(c) if behind => (c.behind.index, c.behind.pitch_range),
+        Some(c) => (c.index, c.pitch_range),
+        None => (0.0, None),
+    };
+    let side = if behind {
+        "behind the yaw axis (azimuth 180 deg)"
+    } else {
+        "in front of the yaw axis (azimuth 0)"
+    };
     // Decided by solving, never from the map's sample of directions: with an approach
     // the closed-form IK (all limits, obstacles); without, the position-only problem.
     let witness = match &approach {
@@ -72,8 +84,9 @@ pub(crate) fn run(
             "reachable": reachable,
             "configuration_deg": witness.map(|q| q.map(f64::to_degrees)),
             "cell_r_z_m": map.locate(r, p.z).map(|(ir, iz)| map.center(ir, iz)),
+            "cell_behind_the_yaw_axis": behind,
             "reachability_index": index,
-            "pitch_range_rad": cell.and_then(|c| c.pitch_range),
+            "pitch_range_rad": pitch_range,
             "nearest_reachable_cell_r_z_m": nearest,
         });
         serde_json::to_writer_pretty(&mut *out, &doc)?;
@@ -107,12 +120,10 @@ pub(crate) fn run(
         }
         writeln!(
             out,
-            "cell at r = {r:.4} m, z = {:.4} m: reachability index {index:.3}",
+            "cell at r = {r:.4} m, z = {:.4} m {side}: reachability index {index:.3}",
             p.z
         )?;
-        if let Some(c) = cell
-            && let Some((lo, hi)) = c.pitch_range
-        {
+        if let Some((lo, hi)) = pitch_range {
             writeln!(
                 out,
                 "pitch with the wrist roll at 0: {:.1} to {:.1} deg",

@@ -12,8 +12,25 @@ use report::{
 
 use crate::error::CliError;
 
-/// Chart size \[px\].
+/// Chart size \[px\]: the largest; side views are as tall as their data need.
 const SIZE: (u32, u32) = (900, 800);
+
+/// The size for `h`: [`SIZE`]'s width, and for an equal-aspect chart the height that
+/// fits its extent at that width (the plot area is about 684 px wide and 133 px shorter
+/// than the picture at this width), so that a wide section is not padded with empty
+/// heights; at least 400 px.
+fn size_for(h: &Heatmap) -> (u32, u32) {
+    if !h.equal_aspect {
+        return SIZE;
+    }
+    let ((x0, x1), (y0, y1)) = h.extent();
+    let aspect = (y1 - y0) / (x1 - x0);
+    if !aspect.is_finite() || aspect <= 0.0 {
+        return SIZE;
+    }
+    let height = (133.0 + 684.0 * aspect).clamp(400.0, f64::from(SIZE.1));
+    (SIZE.0, height.round() as u32)
+}
 
 /// The r axis of the side views: signed, so that the half-plane behind the yaw axis
 /// (where the base is turned back) has its own side.
@@ -83,31 +100,122 @@ fn r_span(map: &Map) -> (f64, f64) {
     (map.r0_m - res / 2.0, map.r0_m + (map.nr as f64 - 0.5) * res)
 }
 
-/// A heat map over the map's (r, z) grid of `value(cell)`, with the base and the
-/// mounting plane drawn over it; the colour scale is fitted to the data unless `range`.
+/// One side of the yaw axis of a map cell, as a side view draws it: the cell's own
+/// numbers in front (r > 0, azimuth 0) or those of [`planning::workspace::Behind`]
+/// behind (r < 0, azimuth π).
+pub(crate) struct Half {
+    /// The cell's place in [`Map::cells`].
+    pub cell: usize,
+    /// Whether this is the half behind the yaw axis.
+    pub behind: bool,
+    /// Whether the point on this side is reachable (some orientation, base in its limits).
+    pub reached: bool,
+    /// The reachability index on this side.
+    pub index: f64,
+    /// The roll-0 pitch range on this side \[rad\].
+    pub pitch_range: Option<(f64, f64)>,
+    /// The best manipulability on this side \[m³/rad³\].
+    pub manipulability: f64,
+    /// The tool-point error of one tick on every joint there \[m\].
+    pub tick_error_m: f64,
+}
+
+/// Whether the side views of `map` have a half behind the yaw axis: the map holds it and
+/// its columns start half a cell from the axis, so that they mirror without overlap.
+fn signed(map: &Map) -> bool {
+    let res = map.spec.resolution_m;
+    map.behind && (map.r0_m - res / 2.0).abs() <= 1e-9 * res
+}
+
+/// The halves of the side views' columns, left to right, and the r of the first one's
+/// centre \[m\]: with [`signed`], the map's columns mirrored behind the yaw axis, then
+/// its own; otherwise its own.
+fn side_columns(map: &Map) -> (Vec<(usize, bool)>, f64) {
+    let res = map.spec.resolution_m;
+    let front = (0..map.nr).map(|ir| (ir, false));
+    if signed(map) {
+        let behind = (0..map.nr).rev().map(|ir| (ir, true));
+        (
+            behind.chain(front).collect(),
+            -(map.r0_m + (map.nr as f64 - 1.0) * res),
+        )
+    } else {
+        (front.collect(), map.r0_m)
+    }
+}
+
+/// The half of cell (`ir`, `iz`) on one side of the yaw axis.
+fn half(map: &Map, ir: usize, iz: usize, behind: bool) -> Half {
+    let i = iz * map.nr + ir;
+    let c = &map.cells[i];
+    if behind {
+        let b = &c.behind;
+        Half {
+            cell: i,
+            behind,
+            reached: c.reachable_at(std::f64::consts::PI, map.yaw_limits),
+            index: b.index,
+            pitch_range: b.pitch_range,
+            manipulability: b.manipulability,
+            tick_error_m: b.tick_error_m,
+        }
+    } else {
+        Half {
+            cell: i,
+            behind,
+            reached: c.reachable_at(0.0, map.yaw_limits),
+            index: c.index,
+            pitch_range: c.pitch_range,
+            manipulability: c.manipulability,
+            tick_error_m: c.tick_error_m,
+        }
+    }
+}
+
+/// A heat map over the map's (r, z) plane of `value(half)`: the section through the
+/// base's x–z plane, r signed (behind the yaw axis at r < 0, where the map holds that
+/// half), with the base and the mounting plane drawn over it; the colour scale is fitted
+/// to the data unless `range`.
 fn side_view(
     arm: &Arm,
     map: &Map,
     title: &str,
     label: &str,
-    value: impl Fn(&planning::workspace::Cell) -> Option<f64>,
+    value: impl Fn(&Half) -> Option<f64>,
     range: Option<(f64, f64)>,
 ) -> Heatmap {
+    let (columns, x0) = side_columns(map);
+    let values = (0..map.nz)
+        .flat_map(|iz| {
+            columns
+                .iter()
+                .map(move |&(ir, behind)| half(map, ir, iz, behind))
+        })
+        .map(|h| value(&h))
+        .collect();
+    let mut notes = Vec::new();
+    if !map.behind {
+        notes.push(
+            "The map file (version 1) holds no data behind the yaw axis: only r > 0 is drawn."
+                .to_string(),
+        );
+    }
     let h = Heatmap {
         title: title.to_string(),
         x_label: R_LABEL.to_string(),
         y_label: "z: height above the mounting plane [m]".to_string(),
-        x0: map.r0_m,
+        x0,
         dx: map.spec.resolution_m,
-        nx: map.nr,
+        nx: columns.len(),
         y0: map.z0_m,
         dy: map.spec.resolution_m,
         ny: map.nz,
-        values: map.cells.iter().map(value).collect(),
+        values,
         value_label: label.to_string(),
         range,
         palette: Palette::Sequential,
         equal_aspect: true,
+        notes,
         ..Heatmap::default()
     };
     with_base(h, arm, map)
@@ -116,13 +224,13 @@ fn side_view(
 /// `h` (a side view of `map`) with the base drawn over it, and the mounting plane under
 /// the cells drawn (so that the plane does not widen the frame).
 fn with_base(mut h: Heatmap, arm: &Arm, map: &Map) -> Heatmap {
-    let res = map.spec.resolution_m;
+    let res = h.dx;
     let drawn = h
         .values
         .iter()
         .enumerate()
         .filter(|(_, v)| v.is_some_and(f64::is_finite))
-        .map(|(i, _)| map.r0_m + (i % map.nr.max(1)) as f64 * res);
+        .map(|(i, _)| h.x0 + (i % h.nx.max(1)) as f64 * res);
     let r = drawn.fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), r| {
         (lo.min(r - res / 2.0), hi.max(r + res / 2.0))
     });
@@ -189,20 +297,16 @@ fn top_grid(map: &Map) -> (f64, f64, usize) {
 }
 
 /// Whether the map says the point at distance `r` ≥ 0 and azimuth `theta` \[rad\] at
-/// height `z` is reachable: its cell at +r at that azimuth, or, when the map holds the
-/// half-plane behind the yaw axis (r < 0), its cell at −r with the base turned by π.
+/// height `z` is reachable: its cell at that azimuth (whose base sweep and pitch ranges,
+/// in front and behind, cover every azimuth).
 pub(crate) fn map_reaches(map: &Map, r: f64, theta: f64, z: f64) -> bool {
-    let at = |r: f64, theta: f64| {
-        map.locate(r, z)
-            .and_then(|(ir, iz)| map.cell(ir, iz))
-            .is_some_and(|c| c.reachable_at(theta, map.yaw_limits))
-    };
-    at(r, theta) || (map.r0_m < 0.0 && at(-r, theta + std::f64::consts::PI))
+    map.locate(r, z)
+        .and_then(|(ir, iz)| map.cell(ir, iz))
+        .is_some_and(|c| c.reachable_at(theta, map.yaw_limits))
 }
 
 /// The reachable area at height `z`, seen from above: a cell (x, y) is reachable when
-/// the map's cell at (hypot(x, y), z) is reachable at that azimuth (or its cell behind
-/// the yaw axis, with the base turned back).
+/// the map's cell at (hypot(x, y), z) is reachable at that azimuth.
 fn top_view(map: &Map, z: f64) -> Heatmap {
     let (x0, step, n) = top_grid(map);
     let (_, reach) = r_span(map);
@@ -349,7 +453,7 @@ pub(crate) fn render(
                 map,
                 "reachability index (fraction of approach directions), side view",
                 "reachability index",
-                |c| c.reachable().then_some(c.index),
+                |h| h.reached.then_some(h.index),
                 None,
             ),
         ),
@@ -360,7 +464,7 @@ pub(crate) fn render(
                 map,
                 "tool pitch range with the wrist roll at 0",
                 "pitch range [deg]",
-                |c| c.pitch_range.map(|(a, b)| (b - a).to_degrees()),
+                |h| h.pitch_range.map(|(a, b)| (b - a).to_degrees()),
                 None,
             ),
         ),
@@ -371,7 +475,7 @@ pub(crate) fn render(
                 map,
                 "tool-point error of one tick on every joint",
                 "error [mm]",
-                |c| (c.index > 0.0).then_some(c.tick_error_m * 1e3),
+                |h| (h.index > 0.0).then_some(h.tick_error_m * 1e3),
                 None,
             ),
         ),
@@ -382,7 +486,7 @@ pub(crate) fn render(
                 map,
                 "best manipulability of the tool point",
                 "manipulability [mm³/rad³]",
-                |c| (c.index > 0.0).then_some(c.manipulability * 1e9),
+                |h| (h.index > 0.0).then_some(h.manipulability * 1e9),
                 None,
             ),
         ),
@@ -403,7 +507,7 @@ pub(crate) fn render(
     }
     let mut out = Vec::new();
     for (stem, h) in charts {
-        let [png, _svg] = render_heatmap(&h, &dir.join(stem), SIZE)?;
+        let [png, _svg] = render_heatmap(&h, &dir.join(stem), size_for(&h))?;
         out.push(PathBuf::from(
             png.file_name()
                 .map(|n| n.to_os_string())
@@ -420,7 +524,7 @@ pub(crate) fn render_accuracy(
     layer: &AccuracyLayer,
     dir: &Path,
 ) -> Result<PathBuf, CliError> {
-    let mut h = side_view(
+    let h = side_view(
         arm,
         map,
         &format!(
@@ -428,12 +532,16 @@ pub(crate) fn render_accuracy(
             layer.pitch_tolerance_rad.to_degrees()
         ),
         "error [mm]",
-        |_| None,
+        |h| {
+            // The layer is computed in front of the yaw axis.
+            (!h.behind)
+                .then(|| layer.values_m.get(h.cell).copied().flatten())
+                .flatten()
+                .map(|e| e * 1e3)
+        },
         None,
     );
-    h.values = layer.values_m.iter().map(|v| v.map(|e| e * 1e3)).collect();
-    let h = with_base(h, arm, map);
-    let [png, _svg] = render_heatmap(&h, &dir.join("programmable-accuracy"), SIZE)?;
+    let [png, _svg] = render_heatmap(&h, &dir.join("programmable-accuracy"), size_for(&h))?;
     Ok(PathBuf::from(
         png.file_name()
             .map(|n| n.to_os_string())
@@ -568,14 +676,21 @@ mod tests {
             &map,
             "index",
             "index",
-            |c| c.reachable().then_some(c.index),
+            |h| h.reached.then_some(h.index),
             None,
         );
+        let yaw = map.yaw_limits;
         let drawn: Vec<f64> = map
             .cells
             .iter()
-            .filter(|c| c.reachable())
+            .filter(|c| c.reachable_at(0.0, yaw))
             .map(|c| c.index)
+            .chain(
+                map.cells
+                    .iter()
+                    .filter(|c| c.reachable_at(std::f64::consts::PI, yaw))
+                    .map(|c| c.behind.index),
+            )
             .collect();
         let lo = drawn.iter().copied().fold(f64::INFINITY, f64::min);
         let hi = drawn.iter().copied().fold(f64::NEG_INFINITY, f64::max);
@@ -591,7 +706,7 @@ mod tests {
                     &map,
                     "m",
                     "m",
-                    |c| (c.index > 0.0).then_some(c.manipulability * 1e9),
+                    |h| (h.index > 0.0).then_some(h.manipulability * 1e9),
                     None,
                 ),
             ),
@@ -644,49 +759,58 @@ mod tests {
 
     #[test]
     fn cells_behind_the_yaw_axis_are_drawn_at_their_side() {
-        // A hand-made map whose only reachable cells lie at r < 0 (the base turned back):
-        // the top view finds them at azimuth π from where the base points.
+        // A hand-made map whose only reachable cells are reached behind the yaw axis (a
+        // roll-0 pitch solution with the base turned back): the side view draws them at
+        // r < 0 with their index behind, and the top view finds them at azimuth π.
         let res = 0.02;
         let spec = MapSpec {
             resolution_m: res,
             ..MapSpec::default_for_report()
         };
-        let (nr, nz) = (21, 3);
+        let (nr, nz) = (10, 3);
         let mut cells = vec![Cell::default(); nr * nz];
-        let r0 = -0.2;
-        for ir in 0..nr / 2 {
-            cells[nr + ir] = Cell {
-                index: 0.5,
+        for ir in 3..8 {
+            cells[nr + ir].behind = planning::workspace::Behind {
+                index: 0.25,
                 pitch_range: Some((0.0, 0.0)),
-                ..Cell::default()
+                ..Default::default()
             };
         }
         let map = Map {
             spec,
-            r0_m: r0,
+            r0_m: res / 2.0,
             z0_m: 0.0,
             nr,
             nz,
             cells,
             yaw_limits: (-0.5, 0.5),
             evaluations: 0,
+            behind: true,
         };
-        // Azimuth π (x < 0): the cell at −r with the base at 0.
         assert!(map_reaches(&map, 0.1, std::f64::consts::PI, 0.02));
         assert!(!map_reaches(&map, 0.1, 0.0, 0.02));
         let arm = Arm::nominal();
-        let side = side_view(
-            &arm,
-            &map,
-            "t",
-            "i",
-            |c| c.reachable().then_some(c.index),
-            None,
+        let side = side_view(&arm, &map, "t", "i", |h| h.reached.then_some(h.index), None);
+        assert_eq!(side.nx, 2 * nr);
+        let drawn: Vec<(f64, f64)> = side
+            .values
+            .iter()
+            .enumerate()
+            .filter_map(|(i, v)| v.map(|v| (side.x0 + (i % side.nx) as f64 * side.dx, v)))
+            .collect();
+        assert_eq!(drawn.len(), 5, "{drawn:?}");
+        for (r, v) in &drawn {
+            assert!(*r < 0.0 && *v == 0.25, "drawn at r = {r} with {v}");
+        }
+        // Mirrored: column centres at ±(res/2 + k res), none on the axis.
+        let centres: Vec<f64> = (0..side.nx).map(|j| side.x0 + j as f64 * res).collect();
+        assert!(
+            (centres[nr - 1] + res / 2.0).abs() < 1e-12 && (centres[nr] - res / 2.0).abs() < 1e-12
         );
         let ((x0, x1), _) = side.extent();
         assert!(
             x0 < -0.1 && x1 > 0.0,
-            "the r < 0 cell and the base are shown: {x0}..{x1}"
+            "the r < 0 cells and the base are shown: {x0}..{x1}"
         );
         let top = top_view(&map, 0.02);
         let reached: Vec<(f64, f64)> = top
@@ -701,5 +825,49 @@ mod tests {
             .collect();
         assert!(!reached.is_empty());
         assert!(reached.iter().all(|p| p.0 < 0.0), "{reached:?}");
+        // A version 1 map has no half behind: only r > 0 columns, and a note says so.
+        let v1 = Map {
+            behind: false,
+            ..map.clone()
+        };
+        let side = side_view(&arm, &v1, "t", "i", |h| h.reached.then_some(h.index), None);
+        assert_eq!(side.nx, nr);
+        assert!(side.notes.iter().any(|n| n.contains("version 1")));
+    }
+
+    #[test]
+    fn the_nominal_map_draws_cells_reached_only_behind_at_negative_r() {
+        let (arm, map) = coarse();
+        let yaw = map.yaw_limits;
+        let only_behind = map
+            .cells
+            .iter()
+            .filter(|c| !c.reachable_at(0.0, yaw) && c.reachable_at(std::f64::consts::PI, yaw))
+            .count();
+        assert!(
+            only_behind > 0,
+            "the nominal arm reaches some cells only behind"
+        );
+        let side = side_view(&arm, &map, "t", "i", |h| h.reached.then_some(h.index), None);
+        let (behind, front) = side
+            .values
+            .iter()
+            .enumerate()
+            .fold((0, 0), |(b, f), (i, v)| {
+                let r = side.x0 + (i % side.nx) as f64 * side.dx;
+                match v {
+                    Some(_) if r < 0.0 => (b + 1, f),
+                    Some(_) => (b, f + 1),
+                    None => (b, f),
+                }
+            });
+        let at = |theta: f64| {
+            map.cells
+                .iter()
+                .filter(|c| c.reachable_at(theta, yaw))
+                .count()
+        };
+        assert_eq!(front, at(0.0));
+        assert_eq!(behind, at(std::f64::consts::PI));
     }
 }

@@ -1082,13 +1082,7 @@ fn azimuth_sweep_agrees_with_ik_at_other_azimuths() {
         }
         // The coverage is the measure of the azimuths where IK finds it (± one grid step
         // at each end of each interval).
-        let measured = agree_measure(
-            &arm,
-            &map,
-            r,
-            z,
-            map.cell(ir, iz).unwrap().pitch_range.is_some(),
-        );
+        let measured = agree_measure(&arm, &map, r, z, map.cell(ir, iz).unwrap());
         let claimed = c.azimuth_coverage(yaw);
         if (measured - claimed).abs() > 4.0 * TAU / 360.0 {
             problems.push(format!(
@@ -1116,11 +1110,14 @@ fn azimuth_sweep_agrees_with_ik_at_other_azimuths() {
 
 /// The measure of azimuths \[rad\] where IK reaches the centre, on a 1° grid: the base
 /// angles of the solutions at azimuth 0 (collected once), shifted by θ into the limits.
-fn agree_measure(arm: &Arm, map: &Map, r: f64, z: f64, pitch: bool) -> f64 {
+fn agree_measure(arm: &Arm, map: &Map, r: f64, z: f64, c: &Cell) -> f64 {
     let mut angles = search_centre(arm, map, r, z).base_angles;
-    // A roll-0 pitch solution at azimuth 0 has its base at 0.
-    if pitch {
+    // A roll-0 pitch solution at azimuth 0 has its base at 0; one behind, at π.
+    if c.pitch_range.is_some() {
         angles.push(0.0);
+    }
+    if c.behind.pitch_range.is_some() {
+        angles.push(PI);
     }
     let yaw = arm.all_limits()[0];
     let n = 360;
@@ -1153,13 +1150,7 @@ fn volume_counts_only_azimuths_that_are_reached() {
             exact += r * res * res * c;
             continue;
         }
-        let measured = agree_measure(
-            &arm,
-            &map,
-            r,
-            z,
-            map.cell(ir, iz).unwrap().pitch_range.is_some(),
-        );
+        let measured = agree_measure(&arm, &map, r, z, map.cell(ir, iz).unwrap());
         exact += r * res * res * measured;
         let over = map.cell(ir, iz).unwrap().azimuth_coverage(map.yaw_limits) - measured;
         if over > worst.0 {

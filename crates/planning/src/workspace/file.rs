@@ -1,7 +1,7 @@
-//! The map file (text, version 1): documented, versioned, and exact.
+//! The map file (text, version 2; version 1 still read): documented, versioned, and exact.
 //!
 //! ```text
-//! # pioneer-arm reach map v1
+//! # pioneer-arm reach map v2
 //! # arm: Pioneer Arm (nominal)
 //! # arm-hash: fnv1a64:…
 //! # resolution-m: 0.005
@@ -12,23 +12,31 @@
 //! # grid: r0,z0,nr,nz                 (centre of the first cell [m], columns, rows)
 //! # yaw-limits-rad: lo,hi
 //! # evaluations: N
-//! ir,iz,index,pitch_min_rad,pitch_max_rad,yaw_min_rad,yaw_max_rad,manipulability,tick_error_m
+//! ir,iz,index,pitch_min_rad,pitch_max_rad,yaw_min_rad,yaw_max_rad,manipulability,tick_error_m,behind_index,behind_pitch_min_rad,behind_pitch_max_rad,behind_manipulability,behind_tick_error_m
 //! ```
-//! One row per reachable cell (the others are unreachable); empty fields for a missing
+//! One row per cell that holds anything (the others are unreachable); empty fields for a missing
 //! pitch range. Numbers are written in their shortest exact form, so a map read back is
 //! equal to the map written, and the same map gives the same bytes.
+//!
+//! Version 2 adds the last five columns, for the point behind the yaw axis
+//! ([`super::Behind`]); version 1 (first line `# pioneer-arm reach map v1`) has the first
+//! nine. Maps are written in version 2; version 1 files are still read, as maps without the
+//! half-plane behind the axis ([`Map::behind`] false), and written back as version 1.
 
 use std::fmt::Write;
 
 use std::f64::consts::TAU;
 
-use super::map::{Cell, Map, MapError, MapSpec};
+use super::map::{Behind, Cell, Map, MapError, MapSpec};
 use super::obstacles::{BoxObstacle, Obstacles};
 
-/// The first line of a map file.
-pub const MAGIC: &str = "# pioneer-arm reach map v1";
-const HEADER: &str =
+/// The first line of a map file (version 2).
+pub const MAGIC: &str = "# pioneer-arm reach map v2";
+/// The first line of a version 1 map file (no columns for the point behind the yaw axis).
+const MAGIC_V1: &str = "# pioneer-arm reach map v1";
+const HEADER_V1: &str =
     "ir,iz,index,pitch_min_rad,pitch_max_rad,yaw_min_rad,yaw_max_rad,manipulability,tick_error_m";
+const HEADER: &str = "ir,iz,index,pitch_min_rad,pitch_max_rad,yaw_min_rad,yaw_max_rad,manipulability,tick_error_m,behind_index,behind_pitch_min_rad,behind_pitch_max_rad,behind_manipulability,behind_tick_error_m";
 
 /// Why a map file cannot be read.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -51,7 +59,7 @@ impl Map {
     pub fn to_text(&self, arm_name: &str, arm_hash: &str) -> String {
         let mut out = String::new();
         let s = &self.spec;
-        let _ = writeln!(out, "{MAGIC}");
+        let _ = writeln!(out, "{}", if self.behind { MAGIC } else { MAGIC_V1 });
         let _ = writeln!(out, "# arm: {}", arm_name.replace('\n', " "));
         let _ = writeln!(out, "# arm-hash: {arm_hash}");
         let _ = writeln!(out, "# resolution-m: {}", num(s.resolution_m));
@@ -77,11 +85,11 @@ impl Map {
             num(self.yaw_limits.1)
         );
         let _ = writeln!(out, "# evaluations: {}", self.evaluations);
-        let _ = writeln!(out, "{HEADER}");
+        let _ = writeln!(out, "{}", if self.behind { HEADER } else { HEADER_V1 });
         for iz in 0..self.nz {
             for ir in 0..self.nr {
                 let c = &self.cells[iz * self.nr + ir];
-                if !c.reachable() && c.pitch_range.is_none() {
+                if *c == Cell::default() {
                     continue;
                 }
                 let pair = |p: Option<(f64, f64)>| {
@@ -89,13 +97,25 @@ impl Map {
                 };
                 let (p0, p1) = pair(c.pitch_range);
                 let (y0, y1) = pair(c.yaw_range);
-                let _ = writeln!(
+                let _ = write!(
                     out,
                     "{ir},{iz},{},{p0},{p1},{y0},{y1},{},{}",
                     num(c.index),
                     num(c.manipulability),
                     num(c.tick_error_m)
                 );
+                if self.behind {
+                    let b = &c.behind;
+                    let (b0, b1) = pair(b.pitch_range);
+                    let _ = write!(
+                        out,
+                        ",{},{b0},{b1},{},{}",
+                        num(b.index),
+                        num(b.manipulability),
+                        num(b.tick_error_m)
+                    );
+                }
+                let _ = writeln!(out);
             }
         }
         out
@@ -109,15 +129,17 @@ impl Map {
             reason,
         };
         let mut lines = text.lines().enumerate();
-        match lines.next() {
-            Some((_, l)) if l.trim_end() == MAGIC => {}
+        let behind = match lines.next() {
+            Some((_, l)) if l.trim_end() == MAGIC => true,
+            Some((_, l)) if l.trim_end() == MAGIC_V1 => false,
             _ => {
                 return Err(err(
                     1,
-                    format!("not a map file: the first line must be {MAGIC:?}"),
+                    format!("not a map file: the first line must be {MAGIC:?} (or {MAGIC_V1:?})"),
                 ));
             }
-        }
+        };
+        let (header, fields) = if behind { (HEADER, 14) } else { (HEADER_V1, 9) };
         let mut meta = std::collections::BTreeMap::new();
         let mut boxes = Vec::new();
         let mut header_seen = false;
@@ -157,8 +179,8 @@ impl Map {
                     ));
                 }
             } else if !header_seen {
-                if l.trim_end() != HEADER {
-                    return Err(err(n, format!("the header must be {HEADER:?}")));
+                if l.trim_end() != header {
+                    return Err(err(n, format!("the header must be {header:?}")));
                 }
                 header_seen = true;
             } else if !l.trim().is_empty() {
@@ -258,8 +280,11 @@ impl Map {
         let mut row_of = vec![0usize; nr * nz];
         for (n, l) in rows {
             let f: Vec<&str> = l.split(',').collect();
-            if f.len() != 9 {
-                return Err(err(n, format!("expected 9 fields, found {}", f.len())));
+            if f.len() != fields {
+                return Err(err(
+                    n,
+                    format!("expected {fields} fields, found {}", f.len()),
+                ));
             }
             let idx = |s: &str, what: &str| {
                 s.trim()
@@ -294,24 +319,43 @@ impl Map {
                 }
                 Ok(Some((lo, hi)))
             };
-            let index = x(f[2], "index")?;
-            if !(0.0..=1.0).contains(&index) {
-                return Err(err(n, format!("index {index} is outside [0, 1]")));
-            }
-            let manipulability = x(f[7], "manipulability")?;
-            let tick_error_m = x(f[8], "tick_error_m")?;
-            if manipulability < 0.0 || tick_error_m < 0.0 {
-                return Err(err(
-                    n,
-                    "manipulability and tick_error_m must not be negative".into(),
-                ));
-            }
+            // The index, manipulability and tick error in fields `at`, checked.
+            let numbers = |at: [usize; 3], what: &str| -> Result<(f64, f64, f64), MapFileError> {
+                let index = x(f[at[0]], &format!("{what}index"))?;
+                if !(0.0..=1.0).contains(&index) {
+                    return Err(err(n, format!("{what}index {index} is outside [0, 1]")));
+                }
+                let manipulability = x(f[at[1]], &format!("{what}manipulability"))?;
+                let tick_error_m = x(f[at[2]], &format!("{what}tick_error_m"))?;
+                if manipulability < 0.0 || tick_error_m < 0.0 {
+                    return Err(err(
+                        n,
+                        format!("{what}manipulability and {what}tick_error_m must not be negative"),
+                    ));
+                }
+                Ok((index, manipulability, tick_error_m))
+            };
+            let (index, manipulability, tick_error_m) = numbers([2, 7, 8], "")?;
+            let pitch_range = opt(f[3], f[4], "pitch range")?;
+            let yaw_range = opt(f[5], f[6], "yaw range")?;
+            let behind_cell = if behind {
+                let (index, manipulability, tick_error_m) = numbers([9, 12, 13], "behind_")?;
+                Behind {
+                    index,
+                    pitch_range: opt(f[10], f[11], "behind pitch range")?,
+                    manipulability,
+                    tick_error_m,
+                }
+            } else {
+                Behind::default()
+            };
             cells[iz * nr + ir] = Cell {
                 index,
-                pitch_range: opt(f[3], f[4], "pitch range")?,
-                yaw_range: opt(f[5], f[6], "yaw range")?,
+                pitch_range,
+                yaw_range,
                 manipulability,
                 tick_error_m,
+                behind: behind_cell,
             };
         }
         let hash = get("arm-hash")?.to_string();
@@ -325,6 +369,7 @@ impl Map {
                 cells,
                 yaw_limits,
                 evaluations,
+                behind,
             },
             hash,
         ))

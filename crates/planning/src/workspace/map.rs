@@ -111,7 +111,30 @@ impl MapSpec {
     }
 }
 
+/// What the half-plane behind the yaw axis holds at a cell's mirror image: the point
+/// (−r, 0, z), reached with the base turned by π from the cell's own solutions (the
+/// direction sample turned with it). Angles \[rad\], lengths \[m\].
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct Behind {
+    /// Fraction of the directions reached at azimuth π, inside all limits, clear.
+    pub index: f64,
+    /// Tool pitch range φ0 (wrist roll 0) reached at azimuth π, if any. With box
+    /// obstacles only configurations clear of every box swept about the yaw axis count
+    /// (an under-claim, as for the base sweep), since the range serves every azimuth
+    /// behind the axis in [`Cell::reachable_at`].
+    pub pitch_range: Option<(f64, f64)>,
+    /// The best position manipulability over the solutions at azimuth π \[m³/rad³\].
+    pub manipulability: f64,
+    /// Tool-point error of one tick on every joint at that configuration \[m\].
+    pub tick_error_m: f64,
+}
+
 /// What one cell holds. Angles \[rad\], lengths \[m\].
+///
+/// A cell stands for the ring of points at distance r from the yaw axis and height z.
+/// Its index, pitch range, manipulability and tick error are those of the point at
+/// azimuth 0, (r, 0, z), in front of the base; [`Cell::behind`] holds the same for the
+/// point at azimuth π, (−r, 0, z); the yaw range covers every azimuth.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct Cell {
     /// Fraction of the directions reached at azimuth 0, inside all limits, clear.
@@ -125,13 +148,16 @@ pub struct Cell {
     pub manipulability: f64,
     /// Tool-point error of one tick on every joint at that configuration \[m\].
     pub tick_error_m: f64,
+    /// The point at azimuth π (behind the yaw axis); all zero in a map that does not
+    /// hold that half-plane (see [`Map::behind`]).
+    pub behind: Behind,
 }
 
 impl Cell {
     /// Whether any configuration inside the joint limits of joints 2–5 reaches the cell
     /// for some base angle (not only at azimuth 0).
     pub fn reachable(&self) -> bool {
-        self.yaw_range.is_some() || self.pitch_range.is_some()
+        self.yaw_range.is_some() || self.pitch_range.is_some() || self.behind.pitch_range.is_some()
     }
 
     /// Whether the cell is reachable only by the position-only problem: no sampled
@@ -140,6 +166,8 @@ impl Cell {
     pub fn settled_by_position(&self) -> bool {
         self.index == 0.0
             && self.pitch_range.is_none()
+            && self.behind.index == 0.0
+            && self.behind.pitch_range.is_none()
             && self.yaw_range.is_some_and(|(lo, hi)| lo == hi)
     }
 
@@ -148,11 +176,15 @@ impl Cell {
         // A roll-0 pitch solution at azimuth 0 has its base at 0 (the front branch: the
         // back one, at π, lies outside any base range narrower than 2π − its width…
         // and is counted as the front one here): it serves every θ inside the limits.
-        let pitch = self.pitch_range.is_some()
-            && (-1..=1).any(|k| {
-                let t = theta + f64::from(k) * TAU;
-                t >= yaw.0 && t <= yaw.1
-            });
+        let serves = |range: Option<(f64, f64)>, base: f64| {
+            range.is_some()
+                && (-1..=1).any(|k| {
+                    let t = base + f64::from(k) * TAU;
+                    t >= yaw.0 && t <= yaw.1
+                })
+        };
+        // A roll-0 pitch solution behind the yaw axis has its base π from the azimuth.
+        let pitch = serves(self.pitch_range, theta) || serves(self.behind.pitch_range, theta - PI);
         let Some((lo, hi)) = self.yaw_range else {
             return pitch;
         };
@@ -174,6 +206,9 @@ impl Cell {
         }
         if self.pitch_range.is_some() {
             parts.push(yaw);
+        }
+        if self.behind.pitch_range.is_some() {
+            parts.push((yaw.0 + PI, yaw.1 + PI));
         }
         circle_union(&parts)
     }
@@ -248,6 +283,9 @@ pub struct Map {
     pub yaw_limits: (f64, f64),
     /// Kinematic evaluations made.
     pub evaluations: u64,
+    /// Whether the cells hold the half-plane behind the yaw axis ([`Cell::behind`]):
+    /// every map computed here does; one read from a version 1 map file does not.
+    pub behind: bool,
 }
 
 /// Per-thread scratch for one cell.
@@ -265,6 +303,46 @@ fn inside_but_base(arm: &Arm, q: &JointAngles) -> bool {
 
 fn wrap(a: f64) -> f64 {
     (a + PI).rem_euclid(TAU) - PI
+}
+
+/// `points` (base frame) turned by π about the yaw axis.
+fn turned_back(points: &[Vector3<f64>]) -> Vec<Vector3<f64>> {
+    points
+        .iter()
+        .map(|p| Vector3::new(-p.x, -p.y, p.z))
+        .collect()
+}
+
+/// The best solution so far at one azimuth: manipulability and configuration.
+type Best = Option<(f64, JointAngles)>;
+
+/// Keeps `q` in `best` when its manipulability `m` is higher.
+fn keep_best(best: &mut Best, m: f64, q: JointAngles) {
+    if best.is_none_or(|(bm, _)| m > bm) {
+        *best = Some((m, q));
+    }
+}
+
+/// The manipulability of `best` and the tool-point error of one tick on every joint there
+/// \[m\]: (0, 0) when there is none.
+fn best_numbers(arm: &Arm, best: Best, evals: &mut u64) -> (f64, f64) {
+    let Some((m, q)) = best else {
+        return (0.0, 0.0);
+    };
+    *evals += 1;
+    let j = arm.jacobian(&q);
+    let e = (0..JOINT_COUNT)
+        .map(|i| j.position.column(i).norm() * arm.joints[i].rad_per_tick())
+        .sum();
+    (m, e)
+}
+
+/// `range` widened to hold `phi`.
+fn widen(range: Option<(f64, f64)>, phi: f64) -> Option<(f64, f64)> {
+    Some(match range {
+        None => (phi, phi),
+        Some((lo, hi)) => (lo.min(phi), hi.max(phi)),
+    })
 }
 
 /// The circular arc of base angles \[rad\] that stands for a cell's solution angles in the
@@ -334,16 +412,29 @@ fn compute_cell(
         return (Cell::default(), 0);
     }
     let yaw = arm.all_limits()[0];
+    let in_base = |q1: f64| q1 >= yaw.0 && q1 <= yaw.1;
     let mut cell = Cell::default();
-    let mut hits = 0usize;
-    let mut best: Option<(f64, JointAngles)> = None;
+    // Directions reached at azimuth 0 (in front) and at azimuth π (behind: the same
+    // solutions with the base turned by π, which reach (−r, 0, z) along the turned
+    // direction, so the index behind is over the turned direction sample).
+    let (mut hits, mut hits_behind) = (0usize, 0usize);
+    let (mut best, mut best_behind): (Best, Best) = (None, None);
     // Base angles of the solutions that stay valid at every azimuth (for the sweep).
     let mut samples: Vec<f64> = Vec::new();
     let symmetric = spec.obstacles.boxes.is_empty();
+    // Clear at azimuth π (`clear`: at azimuth 0): the same when nothing but the plane
+    // is in the way.
+    let clear_behind = |points: &[Vector3<f64>], clear: bool| {
+        if symmetric {
+            clear
+        } else {
+            spec.obstacles.clear(&turned_back(points))
+        }
+    };
     for a in dirs {
         arm.ik_approach_into(&target, a, &mut scratch.sols);
         evals += scratch.sols.len() as u64;
-        let mut hit = false;
+        let (mut hit, mut hit_behind) = (false, false);
         for s in scratch.sols.iter() {
             if !inside_but_base(arm, &s.q) {
                 continue;
@@ -351,58 +442,68 @@ fn compute_cell(
             evals += 1;
             let points = arm.joint_points(&s.q);
             let q1 = wrap(s.q[0]);
-            if symmetric || spec.obstacles.clear_at_every_azimuth(&points) {
-                if !spec.obstacles.clear(&points) {
-                    continue;
-                }
+            let clear = spec.obstacles.clear(&points);
+            if clear && (symmetric || spec.obstacles.clear_at_every_azimuth(&points)) {
                 samples.push(q1);
-            } else if !spec.obstacles.clear(&points) {
-                continue;
             }
-            if q1 >= yaw.0 && q1 <= yaw.1 {
-                hit = true;
+            let front = clear && in_base(q1);
+            let q_behind = wrap(q1 - PI);
+            let behind = in_base(q_behind) && clear_behind(&points, clear);
+            if front || behind {
+                // The same for the base turned: the base does not change the position
+                // Jacobian's singular values.
                 evals += 1;
                 let m = arm.jacobian(&s.q).position_manipulability();
-                if best.is_none_or(|(bm, _)| m > bm) {
-                    best = Some((m, s.q));
+                if front {
+                    hit = true;
+                    keep_best(&mut best, m, s.q);
+                }
+                if behind {
+                    hit_behind = true;
+                    let mut q = s.q;
+                    q[0] = q_behind;
+                    keep_best(&mut best_behind, m, q);
                 }
             }
         }
         hits += usize::from(hit);
+        hits_behind += usize::from(hit_behind);
     }
     cell.index = hits as f64 / dirs.len() as f64;
-    // The pitch sweep with the wrist roll at 0.
+    cell.behind.index = hits_behind as f64 / dirs.len() as f64;
+    // The pitch sweep with the wrist roll at 0, in front and behind.
     let steps = (TAU / spec.pitch_step_rad).round().max(1.0) as usize;
-    let mut pitch: Option<(f64, f64)> = None;
     for k in 0..steps {
         let phi = -PI + k as f64 * spec.pitch_step_rad;
         arm.ik_pitch_into(&target, phi, &mut scratch.sols);
         evals += scratch.sols.len() as u64;
-        let mut ok = false;
-        for s in scratch.sols.valid() {
+        let (mut ok, mut ok_behind) = (false, false);
+        for s in scratch.sols.iter() {
+            if !inside_but_base(arm, &s.q) {
+                continue;
+            }
             evals += 1;
             let points = arm.joint_points(&s.q);
-            if spec.obstacles.clear(&points) {
-                ok = true;
-            }
+            let q1 = wrap(s.q[0]);
+            let clear = spec.obstacles.clear(&points);
+            ok |= s.is_valid() && clear;
+            // Behind, the range serves the sweep ([`Cell::reachable_at`]): with boxes only
+            // configurations clear at every azimuth count, as for the base samples.
+            ok_behind |= in_base(wrap(q1 - PI))
+                && clear
+                && (symmetric || spec.obstacles.clear_at_every_azimuth(&points));
         }
         if ok {
-            pitch = Some(match pitch {
-                None => (phi, phi),
-                Some((lo, hi)) => (lo.min(phi), hi.max(phi)),
-            });
+            cell.pitch_range = widen(cell.pitch_range, phi);
+        }
+        if ok_behind {
+            cell.behind.pitch_range = widen(cell.behind.pitch_range, phi);
         }
     }
     cell.yaw_range = base_arc(&mut samples, yaw.1 - yaw.0);
-    cell.pitch_range = pitch;
-    if let Some((m, q)) = best {
-        cell.manipulability = m;
-        let j = arm.jacobian(&q);
-        evals += 1;
-        cell.tick_error_m = (0..JOINT_COUNT)
-            .map(|i| j.position.column(i).norm() * arm.joints[i].rad_per_tick())
-            .sum();
-    }
+    (cell.manipulability, cell.tick_error_m) = best_numbers(arm, best, &mut evals);
+    (cell.behind.manipulability, cell.behind.tick_error_m) =
+        best_numbers(arm, best_behind, &mut evals);
     (cell, evals)
 }
 
@@ -461,6 +562,7 @@ impl Map {
             cells: results.into_iter().map(|(c, _)| c).collect(),
             yaw_limits: arm.all_limits()[0],
             evaluations,
+            behind: true,
         };
         map.settle_edges(arm);
         Ok(map)

@@ -14,7 +14,12 @@
 //!   can use);
 //! - the best manipulability of the tool point, and the tool-point error of one tick on
 //!   every joint at that configuration (the quantisation limit);
-//! - the range of base angles its solutions use (for the sweep).
+//! - the range of base angles its solutions use (for the sweep);
+//! - the same index, pitch range, manipulability and tick error behind the yaw axis, at
+//!   azimuth π ([`Cell::behind`]): the cell's solutions with the base turned by π, where
+//!   the arm reaches back over its shoulder. A side view through the base's x–z plane
+//!   draws these at −r, so a cell reached only with the base turned back is drawn on
+//!   the side where the tool point is.
 //!
 //! The sample of directions can miss a cell at the edge of the reachable region that
 //! some orientation reaches. After the sweep, every unreached cell next to a reached one
@@ -46,8 +51,8 @@ pub use limits::{
     Bound, Comparison, LimitChange, LimitError, Sensitivity, compare, sensitivity, with_limits,
 };
 pub use map::{
-    Cell, MAX_CELLS, MAX_DIRECTIONS, MAX_RESOLUTION_M, MIN_PITCH_STEP_RAD, MIN_RESOLUTION_M, Map,
-    MapError, MapSpec, Summary,
+    Behind, Cell, MAX_CELLS, MAX_DIRECTIONS, MAX_RESOLUTION_M, MIN_PITCH_STEP_RAD,
+    MIN_RESOLUTION_M, Map, MapError, MapSpec, Summary,
 };
 pub use obstacles::{BoxObstacle, Obstacles};
 pub use point::{
