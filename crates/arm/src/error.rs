@@ -71,7 +71,7 @@ pub enum DescriptionErrorKind {
         open: f64,
     },
     /// A fitted value (or a number of the `[fit]` table) is out of its range.
-    #[error("must be {expected}, got {value}")]
+    #[error("must be {expected}, got {value:?}")]
     BadFitted {
         /// The value read.
         value: f64,

@@ -93,7 +93,7 @@ fn options(a: &AnimateArgs) -> Result<AnimationOptions, CliError> {
         return Err(CliError::BadArgument {
             flag: "--fps",
             reason: format!(
-                "the frame rate must be in (0, {}] frames per second, got {}",
+                "the frame rate must be in (0, {}] frames per second, got {:?}",
                 report::MAX_FPS,
                 a.fps
             ),
@@ -104,7 +104,7 @@ fn options(a: &AnimateArgs) -> Result<AnimationOptions, CliError> {
         return Err(CliError::BadArgument {
             flag: "--speed",
             reason: format!(
-                "the playback speed must be from {slow} to {fast} (program seconds per second of playback), got {}",
+                "the playback speed must be from {slow} to {fast} (program seconds per second of playback), got {:?}",
                 a.speed
             ),
         });

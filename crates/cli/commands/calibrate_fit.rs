@@ -210,7 +210,7 @@ pub(crate) fn run(
         return Err(CliError::BadArgument {
             flag: "--max-rms",
             reason: format!(
-                "must be a positive number of millimetres, got {}",
+                "must be a positive number of millimetres, got {:?}",
                 c.max_rms
             ),
         });

@@ -66,12 +66,15 @@ pub(crate) fn run(
         ));
     }
     if !(c.dwell.is_finite() && (0.0..=600.0).contains(&c.dwell)) {
-        return Err(bad("--dwell", format!("must be 0..600 s, got {}", c.dwell)));
+        return Err(bad(
+            "--dwell",
+            format!("must be 0..600 s, got {:?}", c.dwell),
+        ));
     }
     if !(c.clearance.is_finite() && (0.0..=0.4).contains(&c.clearance)) {
         return Err(bad(
             "--clearance",
-            format!("must be 0..0.4 m, got {}", c.clearance),
+            format!("must be 0..0.4 m, got {:?}", c.clearance),
         ));
     }
     let obstacles = super::workspace::obstacles(c.scene.as_deref(), c.deck.as_deref(), false)?;

@@ -35,7 +35,7 @@ pub(crate) fn run(
         return Err(CliError::BadArgument {
             flag: "--rate",
             reason: format!(
-                "the sampling rate must be from {MIN_RATE_HZ} to {MAX_RATE_HZ} Hz (one sample per servo step at most), got {}",
+                "the sampling rate must be from {MIN_RATE_HZ} to {MAX_RATE_HZ} Hz (one sample per servo step at most), got {:?}",
                 a.rate
             ),
         });

@@ -119,7 +119,7 @@ pub(crate) fn map_spec(a: &MapArgs, default_resolution: &str) -> Result<MapSpec,
     if !(a.pitch_step >= 0.1 && a.pitch_step <= 90.0) {
         return Err(CliError::BadArgument {
             flag: "--pitch-step",
-            reason: format!("must be in [0.1, 90] degrees, got {}", a.pitch_step),
+            reason: format!("must be in [0.1, 90] degrees, got {:?}", a.pitch_step),
         });
     }
     let obstacles = obstacles(a.scene.as_deref(), a.deck.as_deref(), a.no_mounting_plane)?;
@@ -179,7 +179,7 @@ pub(crate) fn run(
     if !(a.pitch_tolerance.is_finite() && (0.0..=45.0).contains(&a.pitch_tolerance)) {
         return Err(CliError::BadArgument {
             flag: "--pitch-tolerance",
-            reason: format!("must be in [0, 45] degrees, got {}", a.pitch_tolerance),
+            reason: format!("must be in [0, 45] degrees, got {:?}", a.pitch_tolerance),
         });
     }
     let t0 = std::time::Instant::now();

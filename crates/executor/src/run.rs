@@ -74,7 +74,7 @@ impl RunOptions {
             if (lo..=hi).contains(&v) {
                 Ok(())
             } else {
-                Err(format!("{what} must lie in [{lo}, {hi}] {unit}, got {v}"))
+                Err(format!("{what} must lie in [{lo}, {hi}] {unit}, got {v:?}"))
             }
         };
         if !crate::link::BAUD_RANGE.contains(&self.baud) {
@@ -116,7 +116,7 @@ impl RunOptions {
         )?;
         if self.ssc_rate_hz.is_nan() || self.ssc_rate_hz < 1e-3 {
             return Err(format!(
-                "the SSC streaming rate must be at least 0.001 Hz (or infinite), got {}",
+                "the SSC streaming rate must be at least 0.001 Hz (or infinite), got {:?}",
                 self.ssc_rate_hz
             ));
         }

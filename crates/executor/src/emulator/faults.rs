@@ -44,7 +44,7 @@ impl Faults {
             ("the probability of corrupting a byte", self.corrupt_rate),
         ] {
             if !(0.0..=1.0).contains(&rate) {
-                return Err(format!("{what} must lie in [0, 1], got {rate}"));
+                return Err(format!("{what} must lie in [0, 1], got {rate:?}"));
             }
         }
         for (what, time) in [
@@ -61,7 +61,7 @@ impl Faults {
                 && !(t.is_finite() && t >= 0.0)
             {
                 return Err(format!(
-                    "{what} must be a finite number of seconds ≥ 0, got {t}"
+                    "{what} must be a finite number of seconds ≥ 0, got {t:?}"
                 ));
             }
         }

@@ -54,7 +54,7 @@ impl MapSpec {
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum MapError {
     /// The cell size is not a length between [`MIN_RESOLUTION_M`] and [`MAX_RESOLUTION_M`].
-    #[error("the resolution must be a length from 0.5 mm to 100 mm, got {0} m")]
+    #[error("the resolution must be a length from 0.5 mm to 100 mm, got {0:?} m")]
     BadResolution(f64),
     /// The arm's reach at this resolution makes more cells than [`MAX_CELLS`].
     #[error(
@@ -74,7 +74,7 @@ pub enum MapError {
     #[error("between 1 and 100 000 approach directions are needed, got {0}")]
     NoDirections(usize),
     /// The pitch step is not an angle from 0.1° to 90°.
-    #[error("the pitch step must be an angle from 0.1° to 90°, got {0} rad")]
+    #[error("the pitch step must be an angle from 0.1° to 90°, got {0:?} rad")]
     BadPitchStep(f64),
 }
 

@@ -74,12 +74,12 @@ impl AnimationOptions {
     /// Why the options cannot be used, if they cannot.
     pub fn check(&self) -> Result<(), String> {
         if !(self.fps.is_finite() && self.fps > 0.0 && self.fps <= MAX_FPS) {
-            return Err(format!("fps must be in (0, {MAX_FPS}], got {}", self.fps));
+            return Err(format!("fps must be in (0, {MAX_FPS}], got {:?}", self.fps));
         }
         let (slow, fast) = SPEED_RANGE;
         if !(self.speed >= slow && self.speed <= fast) {
             return Err(format!(
-                "speed must be from {slow} to {fast} (program seconds per second of playback), got {}",
+                "speed must be from {slow} to {fast} (program seconds per second of playback), got {:?}",
                 self.speed
             ));
         }
