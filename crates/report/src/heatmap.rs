@@ -9,10 +9,9 @@ use plotters::prelude::*;
 
 use crate::chart::{Series, with_margin};
 use crate::render::{
-    Axis, LABEL_PX, PALETTE, TICK_SPACING_PX, X_LABEL_AREA_PX, Y_LABEL_AREA_PX, axis, axis_ticks,
-    draw_legend, draw_notes, e, equalise, split_notes, write_file,
+    Frame, LABEL_PX, PALETTE, TICK_SPACING_PX, Y_LABEL_AREA_PX, axis, axis_ticks, draw_legend,
+    draw_notes, e, framed, split_notes, write_file,
 };
-use crate::ticks::Ticks;
 use crate::{ReportError, font, raster};
 
 /// Colour scales.
@@ -333,29 +332,14 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, h: &Heatmap) -> Resul
     let bar_w = BAR_AREA_WIDTH.max(widest).min(w / 3);
     let (main, bar) = body.split_horizontally(w - bar_w);
 
-    let ((mut x0, mut x1), (mut y0, mut y1)) = h.extent();
-    let builder = |x: Axis, y: Axis| {
-        ChartBuilder::on(&main)
-            .margin(12)
-            .x_label_area_size(X_LABEL_AREA_PX)
-            .y_label_area_size(Y_LABEL_AREA_PX)
-            .build_cartesian_2d(x, y)
-    };
-    let none = Ticks {
-        values: Vec::new(),
-        labels: Vec::new(),
-    };
-    // Building draws nothing without a caption: build once to learn the plot size.
-    let (pw, ph) = builder(axis((x0, x1), &none), axis((y0, y1), &none))
-        .map_err(e)?
-        .plotting_area()
-        .dim_in_pixel();
-    if h.equal_aspect {
-        ((x0, x1), (y0, y1)) = equalise((x0, x1), (y0, y1), (pw, ph));
-    }
-    let xt = axis_ticks((x0, x1), pw, TICK_SPACING_PX.0, false);
-    let yt = axis_ticks((y0, y1), ph, TICK_SPACING_PX.1, false);
-    let mut ctx = builder(axis((x0, x1), &xt), axis((y0, y1), &yt)).map_err(e)?;
+    let (mut ctx, frame) = framed(&main, h.extent(), h.equal_aspect, false)?;
+    let Frame {
+        x: (x0, x1),
+        y: (y0, y1),
+        xt,
+        yt,
+        ..
+    } = frame;
     let scale = h.scale();
     let nx = h.nx.max(1);
     let cells = h.values.iter().enumerate().filter_map(|(i, v)| {

@@ -90,6 +90,68 @@ pub(crate) fn axis(range: (f64, f64), ticks: &Ticks) -> Axis {
     }
 }
 
+/// A plot's frame as drawn: the axis ranges (after [`equalise`] for equal aspect), their
+/// ticks, and the plotting area's size \[px\].
+pub(crate) struct Frame {
+    /// The x range drawn.
+    pub x: (f64, f64),
+    /// The y range drawn.
+    pub y: (f64, f64),
+    /// The x axis' ticks.
+    pub xt: Ticks,
+    /// The y axis' ticks.
+    pub yt: Ticks,
+    /// The plotting area's width and height \[px\].
+    pub plot_px: (u32, u32),
+}
+
+/// A chart context over our axes.
+pub(crate) type Plot<'a, DB> = ChartContext<'a, DB, Cartesian2d<Axis, Axis>>;
+
+/// The chart on `area` over `bounds` (`(x, y)` ranges), with our tick label areas: built
+/// once to learn the plotting area's size (building draws nothing without a caption),
+/// the ranges equalised when `equal_aspect`, the ticks fitted to that size (`y_log`: a
+/// log y axis), then built for good.
+pub(crate) fn framed<'a, DB: DrawingBackend>(
+    area: &'a DrawingArea<DB, Shift>,
+    bounds: ((f64, f64), (f64, f64)),
+    equal_aspect: bool,
+    y_log: bool,
+) -> Result<(Plot<'a, DB>, Frame), String> {
+    let builder = |x: Axis, y: Axis| {
+        ChartBuilder::on(area)
+            .margin(12)
+            .x_label_area_size(X_LABEL_AREA_PX)
+            .y_label_area_size(Y_LABEL_AREA_PX)
+            .build_cartesian_2d(x, y)
+    };
+    let none = Ticks {
+        values: Vec::new(),
+        labels: Vec::new(),
+    };
+    let (mut x, mut y) = bounds;
+    let (pw, ph) = builder(axis(x, &none), axis(y, &none))
+        .map_err(e)?
+        .plotting_area()
+        .dim_in_pixel();
+    if equal_aspect {
+        (x, y) = equalise(x, y, (pw, ph));
+    }
+    let xt = axis_ticks(x, pw, TICK_SPACING_PX.0, false);
+    let yt = axis_ticks(y, ph, TICK_SPACING_PX.1, y_log);
+    let ctx = builder(axis(x, &xt), axis(y, &yt)).map_err(e)?;
+    Ok((
+        ctx,
+        Frame {
+            x,
+            y,
+            xt,
+            yt,
+            plot_px: (pw, ph),
+        },
+    ))
+}
+
 /// Grows the narrower of the two ranges so that one unit is as long on both axes in a
 /// plot of `(w, h)` pixels.
 pub(crate) fn equalise(
@@ -230,29 +292,14 @@ fn draw<DB: DrawingBackend>(area: &DrawingArea<DB, Shift>, chart: &Chart) -> Res
     };
     let (main, legend) = split_legend(body, &named);
 
-    let ((mut x0, mut x1), (mut y0, mut y1)) = chart.bounds();
-    let builder = |x: Axis, y: Axis| {
-        ChartBuilder::on(&main)
-            .margin(12)
-            .x_label_area_size(X_LABEL_AREA_PX)
-            .y_label_area_size(Y_LABEL_AREA_PX)
-            .build_cartesian_2d(x, y)
-    };
-    let none = Ticks {
-        values: Vec::new(),
-        labels: Vec::new(),
-    };
-    // Building draws nothing without a caption: build once to learn the plot's size.
-    let (pw, ph) = builder(axis((x0, x1), &none), axis((y0, y1), &none))
-        .map_err(e)?
-        .plotting_area()
-        .dim_in_pixel();
-    if chart.equal_aspect {
-        ((x0, x1), (y0, y1)) = equalise((x0, x1), (y0, y1), (pw, ph));
-    }
-    let xt = axis_ticks((x0, x1), pw, TICK_SPACING_PX.0, false);
-    let yt = axis_ticks((y0, y1), ph, TICK_SPACING_PX.1, chart.y_log);
-    let mut ctx = builder(axis((x0, x1), &xt), axis((y0, y1), &yt)).map_err(e)?;
+    let (mut ctx, frame) = framed(&main, chart.bounds(), chart.equal_aspect, chart.y_log)?;
+    let Frame {
+        x: (x0, x1),
+        y: (y0, y1),
+        xt,
+        yt,
+        plot_px: (pw, ph),
+    } = frame;
     let x_fmt = |v: &f64| xt.label_at(*v);
     let y_fmt = |v: &f64| yt.label_at(*v);
     ctx.configure_mesh()
