@@ -442,6 +442,18 @@ pub(crate) enum ViewArg {
     Top,
 }
 
+/// What the camera of an animation frames.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum FrameArg {
+    /// The work: the arm between the first and the last move, the objects, their targets,
+    /// the seam (the parked pose at the ends may be cut at the top).
+    Work,
+    /// Everything, the parked pose included.
+    All,
+    /// A close-up of the weld seam, the wire tip and its trace (needs --weld).
+    Seam,
+}
+
 #[derive(Debug, Args)]
 pub(crate) struct AnimateArgs {
     /// The program (CSV).
@@ -451,6 +463,10 @@ pub(crate) struct AnimateArgs {
     /// The camera.
     #[arg(long, value_enum, default_value_t = ViewArg::Iso)]
     pub view: ViewArg,
+
+    /// What the camera frames; default: seam with --weld, else work.
+    #[arg(long, value_enum)]
+    pub frame: Option<FrameArg>,
 
     /// Frames per second of playback (GIF delays are whole 1/100 s: the delay used is
     /// round(100/fps) cs); at most 50.

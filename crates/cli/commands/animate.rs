@@ -9,10 +9,10 @@ use nalgebra::Vector3;
 use planning::pick_place::Task;
 use planning::weld::WeldJob;
 use program::Program;
-use report::{AnimationOptions, CarriedObject, Overlay, View};
+use report::{AnimationOptions, CarriedObject, Framing, Overlay, View};
 
 use crate::Outcome;
-use crate::args::{AnimateArgs, ViewArg};
+use crate::args::{AnimateArgs, FrameArg, ViewArg};
 use crate::error::CliError;
 use crate::outputs::Outputs;
 
@@ -53,7 +53,8 @@ pub(crate) fn weld_overlay(job: &WeldJob) -> Overlay {
     }
 }
 
-/// The objects of a pick-and-place task, each a cube of its width at its pick point.
+/// The objects of a pick-and-place task, each a cube of its width at its pick point, with
+/// its place point as its target.
 pub(crate) fn task_overlay(task: &Task) -> Overlay {
     Overlay {
         objects: task
@@ -62,6 +63,7 @@ pub(crate) fn task_overlay(task: &Task) -> Overlay {
             .map(|o| CarriedObject {
                 size_m: o.width_m,
                 start: Vector3::from(o.pick),
+                target: Some(Vector3::from(o.place)),
             })
             .collect(),
         ..Overlay::default()
@@ -143,6 +145,15 @@ pub(crate) fn run(
         }
         (None, Some(w)) => weld_overlay(&crate::commands::weld::load_job(w)?),
         (None, None) => Overlay::default(),
+    };
+    let opts = AnimationOptions {
+        framing: match a.frame {
+            None => Framing::for_overlay(&overlay),
+            Some(FrameArg::Work) => Framing::Work,
+            Some(FrameArg::All) => Framing::All,
+            Some(FrameArg::Seam) => Framing::Seam,
+        },
+        ..opts
     };
     let env = crate::commands::pick_place::environment(a.scene.as_deref(), a.deck.as_deref())?;
     overlay.boxes = env.fixed.iter().map(|f| f.shape).collect();

@@ -225,6 +225,11 @@ pub(crate) fn page_in(
     };
     let mut overlay = overlay;
     overlay.boxes = env.fixed.iter().map(|f| f.shape).collect();
+    // As `animate` frames it by default: a weld's seam in close-up.
+    let opts = AnimationOptions {
+        framing: report::Framing::for_overlay(&overlay),
+        ..*opts
+    };
     opts.check_program(&program)
         .map_err(|reason| CliError::BadArgument {
             flag: "--speed",
@@ -267,8 +272,8 @@ pub(crate) fn page_in(
     progress(&format!("{name}: animating"));
     let gif = dir.join("animation.gif");
     let strip = dir.join("keyframes.png");
-    let a = report::animate_gif_with_progress(arm, &program, &overlay, opts, &gif, frames)?;
-    let k = report::key_frame_strip(arm, &program, &overlay, opts, &strip)?;
+    let a = report::animate_gif_with_progress(arm, &program, &overlay, &opts, &gif, frames)?;
+    let k = report::key_frame_strip(arm, &program, &overlay, &opts, &strip)?;
     headline.push((
         "animation".to_string(),
         format!(

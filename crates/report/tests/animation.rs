@@ -1,7 +1,9 @@
 #![allow(clippy::unwrap_used)] // test code: a panic is a test failure
 
 //! The 3D animation: the solids handed to the renderer follow forward kinematics, carried
-//! objects move rigidly with the tool frame between grasp and release, the GIF and the key
+//! objects move rigidly with the tool frame between grasp and release, the camera frames
+//! the work (and a weld's seam in close-up), place targets are drawn as outlines in their
+//! objects' colours, shadows and drop lines lie under what casts them, the GIF and the key
 //! frame strip decode with the promised frames and sizes, and the bytes are the same on
 //! every run and for every number of threads.
 
@@ -11,8 +13,9 @@ use arm::{Arm, JOINT_COUNT};
 use nalgebra::{Isometry3, Vector3};
 use program::Program;
 use report::{
-    AnimationOptions, CarriedObject, FINGER_THICKNESS_M, Overlay, OverlaySim, Part, ReportError,
-    Scene, Shape, Solid, View, animate_gif, frame_times, key_frame_strip, keyframe_label, scenes,
+    AnimationOptions, Camera, CarriedObject, Caster, FINGER_THICKNESS_M, Framing, Overlay,
+    OverlaySim, POINT_MARK_M, Part, ReportError, Scene, Shape, Solid, TARGET_MARGIN_M, View,
+    animate_gif, fit_camera, frame_times, key_frame_strip, keyframe_label, scenes,
 };
 
 fn root() -> PathBuf {
@@ -49,9 +52,10 @@ fn stacking_overlay() -> Overlay {
     Overlay {
         objects: stacking_objects()
             .iter()
-            .map(|&(pick, _, width)| CarriedObject {
+            .map(|&(pick, place, width)| CarriedObject {
                 size_m: width,
                 start: pick,
+                target: Some(place),
             })
             .collect(),
         ..Overlay::default()
@@ -72,6 +76,7 @@ fn scratch(name: &str) -> PathBuf {
 fn quick() -> AnimationOptions {
     AnimationOptions {
         view: View::Iso,
+        framing: Framing::Work,
         fps: 5.0,
         speed: 8.0,
         size: (200, 150),
@@ -493,4 +498,277 @@ fn every_view_renders() {
         key_frame_strip(&arm, &p, &stacking_overlay(), &opts, &path).unwrap();
         assert!(path.exists());
     }
+}
+
+/// Every corner of every face of the scene's solids \[m\].
+fn solid_points(scene: &Scene) -> Vec<Vector3<f64>> {
+    scene
+        .solids
+        .iter()
+        .flat_map(|s| match s.shape {
+            Shape::Box {
+                centre,
+                rotation,
+                half_extents: h,
+            } => (0..8)
+                .map(|i| {
+                    let s = |bit: usize, v: f64| if i & bit == 0 { -v } else { v };
+                    centre + rotation * Vector3::new(s(1, h.x), s(2, h.y), s(4, h.z))
+                })
+                .collect::<Vec<_>>(),
+            Shape::Cylinder { start, end, .. } => vec![start, end],
+        })
+        .collect()
+}
+
+fn holds(cam: &Camera, p: &Vector3<f64>) -> bool {
+    let inside = |v: f64, (a, b): (f64, f64)| v >= a - 1e-9 && v <= b + 1e-9;
+    inside(p.x, cam.x) && inside(p.y, cam.y) && inside(p.z, cam.z)
+}
+
+#[test]
+fn the_work_camera_holds_the_moving_arm_the_objects_and_their_targets() {
+    let arm = Arm::nominal();
+    let p = stacking();
+    let overlay = stacking_overlay();
+    let opts = AnimationOptions::default();
+    assert_eq!(opts.framing, Framing::Work);
+    let cam = fit_camera(&arm, &p, &overlay, &opts);
+    // The GIF's frame rate does not move the camera (the GIF and the strip share it).
+    let coarse = AnimationOptions { fps: 2.0, ..opts };
+    assert_eq!(fit_camera(&arm, &p, &overlay, &coarse), cam);
+    // The work: from the end of the first move to the start of the last, every 0.1 s
+    // (off the camera's own 10 Hz samples) and at every keyframe.
+    let k = &p.keyframes;
+    let (from, to) = (k[1].time_s, k[k.len() - 2].time_s);
+    let mut times: Vec<f64> = (0..)
+        .map(|i| from + 0.05 + 0.1 * f64::from(i))
+        .take_while(|&t| t < to)
+        .collect();
+    times.extend(k[1..k.len() - 1].iter().map(|f| f.time_s));
+    times.sort_by(f64::total_cmp);
+    for (scene, t) in scenes(&arm, &p, &overlay, &times).iter().zip(&times) {
+        for q in solid_points(scene) {
+            assert!(holds(&cam, &q), "t = {t}: {q:?} outside {cam:?}");
+        }
+    }
+    for (pick, place, width) in stacking_objects() {
+        for c in [pick, place] {
+            for d in [-1.0, 1.0] {
+                let corner = c + Vector3::repeat(d * width / 2.0);
+                assert!(holds(&cam, &corner), "{corner:?} outside {cam:?}");
+            }
+        }
+    }
+    // The parked pose is not what the camera frames: the box ends below the tool point
+    // at home, which the camera of everything holds.
+    let home = arm
+        .tool_pose(&angles(&arm, &k[0].ticks.map(f64::from)))
+        .translation
+        .vector;
+    assert!(home.z > cam.z.1 + 0.1, "home {home:?}, box {cam:?}");
+    let all = fit_camera(
+        &arm,
+        &p,
+        &overlay,
+        &AnimationOptions {
+            framing: Framing::All,
+            ..opts
+        },
+    );
+    assert!(holds(&all, &home));
+}
+
+/// The weld-line job's seam, sampled as `animate --weld` does, and its wire.
+fn weld_line_overlay() -> Overlay {
+    let text = std::fs::read_to_string(root().join("programs/weld-line.toml")).unwrap();
+    let job: toml::Table = toml::from_str(&text).unwrap();
+    let point = |v: &toml::Value| {
+        let a = v.as_array().unwrap();
+        Vector3::from_iterator(a.iter().map(|x| x.as_float().unwrap()))
+    };
+    let (from, to) = (point(&job["seam"]["from"]), point(&job["seam"]["to"]));
+    Overlay {
+        seam: Some(
+            (0..=100)
+                .map(|i| from + (to - from) * (f64::from(i) / 100.0))
+                .collect(),
+        ),
+        wire_stick_out_m: Some(job["wire"]["stick_out_m"].as_float().unwrap()),
+        ..Overlay::default()
+    }
+}
+
+#[test]
+fn the_seam_close_up_spans_two_fifths_of_the_picture() {
+    let arm = Arm::nominal();
+    let p = Program::read(&root().join("programs/weld-line.csv"), &arm).unwrap();
+    let overlay = weld_line_overlay();
+    assert_eq!(Framing::for_overlay(&overlay), Framing::Seam);
+    let seam = overlay.seam.clone().unwrap();
+    let (a, b) = (seam[0], *seam.last().unwrap());
+    let size = (640, 480);
+    let on_screen = |framing: Framing| {
+        let opts = AnimationOptions {
+            framing,
+            ..AnimationOptions::default()
+        };
+        let cam = fit_camera(&arm, &p, &overlay, &opts);
+        assert!(seam.iter().all(|q| holds(&cam, q)), "{framing:?}: {cam:?}");
+        let (pa, pb) = (cam.project(size, &a), cam.project(size, &b));
+        for q in [pa, pb] {
+            assert!(q.0 >= 0 && q.0 < 640 && q.1 >= 0 && q.1 < 480, "{q:?}");
+        }
+        f64::from(pb.0 - pa.0).hypot(f64::from(pb.1 - pa.1))
+    };
+    let close = on_screen(Framing::Seam);
+    let work = on_screen(Framing::Work);
+    // The 100 mm seam, seen obliquely, spans more than two fifths of the picture's width
+    // in close-up, and several times what it spans in the view of the whole arm.
+    assert!(close > 0.4 * 640.0, "the seam spans {close:.0} px");
+    assert!(
+        close > 3.0 * work,
+        "close-up {close:.0} px, work {work:.0} px"
+    );
+}
+
+#[test]
+fn a_place_target_is_an_outline_in_its_objects_colour_where_it_projects() {
+    let arm = Arm::nominal();
+    let p = stacking();
+    let (size_m, target) = (0.03, Vector3::new(0.25, 0.1, 0.03));
+    let overlay = Overlay {
+        objects: vec![CarriedObject {
+            size_m,
+            start: Vector3::new(0.2, -0.12, 0.015),
+            target: Some(target),
+        }],
+        ..Overlay::default()
+    };
+    let opts = AnimationOptions {
+        size: (640, 480),
+        ..quick()
+    };
+    let path = scratch("target").join("keyframes.png");
+    let s = key_frame_strip(&arm, &p, &overlay, &opts, &path).unwrap();
+    let decoder = png::Decoder::new(std::fs::File::open(&path).unwrap());
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    let width = s.size.0 as i32;
+    // The first tile: the arm at home, clear of the target.
+    let pixel = |(x, y): (i32, i32)| {
+        let i = (y * width + x) as usize * 3;
+        (buf[i], buf[i + 1], buf[i + 2])
+    };
+    let red = (210, 50, 45);
+    let near =
+        |q: (i32, i32)| (-1..=1).any(|dy| (-1..=1).any(|dx| pixel((q.0 + dx, q.1 + dy)) == red));
+    let cam = fit_camera(&arm, &p, &overlay, &opts);
+    let h = size_m / 2.0 + TARGET_MARGIN_M;
+    // The top face's edges all face a viewer above: each is drawn, in red, where the
+    // camera projects its midpoint.
+    let top = |dx: f64, dy: f64| target + Vector3::new(dx * h, dy * h, h);
+    for mid in [top(0.0, -1.0), top(1.0, 0.0), top(0.0, 1.0), top(-1.0, 0.0)] {
+        let q = cam.project(opts.size, &mid);
+        assert!(near(q), "no red at {q:?}, the projection of {mid:?}");
+    }
+    // An outline, not a solid: most of the pixels inside its projection are not red.
+    let corners: Vec<(i32, i32)> = (0..8)
+        .map(|i| {
+            let s = |bit: usize| if i & bit == 0 { -h } else { h };
+            cam.project(opts.size, &(target + Vector3::new(s(1), s(2), s(4))))
+        })
+        .collect();
+    let (x0, x1) = (
+        corners.iter().map(|c| c.0).min().unwrap(),
+        corners.iter().map(|c| c.0).max().unwrap(),
+    );
+    let (y0, y1) = (
+        corners.iter().map(|c| c.1).min().unwrap(),
+        corners.iter().map(|c| c.1).max().unwrap(),
+    );
+    let inside = (x1 - x0 + 1) * (y1 - y0 + 1);
+    let red_px = (y0..=y1)
+        .flat_map(|y| (x0..=x1).map(move |x| (x, y)))
+        .filter(|&q| pixel(q) == red)
+        .count();
+    assert!(inside > 100, "the target is {inside} px");
+    assert!(
+        red_px > 0 && (red_px as f64) < 0.4 * f64::from(inside),
+        "{red_px} of {inside} px red"
+    );
+}
+
+#[test]
+fn shadows_and_drop_lines_lie_on_the_floor_under_what_casts_them() {
+    let arm = Arm::nominal();
+    let p = stacking();
+    let overlay = stacking_overlay();
+    let end = p.duration_s();
+    let times: Vec<f64> = (0..80).map(|i| end * f64::from(i) / 79.0).collect();
+    let mut raised = 0;
+    for (scene, &t) in scenes(&arm, &p, &overlay, &times).iter().zip(&times) {
+        let casters: Vec<Caster> = scene.guides.iter().map(|g| g.caster).collect();
+        assert_eq!(
+            casters,
+            vec![
+                Caster::Object(0),
+                Caster::Object(1),
+                Caster::Object(2),
+                Caster::ToolPoint
+            ]
+        );
+        for g in &scene.guides {
+            assert!(g.shadow.len() >= 3);
+            assert!(g.shadow.iter().all(|c| c.z == 0.0), "t = {t}: {g:?}");
+            // What casts it: the object's centre and lowest point, or the tool point.
+            let (centre, lowest, area) = match g.caster {
+                Caster::Object(i) => {
+                    let solid = only(scene, Part::Object(i));
+                    let Shape::Box { centre, .. } = solid.shape else {
+                        panic!("an object is a box");
+                    };
+                    let low = solid_points(&Scene {
+                        solids: vec![solid],
+                        ..Scene::default()
+                    })
+                    .iter()
+                    .map(|q| q.z)
+                    .fold(f64::INFINITY, f64::min);
+                    (centre, low, overlay.objects[i].size_m.powi(2))
+                }
+                _ => {
+                    let tool = arm.tool_pose(&angles(&arm, &p.ticks_at(t)));
+                    let q = tool.translation.vector;
+                    (q, q.z, POINT_MARK_M.powi(2))
+                }
+            };
+            // The shadow is under it: a convex polygon around its centre's foot, at
+            // least as large as its face (a footprint) or the point's mark.
+            let n = g.shadow.len();
+            let mut twice_area = 0.0;
+            for j in 0..n {
+                let (a, b) = (g.shadow[j], g.shadow[(j + 1) % n]);
+                let turn = (b - a).xy().perp(&(centre - a).xy());
+                assert!(turn > 0.0, "t = {t}: {:?} outside its shadow", g.caster);
+                twice_area += a.xy().perp(&b.xy());
+            }
+            assert!(twice_area / 2.0 >= area * (1.0 - 1e-9), "t = {t}");
+            match g.drop {
+                Some([top, foot]) => {
+                    assert!((top - Vector3::new(centre.x, centre.y, lowest)).norm() < 1e-12);
+                    assert!((foot - Vector3::new(centre.x, centre.y, 0.0)).norm() < 1e-12);
+                    assert_eq!(foot.z, 0.0);
+                    if matches!(g.caster, Caster::Object(_)) && lowest > 0.005 {
+                        raised += 1;
+                    }
+                }
+                None => assert!(lowest <= 1e-4, "t = {t}: no drop line from {lowest} m"),
+            }
+        }
+    }
+    // The blocks were seen in the air (carried, stacked), with their drop lines.
+    assert!(raised > 10, "{raised} raised blocks");
 }

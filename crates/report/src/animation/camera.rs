@@ -1,7 +1,27 @@
 //! The fixed cameras: a view direction and axis ranges chosen once per animation, so the
 //! picture does not jump from frame to frame.
 
+use std::ops::Range;
+
 use nalgebra::Vector3;
+use plotters::coord::CoordTranslate;
+use plotters::coord::cartesian::Cartesian3d;
+use plotters::coord::ranged3d::{ProjectionMatrix, ProjectionMatrixBuilder};
+use plotters::coord::types::RangedCoordf64;
+
+/// The chart's margin inside the picture on every side \[px\].
+pub(crate) const MARGIN_PX: i32 = 4;
+/// Room left beside the projected axis box for the tick labels \[px\].
+const ROOM_SIDE_PX: i32 = 44;
+/// Room left above it for the time and the keyframe label \[px\].
+const ROOM_TOP_PX: i32 = 26;
+/// Room left below it for the tick labels and the view caption \[px\].
+const ROOM_BOTTOM_PX: i32 = 34;
+/// The scale of the trial projection that measures the box \[px/m\].
+const TRIAL_PX_PER_M: f64 = 1000.0;
+
+/// plotters' 3D coordinates of a chart: base-frame (x, z, −y).
+pub(crate) type Coord3d = Cartesian3d<RangedCoordf64, RangedCoordf64, RangedCoordf64>;
 
 /// Where the animation is seen from.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -25,15 +45,6 @@ impl View {
         }
     }
 
-    /// plotters' projection scale: 0.7 keeps the iso view's axes and labels inside the
-    /// picture; the face-on views have no depth to make room for.
-    pub(crate) fn scale(self) -> f64 {
-        match self {
-            View::Iso => 0.7,
-            View::Side | View::Top => 0.9,
-        }
-    }
-
     /// Whether the view looks along the base axis `k` (0 x, 1 y, 2 z), which then has no
     /// labels.
     pub(crate) fn looks_along(self, k: usize) -> bool {
@@ -52,18 +63,19 @@ impl View {
     }
 }
 
-/// How far the axis box reaches beyond everything drawn \[m\].
+/// How far the axis box reaches beyond everything it frames \[m\].
 pub const CAMERA_PADDING_M: f64 = 0.03;
 /// The smallest side of the axis box \[m\].
-const MIN_SPAN_M: f64 = 0.1;
+const MIN_SPAN_M: f64 = 0.05;
 
 /// A fixed camera: the view and the axis ranges in the base frame.
 ///
-/// The ranges form a cube (one metre is as long on every axis) that holds every point
-/// drawn in the animation plus [`CAMERA_PADDING_M`]; its floor is the mounting plane
-/// z = 0 unless something goes below it.
+/// The ranges form a box that holds every point it was fitted to plus `padding`; its
+/// floor is the mounting plane z = 0 unless something goes below it. One metre is as
+/// long on every axis: the renderer scales the box to fill the picture.
 #[derive(Debug, Clone, PartialEq)]
-pub(crate) struct Camera {
+pub struct Camera {
+    /// Where it looks from.
     pub view: View,
     /// x range \[m\].
     pub x: (f64, f64),
@@ -74,8 +86,13 @@ pub(crate) struct Camera {
 }
 
 impl Camera {
-    /// The camera for `view` that shows every point of `points` (base frame \[m\]).
-    pub fn fit(view: View, points: impl IntoIterator<Item = Vector3<f64>>) -> Camera {
+    /// The camera for `view` whose box holds every point of `points` (base frame \[m\])
+    /// with `padding_m` around them (below only when they go below z = 0).
+    pub(crate) fn fit(
+        view: View,
+        points: impl IntoIterator<Item = Vector3<f64>>,
+        padding_m: f64,
+    ) -> Camera {
         let mut lo = Vector3::repeat(f64::INFINITY);
         let mut hi = Vector3::repeat(f64::NEG_INFINITY);
         for p in points {
@@ -87,21 +104,124 @@ impl Camera {
         if lo.x > hi.x {
             (lo, hi) = (Vector3::zeros(), Vector3::zeros());
         }
-        let span = ((hi - lo).max() + 2.0 * CAMERA_PADDING_M).max(MIN_SPAN_M);
-        let centred = |a: f64, b: f64| {
+        let range = |a: f64, b: f64| {
+            let half = ((b - a) / 2.0 + padding_m).max(MIN_SPAN_M / 2.0);
             let c = (a + b) / 2.0;
-            (c - span / 2.0, c + span / 2.0)
+            (c - half, c + half)
         };
-        let z0 = if lo.z < 0.0 {
-            lo.z - CAMERA_PADDING_M
-        } else {
-            0.0
-        };
+        let z0 = if lo.z < 0.0 { lo.z - padding_m } else { 0.0 };
+        let z1 = (hi.z.max(z0) + padding_m).max(z0 + MIN_SPAN_M);
         Camera {
             view,
-            x: centred(lo.x, hi.x),
-            y: centred(lo.y, hi.y),
-            z: (z0, z0 + span),
+            x: range(lo.x, hi.x),
+            y: range(lo.y, hi.y),
+            z: (z0, z1),
         }
     }
+
+    /// The chart's axis ranges: base-frame x, z and −y \[m\].
+    fn chart_ranges(&self) -> [Range<f64>; 3] {
+        [self.x.0..self.x.1, self.z.0..self.z.1, -self.y.1..-self.y.0]
+    }
+
+    /// The pixel lengths of the chart's axes at `px_per_m` (the same scale on each).
+    fn axis_pixels(&self, px_per_m: f64) -> (i32, i32, i32) {
+        let [a, b, c] = self.chart_ranges().map(|r| {
+            // The spans are metres and the scale some thousands: far inside i32.
+            ((r.end - r.start) * px_per_m).round().max(1.0) as i32
+        });
+        (a, b, c)
+    }
+
+    /// The projection for axes of `sizes` pixels: the view's yaw and pitch, scale 1, the
+    /// box's centre at `centre` on the picture \[px\].
+    pub(crate) fn projection(
+        &self,
+        sizes: (i32, i32, i32),
+        centre: (i32, i32),
+    ) -> impl FnOnce(ProjectionMatrixBuilder) -> ProjectionMatrix {
+        let (yaw, pitch) = self.view.yaw_pitch();
+        move |mut pb| {
+            pb.yaw = yaw;
+            pb.pitch = pitch;
+            pb.scale = 1.0;
+            pb.set_pivot((sizes.0 / 2, sizes.1 / 2, sizes.2 / 2), centre);
+            pb.into_matrix()
+        }
+    }
+
+    /// The chart's coordinates at scale `px_per_m` with the box's centre at `centre`.
+    fn coord_at(
+        &self,
+        area: (Range<i32>, Range<i32>),
+        px_per_m: f64,
+        centre: (i32, i32),
+    ) -> (Coord3d, (i32, i32, i32)) {
+        let [x, z, ny] = self.chart_ranges();
+        let sizes = self.axis_pixels(px_per_m);
+        let mut coord = Coord3d::with_projection(x, z, ny, area.clone(), |pb| pb.into_matrix());
+        coord.set_coord_pixel_range(area.0.clone(), area.1.clone(), sizes);
+        coord.set_projection(area.0, area.1, self.projection(sizes, centre));
+        (coord, sizes)
+    }
+
+    /// How the box is laid out on a chart area of these pixel ranges: the axes' pixel
+    /// lengths and where the box's centre goes, so that the projected box, with room for
+    /// the labels and captions around it, fills the picture.
+    pub(crate) fn layout(&self, area: (Range<i32>, Range<i32>)) -> ((i32, i32, i32), (i32, i32)) {
+        let (k, centre) = self.scale_and_centre(area);
+        (self.axis_pixels(k), centre)
+    }
+
+    /// The scale \[px/m\] and the box's centre \[px\] of [`Camera::layout`].
+    fn scale_and_centre(&self, area: (Range<i32>, Range<i32>)) -> (f64, (i32, i32)) {
+        let middle = (
+            (area.0.start + area.0.end) / 2,
+            (area.1.start + area.1.end) / 2,
+        );
+        let (trial, _) = self.coord_at(area.clone(), TRIAL_PX_PER_M, middle);
+        let (mut lo, mut hi) = ((i32::MAX, i32::MAX), (i32::MIN, i32::MIN));
+        for i in 0..8 {
+            let pick = |bit: usize, (a, b): (f64, f64)| if i & bit == 0 { a } else { b };
+            let p = (pick(1, self.x), pick(2, self.z), -pick(4, self.y));
+            let (u, v) = trial.translate(&p);
+            lo = (lo.0.min(u), lo.1.min(v));
+            hi = (hi.0.max(u), hi.1.max(v));
+        }
+        let (w, h) = (
+            f64::from(hi.0 - lo.0).max(1.0),
+            f64::from(hi.1 - lo.1).max(1.0),
+        );
+        let room_w = f64::from(area.0.end - area.0.start - 2 * ROOM_SIDE_PX).max(16.0);
+        let room_h = f64::from(area.1.end - area.1.start - ROOM_TOP_PX - ROOM_BOTTOM_PX).max(16.0);
+        let k = TRIAL_PX_PER_M * (room_w / w).min(room_h / h);
+        let centre = (middle.0, middle.1 + (ROOM_TOP_PX - ROOM_BOTTOM_PX) / 2);
+        (k, centre)
+    }
+
+    /// The chart coordinates of a picture of `size` \[px\] (what the renderer draws with).
+    pub(crate) fn coord(&self, size: (u32, u32)) -> Coord3d {
+        let area = chart_area(size);
+        let (k, centre) = self.scale_and_centre(area.clone());
+        self.coord_at(area, k, centre).0
+    }
+
+    /// Where a base-frame point \[m\] lands on a picture of `size` drawn with this camera
+    /// \[px from the top left\].
+    pub fn project(&self, size: (u32, u32), p: &Vector3<f64>) -> (i32, i32) {
+        self.coord(size).translate(&(p.x, p.z, -p.y))
+    }
+
+    /// Whether the box holds `p` (within `tolerance_m`).
+    pub fn holds(&self, p: &Vector3<f64>, tolerance_m: f64) -> bool {
+        let inside = |v: f64, (a, b): (f64, f64)| v >= a - tolerance_m && v <= b + tolerance_m;
+        inside(p.x, self.x) && inside(p.y, self.y) && inside(p.z, self.z)
+    }
+}
+
+/// The pixel ranges of the chart inside a picture of `size`: all of it but a margin of
+/// [`MARGIN_PX`].
+pub(crate) fn chart_area(size: (u32, u32)) -> (Range<i32>, Range<i32>) {
+    let side = |n: u32| MARGIN_PX..(i32::try_from(n).unwrap_or(i32::MAX) - MARGIN_PX);
+    (side(size.0), side(size.1))
 }

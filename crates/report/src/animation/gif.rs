@@ -78,7 +78,7 @@ pub fn animate_gif_with_progress(
     opts.check().map_err(failed)?;
     crate::render::prepare(path)?;
     let times = frame_times(program, opts);
-    let camera = fit_camera(arm, program, overlay, opts.view);
+    let camera = fit_camera(arm, program, overlay, opts);
     let (w, h) = opts.size;
     let delay = opts.frame_delay_cs();
     let background = background(&camera, opts.size).map_err(failed)?;

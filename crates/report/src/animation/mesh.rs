@@ -21,8 +21,9 @@ pub(crate) struct Face {
 }
 
 impl Face {
-    pub fn centroid(&self) -> Vector3<f64> {
-        self.points.iter().sum::<Vector3<f64>>() / self.points.len().max(1) as f64
+    /// The mean of `points` (the origin for none).
+    pub fn centroid_of(points: &[Vector3<f64>]) -> Vector3<f64> {
+        points.iter().sum::<Vector3<f64>>() / points.len().max(1) as f64
     }
 }
 
@@ -98,4 +99,23 @@ pub(crate) fn faces(shape: &Shape) -> Vec<Face> {
             out
         }
     }
+}
+
+/// The 12 edges of an axis-aligned cube of side `side` centred at `centre` \[m\] (an
+/// outline, drawn as lines).
+pub(crate) fn cube_edges(centre: Vector3<f64>, side: f64) -> Vec<[Vector3<f64>; 2]> {
+    let h = side / 2.0;
+    let corner = |i: usize| {
+        let s = |bit: usize| if i & bit == 0 { -h } else { h };
+        centre + Vector3::new(s(1), s(2), s(4))
+    };
+    // Corners whose indices differ in one bit share an edge.
+    (0..8)
+        .flat_map(|i| {
+            [1, 2, 4]
+                .into_iter()
+                .filter(move |&bit| i & bit == 0)
+                .map(move |bit| [corner(i), corner(i | bit)])
+        })
+        .collect()
 }

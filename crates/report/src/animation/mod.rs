@@ -9,7 +9,9 @@
 //! the GIF and strip writers put frames into files.
 
 mod camera;
+mod clip;
 mod gif;
+mod guides;
 mod mesh;
 mod overlay;
 mod palette;
@@ -18,21 +20,21 @@ mod scene;
 mod strip;
 
 use arm::Arm;
+use nalgebra::Vector3;
 use program::Program;
 
-pub use self::camera::{CAMERA_PADDING_M, View};
+pub use self::camera::{CAMERA_PADDING_M, Camera, View};
 pub use self::gif::{AnimationSummary, animate_gif, animate_gif_with_progress};
+pub use self::guides::{Caster, HeightGuide, POINT_MARK_M};
 pub use self::overlay::{
     CarriedObject, GRASP_DISTANCE_M, GRASP_MARGIN_M, Overlay, OverlaySim, OverlayState,
 };
-pub use self::scene::{Part, Polyline, Scene, Shape, Solid, WIRE_RADIUS_M};
+pub use self::scene::{Part, Polyline, Scene, Shape, Solid, TARGET_MARGIN_M, WIRE_RADIUS_M};
 pub use self::strip::{MAX_STRIP_FRAMES, StripSummary, key_frame_strip};
 pub use collision::{
     BASE_RADIUS_M, FINGER_THICKNESS_M, FINGER_WIDTH_M, FOREARM_SECTION_M, HAND_SECTION_M,
     PALM_SECTION_M, SHOULDER_OFFSET_WIDTH_M, UPPER_ARM_SECTION_M, WRIST_SECTION_M,
 };
-
-use self::camera::Camera;
 
 /// The highest frame rate: GIF frame delays are whole hundredths of a second, and
 /// viewers slow delays below 2 cs down to 10 cs.
@@ -43,11 +45,54 @@ pub const SPEED_RANGE: (f64, f64) = (0.01, 1000.0);
 /// hundreds of MB): a longer program needs a higher speed or a lower frame rate.
 pub const MAX_FRAMES: usize = 5000;
 
+/// What the camera frames (its box, fixed for the whole animation).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Framing {
+    /// The work: everything drawn from the end of the program's first move to the start
+    /// of its last, the objects, their targets and the seam. The moves out of and back to
+    /// the parked pose at the ends (the tall home pose) are left out and may be cut at the
+    /// top of the picture.
+    #[default]
+    Work,
+    /// Everything drawn at every sample, the parked pose included.
+    All,
+    /// A close-up of the seam: the seam ± [`SEAM_MARGIN_M`], up to half the wire's length
+    /// above it (the wire, its tip and its trace there); the rest of the arm is cut at
+    /// the box's walls.
+    /// Without a seam, the same as [`Framing::Work`].
+    Seam,
+}
+
+impl Framing {
+    /// What reads best for `overlay`: a close-up of the seam for a weld, else the work.
+    pub fn for_overlay(overlay: &Overlay) -> Framing {
+        if overlay.seam.as_ref().is_some_and(|s| !s.is_empty()) {
+            Framing::Seam
+        } else {
+            Framing::Work
+        }
+    }
+
+    /// The name used on the command line and in captions.
+    pub fn name(self) -> &'static str {
+        match self {
+            Framing::Work => "work",
+            Framing::All => "all",
+            Framing::Seam => "seam",
+        }
+    }
+}
+
+/// How far the seam close-up reaches beyond the seam \[m\].
+pub const SEAM_MARGIN_M: f64 = 0.015;
+
 /// How to animate.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AnimationOptions {
-    /// The camera.
+    /// The camera's direction.
     pub view: View,
+    /// What the camera frames.
+    pub framing: Framing,
     /// Frames per second of playback \[1/s\], in (0, [`MAX_FPS`]]. GIF delays are whole
     /// hundredths of a second, so the delay used is `round(100 / fps)` cs (25 fps: 4 cs).
     pub fps: f64,
@@ -59,10 +104,11 @@ pub struct AnimationOptions {
 }
 
 impl Default for AnimationOptions {
-    /// Iso view, 25 fps, real time, 640×480.
+    /// Iso view framed on the work, 25 fps, real time, 640×480.
     fn default() -> AnimationOptions {
         AnimationOptions {
             view: View::Iso,
+            framing: Framing::Work,
             fps: 25.0,
             speed: 1.0,
             size: (640, 480),
@@ -203,27 +249,70 @@ pub fn tool_path(arm: &Arm, program: &Program) -> Vec<nalgebra::Vector3<f64>> {
     out
 }
 
-/// Rate of the samples that fix the camera \[Hz\] (besides every keyframe).
+/// Rate of the samples that fit the camera \[Hz\] (besides every keyframe).
 const CAMERA_SAMPLE_HZ: f64 = 10.0;
 
-/// The camera for `view` that holds everything drawn while `program` runs: the scenes at
-/// every keyframe and at [`CAMERA_SAMPLE_HZ`], independent of the frame rate, so the GIF
-/// and the strip of one program share their axes.
-fn fit_camera(arm: &Arm, program: &Program, overlay: &Overlay, view: View) -> Camera {
+/// The camera of an animation of `program` with these options: a box that holds what
+/// `opts.framing` frames, fitted to the scenes at every keyframe and at
+/// [`CAMERA_SAMPLE_HZ`], independent of the frame rate, so that the GIF and the strip of
+/// one program share it.
+pub fn fit_camera(
+    arm: &Arm,
+    program: &Program,
+    overlay: &Overlay,
+    opts: &AnimationOptions,
+) -> Camera {
+    let view = opts.view;
+    if let (Framing::Seam, Some(seam)) = (opts.framing, &overlay.seam)
+        && !seam.is_empty()
+    {
+        // High enough for the lower half of the wire standing on the seam.
+        let rise = Vector3::z() * overlay.wire_stick_out_m.unwrap_or(0.0) / 2.0;
+        let points = seam.iter().flat_map(|&p| [p, p + rise]);
+        return Camera::fit(view, points, SEAM_MARGIN_M);
+    }
     let end = program.duration_s();
-    let mut times: Vec<f64> = program.keyframes.iter().map(|k| k.time_s).collect();
+    let k = &program.keyframes;
+    // The work: from the end of the first move to the start of the last.
+    let (from, to) = match (opts.framing, k.len()) {
+        (Framing::All, _) | (_, 0..=2) => (f64::NEG_INFINITY, f64::INFINITY),
+        (_, n) => (k[1].time_s, k[n - 2].time_s),
+    };
+    let mut times: Vec<f64> = k.iter().map(|k| k.time_s).collect();
     let n = (end * CAMERA_SAMPLE_HZ).floor() as u32;
     times.extend((0..=n).map(|i| f64::from(i) / CAMERA_SAMPLE_HZ));
     times.sort_by(f64::total_cmp);
     let all = scenes(arm, program, overlay, &times);
-    let points = all.iter().flat_map(|s| {
-        let solids = s
-            .solids
-            .iter()
-            .flat_map(|solid| mesh::faces(&solid.shape))
-            .flat_map(|f| f.points);
-        let lines = s.lines.iter().flat_map(|l| l.points.iter().copied());
-        solids.chain(lines).collect::<Vec<_>>()
+    let framed = all
+        .iter()
+        .zip(&times)
+        .filter(|&(_, &t)| t >= from - 1e-9 && t <= to + 1e-9)
+        .flat_map(|(s, _)| {
+            let solids = s
+                .solids
+                .iter()
+                .flat_map(|solid| mesh::faces(&solid.shape))
+                .flat_map(|f| f.points);
+            // The tool path and the wire trace run through the parked pose too: they are
+            // framed where the fingers and the wire are, at the framed times.
+            let lines = s
+                .lines
+                .iter()
+                .filter(|l| {
+                    opts.framing == Framing::All
+                        || !matches!(l.part, Part::ToolPath | Part::WireTrace)
+                })
+                .flat_map(|l| l.points.iter().copied());
+            solids.chain(lines).collect::<Vec<_>>()
+        });
+    // The objects where they start and where they go, whenever the work is.
+    let objects = overlay.objects.iter().flat_map(|o| {
+        let h = o.size_m / 2.0 + TARGET_MARGIN_M;
+        [Some(o.start), o.target]
+            .into_iter()
+            .flatten()
+            .flat_map(move |c| [c - Vector3::repeat(h), c + Vector3::repeat(h)])
     });
-    Camera::fit(view, points)
+    let seam = overlay.seam.iter().flatten().copied();
+    Camera::fit(view, framed.chain(objects).chain(seam), CAMERA_PADDING_M)
 }

@@ -1,5 +1,6 @@
-//! What the animation draws besides the arm: objects carried in pick and place, and the
-//! welding seam, wire and wire-tip trace; simulated deterministically in time order.
+//! What the animation draws besides the arm: objects carried in pick and place and their
+//! place targets, and the welding seam, wire and wire-tip trace; simulated
+//! deterministically in time order.
 //!
 //! Grasping is geometric, not physical: an object is picked up when the gripper *closes*
 //! (its gap falls from above to at most the object's width plus [`GRASP_MARGIN_M`]
@@ -28,6 +29,9 @@ pub struct CarriedObject {
     pub size_m: f64,
     /// Its centre at the start, base frame \[m\] (axis-aligned with the base frame).
     pub start: Vector3<f64>,
+    /// Where it is to go: its centre at the place point, base frame \[m\], drawn as an
+    /// outline cube in its colour (`None` draws no target).
+    pub target: Option<Vector3<f64>>,
 }
 
 /// What to draw besides the arm. The default draws the arm alone.

@@ -29,6 +29,10 @@ pub(crate) const PANEL_GRID: RGBColor = RGBColor(222, 222, 230);
 pub(crate) const FLOOR_GRID: RGBColor = RGBColor(196, 196, 206);
 /// The axes and their ticks.
 pub(crate) const AXIS: RGBColor = RGBColor(64, 64, 64);
+/// The drop lines to the mounting plane (a light grey).
+pub(crate) const DROP_LINE: RGBColor = RGBColor(150, 150, 160);
+/// The shadows on the mounting plane (darker than the floor, lighter than any solid).
+pub(crate) const SHADOW: RGBColor = RGBColor(184, 184, 194);
 
 /// Colours of the objects, by index (cycled): red, green, blue (the stacking task's
 /// blocks, in its order), yellow, purple, cyan.
@@ -71,11 +75,13 @@ pub(crate) fn part_color(part: Part) -> RGBColor {
         Part::Hand => (150, 150, 160),
         Part::Palm => (115, 115, 125),
         Part::Finger => (70, 70, 78),
-        Part::Object(i) => OBJECT_COLORS[i % OBJECT_COLORS.len()],
+        // A target in its object's colour, at full brightness (a palette entry).
+        Part::Object(i) | Part::Target(i) => OBJECT_COLORS[i % OBJECT_COLORS.len()],
         Part::Wire => (200, 120, 50),
         Part::Seam => (200, 30, 160),
         Part::WireTrace => (20, 150, 60),
         Part::ToolPath => (230, 120, 0),
+        Part::DropLine => (DROP_LINE.0, DROP_LINE.1, DROP_LINE.2),
     };
     RGBColor(r, g, b)
 }
@@ -122,6 +128,8 @@ impl Palette {
             PANEL_GRID,
             FLOOR_GRID,
             AXIS,
+            DROP_LINE,
+            SHADOW,
             part_color(Part::Seam),
             part_color(Part::WireTrace),
             part_color(Part::ToolPath),

@@ -1,7 +1,8 @@
 //! Drawing one frame with plotters' 3D chart: the static background (axis panels, the
-//! mounting-plane grid, an axis triad) and the scene on top of it (faces sorted back to
-//! front along the view direction, the painter's algorithm, with Lambert shading; the seam
-//! and the wire trace as lines; the time and keyframe label).
+//! mounting-plane grid, an axis triad) and the scene on top of it (the shadows on the
+//! mounting plane first, then faces sorted back to front along the view direction, the
+//! painter's algorithm, with Lambert shading; the seam, the wire trace, the target
+//! outlines and the dashed drop lines as lines; the time and keyframe label).
 //!
 //! The chart's axes are the base frame's (x, z, −y): plotters puts its second axis up and
 //! its third toward the viewer, and this keeps the picture right-handed. The −y axis is
@@ -14,16 +15,23 @@ use plotters::prelude::*;
 
 use nalgebra::Vector3;
 
-use super::camera::Camera;
-use super::mesh::faces;
-use super::palette::{self, AXIS, BACKGROUND, FLOOR_GRID, PANEL, PANEL_GRID, TEXT};
+use super::camera::{Camera, MARGIN_PX};
+use super::clip::Bounds;
+use super::mesh::{Face, faces};
+use super::palette::{
+    self, AXIS, BACKGROUND, DROP_LINE, FLOOR_GRID, PANEL, PANEL_GRID, SHADOW, TEXT,
+};
 use super::scene::Scene;
 use crate::font;
 
 /// Spacing of the grid on the mounting plane \[m\].
 const FLOOR_GRID_STEP_M: f64 = 0.05;
-/// Width of the seam and trace lines \[px\].
+/// Width of the seam and trace lines and of the target outlines \[px\].
 const LINE_WIDTH_PX: u32 = 2;
+/// The drawn length of a drop line's dashes \[px\].
+const DASH_PX: f64 = 4.0;
+/// The gap between them \[px\].
+const DASH_GAP_PX: f64 = 3.0;
 
 type Chart3d<'a, DB> =
     ChartContext<'a, DB, Cartesian3d<RangedCoordf64, RangedCoordf64, RangedCoordf64>>;
@@ -38,16 +46,13 @@ fn chart<'a, DB: DrawingBackend>(
     cam: &Camera,
 ) -> Result<Chart3d<'a, DB>, String> {
     let mut chart = ChartBuilder::on(area)
-        .margin(4)
+        .margin(MARGIN_PX)
         .build_cartesian_3d(cam.x.0..cam.x.1, cam.z.0..cam.z.1, -cam.y.1..-cam.y.0)
         .map_err(|e| e.to_string())?;
-    let (yaw, pitch) = cam.view.yaw_pitch();
-    chart.with_projection(|mut pb| {
-        pb.yaw = yaw;
-        pb.pitch = pitch;
-        pb.scale = cam.view.scale();
-        pb.into_matrix()
-    });
+    // The same layout as Camera::project: the box scaled to fill the picture.
+    let (sizes, centre) = cam.layout(chart.plotting_area().get_pixel_range());
+    chart.set_3d_pixel_range(sizes);
+    chart.with_projection(cam.projection(sizes, centre));
     Ok(chart)
 }
 
@@ -90,8 +95,16 @@ pub(crate) fn draw_background<DB: DrawingBackend>(
 ) -> Result<(), String> {
     area.fill(&BACKGROUND).map_err(|e| e.to_string())?;
     let mut chart = chart(area, cam)?;
-    let plain = |v: &f64| format!("{:.1}", v + 0.0);
-    let negated = |v: &f64| format!("{:.1}", -v + 0.0);
+    // Enough decimals to tell the labels apart.
+    let decimals = |(a, b): (f64, f64)| match b - a {
+        s if s >= 0.5 => 1,
+        s if s >= 0.05 => 2,
+        _ => 3,
+    };
+    let (dx, dy, dz) = (decimals(cam.x), decimals(cam.y), decimals(cam.z));
+    let x_label = move |v: &f64| format!("{:.*}", dx, v + 0.0);
+    let z_label = move |v: &f64| format!("{:.*}", dz, v + 0.0);
+    let y_label = move |v: &f64| format!("{:.*}", dy, -v + 0.0);
     chart
         .configure_axes()
         .axis_panel_style(PANEL.filled())
@@ -103,9 +116,9 @@ pub(crate) fn draw_background<DB: DrawingBackend>(
         .z_labels(if cam.view.looks_along(1) { 0 } else { 6 })
         .tick_size(4)
         .label_style((font::FAMILY, 11).into_font().color(&AXIS))
-        .x_formatter(&plain)
-        .y_formatter(&plain)
-        .z_formatter(&negated)
+        .x_formatter(&x_label)
+        .y_formatter(&z_label)
+        .z_formatter(&y_label)
         .draw()
         .map_err(|e| e.to_string())?;
     // The mounting plane z = 0, where the axis box holds it.
@@ -196,7 +209,45 @@ pub(crate) struct Caption<'a> {
 
 enum Primitive {
     Face(Vec<(f64, f64, f64)>, RGBColor),
-    Segment([(f64, f64, f64); 2], RGBColor),
+    Segment([(f64, f64, f64); 2], RGBColor, u32),
+}
+
+/// The painter's layers, drawn in this order, each back to front: what lies on or below
+/// the mounting plane (a deck's top), the shadows on it, then everything above it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+enum Layer {
+    BelowFloor,
+    Shadow,
+    Above,
+}
+
+/// The layer of a solid face or a line with these points.
+fn layer_of<'p>(mut points: impl Iterator<Item = &'p Vector3<f64>>) -> Layer {
+    if points.all(|p| p.z <= 1e-9) {
+        Layer::BelowFloor
+    } else {
+        Layer::Above
+    }
+}
+
+/// The dashes of a drop line from `a` to `b`: [`DASH_PX`] drawn, [`DASH_GAP_PX`] left
+/// out, as seen through `proj`.
+fn dashes(a: Vector3<f64>, b: Vector3<f64>, proj: &Projector) -> Vec<[Vector3<f64>; 2]> {
+    let d = b - a;
+    let on_screen = proj.screen_x.dot(&d).hypot(proj.screen_y.dot(&d));
+    if on_screen < 1.0 {
+        // Seen end-on (from above): a point, which the shadow marks.
+        return Vec::new();
+    }
+    let period = DASH_PX + DASH_GAP_PX;
+    let n = (on_screen / period).ceil() as usize;
+    (0..n)
+        .map(|i| {
+            let f0 = i as f64 * period / on_screen;
+            let f1 = ((i as f64 * period + DASH_PX) / on_screen).min(1.0);
+            [a + d * f0, a + d * f1]
+        })
+        .collect()
 }
 
 /// Draws the scene and the caption over a background drawn by [`draw_background`].
@@ -212,40 +263,72 @@ pub(crate) fn draw_scene<DB: DrawingBackend>(
     let right = proj.screen_x.normalize();
     // A light above, slightly left of and behind the viewer.
     let light = (toward + Vector3::z() * 0.9 - right * 0.4).normalize();
-    let mut prims: Vec<(f64, Primitive)> = Vec::with_capacity(scene.solids.len() * 8);
+    // Everything is cut at the walls of the axis box.
+    let bounds = Bounds::of(cam);
+    let mut prims: Vec<(Layer, f64, Primitive)> = Vec::with_capacity(scene.solids.len() * 8);
+    for guide in &scene.guides {
+        let shadow = bounds.clip_polygon(&guide.shadow);
+        if shadow.len() >= 3 {
+            prims.push((
+                Layer::Shadow,
+                proj.depth.dot(&Face::centroid_of(&shadow)),
+                Primitive::Face(shadow.iter().map(chart_point).collect(), SHADOW),
+            ));
+        }
+        // Only from a point inside the box (not from the parked pose above it).
+        let drop = guide
+            .drop
+            .filter(|[top, _]| bounds.holds(top))
+            .and_then(|[a, b]| bounds.clip_segment(a, b));
+        if let Some([top, foot]) = drop {
+            for [a, b] in dashes(top, foot, &proj) {
+                prims.push((
+                    Layer::Above,
+                    proj.depth.dot(&((a + b) / 2.0)),
+                    Primitive::Segment([chart_point(&a), chart_point(&b)], DROP_LINE, 1),
+                ));
+            }
+        }
+    }
     for solid in &scene.solids {
         for face in faces(&solid.shape) {
             if face.normal.dot(&toward) <= 1e-9 {
                 continue; // back face of a convex solid: hidden by its front faces
             }
+            let points = bounds.clip_polygon(&face.points);
+            if points.len() < 3 {
+                continue;
+            }
             let color = palette::shaded(solid.part, face.normal.dot(&light));
-            let depth = proj.depth.dot(&face.centroid());
             prims.push((
-                depth,
-                Primitive::Face(face.points.iter().map(chart_point).collect(), color),
+                layer_of(points.iter()),
+                proj.depth.dot(&Face::centroid_of(&points)),
+                Primitive::Face(points.iter().map(chart_point).collect(), color),
             ));
         }
     }
     for line in &scene.lines {
         let color = palette::part_color(line.part);
         for w in line.points.windows(2) {
-            let depth = proj.depth.dot(&((w[0] + w[1]) / 2.0));
+            let Some([a, b]) = bounds.clip_segment(w[0], w[1]) else {
+                continue;
+            };
             prims.push((
-                depth,
-                Primitive::Segment([chart_point(&w[0]), chart_point(&w[1])], color),
+                layer_of([a, b].iter()),
+                proj.depth.dot(&((a + b) / 2.0)),
+                Primitive::Segment([chart_point(&a), chart_point(&b)], color, LINE_WIDTH_PX),
             ));
         }
     }
-    // Farthest first; equal depths keep the scene's order (a stable sort).
-    prims.sort_by(|a, b| b.0.total_cmp(&a.0));
+    // By layer, then farthest first; equal keys keep the scene's order (a stable sort).
+    prims.sort_by(|a, b| a.0.cmp(&b.0).then(b.1.total_cmp(&a.1)));
     let area3 = chart.plotting_area();
-    for (_, p) in prims {
+    for (_, _, p) in prims {
         match p {
             Primitive::Face(points, color) => area3.draw(&Polygon::new(points, color.filled())),
-            Primitive::Segment(ends, color) => area3.draw(&PathElement::new(
-                ends.to_vec(),
-                color.stroke_width(LINE_WIDTH_PX),
-            )),
+            Primitive::Segment(ends, color, width) => {
+                area3.draw(&PathElement::new(ends.to_vec(), color.stroke_width(width)))
+            }
         }
         .map_err(|e| e.to_string())?;
     }

@@ -14,10 +14,15 @@ use nalgebra::Vector3;
 
 pub use collision::Shape;
 
+use super::guides::{Caster, HeightGuide};
+use super::mesh::cube_edges;
 use super::overlay::{Overlay, OverlayState};
 
 /// Radius of the welding wire \[m\].
 pub const WIRE_RADIUS_M: f64 = 0.0015;
+/// How much larger than its object a place target's outline cube is on each side \[m\]:
+/// an object set down on its target shows the outline around it.
+pub const TARGET_MARGIN_M: f64 = 0.002;
 
 /// What a solid or line belongs to (it sets the colour).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -50,6 +55,11 @@ pub enum Part {
     SceneBox,
     /// The tool point's path over the whole program (a line).
     ToolPath,
+    /// The place target of an object, by its index in [`Overlay::objects`] (an outline
+    /// cube, lines in the object's colour).
+    Target(usize),
+    /// A drop line from an object or a point to the mounting plane (see [`HeightGuide`]).
+    DropLine,
 }
 
 /// A coloured shape.
@@ -94,8 +104,11 @@ pub struct Polyline {
 pub struct Scene {
     /// The arm's links, the gripper, the objects and the wire.
     pub solids: Vec<Solid>,
-    /// The seam and the wire-tip trace.
+    /// The tool path, the seam, the wire-tip trace and the edges of the place targets.
     pub lines: Vec<Polyline>,
+    /// The drop lines and shadows on z = 0: of the objects (in overlay order), then of the
+    /// wire tip with a wire, else of the tool point.
+    pub guides: Vec<HeightGuide>,
 }
 
 /// The part a solid of the arm is drawn as.
@@ -121,7 +134,9 @@ impl Scene {
     /// gripper tick a finger gap through `arm.gripper.gap`. Solids, in this order: base,
     /// shoulder offset, upper arm, forearm, wrist, hand, palm, the two fingers (−y_T then
     /// +y_T), the objects (in overlay order), the wire (with a stick-out), the scene's
-    /// boxes; lines: the tool path, the seam, the wire-tip trace.
+    /// boxes; lines: the tool path, the seam, the wire-tip trace, the edges of each
+    /// object's place target (12 two-point lines per target, in overlay order); guides:
+    /// see [`Scene::guides`].
     ///
     /// ```
     /// use approx::assert_relative_eq;
@@ -196,6 +211,30 @@ impl Scene {
                 points: state.wire_trace.clone(),
             });
         }
-        Scene { solids, lines }
+        for (i, o) in overlay.objects.iter().enumerate() {
+            if let Some(target) = o.target {
+                let side = o.size_m + 2.0 * TARGET_MARGIN_M;
+                lines.extend(cube_edges(target, side).into_iter().map(|e| Polyline {
+                    part: Part::Target(i),
+                    points: e.to_vec(),
+                }));
+            }
+        }
+        let mut guides: Vec<HeightGuide> = solids
+            .iter()
+            .filter_map(|s| match s.part {
+                Part::Object(i) => Some(HeightGuide::of_shape(Caster::Object(i), &s.shape)),
+                _ => None,
+            })
+            .collect();
+        guides.push(match overlay.wire_stick_out_m {
+            Some(stick_out) => HeightGuide::of_point(Caster::WireTip, tool_point + x_t * stick_out),
+            None => HeightGuide::of_point(Caster::ToolPoint, tool_point),
+        });
+        Scene {
+            solids,
+            lines,
+            guides,
+        }
     }
 }

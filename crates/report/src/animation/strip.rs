@@ -87,7 +87,7 @@ pub fn key_frame_strip(
             tiles[j] = Some(Scene::at(arm, &program.ticks_at(t), overlay, state));
         }
     }
-    let camera = fit_camera(arm, program, overlay, opts.view);
+    let camera = fit_camera(arm, program, overlay, opts);
     let (w, h) = opts.size;
     let n = tiles.len().max(1);
     let grid = (n.min(COLUMNS), n.div_ceil(COLUMNS));
