@@ -669,7 +669,7 @@ fn a_place_target_is_an_outline_in_its_objects_colour_where_it_projects() {
     let h = size_m / 2.0 + TARGET_MARGIN_M;
     // The top face's edges all face a viewer above: each is drawn, in red, where the
     // camera projects its midpoint.
-    let top = |dx: f64, dy: f64| target + Vector3::new(dx * h, dy * h, h);
+    let top = |dx: f64, dy: f64| target + Vector3::new(dx * h, dy * h, h + TARGET_MARGIN_M);
     for mid in [top(0.0, -1.0), top(1.0, 0.0), top(0.0, 1.0), top(-1.0, 0.0)] {
         let q = cam.project(opts.size, &mid);
         assert!(near(q), "no red at {q:?}, the projection of {mid:?}");
@@ -678,7 +678,8 @@ fn a_place_target_is_an_outline_in_its_objects_colour_where_it_projects() {
     let corners: Vec<(i32, i32)> = (0..8)
         .map(|i| {
             let s = |bit: usize| if i & bit == 0 { -h } else { h };
-            cam.project(opts.size, &(target + Vector3::new(s(1), s(2), s(4))))
+            let lift = Vector3::z() * TARGET_MARGIN_M;
+            cam.project(opts.size, &(target + lift + Vector3::new(s(1), s(2), s(4))))
         })
         .collect();
     let (x0, x1) = (

@@ -13,7 +13,8 @@ use plotters::coord::types::RangedCoordf64;
 pub(crate) const MARGIN_PX: i32 = 4;
 /// Room left beside the projected axis box for the tick labels \[px\].
 const ROOM_SIDE_PX: i32 = 44;
-/// Room left above it for the time and the keyframe label \[px\].
+/// Room left above it for the time and the keyframe label \[px\] (and, from above, for
+/// the x labels, which the top view puts on its upper edge).
 const ROOM_TOP_PX: i32 = 26;
 /// Room left below it for the tick labels and the view caption \[px\].
 const ROOM_BOTTOM_PX: i32 = 34;
@@ -42,6 +43,14 @@ impl View {
             View::Iso => "iso",
             View::Side => "side",
             View::Top => "top",
+        }
+    }
+
+    /// The room left above the projected axis box \[px\].
+    fn room_top_px(self) -> i32 {
+        match self {
+            View::Top => ROOM_TOP_PX + 22,
+            View::Iso | View::Side => ROOM_TOP_PX,
         }
     }
 
@@ -193,9 +202,10 @@ impl Camera {
             f64::from(hi.1 - lo.1).max(1.0),
         );
         let room_w = f64::from(area.0.end - area.0.start - 2 * ROOM_SIDE_PX).max(16.0);
-        let room_h = f64::from(area.1.end - area.1.start - ROOM_TOP_PX - ROOM_BOTTOM_PX).max(16.0);
+        let top = self.view.room_top_px();
+        let room_h = f64::from(area.1.end - area.1.start - top - ROOM_BOTTOM_PX).max(16.0);
         let k = TRIAL_PX_PER_M * (room_w / w).min(room_h / h);
-        let centre = (middle.0, middle.1 + (ROOM_TOP_PX - ROOM_BOTTOM_PX) / 2);
+        let centre = (middle.0, middle.1 + (top - ROOM_BOTTOM_PX) / 2);
         (k, centre)
     }
 

@@ -305,13 +305,19 @@ pub fn fit_camera(
                 .flat_map(|l| l.points.iter().copied());
             solids.chain(lines).collect::<Vec<_>>()
         });
-    // The objects where they start and where they go, whenever the work is.
+    // The objects where they start and where they go (with the target's outline),
+    // whenever the work is.
     let objects = overlay.objects.iter().flat_map(|o| {
-        let h = o.size_m / 2.0 + TARGET_MARGIN_M;
+        let (h, m) = (o.size_m / 2.0, TARGET_MARGIN_M);
         [Some(o.start), o.target]
             .into_iter()
             .flatten()
-            .flat_map(move |c| [c - Vector3::repeat(h), c + Vector3::repeat(h)])
+            .flat_map(move |c| {
+                [
+                    c - Vector3::new(h + m, h + m, h),
+                    c + Vector3::new(h + m, h + m, h + 2.0 * m),
+                ]
+            })
     });
     let seam = overlay.seam.iter().flatten().copied();
     Camera::fit(view, framed.chain(objects).chain(seam), CAMERA_PADDING_M)

@@ -20,8 +20,9 @@ use super::overlay::{Overlay, OverlayState};
 
 /// Radius of the welding wire \[m\].
 pub const WIRE_RADIUS_M: f64 = 0.0015;
-/// How much larger than its object a place target's outline cube is on each side \[m\]:
-/// an object set down on its target shows the outline around it.
+/// How much larger than its object a place target's outline cube is on each side \[m\]
+/// (its bottom stays at the object's: an object set down on its target shows the outline
+/// around and above it, and one on the floor has its outline on the floor).
 pub const TARGET_MARGIN_M: f64 = 0.002;
 
 /// What a solid or line belongs to (it sets the colour).
@@ -214,7 +215,8 @@ impl Scene {
         for (i, o) in overlay.objects.iter().enumerate() {
             if let Some(target) = o.target {
                 let side = o.size_m + 2.0 * TARGET_MARGIN_M;
-                lines.extend(cube_edges(target, side).into_iter().map(|e| Polyline {
+                let centre = target + Vector3::z() * TARGET_MARGIN_M;
+                lines.extend(cube_edges(centre, side).into_iter().map(|e| Polyline {
                     part: Part::Target(i),
                     points: e.to_vec(),
                 }));
