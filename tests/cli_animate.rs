@@ -150,6 +150,44 @@ fn animate_a_weld_program_with_its_seam() {
     ]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(starts_with(&gif, b"GIF89a"));
+    // With a weld the camera frames the seam in close-up unless told otherwise.
+    let strip = |frame: &str| {
+        let gif = dir.join(format!("{frame}.gif"));
+        let mut args = vec![
+            "animate",
+            "programs/weld-line.csv",
+            "--weld",
+            "programs/weld-line.toml",
+            "--fps",
+            "2",
+            "--speed",
+            "8",
+            "-o",
+            gif.to_str().unwrap(),
+        ];
+        if !frame.is_empty() {
+            args.extend(["--frame", frame]);
+        }
+        let o = run(&args);
+        assert_eq!(o.status.code(), Some(0), "{frame}: {}", stderr(&o));
+        std::fs::read(dir.join(format!("{frame}-keyframes.png"))).unwrap()
+    };
+    let default = std::fs::read(dir.join("w-keyframes.png")).unwrap();
+    assert!(strip("seam") == default, "the default is not the close-up");
+    assert!(
+        strip("work") != default,
+        "the close-up is the view of the work"
+    );
+    let o = run(&[
+        "animate",
+        "programs/weld-line.csv",
+        "--frame",
+        "nowhere",
+        "-o",
+        dir.join("x.gif").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("--frame"), "{}", stderr(&o));
     // A task and a weld job at once is refused.
     let o = run(&[
         "animate",

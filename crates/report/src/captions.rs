@@ -20,7 +20,7 @@ const KNOWN: &[(&str, &str)] = &[
     ),
     (
         "animation",
-        "Animation of the arm as 3-D solids driven by the program's six inputs, with the task's objects or the seam",
+        "Animation of the arm as 3-D solids driven by the program's six inputs, with the task's objects and their place targets (outlines in each object's colour) or, in close-up, the seam; dashed drop lines and shadows on the mounting plane show heights",
     ),
     (
         "keyframes",

@@ -633,16 +633,25 @@ fn the_seam_close_up_spans_two_fifths_of_the_picture() {
 }
 
 #[test]
-fn a_place_target_is_an_outline_in_its_objects_colour_where_it_projects() {
+fn a_target_is_drawn_as_an_outline_where_it_projects_and_a_shadow_under_a_raised_object() {
     let arm = Arm::nominal();
     let p = stacking();
     let (size_m, target) = (0.03, Vector3::new(0.25, 0.1, 0.03));
+    // A second object floats where nothing grasps it, to cast a shadow in the open.
+    let floating = Vector3::new(0.12, 0.12, 0.08);
     let overlay = Overlay {
-        objects: vec![CarriedObject {
-            size_m,
-            start: Vector3::new(0.2, -0.12, 0.015),
-            target: Some(target),
-        }],
+        objects: vec![
+            CarriedObject {
+                size_m,
+                start: Vector3::new(0.2, -0.12, 0.015),
+                target: Some(target),
+            },
+            CarriedObject {
+                size_m,
+                start: floating,
+                target: None,
+            },
+        ],
         ..Overlay::default()
     };
     let opts = AnimationOptions {
@@ -696,6 +705,19 @@ fn a_place_target_is_an_outline_in_its_objects_colour_where_it_projects() {
         .filter(|&q| pixel(q) == red)
         .count();
     assert!(inside > 100, "the target is {inside} px");
+    // The floating object's shadow lies on the floor below it (beside its drop line),
+    // and the object is drawn over what is behind it, not in the shadow's colour.
+    let shadow = (184, 184, 194);
+    let foot = cam.project(opts.size, &Vector3::new(floating.x, floating.y, 0.0));
+    assert_eq!(pixel((foot.0 + 4, foot.1)), shadow, "at {foot:?}");
+    let up = cam.project(opts.size, &(floating + Vector3::z() * (size_m / 2.0)));
+    assert_ne!(pixel(up), shadow, "at {up:?}");
+    let green = (50, 165, 70);
+    assert!(
+        (-2..=2).any(|d| pixel((up.0 + d, up.1)).1 > pixel((up.0 + d, up.1)).0),
+        "no green at {up:?}: {:?} (the object is {green:?})",
+        pixel(up)
+    );
     assert!(
         red_px > 0 && (red_px as f64) < 0.4 * f64::from(inside),
         "{red_px} of {inside} px red"

@@ -1,5 +1,7 @@
 //! The fixed cameras: a view direction and axis ranges chosen once per animation, so the
-//! picture does not jump from frame to frame.
+//! picture does not jump from frame to frame; and the layout that scales the axis box,
+//! one metre as long on every axis, to fill the picture with room for the labels (the
+//! renderer and [`Camera::project`] share it).
 
 use std::ops::Range;
 

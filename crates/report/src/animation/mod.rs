@@ -51,7 +51,7 @@ pub enum Framing {
     /// The work: everything drawn from the end of the program's first move to the start
     /// of its last, the objects, their targets and the seam. The moves out of and back to
     /// the parked pose at the ends (the tall home pose) are left out and may be cut at the
-    /// top of the picture.
+    /// top of the box, and so are the scene's boxes (a deck is cut at the box's walls).
     #[default]
     Work,
     /// Everything drawn at every sample, the parked pose included.
@@ -288,9 +288,11 @@ pub fn fit_camera(
         .zip(&times)
         .filter(|&(_, &t)| t >= from - 1e-9 && t <= to + 1e-9)
         .flat_map(|(s, _)| {
+            // The scene's boxes (a deck, a wall) are context: cut at the box's walls.
             let solids = s
                 .solids
                 .iter()
+                .filter(|solid| opts.framing == Framing::All || solid.part != Part::SceneBox)
                 .flat_map(|solid| mesh::faces(&solid.shape))
                 .flat_map(|f| f.points);
             // The tool path and the wire trace run through the parked pose too: they are

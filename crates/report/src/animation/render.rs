@@ -212,8 +212,8 @@ enum Primitive {
     Segment([(f64, f64, f64); 2], RGBColor, u32),
 }
 
-/// The painter's layers, drawn in this order, each back to front: what lies on or below
-/// the mounting plane (a deck's top), the shadows on it, then everything above it.
+/// The painter's layers, drawn in this order, each back to front: the faces that lie on
+/// or below the mounting plane (a deck's top), the shadows on it, then everything else.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 enum Layer {
     BelowFloor,
@@ -221,7 +221,7 @@ enum Layer {
     Above,
 }
 
-/// The layer of a solid face or a line with these points.
+/// The layer of a solid's face with these corners.
 fn layer_of<'p>(mut points: impl Iterator<Item = &'p Vector3<f64>>) -> Layer {
     if points.all(|p| p.z <= 1e-9) {
         Layer::BelowFloor
@@ -313,8 +313,9 @@ pub(crate) fn draw_scene<DB: DrawingBackend>(
             let Some([a, b]) = bounds.clip_segment(w[0], w[1]) else {
                 continue;
             };
+            // Lines on the floor (a target's bottom edges) stay above the shadows.
             prims.push((
-                layer_of([a, b].iter()),
+                Layer::Above,
                 proj.depth.dot(&((a + b) / 2.0)),
                 Primitive::Segment([chart_point(&a), chart_point(&b)], color, LINE_WIDTH_PX),
             ));
