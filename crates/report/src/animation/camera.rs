@@ -78,11 +78,14 @@ impl View {
 pub const CAMERA_PADDING_M: f64 = 0.03;
 /// The smallest side of the axis box \[m\].
 const MIN_SPAN_M: f64 = 0.05;
+/// How far below the mounting plane something may reach (a fingertip's corner at a grasp
+/// near the floor) with the box's floor still at z = 0 (it is cut there) \[m\].
+const FLOOR_SLACK_M: f64 = 0.005;
 
 /// A fixed camera: the view and the axis ranges in the base frame.
 ///
-/// The ranges form a box that holds every point it was fitted to plus `padding`; its
-/// floor is the mounting plane z = 0 unless something goes below it. One metre is as
+/// The ranges form a box that holds every point it was fitted to plus a padding; its
+/// floor is the mounting plane z = 0 unless something goes well below it. One metre is as
 /// long on every axis: the renderer scales the box to fill the picture.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Camera {
@@ -98,7 +101,8 @@ pub struct Camera {
 
 impl Camera {
     /// The camera for `view` whose box holds every point of `points` (base frame \[m\])
-    /// with `padding_m` around them (below only when they go below z = 0).
+    /// with `padding_m` around them; its floor is z = 0 unless they go more than
+    /// [`FLOOR_SLACK_M`] below it.
     pub(crate) fn fit(
         view: View,
         points: impl IntoIterator<Item = Vector3<f64>>,
@@ -120,7 +124,11 @@ impl Camera {
             let c = (a + b) / 2.0;
             (c - half, c + half)
         };
-        let z0 = if lo.z < 0.0 { lo.z - padding_m } else { 0.0 };
+        let z0 = if lo.z < -FLOOR_SLACK_M {
+            lo.z - padding_m
+        } else {
+            0.0
+        };
         let z1 = (hi.z.max(z0) + padding_m).max(z0 + MIN_SPAN_M);
         Camera {
             view,
