@@ -3,10 +3,13 @@
 //! animated GIF and a PNG strip of key frames.
 //!
 //! The modules each do one thing: [`Scene`] is pure geometry (solids in the base frame
-//! from ticks, through FK), [`OverlaySim`] steps the carried objects and the wire trace
-//! through the frames in time order, the camera fixes the view and the axis ranges once
-//! per animation, the renderer draws a frame (painter's algorithm over shaded faces), and
-//! the GIF and strip writers put frames into files.
+//! from ticks, through FK, the place targets' outlines and the [`HeightGuide`]s: drop
+//! lines and shadows on the mounting plane), [`OverlaySim`] steps the carried objects and
+//! the wire trace through the frames in time order, the [`Camera`] fixes the view and the
+//! axis box once per animation ([`fit_camera`], framed as [`Framing`] says) and scales
+//! the box to fill the picture, the clipper cuts the scene at the box's walls, the
+//! renderer draws a frame (the shadows, then the painter's algorithm over shaded faces
+//! and lines), and the GIF and strip writers put frames into files.
 
 mod camera;
 mod clip;
@@ -253,9 +256,9 @@ pub fn tool_path(arm: &Arm, program: &Program) -> Vec<nalgebra::Vector3<f64>> {
 const CAMERA_SAMPLE_HZ: f64 = 10.0;
 
 /// The camera of an animation of `program` with these options: a box that holds what
-/// `opts.framing` frames, fitted to the scenes at every keyframe and at
-/// [`CAMERA_SAMPLE_HZ`], independent of the frame rate, so that the GIF and the strip of
-/// one program share it.
+/// `opts.framing` frames, fitted to the scenes at every keyframe and ten times a second
+/// of program, independent of the frame rate, so that the GIF and the strip of one
+/// program share it.
 pub fn fit_camera(
     arm: &Arm,
     program: &Program,
