@@ -188,6 +188,22 @@ fn animate_a_weld_program_with_its_seam() {
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     assert!(stderr(&o).contains("--frame"), "{}", stderr(&o));
+    // A seam close-up without a seam is refused, and nothing is written.
+    let o = run(&[
+        "animate",
+        "programs/weld-line.csv",
+        "--frame",
+        "seam",
+        "-o",
+        dir.join("noseam.gif").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("--frame") && stderr(&o).contains("--weld"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.join("noseam.gif").exists());
     // A task and a weld job at once is refused.
     let o = run(&[
         "animate",

@@ -210,6 +210,46 @@ fn reach_answers_with_exit_codes_and_the_nearest_cell() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(String::from_utf8_lossy(&o.stderr).contains("another arm"));
+
+    // A point behind the yaw axis gets the map's numbers behind it; a version 1 map,
+    // which holds none, says so instead of passing the front's off as the point's.
+    let behind = |map: &str| {
+        let o = run(&[
+            "reach",
+            "--map",
+            map,
+            "--point",
+            "-0.25,0.05,0.02",
+            "--json",
+        ]);
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let o = run(&["reach", "--map", map, "--point", "-0.25,0.05,0.02"]);
+        (v, String::from_utf8_lossy(&o.stdout).to_string())
+    };
+    let (v, text) = behind(map);
+    assert_eq!(v["cell_behind_the_yaw_axis"], true);
+    assert!(text.contains("behind the yaw axis"), "{text}");
+    let v1: String = std::fs::read_to_string(map)
+        .unwrap()
+        .lines()
+        .map(|l| match l {
+            "# pioneer-arm reach map v2" => "# pioneer-arm reach map v1".to_string(),
+            l if l.starts_with('#') => l.to_string(),
+            l => l.split(',').take(9).collect::<Vec<_>>().join(","),
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let old = d.join("reach-map-v1.txt");
+    std::fs::write(&old, v1).unwrap();
+    let (v, text) = behind(old.to_str().unwrap());
+    assert_eq!(v["cell_behind_the_yaw_axis"], false);
+    assert!(text.contains("holds nothing behind it"), "{text}");
 }
 
 #[test]

@@ -137,6 +137,12 @@ pub(crate) fn run(
             arm.name
         );
     }
+    if matches!(a.frame, Some(FrameArg::Seam)) && a.weld.is_none() {
+        return Err(CliError::BadArgument {
+            flag: "--frame",
+            reason: "`seam` frames a weld's seam: give the job with --weld".to_string(),
+        });
+    }
     let mut overlay = match (&a.task, &a.weld) {
         (Some(t), _) => {
             let mut o = task_overlay(&load_task(t)?);

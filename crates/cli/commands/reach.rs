@@ -60,6 +60,8 @@ pub(crate) fn run(
     };
     let side = if behind {
         "behind the yaw axis (azimuth 180 deg)"
+    } else if p.x < 0.0 {
+        "in front of the yaw axis (azimuth 0; the map file holds nothing behind it)"
     } else {
         "in front of the yaw axis (azimuth 0)"
     };
