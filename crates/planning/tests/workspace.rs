@@ -1227,3 +1227,64 @@ fn grid_lookups_are_consistent() {
         assert_eq!(map.nearest_reachable(cr, cz), Some(c));
     }
 }
+
+/// With a box the sweep may under-claim but never over-claim: wherever a cell's swept
+/// answer says reachable at azimuth θ, the IK at θ (the direction sample turned with it,
+/// and the roll-0 pitch sweep) finds a configuration inside every limit and clear of the
+/// plane and the box. Checked on every reachable cell of a coarse map with the deck, at
+/// 36 azimuths, for the deck behind the axis, a block ahead and a wall to the left.
+#[test]
+fn with_a_box_the_sweep_never_over_claims() {
+    let boxed = |min: [f64; 3], max: [f64; 3]| Obstacles {
+        mounting_plane: true,
+        boxes: vec![BoxObstacle { min, max }],
+    };
+    for obstacles in [
+        deck(),
+        boxed([0.15, -0.1, -0.05], [0.3, 0.1, 0.08]),
+        boxed([-0.3, 0.15, -0.05], [0.3, 0.25, 0.3]),
+    ] {
+        never_over_claims(obstacles);
+    }
+}
+
+fn never_over_claims(obstacles: Obstacles) {
+    let arm = Arm::nominal();
+    let map = compute(&arm, &spec(0.03, 30, obstacles));
+    let yaw = map.yaw_limits;
+    let steps = (TAU / map.spec.pitch_step_rad).round() as usize;
+    let mut claims = 0;
+    let mut over = Vec::new();
+    for (ir, iz) in cells_where(&map, Cell::reachable) {
+        let (r, z) = map.center(ir, iz);
+        let c = map.cell(ir, iz).unwrap();
+        if c.settled_by_position() {
+            continue;
+        }
+        for k in 0..36 {
+            let theta = -PI + (k as f64 + 0.5) * TAU / 36.0;
+            if !c.reachable_at(theta, yaw) {
+                continue;
+            }
+            claims += 1;
+            let target = Vector3::new(r * theta.cos(), r * theta.sin(), z);
+            let by_pitch = (0..steps).any(|s| {
+                let phi = -PI + s as f64 * map.spec.pitch_step_rad;
+                arm.ik_pitch(&target, phi).iter().any(|s| {
+                    arm.within_limits(&s.q, LIMIT_TOL) && clear(&arm, &s.q, &map.spec.obstacles)
+                })
+            });
+            if !by_pitch && !reachable_by_ik_at(&arm, &map, r, z, theta) {
+                over.push(format!("({r:.3}, {z:.3}) at θ = {theta:.3}"));
+            }
+        }
+    }
+    assert!(claims > 1000, "only {claims} claims checked");
+    assert!(
+        over.is_empty(),
+        "{:?}: {} of {claims} claims have no clear configuration, e.g. {}",
+        map.spec.obstacles.boxes,
+        over.len(),
+        over.iter().take(5).cloned().collect::<Vec<_>>().join(", ")
+    );
+}

@@ -139,7 +139,10 @@ pub struct Behind {
 pub struct Cell {
     /// Fraction of the directions reached at azimuth 0, inside all limits, clear.
     pub index: f64,
-    /// Tool pitch range φ0 (wrist roll 0) reached at azimuth 0, if any.
+    /// Tool pitch range φ0 (wrist roll 0) reached at azimuth 0, if any. With box
+    /// obstacles only configurations clear of every box swept about the yaw axis count
+    /// (an under-claim, as for the base sweep), since the range serves every azimuth in
+    /// [`Cell::reachable_at`].
     pub pitch_range: Option<(f64, f64)>,
     /// The arc of base angles `(lo, hi)` of the solutions (joints 2–5 inside their limits,
     /// clear at every azimuth), `hi` may pass π; see the module notes.
@@ -485,13 +488,12 @@ fn compute_cell(
             evals += 1;
             let points = arm.joint_points(&s.q);
             let q1 = wrap(s.q[0]);
-            let clear = spec.obstacles.clear(&points);
-            ok |= s.is_valid() && clear;
-            // Behind, the range serves the sweep ([`Cell::reachable_at`]): with boxes only
+            // The ranges serve the sweep ([`Cell::reachable_at`]): with boxes only
             // configurations clear at every azimuth count, as for the base samples.
-            ok_behind |= in_base(wrap(q1 - PI))
-                && clear
+            let clear = spec.obstacles.clear(&points)
                 && (symmetric || spec.obstacles.clear_at_every_azimuth(&points));
+            ok |= s.is_valid() && clear;
+            ok_behind |= in_base(wrap(q1 - PI)) && clear;
         }
         if ok {
             cell.pitch_range = widen(cell.pitch_range, phi);
