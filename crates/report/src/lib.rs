@@ -21,8 +21,8 @@ mod ticks;
 pub use animation::{
     AnimationOptions, AnimationSummary, BASE_RADIUS_M, CAMERA_PADDING_M, Camera, CarriedObject,
     Caster, FINGER_THICKNESS_M, FINGER_WIDTH_M, FOREARM_SECTION_M, Framing, GRASP_DISTANCE_M,
-    GRASP_MARGIN_M, HAND_SECTION_M, HeightGuide, MAX_FPS, MAX_FRAMES, MAX_STRIP_FRAMES, Overlay,
-    OverlaySim, OverlayState, PALM_SECTION_M, POINT_MARK_M, Part, Polyline, SEAM_MARGIN_M,
+    GRASP_MARGIN_M, HAND_SECTION_M, HeightGuide, Link, MAX_FPS, MAX_FRAMES, MAX_STRIP_FRAMES,
+    Overlay, OverlaySim, OverlayState, PALM_SECTION_M, POINT_MARK_M, Part, Polyline, SEAM_MARGIN_M,
     SHOULDER_OFFSET_WIDTH_M, SPEED_RANGE, Scene, Shape, Solid, StripSummary, TARGET_MARGIN_M,
     UPPER_ARM_SECTION_M, View, WIRE_RADIUS_M, WRIST_SECTION_M, animate_gif,
     animate_gif_with_progress, fit_camera, frame_times, key_frame_strip, keyframe_label, scenes,

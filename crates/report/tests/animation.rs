@@ -13,7 +13,7 @@ use arm::{Arm, JOINT_COUNT};
 use nalgebra::{Isometry3, Vector3};
 use program::Program;
 use report::{
-    AnimationOptions, Camera, CarriedObject, Caster, FINGER_THICKNESS_M, Framing, Overlay,
+    AnimationOptions, Camera, CarriedObject, Caster, FINGER_THICKNESS_M, Framing, Link, Overlay,
     OverlaySim, POINT_MARK_M, Part, ReportError, Scene, Shape, Solid, TARGET_MARGIN_M, View,
     animate_gif, fit_camera, frame_times, key_frame_strip, keyframe_label, scenes,
 };
@@ -130,19 +130,19 @@ fn the_solids_follow_forward_kinematics_at_sampled_times() {
             }
         };
         let base_top = Vector3::new(0.0, 0.0, g.h_sk1);
-        check(Part::Base, [Vector3::zeros(), base_top]);
-        check(Part::ShoulderOffset, [base_top, j[0]]);
-        check(Part::UpperArm, [j[0], j[1]]);
-        check(Part::Forearm, [j[1], j[2]]);
-        check(Part::Wrist, [j[2], j[3]]);
-        check(Part::Hand, [j[3], j[3] + z_t * g.l_cl4]);
+        check(Part::Arm(Link::Base), [Vector3::zeros(), base_top]);
+        check(Part::Arm(Link::ShoulderOffset), [base_top, j[0]]);
+        check(Part::Arm(Link::UpperArm), [j[0], j[1]]);
+        check(Part::Arm(Link::Forearm), [j[1], j[2]]);
+        check(Part::Arm(Link::Wrist), [j[2], j[3]]);
+        check(Part::Arm(Link::Hand), [j[3], j[3] + z_t * g.l_cl4]);
         assert!(close(&j[4], &tool_point, 1e-12));
         // The fingers: from the gripper base to the tool point, their inner faces the
         // gripper gap apart along y_T, centred on the tool axis.
         let fingers: Vec<&Solid> = scene
             .solids
             .iter()
-            .filter(|s| s.part == Part::Finger)
+            .filter(|s| matches!(s.part, Part::Arm(Link::FingerMinus | Link::FingerPlus)))
             .collect();
         assert_eq!(fingers.len(), 2);
         let tips = [fingers[0].axis_ends()[1], fingers[1].axis_ends()[1]];

@@ -35,7 +35,7 @@ pub use self::overlay::{
 pub use self::scene::{Part, Polyline, Scene, Shape, Solid, TARGET_MARGIN_M, WIRE_RADIUS_M};
 pub use self::strip::{MAX_STRIP_FRAMES, StripSummary, key_frame_strip};
 pub use collision::{
-    BASE_RADIUS_M, FINGER_THICKNESS_M, FINGER_WIDTH_M, FOREARM_SECTION_M, HAND_SECTION_M,
+    BASE_RADIUS_M, FINGER_THICKNESS_M, FINGER_WIDTH_M, FOREARM_SECTION_M, HAND_SECTION_M, Link,
     PALM_SECTION_M, SHOULDER_OFFSET_WIDTH_M, UPPER_ARM_SECTION_M, WRIST_SECTION_M,
 };
 

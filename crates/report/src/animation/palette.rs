@@ -11,6 +11,7 @@ use std::sync::OnceLock;
 use plotters::style::RGBColor;
 
 use super::scene::Part;
+use collision::Link;
 
 /// Brightness steps of a shaded face.
 pub(crate) const SHADE_LEVELS: usize = 12;
@@ -47,14 +48,15 @@ const OBJECT_COLORS: [(u8, u8, u8); 6] = [
 
 /// The parts drawn as shaded solids (every object colour once).
 const SOLID_PARTS: [Part; 15] = [
-    Part::Base,
-    Part::ShoulderOffset,
-    Part::UpperArm,
-    Part::Forearm,
-    Part::Wrist,
-    Part::Hand,
-    Part::Palm,
-    Part::Finger,
+    Part::Arm(Link::Base),
+    Part::Arm(Link::ShoulderOffset),
+    Part::Arm(Link::UpperArm),
+    Part::Arm(Link::Forearm),
+    Part::Arm(Link::Wrist),
+    Part::Arm(Link::Hand),
+    Part::Arm(Link::Palm),
+    // Both fingers (one colour: the palette has no room for a second).
+    Part::Arm(Link::FingerMinus),
     Part::Wire,
     Part::Object(0),
     Part::Object(1),
@@ -68,13 +70,13 @@ const SOLID_PARTS: [Part; 15] = [
 pub(crate) fn part_color(part: Part) -> RGBColor {
     let (r, g, b) = match part {
         // The scene's boxes (the robot's deck) share the base's grey: the palette is full.
-        Part::Base | Part::SceneBox => (95, 95, 105),
-        Part::ShoulderOffset | Part::Wrist => (235, 150, 40),
-        Part::UpperArm => (60, 110, 190),
-        Part::Forearm => (85, 145, 215),
-        Part::Hand => (150, 150, 160),
-        Part::Palm => (115, 115, 125),
-        Part::Finger => (70, 70, 78),
+        Part::Arm(Link::Base) | Part::SceneBox => (95, 95, 105),
+        Part::Arm(Link::ShoulderOffset | Link::Wrist) => (235, 150, 40),
+        Part::Arm(Link::UpperArm) => (60, 110, 190),
+        Part::Arm(Link::Forearm) => (85, 145, 215),
+        Part::Arm(Link::Hand) => (150, 150, 160),
+        Part::Arm(Link::Palm) => (115, 115, 125),
+        Part::Arm(Link::FingerMinus | Link::FingerPlus) => (70, 70, 78),
         // A target in its object's colour, at full brightness (a palette entry).
         Part::Object(i) | Part::Target(i) => OBJECT_COLORS[i % OBJECT_COLORS.len()],
         Part::Wire => (200, 120, 50),

@@ -28,22 +28,8 @@ pub const TARGET_MARGIN_M: f64 = 0.002;
 /// What a solid or line belongs to (it sets the colour).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Part {
-    /// The base turret (servo 1 turns what is above it).
-    Base,
-    /// The offset from the yaw axis to the shoulder joint (r_SK1).
-    ShoulderOffset,
-    /// ČL1, shoulder → elbow.
-    UpperArm,
-    /// ČL2, elbow → wrist roll.
-    Forearm,
-    /// ČL3, wrist roll → wrist pitch.
-    Wrist,
-    /// ČL4, wrist pitch → gripper base.
-    Hand,
-    /// The crossbar at the gripper base that carries the fingers.
-    Palm,
-    /// A finger (two of them, at ± half the gap along y_T).
-    Finger,
+    /// A solid of the arm (the two fingers share one colour).
+    Arm(Link),
     /// A pick-and-place object, by its index in [`Overlay::objects`].
     Object(usize),
     /// The welding wire held in the fingers.
@@ -112,20 +98,6 @@ pub struct Scene {
     pub guides: Vec<HeightGuide>,
 }
 
-/// The part a solid of the arm is drawn as.
-fn part_of(link: Link) -> Part {
-    match link {
-        Link::Base => Part::Base,
-        Link::ShoulderOffset => Part::ShoulderOffset,
-        Link::UpperArm => Part::UpperArm,
-        Link::Forearm => Part::Forearm,
-        Link::Wrist => Part::Wrist,
-        Link::Hand => Part::Hand,
-        Link::Palm => Part::Palm,
-        Link::FingerMinus | Link::FingerPlus => Part::Finger,
-    }
-}
-
 impl Scene {
     /// The scene at servo positions `ticks` \[fractional ticks of servos 1–6\], with the
     /// overlay (objects, seam, wire) in the state `state` (see
@@ -141,12 +113,12 @@ impl Scene {
     ///
     /// ```
     /// use approx::assert_relative_eq;
-    /// use report::{Overlay, OverlaySim, Part, Scene};
+    /// use report::{Link, Overlay, OverlaySim, Part, Scene};
     /// let arm = arm::Arm::nominal();
     /// let overlay = Overlay::default();
     /// let centre = [127.0; 6]; // every servo at its centre tick: the arm points straight up
     /// let scene = Scene::at(&arm, &centre, &overlay, OverlaySim::new(&overlay).state());
-    /// let upper = scene.solids.iter().find(|s| s.part == Part::UpperArm).unwrap();
+    /// let upper = scene.solids.iter().find(|s| s.part == Part::Arm(Link::UpperArm)).unwrap();
     /// let [shoulder, elbow] = upper.axis_ends();
     /// assert_relative_eq!(elbow - shoulder, nalgebra::Vector3::z() * 0.16, epsilon = 1e-12);
     /// ```
@@ -160,7 +132,7 @@ impl Scene {
         let mut solids: Vec<Solid> = links
             .iter()
             .map(|l| Solid {
-                part: part_of(l.link),
+                part: Part::Arm(l.link),
                 shape: l.shape,
             })
             .collect();
