@@ -51,16 +51,21 @@ impl Shape {
             Shape::Cylinder { start, end, radius } => {
                 let axis = end - start;
                 let cap = if d.dot(&axis) >= 0.0 { end } else { start };
-                let len2 = axis.norm_squared();
-                let radial = if len2 > 0.0 {
-                    d - axis * (d.dot(&axis) / len2)
-                } else {
-                    *d
+                let Some(a) = axis.try_normalize(0.0) else {
+                    // A flat disc of no thickness: any direction is radial.
+                    return d.try_normalize(0.0).map_or(cap, |u| cap + u * radius);
                 };
-                match radial.try_normalize(1e-300) {
-                    Some(u) => cap + u * radius,
-                    None => cap,
+                // The part of `d` across the axis, projected twice (the first leaves a
+                // rounding residue along the axis of about 1e-16 |d|).
+                let mut radial = d - a * d.dot(&a);
+                radial -= a * radial.dot(&a);
+                // Along the axis (to rounding), every point of the cap supports equally
+                // well and its centre is one of them. Normalising a residue instead gave a
+                // rim point off the cap, up to a radius outside the cylinder.
+                if radial.norm() <= 1e-9 * d.norm() {
+                    return cap;
                 }
+                cap + radial.normalize() * radius
             }
         }
     }
