@@ -115,6 +115,7 @@ fn pick_place(c: &mut Criterion) {
                 &planned.program,
                 &free.env,
                 &bl,
+                stacking.motion.clearance_m,
             ))
         })
     });

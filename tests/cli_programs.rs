@@ -450,7 +450,8 @@ fn a_valid_task_the_planner_refuses_exits_1_with_the_objects_named_and_keeps_the
     assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
     let err = stderr(&o);
     assert!(
-        err.contains("red: ") && err.contains("strikes object `green`"),
+        err.contains("red: ")
+            && err.contains("from object `green`, inside the 5.0 mm clearance margin"),
         "{err}"
     );
     assert_eq!(std::fs::read_to_string(&out).unwrap(), "keep me");

@@ -38,7 +38,7 @@ fn stacking_around_the_wall_is_regenerated_byte_for_byte_and_is_clear() {
     let env = collision::Environment {
         mounting_plane: true,
         fixed: vec![collision::Fixed {
-            name: "box 1".to_string(),
+            name: "wall".to_string(),
             shape: collision::Shape::aabb([0.18, -0.095, 0.0], [0.34, -0.085, 0.08]),
         }],
     };
@@ -60,9 +60,20 @@ fn stacking_around_the_wall_is_regenerated_byte_for_byte_and_is_clear() {
     );
     assert!(planned.summary.transfers.iter().any(|t| t.waypoints > 0));
     let program = Program::read(&root().join("programs/stacking-wall.csv"), &arm).unwrap();
-    let check =
-        collision::check_program(&arm, &program, &env, &planning::pick_place::blocks(&task));
+    let margin = task.motion.clearance_m;
+    let check = collision::check_program(
+        &arm,
+        &program,
+        &env,
+        &planning::pick_place::blocks(&task),
+        margin,
+    );
     assert!(check.contacts.is_empty(), "{:?}", check.contacts);
+    assert!(
+        check.margin_bound_m() >= margin,
+        "{}",
+        check.margin_bound_m()
+    );
 }
 
 #[test]

@@ -28,24 +28,20 @@ fn output_path(a: &PickPlaceArgs) -> PathBuf {
         .unwrap_or_else(|| a.task.with_extension("csv"))
 }
 
-/// The surroundings of `--scene FILE` and `--deck` (read as `workspace` reads them): the
-/// scene's boxes are named `box 1`, `box 2`, … in file order, the deck `deck`.
+/// The surroundings of `--scene FILE` and `--deck` (read as `workspace` reads them): each
+/// scene box by its `name` (`box 1`, `box 2`, … in file order where it has none), the deck
+/// `deck`.
 pub(crate) fn environment(
     scene: Option<&Path>,
     deck: Option<&str>,
 ) -> Result<Environment, CliError> {
-    let obstacles = super::workspace::obstacles(scene, deck, false)?;
-    let n = obstacles.boxes.len();
+    let (obstacles, names) = super::workspace::named_obstacles(scene, deck, false)?;
     let fixed = obstacles
         .boxes
         .iter()
-        .enumerate()
-        .map(|(i, b)| Fixed {
-            name: if deck.is_some() && i + 1 == n {
-                "deck".to_string()
-            } else {
-                format!("box {}", i + 1)
-            },
+        .zip(names)
+        .map(|(b, name)| Fixed {
+            name,
             shape: Shape::aabb(b.min, b.max),
         })
         .collect();
@@ -55,29 +51,65 @@ pub(crate) fn environment(
     })
 }
 
-/// Consecutive moves with the same label (one straight line, one transfer's waypoints) as
-/// one row: the label, the smallest clearance and what it is to, and per object.
-fn move_rows(s: &Summary) -> Vec<(String, f64, String, Vec<Option<f64>>)> {
-    let mut rows: Vec<(String, f64, String, Vec<Option<f64>>)> = Vec::new();
+/// One row of the move table: consecutive moves with the same label (one straight line,
+/// one transfer's waypoints) together.
+struct MoveRow {
+    label: String,
+    /// The least clearance the margin applies to at the commanded states, and that pair.
+    margin: (f64, String),
+    /// The proven bound on it over the whole move.
+    bound: f64,
+    /// Per object (`None` while it is carried).
+    objects: Vec<Option<f64>>,
+}
+
+fn move_rows(s: &Summary) -> Vec<MoveRow> {
+    let mut rows: Vec<MoveRow> = Vec::new();
     for m in &s.moves {
-        let nearest = format!("{} – {}", m.body, m.other);
+        let margin = (
+            m.margin_clearance_m,
+            format!("{} – {}", m.margin_pair.0, m.margin_pair.1),
+        );
         match rows.last_mut() {
-            Some(r) if r.0 == m.label => {
-                if m.clearance_m < r.1 {
-                    r.1 = m.clearance_m;
-                    r.2 = nearest;
+            Some(r) if r.label == m.label => {
+                if margin.0 < r.margin.0 {
+                    r.margin = margin;
                 }
-                for (a, b) in r.3.iter_mut().zip(&m.objects_m) {
+                r.bound = r.bound.min(m.margin_bound_m);
+                for (a, b) in r.objects.iter_mut().zip(&m.objects_m) {
                     *a = match (*a, *b) {
                         (Some(x), Some(y)) => Some(x.min(y)),
                         (x, y) => x.or(y),
                     };
                 }
             }
-            _ => rows.push((m.label.clone(), m.clearance_m, nearest, m.objects_m.clone())),
+            _ => rows.push(MoveRow {
+                label: m.label.clone(),
+                margin,
+                bound: m.margin_bound_m,
+                objects: m.objects_m.clone(),
+            }),
         }
     }
     rows
+}
+
+/// A distance in millimetres for a table, "-" when nothing was within reach.
+fn mm(d: f64) -> String {
+    if d.is_finite() {
+        f(d * 1e3, 1)
+    } else {
+        "-".to_string()
+    }
+}
+
+/// A distance for JSON: `null` when nothing was within reach.
+fn json_m(d: f64) -> serde_json::Value {
+    if d.is_finite() {
+        serde_json::json!(d)
+    } else {
+        serde_json::Value::Null
+    }
 }
 
 /// The summary as JSON (the keys of `pick-place --json`).
@@ -95,14 +127,24 @@ pub(crate) fn summary_json(s: &Summary, task: &Task) -> serde_json::Value {
         "approach": s.approach.iter().map(|a| serde_json::json!({"object": a.object, "point": a.point, "height_m": a.height_m, "limited_by": a.limited_by})).collect::<Vec<_>>(),
         "transfers": s.transfers.iter().map(|t| serde_json::json!({"label": t.label, "waypoints": t.waypoints})).collect::<Vec<_>>(),
         "checked_configurations": s.checked_configurations,
+        "clearance_margin_m": s.clearance_margin_m,
+        "least_margin_clearance_m": json_m(s.least_margin_clearance_m),
+        "least_margin_bound_m": json_m(s.least_margin_bound_m),
+        "meets_margin": s.least_margin_bound_m >= s.clearance_margin_m,
         "moves": s.moves.iter().map(|m| serde_json::json!({
             "label": m.label,
-            "clearance_m": m.clearance_m,
+            "margin_clearance_m": json_m(m.margin_clearance_m),
+            "margin_nearest_body": m.margin_pair.0,
+            "margin_nearest": m.margin_pair.1,
+            "margin_bound_m": json_m(m.margin_bound_m),
+            "meets_margin": m.margin_bound_m >= s.clearance_margin_m,
+            "clearance_m": json_m(m.clearance_m),
             "nearest_body": m.body,
             "nearest": m.other,
-            "objects_m": names.iter().zip(&m.objects_m).map(|(n, d)| ((*n).to_string(), serde_json::json!(d))).collect::<serde_json::Map<_, _>>(),
+            "objects_m": names.iter().zip(&m.objects_m).map(|(n, d)| ((*n).to_string(), d.map_or(serde_json::Value::Null, json_m))).collect::<serde_json::Map<_, _>>(),
         })).collect::<Vec<_>>(),
-        "objects": s.objects.iter().map(|o| serde_json::json!({"object": o.object, "clearance_m": o.clearance_m, "at": o.at})).collect::<Vec<_>>(),
+        "objects": s.objects.iter().map(|o| serde_json::json!({"object": o.object, "clearance_m": json_m(o.clearance_m), "at": o.at})).collect::<Vec<_>>(),
+        "scene": s.scene.iter().map(|b| serde_json::json!({"box": b.name, "clearance_m": json_m(b.clearance_m), "at": b.at})).collect::<Vec<_>>(),
     })
 }
 
@@ -205,7 +247,10 @@ pub(crate) fn run(
     }
     writeln!(
         out,
-        "collision check: {} configurations, one tick of the servo that moves most apart: clear",
+        "clearance from scene boxes and other objects: {} mm at the nearest commanded state, at least {} mm between states (margin {} mm; {} configurations measured): clear",
+        mm(s.least_margin_clearance_m),
+        mm(s.least_margin_bound_m),
+        f(s.clearance_margin_m * 1e3, 1),
         s.checked_configurations
     )?;
     writeln!(out)?;
@@ -228,15 +273,23 @@ pub(crate) fn run(
     let mut header = vec![
         "move".to_string(),
         "clearance [mm]".to_string(),
+        "between states ≥ [mm]".to_string(),
         "nearest".to_string(),
     ];
     header.extend(task.objects.iter().map(|o| format!("{} [mm]", o.name)));
     let mut t = Table::new(header);
-    for (label, c, nearest, per) in move_rows(s) {
-        let mut row = vec![label, f(c * 1e3, 1), nearest];
+    for r in move_rows(s) {
+        let pair = |d: f64, p: String| if d.is_finite() { p } else { "-".to_string() };
+        let mut row = vec![
+            r.label,
+            mm(r.margin.0),
+            mm(r.bound),
+            pair(r.margin.0, r.margin.1),
+        ];
         row.extend(
-            per.iter()
-                .map(|d| d.map_or_else(|| "held".to_string(), |d| f(d * 1e3, 1))),
+            r.objects
+                .iter()
+                .map(|d| d.map_or_else(|| "held".to_string(), mm)),
         );
         t.row(row);
     }
@@ -244,10 +297,18 @@ pub(crate) fn run(
     writeln!(out)?;
     let mut t = Table::new(["object", "smallest clearance [mm]", "at"]);
     for o in &s.objects {
-        t.row([o.object.clone(), f(o.clearance_m * 1e3, 1), o.at.clone()]);
+        t.row([o.object.clone(), mm(o.clearance_m), o.at.clone()]);
     }
     write!(out, "{}", t.render())?;
     writeln!(out)?;
+    if !s.scene.is_empty() {
+        let mut t = Table::new(["scene box", "smallest clearance [mm]", "at"]);
+        for b in &s.scene {
+            t.row([b.name.clone(), mm(b.clearance_m), b.at.clone()]);
+        }
+        write!(out, "{}", t.render())?;
+        writeln!(out)?;
+    }
     let mut t = Table::new(["servo", "margin [ticks]", "margin [deg]", "smallest at"]);
     for m in &s.margins {
         let deg = match m.servo.joint() {

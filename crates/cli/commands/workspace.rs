@@ -32,8 +32,7 @@ fn yes() -> bool {
 #[serde(deny_unknown_fields)]
 struct RawBox {
     #[serde(default)]
-    #[allow(dead_code)] // read for the user's own bookkeeping; the geometry is what counts
-    name: Option<String>,
+    name: Option<Spanned<String>>,
     min: Spanned<Vec3>,
     max: Spanned<Vec3>,
 }
@@ -56,10 +55,21 @@ pub(crate) fn obstacles(
     deck: Option<&str>,
     no_mounting_plane: bool,
 ) -> Result<Obstacles, CliError> {
+    Ok(named_obstacles(scene, deck, no_mounting_plane)?.0)
+}
+
+/// [`obstacles`] and each box's name: its `name`, or `box N` (N from 1 in file order)
+/// where it has none, and `deck` for `--deck`. Names are unique.
+pub(crate) fn named_obstacles(
+    scene: Option<&Path>,
+    deck: Option<&str>,
+    no_mounting_plane: bool,
+) -> Result<(Obstacles, Vec<String>), CliError> {
     let mut obstacles = Obstacles {
         mounting_plane: !no_mounting_plane,
         boxes: Vec::new(),
     };
+    let mut names: Vec<String> = Vec::new();
     if let Some(path) = scene {
         crate::outputs::note_input(path);
         let text = toml_input::read_text(path).map_err(|source| CliError::ReadInput {
@@ -73,8 +83,29 @@ pub(crate) fn obstacles(
         for (i, b) in raw.boxes.iter().enumerate() {
             let (min, max) = (b.min.get_ref().0, b.max.get_ref().0);
             // Located at the box's `max` (where min < max fails) or `min`.
+            let name = match &b.name {
+                Some(n) => {
+                    let key = format!("box[{i}].name");
+                    if let Some(why) = toml_input::bad_name(n.get_ref()) {
+                        return Err(src.error_at(&key, n, why).into());
+                    }
+                    n.get_ref().clone()
+                }
+                None => format!("box {}", i + 1),
+            };
+            if names.contains(&name) {
+                let why = format!("two boxes are named `{name}`: names must be unique");
+                return Err(match &b.name {
+                    Some(n) => src.error_at(&format!("box[{i}].name"), n, why),
+                    None => src.error_at(&format!("box[{i}].min"), &b.min, why),
+                }
+                .into());
+            }
             match make_box("--scene", min, max) {
-                Ok(obstacle) => obstacles.boxes.push(obstacle),
+                Ok(obstacle) => {
+                    obstacles.boxes.push(obstacle);
+                    names.push(name);
+                }
                 Err(CliError::BadArgument { reason, .. }) => {
                     let (name, at) = if min.iter().all(|v| v.is_finite()) {
                         ("max", &b.max)
@@ -92,8 +123,15 @@ pub(crate) fn obstacles(
         obstacles
             .boxes
             .push(make_box("--deck", [v[0], v[1], v[2]], [v[3], v[4], v[5]])?);
+        if names.iter().any(|n| n == "deck") {
+            return Err(CliError::BadArgument {
+                flag: "--deck",
+                reason: "the scene already has a box named `deck`".to_string(),
+            });
+        }
+        names.push("deck".to_string());
     }
-    Ok(obstacles)
+    Ok((obstacles, names))
 }
 
 /// The cell size of the report's maps when `--resolution` is not given.

@@ -1,6 +1,8 @@
 //! Collisions of the Pioneer Arm: its solids from forward kinematics (the same ones the
 //! animation draws), the distance between convex solids (GJK), the state of the blocks a
-//! task moves, and the check of a whole servo program at tick resolution.
+//! task moves and the rules each pair keeps (a clearance margin, or no contact), the
+//! bounded sweep of the commanded motion between keyframes, and the check of a whole servo
+//! program.
 //!
 //! ```
 //! use collision::{Environment, Shape, World};
@@ -8,17 +10,19 @@
 //! let env = Environment { mounting_plane: true, fixed: Vec::new() };
 //! let world = World::new(&env, &[]);
 //! // Straight up, nothing is near.
-//! assert!(world.contact(&arm, &[0.0; 5], 0.02).is_none());
+//! assert!(world.violation(&arm, &[0.0; 5], 0.02).is_none());
 //! ```
 
 mod check;
 mod distance;
 mod links;
 mod shape;
+mod sweep;
 mod world;
 
 pub use check::{
-    Contact, GRASP_DISTANCE_M, GRASP_MARGIN_M, MoveCheck, ProgramCheck, check_program,
+    Contact, GRASP_DISTANCE_M, GRASP_MARGIN_M, MoveCheck, ProgramCheck, SUPPORT_TOLERANCE_M,
+    check_program,
 };
 pub use distance::{DISTANCE_TOLERANCE_M, distance, plane_clearance};
 pub use links::{
@@ -27,7 +31,8 @@ pub use links::{
     arm_solids,
 };
 pub use shape::Shape;
+pub use sweep::{SWEEP_RESOLUTION_M, Swept, lever_arms, sweep, sweep_violation};
 pub use world::{
-    Block, Body, COLLISION_DISTANCE_M, CONTACT_ALLOWANCE_M, Clearances, Environment, Fixed, Other,
-    World,
+    Block, Body, COLLISION_DISTANCE_M, CONTACT_ALLOWANCE_M, Clearances, DEFAULT_CLEARANCE_M,
+    Environment, Fixed, MAX_CLEARANCE_M, Other, Rule, Violation, World, describe_pair,
 };

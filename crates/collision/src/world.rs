@@ -2,11 +2,25 @@
 //!
 //! The arm's solids ([`crate::arm_solids`]) and the block it carries are checked against
 //! every other block (where it stands at that moment), the fixed boxes of the scene and the
-//! mounting plane. Contacts that grasping makes are not collisions: the fingers may touch
-//! the block they grip (while only the gripper moves) or hold, and the carried block may
-//! press into what it is set on by up to [`CONTACT_ALLOWANCE_M`] (its checked shape is that
-//! much smaller on every side), which covers the quantisation error of the written ticks.
+//! mounting plane, each pair by one of three rules ([`World::rule`]):
+//! - **the clearance margin** ([`World::margin_m`]): against every scene box and every
+//!   block but the ones below, the links, the fingers and the carried block keep at least
+//!   the margin;
+//! - **contact only** (closer than [`COLLISION_DISTANCE_M`] is a collision): the mounting
+//!   plane (the fingers grasp near it), the block being picked up or let go on its descent
+//!   and lift ([`World::handled`]), and what the carried block is lifted from or set on
+//!   ([`World::supports`]), into which it may press by up to [`CONTACT_ALLOWANCE_M`] (its
+//!   checked shape is that much smaller on every side), which covers the quantisation error
+//!   of the written ticks;
+//! - **not checked**: the fingers against the block they grip or hold (while only the
+//!   gripper moves, and while it is carried), and the base against the plane it stands on.
+//!
 //! Nothing checks link against link: the joint limits keep the chain apart.
+//!
+//! A measurement may be given a slack \[m\]: the most any point of the moving bodies can be
+//! from where it is in the measured configuration, over a box of configurations around it
+//! ([`crate::sweep`]). Every distance recorded is then lowered by it, so it bounds the
+//! whole box from below.
 
 use arm::{Arm, JointAngles};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
@@ -20,6 +34,24 @@ pub const COLLISION_DISTANCE_M: f64 = 1e-6;
 /// How far the carried block may press into what it is set on or lifted from \[m\] (see
 /// the module documentation).
 pub const CONTACT_ALLOWANCE_M: f64 = 0.003;
+/// The clearance margin a task keeps unless it sets its own \[m\].
+pub const DEFAULT_CLEARANCE_M: f64 = 0.005;
+/// The largest clearance margin a task may ask for \[m\].
+pub const MAX_CLEARANCE_M: f64 = 0.1;
+
+/// A pair closer than its rule allows, in words: `body` comes `distance_m` from `other`,
+/// inside the margin `required_m`, or (where the rule is no contact) strikes it.
+pub fn describe_pair(body: &str, other: &str, distance_m: f64, required_m: f64) -> String {
+    if required_m > COLLISION_DISTANCE_M {
+        format!(
+            "{body} comes {:.1} mm from {other}, inside the {:.1} mm clearance margin",
+            distance_m.max(0.0) * 1e3,
+            required_m * 1e3
+        )
+    } else {
+        format!("{body} strikes {other}")
+    }
+}
 
 /// A fixed obstacle with a name for messages.
 #[derive(Debug, Clone, PartialEq)]
@@ -84,19 +116,67 @@ pub struct World<'a> {
     pub held: Option<(usize, Isometry3<f64>)>,
     /// The block the fingers are gripping or letting go (they may touch it).
     pub gripping: Option<usize>,
+    /// The block being picked up or let go, on its descent and lift: the arm may come as
+    /// close as touching it (no margin).
+    pub handled: Option<usize>,
+    /// What the carried block is lifted from or set on: it may press into these by
+    /// [`CONTACT_ALLOWANCE_M`].
+    pub supports: Vec<Other>,
+    /// How far the links, the fingers and the carried block keep from every scene box and
+    /// every other block \[m\].
+    pub margin_m: f64,
 }
 
-/// The smallest distance from the moving bodies to each [`Other`].
+/// How one pair of a moving body and an obstacle is checked.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Rule {
+    /// Not at all.
+    Skip,
+    /// Closer than [`COLLISION_DISTANCE_M`] is a collision; `shrunk`: the carried block is
+    /// checked with its shape less [`CONTACT_ALLOWANCE_M`] (it rests on this).
+    Contact {
+        /// Whether the allowance applies.
+        shrunk: bool,
+    },
+    /// Closer than [`World::margin_m`] breaks the clearance margin.
+    Margin,
+}
+
+/// A pair of bodies closer than their rule allows.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Violation {
+    /// The moving body.
+    pub body: Body,
+    /// What it comes too close to: the index of [`Clearances::distance_m`].
+    pub other: usize,
+    /// How close it comes \[m\]: a lower bound over what was swept (the carried block's
+    /// checked shape where the allowance applies).
+    pub distance_m: f64,
+    /// How close it may come \[m\]: the margin, or [`COLLISION_DISTANCE_M`].
+    pub required_m: f64,
+    /// Where it was found \[fractional ticks of servos 1–6\]: a commanded state, or a
+    /// configuration between two (its distance there is below `required_m` plus
+    /// [`crate::SWEEP_RESOLUTION_M`]); `None` when measured from joint angles.
+    pub ticks: Option<[f64; 6]>,
+}
+
+/// The smallest distance from the moving bodies to each [`Other`], and what breaks a rule.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Clearances {
-    /// Per block, then per fixed box, then the plane: the distance \[m\] (capped at the
-    /// value it started at; the carried block's true distance, 0 where it presses into its
-    /// support within the allowance).
+    /// Per block, then per fixed box, then the plane: the distance \[m\] (the carried
+    /// block's true shape; a lower bound over the configurations measured, each lowered by
+    /// its slack; starting at the value given to [`Clearances::new`], and pairs farther
+    /// than the value so far are not measured).
     pub distance_m: Vec<f64>,
     /// The body nearest each.
     pub nearest: Vec<Option<Body>>,
-    /// The first contact measured: the body and the index of what it touches.
-    pub contact: Option<(Body, usize)>,
+    /// The smallest distance over the pairs the margin applies to \[m\] (a lower bound,
+    /// as `distance_m`; starting at the value given to [`Clearances::new`]).
+    pub margin_distance_m: f64,
+    /// The pair of `margin_distance_m`: the body and the index of the other.
+    pub margin_nearest: Option<(Body, usize)>,
+    /// The first pair found closer than its rule allows.
+    pub violation: Option<Violation>,
 }
 
 impl Clearances {
@@ -106,14 +186,27 @@ impl Clearances {
         Clearances {
             distance_m: vec![cap_m; n],
             nearest: vec![None; n],
-            contact: None,
+            margin_distance_m: cap_m,
+            margin_nearest: None,
+            violation: None,
         }
     }
 
-    /// The first pair measured closer than [`COLLISION_DISTANCE_M`] (for the carried
-    /// block: its shape less the contact allowance), if any.
-    pub fn collision(&self) -> Option<(Body, usize)> {
-        self.contact
+    /// Takes in what `other` measured: the smaller distances, the first violation.
+    pub fn merge(&mut self, other: &Clearances) {
+        for k in 0..self.distance_m.len().min(other.distance_m.len()) {
+            if other.distance_m[k] < self.distance_m[k] {
+                self.distance_m[k] = other.distance_m[k];
+                self.nearest[k] = other.nearest[k];
+            }
+        }
+        if other.margin_distance_m < self.margin_distance_m {
+            self.margin_distance_m = other.margin_distance_m;
+            self.margin_nearest = other.margin_nearest;
+        }
+        if self.violation.is_none() {
+            self.violation = other.violation;
+        }
     }
 }
 
@@ -166,7 +259,84 @@ impl<'a> World<'a> {
                 .collect(),
             held: None,
             gripping: None,
+            handled: None,
+            supports: Vec::new(),
+            margin_m: DEFAULT_CLEARANCE_M,
         }
+    }
+
+    /// The same world keeping `margin_m` from scene boxes and other blocks.
+    pub fn with_margin(mut self, margin_m: f64) -> World<'a> {
+        self.margin_m = margin_m;
+        self
+    }
+
+    /// How the pair of `body` and the [`Other`] at index `k` is checked (the module
+    /// documentation gives the rules).
+    pub fn rule(&self, body: Body, k: usize) -> Rule {
+        let held = self.held.map(|(h, _)| h);
+        let carried = matches!(body, Body::Carried(_));
+        let resting = |o: Other| carried && self.supports.contains(&o);
+        match self.other(k) {
+            Other::Plane => match body {
+                Body::Link(Link::Base) => Rule::Skip,
+                _ => Rule::Contact {
+                    shrunk: resting(Other::Plane),
+                },
+            },
+            Other::Block(i) => {
+                let finger = matches!(body, Body::Link(l) if l.is_finger());
+                if held == Some(i) || (finger && self.gripping == Some(i)) {
+                    Rule::Skip
+                } else if resting(Other::Block(i)) {
+                    Rule::Contact { shrunk: true }
+                } else if self.handled == Some(i) {
+                    Rule::Contact { shrunk: false }
+                } else {
+                    Rule::Margin
+                }
+            }
+            Other::Fixed(i) => {
+                if resting(Other::Fixed(i)) {
+                    Rule::Contact { shrunk: true }
+                } else {
+                    Rule::Margin
+                }
+            }
+        }
+    }
+
+    /// What the block `i` stands on at `pose`: every other block, fixed box or the plane
+    /// whose top is within `tolerance_m` of its bottom face and under it.
+    pub fn supports_of(&self, i: usize, pose: &Isometry3<f64>, tolerance_m: f64) -> Vec<Other> {
+        let me = block_shape(&self.blocks[i], pose, 0.0);
+        let (lo, hi) = bounds(&me);
+        let under = |s: &Shape| {
+            let (slo, shi) = bounds(s);
+            (shi.z - lo.z).abs() <= tolerance_m
+                && slo.x < hi.x
+                && shi.x > lo.x
+                && slo.y < hi.y
+                && shi.y > lo.y
+        };
+        let mut out = Vec::new();
+        for (k, b) in self.blocks.iter().enumerate() {
+            if k != i
+                && self.held.is_none_or(|(h, _)| h != k)
+                && under(&block_shape(b, &self.poses[k], 0.0))
+            {
+                out.push(Other::Block(k));
+            }
+        }
+        for (k, f) in self.env.fixed.iter().enumerate() {
+            if under(&f.shape) {
+                out.push(Other::Fixed(k));
+            }
+        }
+        if self.env.mounting_plane && lo.z.abs() <= tolerance_m {
+            out.push(Other::Plane);
+        }
+        out
     }
 
     /// How many [`Other`]s there are (blocks, fixed boxes, the plane).
@@ -231,20 +401,23 @@ impl<'a> World<'a> {
 
     /// Lowers every entry of `out` to the distance from the arm at `q` \[rad\] with the
     /// finger gap `gap_m` \[m\] (and the carried block) to that [`Other`], where it is
-    /// below the entry. Pairs whose bounding boxes are already farther apart are skipped.
+    /// below the entry, and records the first pair closer than its rule allows.
     pub fn measure(&self, arm: &Arm, q: &JointAngles, gap_m: f64, out: &mut Clearances) {
         let (solids, tool) = arm_solids(arm, q, gap_m);
-        self.measure_solids(&solids, &tool, out);
+        self.measure_solids(&solids, &tool, 0.0, out);
     }
 
-    /// [`World::measure`] for solids already built (`tool` is their tool frame).
+    /// [`World::measure`] for solids already built (`tool` is their tool frame), every
+    /// distance lowered by `slack_m` \[m\]. Pairs whose bounding boxes are farther apart
+    /// than both the entry so far and what their rule needs (plus the slack) are skipped:
+    /// they can lower nothing and break nothing.
     pub fn measure_solids(
         &self,
         solids: &[LinkSolid; 9],
         tool: &Isometry3<f64>,
+        slack_m: f64,
         out: &mut Clearances,
     ) {
-        let nb = self.blocks.len();
         let plane = self.others() - 1;
         let held = self.held.map(|(i, t)| (i, tool * t));
         // The obstacles' shapes and bounds.
@@ -260,64 +433,93 @@ impl<'a> World<'a> {
         for f in &self.env.fixed {
             obstacles.push(Some((f.shape, bounds(&f.shape))));
         }
-        // `checked`: the shape contacts are judged by (the carried block's is smaller).
-        let mut visit = |body: Body,
-                         shape: &Shape,
-                         checked: &Shape,
-                         skip_block: Option<usize>,
-                         plane_ok: bool| {
+        let record = |out: &mut Clearances, body: Body, k: usize, d: f64, checked: f64| {
+            let rule = self.rule(body, k);
+            if d < out.distance_m[k] {
+                out.distance_m[k] = d;
+                out.nearest[k] = Some(body);
+            }
+            let required = match rule {
+                Rule::Skip => return,
+                Rule::Margin => {
+                    if d < out.margin_distance_m {
+                        out.margin_distance_m = d;
+                        out.margin_nearest = Some((body, k));
+                    }
+                    // A margin of 0 still forbids touching.
+                    self.margin_m.max(COLLISION_DISTANCE_M)
+                }
+                Rule::Contact { .. } => COLLISION_DISTANCE_M,
+            };
+            if checked < required && out.violation.is_none() {
+                out.violation = Some(Violation {
+                    body,
+                    other: k,
+                    distance_m: checked,
+                    required_m: required,
+                    ticks: None,
+                });
+            }
+        };
+        // `checked`: the carried block's shape less the allowance, for what it rests on.
+        let mut visit = |body: Body, shape: &Shape, checked: Option<&Shape>| {
             let bb = bounds(shape);
             for (k, o) in obstacles.iter().enumerate() {
                 let Some((s, ob)) = o else { continue };
-                if k < nb && skip_block == Some(k) {
+                let rule = self.rule(body, k);
+                if rule == Rule::Skip {
                     continue;
                 }
-                // Farther than the distance already found, and too far to touch.
-                if bounds_gap(&bb, ob) >= out.distance_m[k].max(COLLISION_DISTANCE_M) {
+                // Nothing to lower, nothing to break.
+                let cap = match rule {
+                    Rule::Margin => self.margin_m.max(out.margin_distance_m),
+                    _ => COLLISION_DISTANCE_M,
+                };
+                if bounds_gap(&bb, ob) - slack_m >= out.distance_m[k].max(cap) {
                     continue;
                 }
-                let d = distance(shape, s);
-                if d < out.distance_m[k] {
-                    out.distance_m[k] = d;
-                    out.nearest[k] = Some(body);
-                }
-                if d < COLLISION_DISTANCE_M
-                    && out.contact.is_none()
-                    && (checked == shape || distance(checked, s) < COLLISION_DISTANCE_M)
-                {
-                    out.contact = Some((body, k));
-                }
+                let d = distance(shape, s) - slack_m;
+                let c = match (rule, checked) {
+                    (Rule::Contact { shrunk: true }, Some(c)) => distance(c, s) - slack_m,
+                    _ => d,
+                };
+                record(out, body, k, d, c);
             }
-            if plane_ok && self.env.mounting_plane {
-                let d = bb.0.z.max(0.0);
-                if d < out.distance_m[plane] {
-                    out.distance_m[plane] = d;
-                    out.nearest[plane] = Some(body);
-                }
-                if checked.lowest_z() < COLLISION_DISTANCE_M && out.contact.is_none() {
-                    out.contact = Some((body, plane));
-                }
+            if self.env.mounting_plane && self.rule(body, plane) != Rule::Skip {
+                let d = bb.0.z.max(0.0) - slack_m;
+                let c = match (self.rule(body, plane), checked) {
+                    (Rule::Contact { shrunk: true }, Some(c)) => c.lowest_z() - slack_m,
+                    _ => shape.lowest_z() - slack_m,
+                };
+                record(out, body, plane, d, c);
             }
         };
-        let touching = held.map(|(h, _)| h).or(self.gripping);
         for s in solids {
-            // The base stands on the mounting plane.
-            let plane_ok = s.link != Link::Base;
-            let skip = if s.link.is_finger() { touching } else { None };
-            visit(Body::Link(s.link), &s.shape, &s.shape, skip, plane_ok);
+            visit(Body::Link(s.link), &s.shape, None);
         }
         if let Some((i, pose)) = held {
             let shape = block_shape(&self.blocks[i], &pose, 0.0);
             let checked = block_shape(&self.blocks[i], &pose, CONTACT_ALLOWANCE_M);
-            visit(Body::Carried(i), &shape, &checked, None, true);
+            visit(Body::Carried(i), &shape, Some(&checked));
         }
     }
 
-    /// Whether the arm at `q` with the gap `gap_m` touches nothing (every distance at
-    /// least [`COLLISION_DISTANCE_M`]); the first contact otherwise.
-    pub fn contact(&self, arm: &Arm, q: &JointAngles, gap_m: f64) -> Option<(Body, Other)> {
-        let mut c = Clearances::new(self, COLLISION_DISTANCE_M);
+    /// Whether the arm at `q` with the gap `gap_m` keeps every rule (the margin where it
+    /// applies, no contact elsewhere); the first pair that does not otherwise.
+    pub fn violation(&self, arm: &Arm, q: &JointAngles, gap_m: f64) -> Option<Violation> {
+        let mut c = Clearances::new(self, self.margin_m.max(COLLISION_DISTANCE_M));
         self.measure(arm, q, gap_m, &mut c);
-        c.collision().map(|(b, k)| (b, self.other(k)))
+        c.violation
+    }
+
+    /// A violation in words: "the carried object `red` comes 1.2 mm from scene box `wall`,
+    /// inside the 5.0 mm clearance margin", or "the forearm strikes object `green`".
+    pub fn describe(&self, v: &Violation) -> String {
+        describe_pair(
+            &self.body_name(v.body),
+            &self.other_name(self.other(v.other)),
+            v.distance_m,
+            v.required_m,
+        )
     }
 }

@@ -77,7 +77,7 @@ fn the_stacking_program_is_clear_and_its_grasps_are_inferred() {
     let arm = Arm::nominal();
     let program = stacking(&arm);
     let b = blocks();
-    let check = check_program(&arm, &program, &plane(), &b);
+    let check = check_program(&arm, &program, &plane(), &b, 0.005);
     assert!(check.contacts.is_empty(), "{:?}", check.contacts);
     assert_eq!(
         check.grasps.iter().map(|g| g.0).collect::<Vec<_>>(),
@@ -88,7 +88,8 @@ fn the_stacking_program_is_clear_and_its_grasps_are_inferred() {
         let want = Vector3::new(0.26, 0.05, 0.01 + 0.02 * i as f64);
         assert!((pose.translation.vector - want).norm() < 0.003, "{i}");
     }
-    // One sample per tick of the servo that moves most, on every move.
+    // Every commanded state (one per tick of the servo that moves most), and at least the
+    // box between each two, on every move.
     let ticks: usize = program
         .keyframes
         .windows(2)
@@ -97,10 +98,10 @@ fn the_stacking_program_is_clear_and_its_grasps_are_inferred() {
                 .map(|j| usize::from(w[0].ticks[j].abs_diff(w[1].ticks[j])))
                 .max()
                 .unwrap()
-                .max(1)
         })
+        .map(|n| 2 * n + 1)
         .sum();
-    assert_eq!(check.samples, ticks + 1);
+    assert!(check.samples >= ticks, "{} < {ticks}", check.samples);
 }
 
 #[test]
@@ -110,7 +111,7 @@ fn a_block_in_the_way_and_a_box_across_the_path_are_found() {
     // Blue stands where red is put down.
     let mut b = blocks();
     b[2].start = Vector3::new(0.26, 0.05, 0.01);
-    let check = check_program(&arm, &program, &plane(), &b);
+    let check = check_program(&arm, &program, &plane(), &b, 0.005);
     let first = check.contacts.first().unwrap();
     assert!(first.label.starts_with("red: "), "{first:?}");
     assert_eq!(first.other, "object `blue`");
@@ -122,14 +123,14 @@ fn a_block_in_the_way_and_a_box_across_the_path_are_found() {
             shape: Shape::aabb([0.2, -0.16, 0.03], [0.24, -0.12, 0.035]),
         }],
     };
-    let check = check_program(&arm, &program, &env, &blocks());
+    let check = check_program(&arm, &program, &env, &blocks(), 0.005);
     let first = check.contacts.first().unwrap();
     assert_eq!(first.other, "scene box `lid`", "{first:?}");
     assert!(first.label.starts_with("red: "), "{first:?}");
     // Without the plane, the carried blocks may sink below it: nothing else changes.
     let free = Environment::default();
     assert!(
-        check_program(&arm, &program, &free, &blocks())
+        check_program(&arm, &program, &free, &blocks(), 0.005)
             .contacts
             .is_empty()
     );

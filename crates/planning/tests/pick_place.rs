@@ -283,7 +283,7 @@ fn check_plan_in(ctx: &str, task: &Task, arm: &Arm, plan: &Plan, env: &Environme
     // the blocks' start and the scene); every block picked up once and left within the
     // quantisation error of its place point.
     let blocks = task_blocks(task);
-    let check = collision::check_program(arm, p, env, &blocks);
+    let check = collision::check_program(arm, p, env, &blocks, t_margin(task));
     assert!(check.contacts.is_empty(), "{ctx}: {:?}", check.contacts);
     let picked: Vec<usize> = check.grasps.iter().map(|g| g.0).collect();
     assert_eq!(picked, (0..task.objects.len()).collect::<Vec<_>>(), "{ctx}");
@@ -421,7 +421,7 @@ fn reachable_and_clear(arm: &Arm, p: [f64; 3]) -> bool {
     let world = collision::World::new(&env, &[]);
     arm.ik_pitch(&Vector3::from(p), 0.0)
         .valid()
-        .any(|s| world.contact(arm, &s.q, 0.05).is_none())
+        .any(|s| world.violation(arm, &s.q, 0.05).is_none())
 }
 
 /// A random task and its TOML text (for the failure message): 3 to 5 cubes standing on the
@@ -597,6 +597,8 @@ fn confirm_refusal(ctx: &str, t: &Task, arm: &Arm, env: &Environment, e: &PlanEr
             ticks,
             body,
             other,
+            required_m,
+            ..
         } => {
             let current = t
                 .objects
@@ -612,13 +614,18 @@ fn confirm_refusal(ctx: &str, t: &Task, arm: &Arm, env: &Environment, e: &PlanEr
                 .find(|&k| w.other_name(w.other(k)) == *other)
                 .unwrap_or_else(|| panic!("{ctx}{e}: no such obstacle"));
             assert!(
-                c.distance_m[k] < 0.003,
+                c.distance_m[k] < required_m + 0.003,
                 "{ctx}{e}: {body} is {} m from {other}",
                 c.distance_m[k]
             );
         }
         other => panic!("{ctx}unexpected refusal: {other}"),
     }
+}
+
+/// The task's clearance margin.
+fn t_margin(task: &Task) -> f64 {
+    task.motion.clearance_m
 }
 
 fn plan_err(text: &str) -> PlanError {

@@ -65,7 +65,7 @@ fn a_wall_in_the_way_is_passed_by_the_search_and_the_program_is_clear() {
     // without the wall, in the scene with it, finds the contact.
     let blocks = task_blocks(&t);
     assert_eq!(blocks, planning::pick_place::blocks(&t));
-    let unplanned = collision::check_program(&arm, &free.program, &env, &blocks);
+    let unplanned = collision::check_program(&arm, &free.program, &env, &blocks, 0.005);
     assert!(
         unplanned
             .contacts
@@ -75,7 +75,7 @@ fn a_wall_in_the_way_is_passed_by_the_search_and_the_program_is_clear() {
         unplanned.contacts
     );
     // The planned program, by the independent check, at tick resolution.
-    let check = collision::check_program(&arm, &plan.program, &env, &blocks);
+    let check = collision::check_program(&arm, &plan.program, &env, &blocks, 0.005);
     assert!(check.contacts.is_empty(), "{:?}", check.contacts);
     assert_eq!(check.grasps.len(), 3);
     // Deterministic: the same input gives the same program.
@@ -95,6 +95,7 @@ fn a_place_point_still_occupied_is_refused_naming_both_objects() {
         step,
         other,
         ticks,
+        required_m,
         ..
     } = &e
     else {
@@ -122,8 +123,14 @@ fn a_place_point_still_occupied_is_refused_naming_both_objects() {
     w.held = Some((0, nalgebra::Isometry3::identity()));
     let mut c = collision::Clearances::new(&w, f64::INFINITY);
     w.measure(&arm, &q, arm.gripper.gap(ticks[5]), &mut c);
-    assert!(c.distance_m[1] < 0.003, "{}", c.distance_m[1]);
-    assert!(e.to_string().contains("strikes object `green`"), "{e}");
+    // It comes inside the 5 mm margin (green is not what red is set on: the plane is).
+    assert_eq!(*required_m, 0.005);
+    assert!(c.distance_m[1] < *required_m, "{}", c.distance_m[1]);
+    assert!(
+        e.to_string()
+            .contains("from object `green`, inside the 5.0 mm clearance margin"),
+        "{e}"
+    );
 }
 
 #[test]
@@ -149,8 +156,13 @@ fn the_automatic_order_builds_a_stack_given_top_first() {
     assert_eq!(auto.summary.order, ["red", "green", "blue"]);
     // The only order the stack allows.
     assert_eq!(planning::pick_place::orders(&t), vec![vec![2, 1, 0]]);
-    let check =
-        collision::check_program(&arm, &auto.program, &wall_free(), &task_blocks(&stacking()));
+    let check = collision::check_program(
+        &arm,
+        &auto.program,
+        &wall_free(),
+        &task_blocks(&stacking()),
+        0.005,
+    );
     assert!(check.contacts.is_empty(), "{:?}", check.contacts);
 }
 

@@ -30,6 +30,7 @@
 //! (the tool stays at or above height Z \[m\]). Comment lines start with `#`.
 
 mod check;
+mod commanded;
 mod constraint;
 mod error;
 mod file;
@@ -37,6 +38,7 @@ mod hash;
 mod trace;
 
 pub use check::{AboveCheck, Checks, LineCheck, distance_to_segment};
+pub use commanded::commanded_states;
 pub use constraint::Constraint;
 pub use error::{Fault, ProgramError};
 pub use file::{COUNT_KEY, END, HEADER, LINE_TOLERANCE_KEY, MAGIC, MAX_DURATION_S};

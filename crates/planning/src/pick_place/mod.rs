@@ -23,7 +23,7 @@ mod transfer;
 pub use order::{MAX_ORDERS, Order, must_precede, orders};
 pub use plan::{
     ApproachHeight, Limiter, Margin, MoveClearance, ObjectClearance, Plan, PlanError, PlanOptions,
-    QuantisationError, Summary, TransferPath, blocks, plan, plan_with,
+    QuantisationError, SceneClearance, Summary, TransferPath, blocks, plan, plan_with,
 };
 pub use task::{GripperSpec, Motion, Object, Task};
 pub use transfer::MAX_SAMPLES;

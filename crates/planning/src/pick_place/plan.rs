@@ -11,7 +11,7 @@ use rayon::prelude::*;
 
 use super::order::{Order, orders};
 use super::task::Task;
-use super::transfer::{MAX_SAMPLES, config_contact, plan_path, segment_contact};
+use super::transfer::{MAX_SAMPLES, plan_path, segment_violation};
 use crate::path::{max_deviation_from_line, min_height};
 use crate::timing::{ceil_ms, joint_move_time};
 
@@ -101,9 +101,19 @@ pub struct Summary {
     /// The smallest clearance between the arm (and the carried object) and each object
     /// over the program, in the task's order.
     pub objects: Vec<ObjectClearance>,
-    /// Configurations the program check sampled (one per tick of the servo that moves
-    /// most, over every move).
+    /// Configurations the program check measured (the centres of the boxes of commanded
+    /// states it swept, and of their parts).
     pub checked_configurations: usize,
+    /// The clearance margin kept from scene boxes and other objects \[m\].
+    pub clearance_margin_m: f64,
+    /// The smallest distance at the commanded states over the pairs the margin applies
+    /// to, over the program \[m\]: at least the margin.
+    pub least_margin_clearance_m: f64,
+    /// A proven lower bound on the same over the whole program, between the commanded
+    /// states too \[m\]: at least the margin.
+    pub least_margin_bound_m: f64,
+    /// The smallest clearance to each scene box, in the scene's order.
+    pub scene: Vec<SceneClearance>,
 }
 
 /// The height a descent starts at and its lift ends at.
@@ -143,6 +153,26 @@ pub struct MoveClearance {
     /// The smallest distance to each object \[m\], in the task's order (`None` while the
     /// object is carried).
     pub objects_m: Vec<Option<f64>>,
+    /// The smallest distance over the pairs the clearance margin applies to \[m\] (scene
+    /// boxes, objects other than the one handled and what the carried one rests on);
+    /// infinite where none is within reach.
+    pub margin_clearance_m: f64,
+    /// That pair: the moving body and what it is nearest (empty where none).
+    pub margin_pair: (String, String),
+    /// A proven lower bound on the same over the whole move, between the commanded states
+    /// too \[m\]: at least the margin.
+    pub margin_bound_m: f64,
+}
+
+/// The smallest clearance to one scene box over the program.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SceneClearance {
+    /// The box's name.
+    pub name: String,
+    /// The smallest distance of the arm or the carried object to it \[m\].
+    pub clearance_m: f64,
+    /// The label of the move where it is smallest.
+    pub at: String,
 }
 
 /// The smallest clearance to one object over the program.
@@ -224,8 +254,9 @@ pub enum PlanError {
         /// The keyframe spacing reached \[m\].
         spacing_m: f64,
     },
-    /// A pose or move of the task touches an object, a scene box or the mounting plane.
-    #[error("{step}: {body} strikes {other}")]
+    /// A pose or move of the task touches an object, a scene box or the mounting plane, or
+    /// comes closer to a scene box or another object than the clearance margin.
+    #[error("{step}: {}", collision::describe_pair(body, other, *distance_m, *required_m))]
     Collision {
         /// The object whose step it is ("home" for the move home).
         object: String,
@@ -233,24 +264,29 @@ pub enum PlanError {
         step: String,
         /// The moving body (a link, a finger or the carried object).
         body: String,
-        /// What it strikes.
+        /// What it strikes or comes too close to.
         other: String,
-        /// The servo positions where it first touches \[fractional ticks of servos 1–6\].
+        /// How close it comes \[m\] (a lower bound over the move).
+        distance_m: f64,
+        /// How close it may come \[m\]: the margin, or touching.
+        required_m: f64,
+        /// Where \[fractional ticks of servos 1–6\]: a commanded state, or between two.
         ticks: Box<[f64; 6]>,
     },
     /// No collision-free transfer was found within the search's effort.
     #[error(
-        "{step}: no collision-free path found within {samples} random samples (the straight move: {body} strikes {other})"
+        "{step}: no path keeping the {:.1} mm clearance margin found within {samples} random samples (the straight move: {straight})",
+        margin_m * 1e3
     )]
     NoPath {
         /// The object whose step it is ("home" for the move home).
         object: String,
         /// The move (its label).
         step: String,
-        /// What touches on the straight joint-space move: the moving body …
-        body: String,
-        /// … and what it strikes.
-        other: String,
+        /// What breaks a rule on the straight joint-space move, in words.
+        straight: String,
+        /// The clearance margin \[m\].
+        margin_m: f64,
         /// The samples drawn.
         samples: usize,
         /// The transfer's start \[ticks\].
@@ -575,29 +611,19 @@ impl<'a> Planner<'a> {
         to_q: JointAngles,
         to_ticks: Ticks,
     ) -> Result<(), PlanError> {
-        let end = to_ticks.map(f64::from);
-        if let Some((body, other)) = config_contact(self.arm, &self.world, &end) {
-            return Err(PlanError::Collision {
-                object: object.to_string(),
-                step: format!("{label} (its end)"),
-                body: self.world.body_name(body),
-                other: self.world.other_name(other),
-                ticks: Box::new(end),
-            });
+        if let Some(v) = segment_violation(self.arm, &self.world, &to_ticks, &to_ticks) {
+            return Err(self.collision(object, format!("{label} (its end)"), &v));
         }
         let from = self.ticks;
         let seed = TRANSFER_SEED.wrapping_add(self.transfers.len() as u64);
         let Some(path) = plan_path(self.arm, &self.world, &from, &to_ticks, seed) else {
-            let (body, other) = segment_contact(self.arm, &self.world, &from, &to_ticks)
-                .map_or_else(
-                    || ("nothing".to_string(), "nothing".to_string()),
-                    |(_, b, o)| (self.world.body_name(b), self.world.other_name(o)),
-                );
+            let straight = segment_violation(self.arm, &self.world, &from, &to_ticks)
+                .map_or_else(|| "clear".to_string(), |v| self.world.describe(&v));
             return Err(PlanError::NoPath {
                 object: object.to_string(),
                 step: label,
-                body,
-                other,
+                straight,
+                margin_m: self.world.margin_m,
                 samples: MAX_SAMPLES,
                 from,
                 to: to_ticks,
@@ -649,6 +675,19 @@ impl<'a> Planner<'a> {
             good = z;
         }
         (top.max(p.z), None)
+    }
+
+    /// A rule broken on `step`, as a plan error.
+    fn collision(&self, object: &str, step: String, v: &collision::Violation) -> PlanError {
+        PlanError::Collision {
+            object: object.to_string(),
+            step,
+            body: self.world.body_name(v.body),
+            other: self.world.other_name(self.world.other(v.other)),
+            distance_m: v.distance_m,
+            required_m: v.required_m,
+            ticks: Box::new(v.ticks.unwrap_or([f64::NAN; 6])),
+        }
     }
 
     /// Holds the pose while the gripper moves to `gripper`, then dwells.
@@ -753,7 +792,7 @@ fn plan_in_order(
         max_line_dev: 0.0,
         min_transfer: f64::INFINITY,
         pitch: 0.0,
-        world: World::new(env, &blocks),
+        world: World::new(env, &blocks).with_margin(task.motion.clearance_m),
         transfers: Vec::new(),
     };
     p.keyframes.push(Keyframe {
@@ -836,7 +875,7 @@ fn plan_in_order(
     );
 
     // The written program, checked as a whole at tick resolution (what the servos do).
-    let check = collision::check_program(arm, &program, env, &blocks);
+    let check = collision::check_program(arm, &program, env, &blocks, task.motion.clearance_m);
     if let Some(c) = check.contacts.first() {
         let object = c.label.split(':').next().unwrap_or("home").to_string();
         return Err(PlanError::Collision {
@@ -844,6 +883,8 @@ fn plan_in_order(
             step: c.label.clone(),
             body: c.body.clone(),
             other: c.other.clone(),
+            distance_m: c.distance_m,
+            required_m: c.required_m,
             ticks: Box::new(c.ticks),
         });
     }
@@ -856,6 +897,19 @@ fn plan_in_order(
             body: m.nearest.0.clone(),
             other: m.nearest.1.clone(),
             objects_m: m.block_clearance_m.clone(),
+            margin_clearance_m: m.margin_clearance_m,
+            margin_pair: m.margin_nearest.clone(),
+            margin_bound_m: m.margin_bound_m,
+        })
+        .collect();
+    let scene = check
+        .fixed_clearances()
+        .into_iter()
+        .zip(&env.fixed)
+        .map(|((clearance_m, at), f)| SceneClearance {
+            name: f.name.clone(),
+            clearance_m,
+            at,
         })
         .collect();
     let objects = check
@@ -922,6 +976,10 @@ fn plan_in_order(
         moves,
         objects,
         checked_configurations: check.samples,
+        clearance_margin_m: task.motion.clearance_m,
+        least_margin_clearance_m: check.margin_clearance_m(),
+        least_margin_bound_m: check.margin_bound_m(),
+        scene,
     };
     Ok(Plan { program, summary })
 }

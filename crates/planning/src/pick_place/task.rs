@@ -40,6 +40,9 @@ pub struct Motion {
     pub vertical_speed_m_s: f64,
     /// How far the tool may stray from a straight descent or lift \[m\].
     pub line_tolerance_m: f64,
+    /// How far the links, the fingers and the carried object keep from every scene box and
+    /// every other object, at every commanded state and between them \[m\].
+    pub clearance_m: f64,
 }
 
 /// A pick-and-place task.
@@ -86,6 +89,7 @@ struct RawMotion {
     joint_speed_fraction: Option<Spanned<f64>>,
     vertical_speed_m_s: Option<Spanned<f64>>,
     line_tolerance_m: Option<Spanned<f64>>,
+    clearance_m: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -185,6 +189,13 @@ impl Task {
                 DEFAULT_LINE_TOLERANCE_M,
                 |x| (1e-5..=0.05).contains(&x),
                 "from 0.01 mm to 50 mm",
+            )?,
+            clearance_m: src.optional_number(
+                "motion.clearance_m",
+                &m.clearance_m,
+                collision::DEFAULT_CLEARANCE_M,
+                |x| (0.0..=collision::MAX_CLEARANCE_M).contains(&x),
+                "from 0 to 0.1 m",
             )?,
         };
         if raw.objects.get_ref().is_empty() {

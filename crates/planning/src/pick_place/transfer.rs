@@ -1,11 +1,12 @@
 //! Collision-free transfers in joint space, in servo ticks: the straight move where it is
 //! clear, otherwise RRT-Connect (Kuffner and LaValle 2000) over the integer tick lattice of
-//! servos 1–5, then shortcutting. Every segment is checked at one-tick resolution of the
-//! servo that moves most (the resolution the servos move), by the same sampling the
-//! program check uses. Deterministic: the random samples come from a seeded SplitMix64.
+//! servos 1–5, then shortcutting. Every segment is swept over its commanded states and the
+//! motion between them, keeping the clearance margin, by the same sweep the program check
+//! uses ([`collision::sweep`]). Deterministic: the random samples come from a seeded
+//! SplitMix64.
 
 use arm::{Arm, JOINT_COUNT, Ticks};
-use collision::{Body, Other, World};
+use collision::{Violation, World, sweep_violation};
 
 /// The largest step of a tree edge \[ticks, per servo\].
 const STEP_TICKS: i32 = 12;
@@ -38,36 +39,19 @@ impl SplitMix64 {
     }
 }
 
-/// The first contact on the segment `a` → `b`, sampled at one tick of the servo that moves
-/// most (the start excluded, the end included): the ticks and what touches.
-pub(crate) fn segment_contact(
+/// The first pair that breaks a rule (the margin, or no contact) on the commanded motion
+/// `a` → `b`, both ends included (`a == b`: that one state).
+pub(crate) fn segment_violation(
     arm: &Arm,
     world: &World<'_>,
     a: &Ticks,
     b: &Ticks,
-) -> Option<([f64; 6], Body, Other)> {
-    let (a, b) = (a.map(f64::from), b.map(f64::from));
-    let n = a
-        .iter()
-        .zip(&b)
-        .map(|(x, y)| (y - x).abs().ceil() as usize)
-        .max()
-        .unwrap_or(0);
-    (1..=n).find_map(|s| {
-        let f = s as f64 / n as f64;
-        let t: [f64; 6] = std::array::from_fn(|j| a[j] + (b[j] - a[j]) * f);
-        config_contact(arm, world, &t).map(|(body, other)| (t, body, other))
-    })
-}
-
-/// What touches at the servo positions `t` \[fractional ticks of servos 1–6\].
-pub(crate) fn config_contact(arm: &Arm, world: &World<'_>, t: &[f64; 6]) -> Option<(Body, Other)> {
-    let q: [f64; JOINT_COUNT] = std::array::from_fn(|i| arm.joints[i].angle(t[i]));
-    world.contact(arm, &q, arm.gripper.gap(t[5]))
+) -> Option<Violation> {
+    sweep_violation(arm, world, a, b).0
 }
 
 fn clear(arm: &Arm, world: &World<'_>, a: &Ticks, b: &Ticks) -> bool {
-    segment_contact(arm, world, a, b).is_none()
+    segment_violation(arm, world, a, b).is_none()
 }
 
 /// The tick distance between two configurations (the servo that moves most).
