@@ -200,7 +200,7 @@ fn overlay(arm: &Arm, before: &Map, after: &Map) -> Heatmap {
     );
     Heatmap {
         title: "limit change: cells lost, kept and gained (side view)".to_string(),
-        x_label: crate::commands::workspace_charts::R_LABEL.to_string(),
+        x_label: report::workspace::R_LABEL.to_string(),
         y_label: "z: height above the mounting plane [m]".to_string(),
         x0: before.r0_m,
         dx: res,
@@ -216,11 +216,7 @@ fn overlay(arm: &Arm, before: &Map, after: &Map) -> Heatmap {
         values,
         value_label: "reachable cells".to_string(),
         equal_aspect: true,
-        overlays: crate::commands::workspace_charts::side_overlays(
-            arm,
-            before.spec.obstacles.mounting_plane,
-            r,
-        ),
+        overlays: report::workspace::side_overlays(arm, before.spec.obstacles.mounting_plane, r),
         ..Heatmap::default()
     }
 }

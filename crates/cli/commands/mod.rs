@@ -21,7 +21,6 @@ pub(crate) mod urdf;
 pub(crate) mod weld;
 pub(crate) mod weld_charts;
 pub(crate) mod workspace;
-pub(crate) mod workspace_charts;
 
 use std::path::Path;
 

@@ -5,7 +5,7 @@ use std::io::Write;
 
 use arm::Arm;
 use nalgebra::Vector3;
-use planning::workspace::{Base, Clearance, Map, reach_point};
+use planning::workspace::{Map, Orientation, reachable};
 
 use crate::Outcome;
 use crate::args::ReachArgs;
@@ -65,16 +65,10 @@ pub(crate) fn run(
     } else {
         "in front of the yaw axis (azimuth 0)"
     };
-    // Decided by solving, never from the map's sample of directions: with an approach
-    // the closed-form IK (all limits, obstacles); without, the position-only problem.
-    let witness = match &approach {
-        Some(u) => arm
-            .ik_approach(&p, u)
-            .valid()
-            .find(|s| map.spec.obstacles.clear(&arm.joint_points(&s.q)))
-            .map(|s| s.q),
-        None => reach_point(arm, &map.spec.obstacles, &p, Base::Limited, Clearance::Here).witness,
-    };
+    // Decided by solving, never from the map's sample of directions (the answer the top
+    // views draw).
+    let orientation = approach.map_or(Orientation::Any, Orientation::Approach);
+    let witness = reachable(arm, &map.spec.obstacles, &p, orientation);
     let reachable = witness.is_some();
     let nearest = map
         .nearest_reachable(r, p.z)

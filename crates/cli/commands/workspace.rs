@@ -4,7 +4,7 @@ use std::io::Write;
 use std::path::Path;
 
 use arm::Arm;
-use planning::workspace::{BoxObstacle, Map, MapError, MapSpec, Obstacles};
+use planning::workspace::{BoxObstacle, LevelReach, Map, MapError, MapSpec, Obstacles};
 use serde::Deserialize;
 use toml::Spanned;
 use toml_input::Vec3;
@@ -202,21 +202,26 @@ pub(crate) fn run(
     let dir = outputs.dir(&a.out)?;
     let map_path = a.out.join("reach-map.txt");
     outputs.text(&map_path, &map.to_text(&arm.name, &program::arm_hash(arm)))?;
-    let layer =
-        planning::workspace::programmable_accuracy(arm, &map, a.pitch_tolerance.to_radians());
-    let mut charts = outputs.check(crate::commands::workspace_charts::render(
-        arm,
-        &map,
-        voxels.as_ref(),
-        &heights,
-        a.pitch_tolerance.to_radians(),
+    let tolerance = a.pitch_tolerance.to_radians();
+    let layer = planning::workspace::programmable_accuracy(arm, &map, tolerance);
+    // The top and gripper-down views: each cell centre decided as `reach` decides a point.
+    let levels: Vec<LevelReach> = heights
+        .iter()
+        .map(|&z| LevelReach::compute(arm, &map, z, tolerance))
+        .collect();
+    let files = outputs.check(report::workspace::page(
+        &report::workspace::Workspace {
+            arm,
+            map: &map,
+            voxels: voxels.as_ref(),
+            levels: &levels,
+            accuracy: &layer,
+            compute_s,
+            up: a.up.clone(),
+        },
         &dir,
     ))?;
-    charts.push(
-        outputs.check(crate::commands::workspace_charts::render_accuracy(
-            arm, &map, &layer, &dir,
-        ))?,
-    );
+    let (charts, index) = (files.charts, files.index);
     let mut accurate: Vec<f64> = layer.values_m.iter().flatten().copied().collect();
     accurate.sort_by(f64::total_cmp);
     let accuracy = serde_json::json!({
@@ -227,16 +232,6 @@ pub(crate) fn run(
         "cells_within_0_5_mm": accurate.iter().filter(|&&e| e <= 0.0005).count(),
     });
     let s = map.summary();
-    let index = outputs.check(crate::commands::workspace_charts::index_html(
-        arm,
-        &map,
-        voxels.as_ref(),
-        &s,
-        &charts,
-        &dir,
-        compute_s,
-        a.up.clone(),
-    ))?;
     let index = outputs.dest(&index);
     let written = outputs.commit()?;
     let voxel_numbers = voxels.as_ref().map(|v| {

@@ -17,6 +17,7 @@ mod program_charts;
 mod raster;
 mod render;
 mod ticks;
+pub mod workspace;
 
 pub use animation::{
     AnimationOptions, AnimationSummary, BASE_RADIUS_M, CAMERA_PADDING_M, Camera, CarriedObject,

@@ -26,7 +26,9 @@
 //! is settled by the position-only problem ([`reach_point`]: the base free, a grid over the
 //! wrist angles and a least-squares polish); one that is reached takes its configuration's
 //! base angle as its arc ([`Cell::settled_by_position`]), and its neighbours are tried in
-//! turn. `reach --point` decides a point in space by [`reach_point`] itself.
+//! turn. A point in space is decided by [`reachable`] (with any orientation, by
+//! [`reach_point`] itself; with an approach or the gripper down, by the closed-form IK):
+//! `reach --point`, the top views ([`reach_level`]) and the gripper-down views ask it.
 //!
 //! A separate layer ([`programmable_accuracy`]) gives per cell the smallest tool-point
 //! error integer ticks reach with the gripper pointing down within a pitch tolerance.
@@ -38,15 +40,20 @@
 mod accuracy;
 mod directions;
 mod file;
+mod half;
+mod level;
 mod limits;
 mod map;
 mod obstacles;
 mod point;
+mod reachable;
 mod voxel;
 
 pub use accuracy::{AZIMUTHS, AccuracyLayer, best_tick_error, programmable_accuracy};
 pub use directions::fibonacci_sphere;
 pub use file::{MAGIC as MAP_MAGIC, MapFileError};
+pub use half::Half;
+pub use level::{Level, LevelReach, reach_level};
 pub use limits::{
     Bound, Comparison, LimitChange, LimitError, Sensitivity, compare, sensitivity, with_limits,
 };
@@ -59,4 +66,5 @@ pub use point::{
     Base, Clearance, Effort, PointReach, TOLERANCE as REACH_TOLERANCE, reach_point,
     reach_point_with,
 };
+pub use reachable::{Orientation, Reacher, cylindrical, down_pitches, reachable};
 pub use voxel::VoxelMap;

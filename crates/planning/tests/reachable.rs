@@ -1,0 +1,98 @@
+//! The one answer to "is this point reachable": the bound that skips the search never
+//! rules out a point the search reaches, and the orientations are what they say.
+
+#![allow(clippy::unwrap_used)] // test code: a panic is a test failure
+
+use nalgebra::{Unit, Vector3};
+use planning::workspace::{
+    Base, Clearance, Level, Map, MapSpec, Obstacles, Orientation, Reacher, cylindrical,
+    reach_point, reachable,
+};
+use rand::{Rng, SeedableRng};
+
+#[test]
+fn the_bound_never_rules_out_a_point_the_search_reaches() {
+    let arm = arm::Arm::nominal();
+    for obstacles in [
+        Obstacles::default(),
+        MapSpec::default_for_report().obstacles,
+    ] {
+        let reacher = Reacher::new(&arm, &obstacles);
+        let mut rng = rand::rngs::StdRng::seed_from_u64(7);
+        let mut reached = 0;
+        // Tool points of random configurations (most inside the limits), and points around them.
+        for _ in 0..300 {
+            let q: [f64; 5] = std::array::from_fn(|_| rng.random_range(-2.0..2.0));
+            let p = arm.tool_pose(&q).translation.vector
+                + Vector3::new(
+                    rng.random_range(-0.02..0.02),
+                    rng.random_range(-0.02..0.02),
+                    rng.random_range(-0.02..0.02),
+                );
+            let search = reach_point(&arm, &obstacles, &p, Base::Limited, Clearance::Here);
+            let answer = reacher.reach(&p, Orientation::Any);
+            assert_eq!(answer.is_some(), search.witness.is_some(), "{p:?}");
+            assert_eq!(answer, search.witness, "{p:?}: the search's own witness");
+            reached += usize::from(answer.is_some());
+        }
+        assert!(reached > 50 && reached < 290, "{reached} of 300 reached");
+    }
+}
+
+#[test]
+fn the_answers_at_a_level_are_those_of_single_points() {
+    let arm = arm::Arm::nominal();
+    let spec = MapSpec {
+        resolution_m: 0.04,
+        directions: 20,
+        ..MapSpec::default_for_report()
+    };
+    let map = Map::compute(&arm, &spec).unwrap();
+    let level = Level::of_map(&map, 0.1);
+    let any = planning::workspace::reach_level(&arm, &spec.obstacles, &level, Orientation::Any);
+    for (i, yes) in any.iter().enumerate() {
+        let p = level.point(i % level.n, i / level.n);
+        let single = reachable(&arm, &spec.obstacles, &p, Orientation::Any).is_some();
+        assert_eq!(*yes, single, "{p:?}");
+    }
+}
+
+#[test]
+fn witnesses_put_the_tool_point_there_with_the_orientation_asked() {
+    let arm = arm::Arm::nominal();
+    let none = Obstacles::default();
+    let down = -Vector3::z();
+    for (r, theta, z) in [(0.255, 0.197, 0.02), (0.255, -0.5, 0.02)] {
+        let p = cylindrical(r, theta, z);
+        let q = reachable(
+            &arm,
+            &none,
+            &p,
+            Orientation::GripperDown { tolerance_rad: 0.0 },
+        )
+        .unwrap();
+        let (tool, approach) = arm.tool_point_and_approach(&q);
+        assert!(
+            (tool - p).norm() < 1e-9 && approach.angle(&down) < 1e-9,
+            "{p:?}"
+        );
+        let q = reachable(&arm, &none, &p, Orientation::Any).unwrap();
+        assert!((arm.tool_pose(&q).translation.vector - p).norm() < 1e-9);
+    }
+    let p = Vector3::new(0.25, 0.05, 0.02);
+    let q = reachable(
+        &arm,
+        &none,
+        &p,
+        Orientation::Approach(Unit::new_normalize(down)),
+    )
+    .unwrap();
+    let (tool, approach) = arm.tool_point_and_approach(&q);
+    assert!(
+        (tool - p).norm() < 1e-9 && approach.angle(&down) < 1e-9,
+        "{p:?}"
+    );
+    // Far out: nothing.
+    let far = cylindrical(1.0, 0.0, 0.1);
+    assert!(reachable(&arm, &none, &far, Orientation::Any).is_none());
+}

@@ -1,0 +1,12 @@
+//! The workspace page of a map: the side views over the arm's plane (from the map's
+//! cells), the top views and the gripper-down views at chosen heights (from the answers
+//! of [`planning::workspace::reachable`]), programmable accuracy, and the page linking
+//! them.
+
+mod page;
+mod side;
+mod top;
+
+pub use page::{Files, Workspace, charts, page};
+pub use side::{R_LABEL, accuracy_view, side_overlays, side_view, side_views};
+pub use top::{DOWN_VALUE, REACHED_VALUE, UNREACHED_VALUE, gripper_down_view, top_view};
