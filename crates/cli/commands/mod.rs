@@ -19,7 +19,6 @@ pub(crate) mod run;
 pub(crate) mod simulate;
 pub(crate) mod urdf;
 pub(crate) mod weld;
-pub(crate) mod weld_charts;
 pub(crate) mod workspace;
 
 use std::path::Path;

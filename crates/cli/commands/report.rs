@@ -13,7 +13,7 @@ use report::{AnimationOptions, HtmlReport, HtmlSection, Overlay};
 
 use crate::Outcome;
 use crate::args::ReportArgs;
-use crate::commands::{animate, weld, weld_charts};
+use crate::commands::{animate, weld};
 use crate::error::CliError;
 use crate::outputs::Outputs;
 
@@ -202,7 +202,7 @@ pub(crate) fn page_in(
             // The program first: it is validated as it is written, before any chart.
             plan.program.write(&program_path, arm)?;
             progress(&format!("{}: weld charts", job.name));
-            let files = weld_charts::write(arm, &job, &plan, None, dir)?;
+            let files = report::weld::write(arm, &job, &plan, None, dir)?;
             weld_charts_written = true;
             let pngs: Vec<PathBuf> = files
                 .iter()

@@ -5,11 +5,11 @@ use std::path::Path;
 
 use arm::Arm;
 use planning::weld::WeldJob;
+use planning::weld::figures::{Fig11, THETA_REFERENCE};
 use planning::weld::plan::{self, StageSummary, WeldOptions, WeldPlan};
 
 use crate::Outcome;
 use crate::args::WeldArgs;
-use crate::commands::weld_charts;
 use crate::error::CliError;
 use crate::outputs::Outputs;
 use crate::table::{Table, f};
@@ -66,7 +66,13 @@ pub(crate) fn run(
         Vec::new()
     } else {
         let staged = outputs.dir(&dir)?;
-        let files = outputs.check(weld_charts::write(arm, &job, &plan, a.fig11_point, &staged))?;
+        let files = outputs.check(report::weld::write(
+            arm,
+            &job,
+            &plan,
+            a.fig11_point,
+            &staged,
+        ))?;
         files.iter().map(|f| outputs.dest(f)).collect()
     };
     let written = outputs.commit()?;
@@ -91,7 +97,7 @@ pub(crate) fn run(
             "slowest_travel_m_s": plan.slowest_travel_m_s,
             "charts": files.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
             "written": crate::outputs::written_json(&written),
-            "fig11": a.fig11_point.map(|i| weld_charts::fig11_json(&weld_charts::fig11_data(arm, &job, &plan, i))),
+            "fig11": a.fig11_point.and_then(|i| planning::weld::figures::fig11(arm, &job, &plan, i)).map(|f| fig11_json(&f)),
         });
         serde_json::to_writer_pretty(&mut *out, &doc)?;
         writeln!(out)?;
@@ -105,6 +111,38 @@ pub(crate) fn run(
     writeln!(out)?;
     crate::outputs::print_written(out, &written)?;
     Ok(Outcome::Success)
+}
+
+/// The Fig. 11 data as JSON: the curve per branch, the roots, the chosen ones.
+fn fig11_json(f: &Fig11) -> serde_json::Value {
+    let branch = |b: &planning::weld::SweepBranch| serde_json::json!({"yaw": format!("{:?}", b.yaw).to_lowercase(), "forearm_sign": b.forearm_sign});
+    let curves: Vec<serde_json::Value> = planning::weld::BRANCHES
+        .iter()
+        .map(|b| {
+            let pts: Vec<[f64; 2]> = f
+                .curve
+                .iter()
+                .filter(|(_, br, _)| br == b)
+                .map(|(t, _, l)| [*t, *l])
+                .collect();
+            serde_json::json!({"branch": branch(b), "theta_rad_l_star_m": pts})
+        })
+        .collect();
+    serde_json::json!({
+        "point": f.point,
+        "s_m": f.s_m,
+        "l_cl1_m": f.l_cl1_m,
+        "theta_reference": THETA_REFERENCE,
+        "curves": curves,
+        "roots": f.roots.iter().map(|r| serde_json::json!({
+            "branch": branch(&r.branch),
+            "theta_rad": r.theta_rad,
+            "inside_limits": r.inside_limits,
+        })).collect::<Vec<_>>(),
+        "stage1": {"theta_rad": f.stage1.0, "l_star_m": f.stage1.1},
+        "fitted": {"theta_rad": f.fitted_theta_rad},
+        "planar": f.planar,
+    })
 }
 
 fn stage_rows(t: &mut Table, name: &str, s: &StageSummary) {

@@ -20,6 +20,14 @@ pub enum ReportError {
         /// The path.
         file: String,
     },
+    /// A figure asked for a seam point the plan does not have.
+    #[error("the seam has points 0..{}, got {point}", points.saturating_sub(1))]
+    NoSuchPoint {
+        /// The point asked for.
+        point: usize,
+        /// How many the plan has.
+        points: usize,
+    },
     /// A directory or file could not be created.
     #[error("cannot write {file}: {source}")]
     Io {

@@ -17,6 +17,7 @@ mod program_charts;
 mod raster;
 mod render;
 mod ticks;
+pub mod weld;
 pub mod workspace;
 
 pub use animation::{

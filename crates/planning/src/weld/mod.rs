@@ -7,11 +7,14 @@
 //!   interpolation, and an independent bracketing root finder to judge it.
 //! - [`fit`] (stage 2): sequential convex programming over all points, with Clarabel.
 //! - [`branch`] (stage 3): the branch choice along the seam by dynamic programming.
+//! - [`figures`]: the data behind the weld charts (Fig. 11, the strip, the wire tip, the
+//!   errors along the seam).
 //! - [`solve`]: the three stages over a list of points; [`plan`]: densification, tick
 //!   quantisation, the program and its summary; [`ticks`]: the exact tick search per seam
 //!   point and the choice of ticks along each pass.
 
 pub mod branch;
+pub mod figures;
 pub mod fit;
 pub mod job;
 pub mod plan;
