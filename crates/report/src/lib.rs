@@ -13,6 +13,7 @@ mod error;
 mod font;
 mod heatmap;
 mod html;
+pub mod limits;
 mod program_charts;
 mod raster;
 mod render;

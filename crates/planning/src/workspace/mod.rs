@@ -38,6 +38,7 @@
 //! reachable volume voxel by voxel.
 
 mod accuracy;
+mod change;
 mod directions;
 mod file;
 mod half;
@@ -50,6 +51,7 @@ mod reachable;
 mod voxel;
 
 pub use accuracy::{AZIMUTHS, AccuracyLayer, best_tick_error, programmable_accuracy};
+pub use change::{CellChange, PointChange, PointKind, cell_changes, task_changes, weld_changes};
 pub use directions::fibonacci_sphere;
 pub use file::{MAGIC as MAP_MAGIC, MapFileError};
 pub use half::Half;

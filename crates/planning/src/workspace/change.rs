@@ -1,0 +1,138 @@
+//! What a limit change does to each cell of the arm's plane, and to the points of a task
+//! or a weld job: the data of the limits overlay and of the task checks.
+
+use arm::Arm;
+use nalgebra::Vector3;
+
+use super::map::Map;
+use super::obstacles::Obstacles;
+use super::reachable::{Orientation, reachable};
+use crate::pick_place::Task;
+use crate::weld::WeldJob;
+use crate::weld::plan::{WeldOptions, seam_points};
+use crate::weld::solve::{SolveSettings, solve};
+
+/// What a change does to one cell reachable before or after it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum CellChange {
+    /// Reachable before, not after.
+    Lost,
+    /// Reachable before and after.
+    Kept,
+    /// Reachable after, not before.
+    Gained,
+}
+
+/// Per cell of `before`'s grid (`iz * nr + ir`), what `after` (a map of the same grid)
+/// does to it by [`super::Cell::reachable`], the answer [`super::compare`] counts;
+/// `None` where neither map reaches the cell.
+pub fn cell_changes(before: &Map, after: &Map) -> Vec<Option<CellChange>> {
+    before
+        .cells
+        .iter()
+        .zip(&after.cells)
+        .map(|(b, a)| match (b.reachable(), a.reachable()) {
+            (true, true) => Some(CellChange::Kept),
+            (true, false) => Some(CellChange::Lost),
+            (false, true) => Some(CellChange::Gained),
+            (false, false) => None,
+        })
+        .collect()
+}
+
+/// A point of a job whose reachability a change flips.
+#[derive(Debug, Clone, PartialEq)]
+pub struct PointChange {
+    /// What the point is: the object and which of its points, or the seam point.
+    pub what: PointKind,
+    /// The point (base frame \[m\]).
+    pub point: Vector3<f64>,
+    /// Whether it becomes reachable (otherwise it stops being reachable).
+    pub becomes_reachable: bool,
+}
+
+/// Which point of a job a [`PointChange`] is.
+#[derive(Debug, Clone, PartialEq)]
+pub enum PointKind {
+    /// A pick-and-place object's point: the object's name and "pick", "place", "above
+    /// pick" or "above place".
+    Object {
+        /// The object's name.
+        object: String,
+        /// Which of its points.
+        point: &'static str,
+    },
+    /// A seam point at arc length `s_m` \[m\].
+    Seam {
+        /// The arc length.
+        s_m: f64,
+    },
+}
+
+/// The task's pick and place points, and the points above them at the clearance height
+/// (plus the line tolerance), that stop or start being reachable with the gripper
+/// vertical ([`Orientation::GripperDown`] with no tolerance, clear of `obstacles`) when
+/// `before` becomes `after`.
+pub fn task_changes(
+    before: &Arm,
+    after: &Arm,
+    task: &Task,
+    obstacles: &Obstacles,
+) -> Vec<PointChange> {
+    let z_t = task.clearance_height_m + task.motion.line_tolerance_m;
+    let down = Orientation::GripperDown { tolerance_rad: 0.0 };
+    let mut out = Vec::new();
+    for o in &task.objects {
+        for (what, p) in [
+            ("pick", o.pick),
+            ("place", o.place),
+            ("above pick", [o.pick[0], o.pick[1], z_t]),
+            ("above place", [o.place[0], o.place[1], z_t]),
+        ] {
+            let v = Vector3::from(p);
+            let ok = |arm: &Arm| reachable(arm, obstacles, &v, down).is_some();
+            let (b, a) = (ok(before), ok(after));
+            if b != a {
+                out.push(PointChange {
+                    what: PointKind::Object {
+                        object: o.name.clone(),
+                        point: what,
+                    },
+                    point: v,
+                    becomes_reachable: a,
+                });
+            }
+        }
+    }
+    out
+}
+
+/// The seam points of a weld job (the planner's first points, at its initial spacing)
+/// that stop or start being reachable by the weld solver's three stages when `before`
+/// becomes `after`.
+pub fn weld_changes(before: &Arm, after: &Arm, job: &WeldJob) -> Vec<PointChange> {
+    let points = seam_points(job, WeldOptions::default().initial_spacing_m);
+    let settings = SolveSettings {
+        stick_out_m: job.stick_out_m,
+        cone_rad: job.cone_rad,
+        sweep_step_rad: job.sweep_step_rad,
+    };
+    let reach = |arm: &Arm| -> Vec<bool> {
+        solve(arm, &points, &settings)
+            .fitted
+            .iter()
+            .map(Option::is_some)
+            .collect()
+    };
+    let (b, a) = (reach(before), reach(after));
+    points
+        .iter()
+        .enumerate()
+        .filter(|&(i, _)| b[i] != a[i])
+        .map(|(i, p)| PointChange {
+            what: PointKind::Seam { s_m: p.s_m },
+            point: p.tip,
+            becomes_reachable: a[i],
+        })
+        .collect()
+}
