@@ -102,6 +102,23 @@ pub(crate) struct Location {
     pub flag: Option<String>,
 }
 
+impl From<report::job::PageError> for CliError {
+    /// A page's error as the error of what failed (the same message and exit code).
+    fn from(e: report::job::PageError) -> CliError {
+        use report::job::PageError;
+        match e {
+            PageError::Plan(e) => CliError::Plan(e),
+            PageError::Weld(e) => CliError::Weld(e),
+            PageError::Program(e) => CliError::Program(e),
+            PageError::Report(e) => CliError::Report(e),
+            PageError::Speed(reason) => CliError::BadArgument {
+                flag: "--speed",
+                reason,
+            },
+        }
+    }
+}
+
 impl CliError {
     /// Where the error is, as far as it is known.
     pub(crate) fn location(&self) -> Location {

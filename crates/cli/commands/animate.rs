@@ -5,11 +5,9 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use arm::Arm;
-use nalgebra::Vector3;
 use planning::pick_place::Task;
-use planning::weld::WeldJob;
 use program::Program;
-use report::{AnimationOptions, CarriedObject, Framing, Overlay, View};
+use report::{AnimationOptions, Framing, Overlay, View};
 
 use crate::Outcome;
 use crate::args::{AnimateArgs, FrameArg, ViewArg};
@@ -37,37 +35,6 @@ fn strip_path(a: &AnimateArgs, gif: &Path) -> PathBuf {
     a.strip
         .clone()
         .unwrap_or_else(|| gif.with_file_name(format!("{}-keyframes.png", stem(gif))))
-}
-
-/// The seam of a weld job (sampled every millimetre) and its wire.
-pub(crate) fn weld_overlay(job: &WeldJob) -> Overlay {
-    let n = ((job.seam.length() / 0.001).ceil() as usize).max(2);
-    Overlay {
-        seam: Some(
-            (0..=n)
-                .map(|k| job.seam.point(job.seam.length() * k as f64 / n as f64))
-                .collect(),
-        ),
-        wire_stick_out_m: Some(job.stick_out_m),
-        ..Overlay::default()
-    }
-}
-
-/// The objects of a pick-and-place task, each a cube of its width at its pick point, with
-/// its place point as its target.
-pub(crate) fn task_overlay(task: &Task) -> Overlay {
-    Overlay {
-        objects: task
-            .objects
-            .iter()
-            .map(|o| CarriedObject {
-                size_m: o.width_m,
-                start: Vector3::from(o.pick),
-                target: Some(Vector3::from(o.place)),
-            })
-            .collect(),
-        ..Overlay::default()
-    }
 }
 
 /// Reads and checks a pick-and-place task file.
@@ -145,11 +112,11 @@ pub(crate) fn run(
     }
     let mut overlay = match (&a.task, &a.weld) {
         (Some(t), _) => {
-            let mut o = task_overlay(&load_task(t)?);
+            let mut o = report::job::task_overlay(&load_task(t)?);
             o.tool_path = Some(report::tool_path(arm, &program));
             o
         }
-        (None, Some(w)) => weld_overlay(&crate::commands::weld::load_job(w)?),
+        (None, Some(w)) => report::job::weld_overlay(&crate::commands::weld::load_job(w)?),
         (None, None) => Overlay::default(),
     };
     let opts = AnimationOptions {

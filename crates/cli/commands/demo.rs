@@ -9,11 +9,12 @@ use std::time::Instant;
 use arm::Arm;
 use planning::pick_place::Task;
 use planning::weld::WeldJob;
-use report::{HtmlReport, HtmlSection};
+use report::demo::WorkspaceNumbers;
+use report::job::{Job, Page, page};
 
 use crate::Outcome;
 use crate::args::{DemoArgs, WorkspaceArgs};
-use crate::commands::report::{Job, Page, animation_options, page};
+use crate::commands::report::animation_options;
 use crate::commands::workspace;
 use crate::error::CliError;
 use crate::outputs::Outputs;
@@ -32,20 +33,6 @@ fn up() -> Option<(String, PathBuf)> {
         "all of the demo".to_string(),
         PathBuf::from("../index.html"),
     ))
-}
-
-/// What each job of the demo is, for its section of the index.
-fn about(name: &str) -> &'static str {
-    match name {
-        "stacking" => {
-            "Pick and place (the paper's section 6): three blocks moved into a stack with the gripper vertical, straight descents and lifts, transfers above the clearance height."
-        }
-        "weld-line" => {
-            "Welding along a straight seam (the paper's section 7): the sweep of the gripper direction θ, refined by a continuous fit, the ticks chosen by an exact search."
-        }
-        "weld-arc" => "Welding along an arc (the paper's section 7), planned as the line is.",
-        _ => "",
-    }
 }
 
 fn jobs() -> Result<Vec<Job>, CliError> {
@@ -82,11 +69,7 @@ pub(crate) fn run(
     let mut pages: Vec<Page> = Vec::new();
     for (k, job) in jobs()?.into_iter().enumerate() {
         bar.set_position(k as u64);
-        let name = match &job {
-            Job::Task(t, _) => t.name.clone(),
-            Job::Weld(j, _) => j.name.clone(),
-            Job::Program(_, n) => n.clone(),
-        };
+        let name = job.name();
         let step = std::sync::Mutex::new(String::new());
         let p = page(
             arm,
@@ -106,7 +89,7 @@ pub(crate) fn run(
                 }
             },
         );
-        let mut p = match outputs.check(p) {
+        let mut p = match outputs.check(p.map_err(CliError::from)) {
             Ok(p) => p,
             Err(e) => {
                 bar.finish_and_clear();
@@ -143,68 +126,15 @@ pub(crate) fn run(
             .unwrap_or(f64::NAN)
     };
     let elapsed = started.elapsed().as_secs_f64();
-    let mut sections: Vec<HtmlSection> = pages
-        .iter()
-        .map(|p| HtmlSection {
-            heading: p.name.clone(),
-            text: about(&p.name).to_string(),
-            // The arm is the index's own headline.
-            table: p.headline.iter().skip(1).cloned().collect(),
-            images: vec![PathBuf::from(&p.name).join(&p.strip)],
-            links: vec![
-                (
-                    format!("the {} report: charts, animation, every number", p.name),
-                    PathBuf::from(&p.name).join("index.html"),
-                ),
-                (
-                    format!("the {} program (CSV)", p.name),
-                    PathBuf::from(&p.name).join("program.csv"),
-                ),
-            ],
-        })
-        .collect();
-    sections.push(HtmlSection {
-        heading: "workspace".to_string(),
-        text: "Where the tool point can go and with which approach directions, in the arm's plane, the base swept over its range.".to_string(),
-        table: vec![
-            (
-                "reachable volume".to_string(),
-                format!("{:.4} m³", number("volume_m3")),
-            ),
-            (
-                "mean reachability index".to_string(),
-                format!("{:.3}", number("mean_index")),
-            ),
-            (
-                "maximum reach".to_string(),
-                format!("{:.4} m", number("max_reach_m")),
-            ),
-        ],
-        images: vec![PathBuf::from("workspace/reachability-index.png")],
-        links: vec![
-            (
-                "the workspace report: every map and top view".to_string(),
-                PathBuf::from("workspace/index.html"),
-            ),
-            (
-                "the map (text; `pioneer-arm reach --map` reads it)".to_string(),
-                PathBuf::from("workspace/reach-map.txt"),
-            ),
-        ],
-    });
-    let index = report::write_index(
-        &HtmlReport {
-            title: "pioneer-arm demo: the paper's cases end to end".to_string(),
-            intro: "Stacking (pick and place, the paper's section 6), welding along a line and along an arc (section 7: the sweep of the gripper direction, refined by a continuous fit), and the workspace with its orientation limits, all on the embedded nominal arm description.".to_string(),
-            headline: vec![
-                ("arm".to_string(), arm.name.clone()),
-                ("programs".to_string(), pages.len().to_string()),
-                ("reachable volume".to_string(), format!("{:.4} m³", number("volume_m3"))),
-                ("made in".to_string(), format!("{elapsed:.1} s")),
-            ],
-            sections,
-            up: None,
+    let index = report::demo::index(
+        arm,
+        &pages,
+        &WorkspaceNumbers {
+            volume_m3: number("volume_m3"),
+            mean_index: number("mean_index"),
+            max_reach_m: number("max_reach_m"),
         },
+        elapsed,
         &out_dir,
     );
     match &index {

@@ -9,10 +9,12 @@
 mod animation;
 pub mod captions;
 mod chart;
+pub mod demo;
 mod error;
 mod font;
 mod heatmap;
 mod html;
+pub mod job;
 pub mod limits;
 mod program_charts;
 mod raster;
