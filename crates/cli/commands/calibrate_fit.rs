@@ -12,7 +12,7 @@ use calibration::fit::{Fit, FitOptions, Loss, OUTLIER_THRESHOLD, fit};
 use calibration::measurements::Measurements;
 use calibration::output::{Row, Status, fitted_arm, summary};
 use calibration::params::Groups;
-use report::{Chart, HtmlReport, HtmlSection, Series, SeriesStyle};
+use report::calibration::{mm, value};
 use serde::Serialize;
 
 use super::calibrate::utc_now;
@@ -99,10 +99,6 @@ fn pose_rows<'a>(
         .collect()
 }
 
-fn value(x: f64) -> String {
-    format!("{x:.4}")
-}
-
 fn table(rows: &[Row]) -> String {
     let mut t = Table::new(["parameter", "unit", "start", "fitted", "± s.e.", "status"]);
     for r in rows {
@@ -119,76 +115,6 @@ fn table(rows: &[Row]) -> String {
         ]);
     }
     t.render()
-}
-
-fn mm(x: f64) -> String {
-    format!("{:.3}", x * 1e3)
-}
-
-/// The residual charts: every pose before and after, and after with the held-out error.
-fn charts(data: &Measurements, f: &Fit, cv: Option<&CrossValidation>) -> [(String, Chart); 2] {
-    let series = |name: &str, color: usize, pick: &dyn Fn(usize) -> Option<f64>| Series {
-        name: name.to_string(),
-        points: (0..data.poses.len())
-            .filter_map(|i| pick(i).map(|v| ((i + 1) as f64, v * 1e3)))
-            .collect(),
-        style: SeriesStyle::Points,
-        color,
-    };
-    let outliers = series("flagged outliers", 3, &|i| {
-        f.outliers.contains(&i).then_some(f.after_m[i])
-    });
-    let both = Chart {
-        title: "Tool-point residual per pose, before and after the fit".to_string(),
-        x_label: "pose".to_string(),
-        y_label: "|measured - predicted| [mm]".to_string(),
-        series: vec![
-            series("before (start description)", 0, &|i| Some(f.before_m[i])),
-            series("after (fitted)", 1, &|i| Some(f.after_m[i])),
-            outliers.clone(),
-        ],
-        // Headroom above the points for the legend.
-        y_range: Some((
-            0.0,
-            1.3e3
-                * f.before_m
-                    .iter()
-                    .chain(&f.after_m)
-                    .copied()
-                    .fold(1e-6, f64::max),
-        )),
-        equal_aspect: false,
-        ..Default::default()
-    };
-    let mut after = vec![series("after (fitted)", 1, &|i| Some(f.after_m[i]))];
-    if let Some(c) = cv {
-        after.push(series("held out (k-fold)", 2, &|i| c.held_out_m[i]));
-    }
-    after.push(outliers);
-    // The scale of the poses kept; flagged outliers above it are listed in the summary.
-    let kept_max = (0..data.poses.len())
-        .filter(|i| !f.outliers.contains(i))
-        .flat_map(|i| [Some(f.after_m[i]), cv.and_then(|c| c.held_out_m[i])])
-        .flatten()
-        .fold(1e-6, f64::max);
-    let clipped = f.outliers.iter().any(|&i| f.after_m[i] > 1.3 * kept_max);
-    let after = Chart {
-        title: if clipped {
-            "Residual per pose after the fit (outliers above the scale)".to_string()
-        } else {
-            "Tool-point residual per pose after the fit".to_string()
-        },
-        x_label: "pose".to_string(),
-        y_label: "|measured - predicted| [mm]".to_string(),
-        series: after,
-        y_range: Some((0.0, 1.4e3 * kept_max)),
-        equal_aspect: false,
-        ..Default::default()
-    };
-    [
-        ("residuals".to_string(), both),
-        ("residuals-after".to_string(), after),
-    ]
 }
 
 pub(crate) fn run(
@@ -271,71 +197,21 @@ pub(crate) fn run(
     let mut outputs = Outputs::new();
     outputs.text(output, &toml)?;
     let staged = outputs.dir(&report_dir)?;
-    let mut images = Vec::new();
-    for (stem, chart) in charts(&data, &f, cv.as_ref()) {
-        outputs.check(report::render(&chart, &staged.join(&stem), (900, 480)))?;
-        images.push(PathBuf::from(format!("{stem}.png")));
-    }
     let held_out = cv.as_ref().and_then(|c| c.rms_m);
-    let mut headline = vec![
-        (
-            "measurements".to_string(),
-            format!("{file} ({} poses)", data.poses.len()),
-        ),
-        (
-            "RMS per coordinate before [mm]".to_string(),
-            mm(f.rms_before_m),
-        ),
-        ("RMS per coordinate after [mm]".to_string(), mm(f.rms_m)),
-        (
-            "held out (k-fold) RMS [mm]".to_string(),
-            held_out.map_or("-".to_string(), mm),
-        ),
-        ("max after [mm]".to_string(), mm(f.max_m)),
-        ("outliers flagged".to_string(), f.outliers.len().to_string()),
-    ];
-    for r in &rows {
-        headline.push((
-            format!("{} [{}]", r.param, r.param.unit()),
-            format!(
-                "{} → {}{}",
-                value(r.start),
-                value(r.fitted),
-                r.standard_error
-                    .map_or(" (held: undetermined)".to_string(), |s| format!(
-                        " ± {}",
-                        value(s)
-                    ))
-            ),
-        ));
-    }
-    let page = HtmlReport {
-        title: format!("Calibration of {} from {file}", start.name),
-        intro: format!(
-            "The arm description fitted to {} measured poses by robust least squares ({loss:?} loss, \
-             Levenberg-Marquardt). RMS is per coordinate over the poses not flagged as outliers; \
-             the fitted description is {}.",
-            data.poses.len(),
-            output.display()
-        ),
-        headline,
-        sections: vec![HtmlSection {
-            heading: "Residual per pose".to_string(),
-            text: if undetermined.is_empty() {
-                "Every free parameter is determined by the data.".to_string()
-            } else {
-                format!(
-                    "Not determined by the data, held at the start values:\n\n{}",
-                    undetermined.join("\n\n")
-                )
-            },
-            images,
-            links: Vec::new(),
-            ..Default::default()
-        }],
-        ..Default::default()
-    };
-    let index = outputs.check(report::write_index(&page, &staged))?;
+    let index = outputs.check(report::calibration::page(
+        &report::calibration::Calibration {
+            start,
+            file: &file,
+            data: &data,
+            fit: &f,
+            cv: cv.as_ref(),
+            loss,
+            rows: &rows,
+            undetermined: &undetermined,
+            output,
+        },
+        &staged,
+    ))?;
     let index = outputs.dest(&index);
     let written = outputs.commit()?;
     let per_pose = pose_rows(&data, &f, cv.as_ref());

@@ -7,6 +7,7 @@
 //! so both show the same picture.
 
 mod animation;
+pub mod calibration;
 pub mod captions;
 mod chart;
 pub mod demo;
