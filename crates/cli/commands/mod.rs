@@ -19,9 +19,7 @@ pub(crate) mod run;
 pub(crate) mod simulate;
 pub(crate) mod urdf;
 pub(crate) mod weld;
-pub(crate) mod weld_charts;
 pub(crate) mod workspace;
-pub(crate) mod workspace_charts;
 
 use std::path::Path;
 

@@ -7,16 +7,22 @@
 //! so both show the same picture.
 
 mod animation;
+pub mod calibration;
 pub mod captions;
 mod chart;
+pub mod demo;
 mod error;
 mod font;
 mod heatmap;
 mod html;
+pub mod job;
+pub mod limits;
 mod program_charts;
 mod raster;
 mod render;
 mod ticks;
+pub mod weld;
+pub mod workspace;
 
 pub use animation::{
     AnimationOptions, AnimationSummary, BASE_RADIUS_M, CAMERA_PADDING_M, Camera, CarriedObject,
