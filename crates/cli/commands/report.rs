@@ -99,6 +99,36 @@ pub(crate) fn page_in(
                 },
             )?;
             let s = &plan.summary;
+            // The verdict first: the planner refuses a task that breaks the margin, so a
+            // page exists only for a program that keeps it.
+            headline.push((
+                "clearance margin".to_string(),
+                if s.least_margin_bound_m.is_finite() {
+                    format!(
+                        "kept: {:.1} mm at the nearest commanded state, at least {:.1} mm between states (margin {:.1} mm, from scene boxes and other objects)",
+                        s.least_margin_clearance_m * 1e3,
+                        s.least_margin_bound_m * 1e3,
+                        s.clearance_margin_m * 1e3
+                    )
+                } else {
+                    format!(
+                        "kept: no scene box or other object is near (margin {:.1} mm)",
+                        s.clearance_margin_m * 1e3
+                    )
+                },
+            ));
+            headline.push((
+                "scene".to_string(),
+                if env.fixed.is_empty() {
+                    "no boxes".to_string()
+                } else {
+                    env.fixed
+                        .iter()
+                        .map(|f| format!("`{}`", f.name))
+                        .collect::<Vec<_>>()
+                        .join(", ")
+                },
+            ));
             headline.push(("cycle time".to_string(), format!("{:.3} s", s.cycle_time_s)));
             headline.push(("keyframes".to_string(), s.keyframes.to_string()));
             headline.push((
@@ -134,10 +164,16 @@ pub(crate) fn page_in(
                     format!("{:.1} mm ({})", o.clearance_m * 1e3, o.at),
                 ));
             }
+            for b in &s.scene {
+                headline.push((
+                    format!("smallest clearance to scene box `{}`", b.name),
+                    format!("{:.1} mm ({})", b.clearance_m * 1e3, b.at),
+                ));
+            }
             headline.push((
                 "collision check".to_string(),
                 format!(
-                    "clear at {} configurations, one tick apart",
+                    "every commanded state and the motion between them, {} configurations measured: clear",
                     s.checked_configurations
                 ),
             ));
