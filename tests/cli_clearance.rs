@@ -86,7 +86,7 @@ fn the_wall_scene_verdict_agrees_between_json_terminal_and_page() {
             mm(bound)
         ),
         "`wall`".to_string(),
-        format!("smallest clearance to scene box `wall`"),
+        "smallest clearance to scene box `wall`".to_string(),
         format!("{} mm (", mm(wall)),
     ] {
         assert!(html.contains(&want), "the page lacks {want:?}");
