@@ -96,3 +96,78 @@ fn witnesses_put_the_tool_point_there_with_the_orientation_asked() {
     let far = cylindrical(1.0, 0.0, 0.1);
     assert!(reachable(&arm, &none, &far, Orientation::Any).is_none());
 }
+
+/// A configuration inside every limit, a tenth of its angles at a limit.
+fn inside(arm: &arm::Arm, rng: &mut rand::rngs::StdRng) -> [f64; 5] {
+    let limits = arm.all_limits();
+    std::array::from_fn(|i| {
+        let (lo, hi) = limits[i];
+        match rng.random_range(0..20) {
+            0 => lo,
+            1 => hi,
+            _ => rng.random_range(lo..=hi),
+        }
+    })
+}
+
+#[test]
+fn the_bound_never_rules_out_the_tool_point_of_a_configuration_inside_the_limits() {
+    let arm = arm::Arm::nominal();
+    let plane = Obstacles {
+        mounting_plane: true,
+        boxes: Vec::new(),
+    };
+    let free = Obstacles {
+        mounting_plane: false,
+        boxes: Vec::new(),
+    };
+    let (with_plane, without) = (Reacher::new(&arm, &plane), Reacher::new(&arm, &free));
+    let mut rng = rand::rngs::StdRng::seed_from_u64(11);
+    let mut above = 0;
+    for _ in 0..4000 {
+        let q = inside(&arm, &mut rng);
+        let p = arm.tool_pose(&q).translation.vector;
+        assert!(!without.rules_out(&p), "{q:?} puts the tool point on {p:?}");
+        if plane.clear(&arm.joint_points(&q)) {
+            above += 1;
+            assert!(!with_plane.rules_out(&p), "{q:?} (above the plane): {p:?}");
+        }
+    }
+    assert!(above > 1000, "{above} configurations above the plane");
+}
+
+#[test]
+fn the_bound_rules_out_points_two_millimetres_beyond_the_reach() {
+    // Along rays out of a reachable point, the search's boundary (by bisection to
+    // 0.1 mm); 2 mm beyond it, the bound alone says no.
+    let arm = arm::Arm::nominal();
+    let none = Obstacles {
+        mounting_plane: false,
+        boxes: Vec::new(),
+    };
+    let reacher = Reacher::new(&arm, &none);
+    let reached = |p: &Vector3<f64>| {
+        reach_point(&arm, &none, p, Base::Limited, Clearance::Here)
+            .witness
+            .is_some()
+    };
+    let mut ruled_out = 0;
+    let rays = 24;
+    for k in 0..rays {
+        let (theta, z) = (-1.5 + 3.0 * k as f64 / rays as f64, 0.05 + 0.01 * k as f64);
+        let (mut lo, mut hi) = (0.25, 0.8);
+        assert!(reached(&cylindrical(lo, theta, z)) && !reached(&cylindrical(hi, theta, z)));
+        while hi - lo > 1e-4 {
+            let mid = 0.5 * (lo + hi);
+            if reached(&cylindrical(mid, theta, z)) {
+                lo = mid;
+            } else {
+                hi = mid;
+            }
+        }
+        let beyond = cylindrical(hi + 0.002, theta, z);
+        assert!(!reached(&beyond), "{beyond:?}");
+        ruled_out += usize::from(reacher.rules_out(&beyond));
+    }
+    assert_eq!(ruled_out, rays, "ruled out by the bound alone");
+}
