@@ -171,3 +171,57 @@ fn the_bound_rules_out_points_two_millimetres_beyond_the_reach() {
     }
     assert_eq!(ruled_out, rays, "ruled out by the bound alone");
 }
+
+#[test]
+fn the_nearest_reachable_point_is_reached_and_no_farther_than_any_sampled_reachable_point() {
+    let arm = arm::Arm::nominal();
+    let spec = MapSpec {
+        resolution_m: 0.01,
+        directions: 20,
+        ..MapSpec::default_for_report()
+    };
+    let map = Map::compute(&arm, &spec).unwrap();
+    let obstacles = &map.spec.obstacles;
+    // Reachable points by brute force: tool points of configurations inside the limits,
+    // clear of the obstacles.
+    let mut rng = rand::rngs::StdRng::seed_from_u64(5);
+    let sampled: Vec<Vector3<f64>> = (0..100_000)
+        .map(|_| inside(&arm, &mut rng))
+        .filter(|q| obstacles.clear(&arm.joint_points(q)))
+        .map(|q| arm.tool_pose(&q).translation.vector)
+        .collect();
+    // Up to the map's resolution (a cell's diagonal) and the azimuth step on the ring.
+    let slack = 1.5 * spec.resolution_m + 0.6 * planning::workspace::AZIMUTH_STEP_DEG.to_radians();
+    for target in [
+        Vector3::new(0.10, 0.0, 0.05),
+        Vector3::new(0.8, 0.1, 0.1),
+        Vector3::new(-0.3, -0.3, 0.0),
+        Vector3::new(0.0, 0.0, 0.6),
+    ] {
+        assert!(reachable(&arm, obstacles, &target, Orientation::Any).is_none());
+        let n =
+            planning::workspace::nearest_reachable(&arm, &map, &target, Orientation::Any).unwrap();
+        let w = reachable(&arm, obstacles, &n.point_m, Orientation::Any);
+        assert!(w.is_some(), "{target:?}: {:?} is not reached", n.point_m);
+        let tool = arm.tool_pose(&n.configuration).translation.vector;
+        assert!((tool - n.point_m).norm() < 1e-9, "{target:?}");
+        assert!(((n.point_m - target).norm() - n.distance_m).abs() < 1e-12);
+        let brute = sampled
+            .iter()
+            .map(|p| (p - target).norm())
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            n.distance_m <= brute + slack,
+            "{target:?}: {:.4} m, a sampled point at {brute:.4} m",
+            n.distance_m
+        );
+    }
+    // With an approach, the point is reached with it.
+    let down = Unit::new_normalize(-Vector3::z());
+    let target = Vector3::new(0.8, 0.1, 0.1);
+    let n =
+        planning::workspace::nearest_reachable(&arm, &map, &target, Orientation::Approach(down))
+            .unwrap();
+    let (tool, approach) = arm.tool_point_and_approach(&n.configuration);
+    assert!((tool - n.point_m).norm() < 1e-9 && approach.angle(&down) < 1e-9);
+}

@@ -28,7 +28,8 @@
 //! base angle as its arc ([`Cell::settled_by_position`]), and its neighbours are tried in
 //! turn. A point in space is decided by [`reachable`] (with any orientation, by
 //! [`reach_point`] itself; with an approach or the gripper down, by the closed-form IK):
-//! `reach --point`, the top views ([`reach_level`]) and the gripper-down views ask it.
+//! `reach --point`, the top views ([`reach_level`]) and the gripper-down views ask it;
+//! where it says no, [`nearest_reachable`] finds a point it says yes to.
 //!
 //! A separate layer ([`programmable_accuracy`]) gives per cell the smallest tool-point
 //! error integer ticks reach with the gripper pointing down within a pitch tolerance.
@@ -45,6 +46,7 @@ mod half;
 mod level;
 mod limits;
 mod map;
+mod nearest;
 mod obstacles;
 mod point;
 mod reachable;
@@ -63,6 +65,7 @@ pub use map::{
     Behind, Cell, MAX_CELLS, MAX_DIRECTIONS, MAX_RESOLUTION_M, MIN_PITCH_STEP_RAD,
     MIN_RESOLUTION_M, Map, MapError, MapSpec, Summary,
 };
+pub use nearest::{AZIMUTH_STEP_DEG, BISECTION_M, Nearest, nearest_reachable};
 pub use obstacles::{BoxObstacle, Obstacles};
 pub use point::{
     Base, Clearance, Effort, PointReach, TOLERANCE as REACH_TOLERANCE, reach_point,
