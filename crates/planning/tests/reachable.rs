@@ -32,7 +32,15 @@ fn the_bound_never_rules_out_a_point_the_search_reaches() {
             let search = reach_point(&arm, &obstacles, &p, Base::Limited, Clearance::Here);
             let answer = reacher.reach(&p, Orientation::Any);
             assert_eq!(answer.is_some(), search.witness.is_some(), "{p:?}");
-            assert_eq!(answer, search.witness, "{p:?}: the search's own witness");
+            if let Some(w) = answer {
+                let limits = arm.all_limits();
+                assert!(
+                    (arm.tool_pose(&w).translation.vector - p).norm() < 1e-9,
+                    "{p:?}"
+                );
+                assert!((0..5).all(|i| w[i] >= limits[i].0 - 1e-12 && w[i] <= limits[i].1 + 1e-12));
+                assert!(obstacles.clear(&arm.joint_points(&w)), "{p:?}: {w:?}");
+            }
             reached += usize::from(answer.is_some());
         }
         assert!(reached > 50 && reached < 290, "{reached} of 300 reached");

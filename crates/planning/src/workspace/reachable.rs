@@ -12,10 +12,13 @@
 //! wrist pitch joint can take inside the limits of the base, shoulder and elbow (those
 //! places lie in the arm's vertical plane, the tool point one hand length from them):
 //! where, in every cell, the joint stays farther than the hand length, or nearer, or the
-//! hand cannot tilt to the point's height, no configuration exists and the search is not
-//! run. A cell the bound leaves undecided is halved in both angles, up to nine times. The
-//! bound only ever rules out points
-//! the search could not reach, so the answer is the search's.
+//! direction to the point leaves the cone the wrist pitch allows about the forearm, no
+//! configuration exists and the search is not run. A cell the bound leaves undecided is
+//! halved in both angles, up to nine times. The bound only ever rules out points
+//! the search could not reach. A point the bound leaves is first tried in closed form,
+//! with the wrist roll at 0, at tool pitches every 15° ([`Arm::ik_pitch`]): most
+//! reachable points are settled there, with a configuration checked like any other;
+//! the rest go to the search.
 
 use std::f64::consts::{PI, TAU};
 
@@ -56,6 +59,17 @@ pub fn down_pitches(tolerance_rad: f64) -> Vec<f64> {
     } else {
         vec![0.0]
     }
+}
+
+/// The tool pitches \[rad\] tried in closed form before the search, for a point with
+/// any orientation: every 15° from straight down, both ways, to horizontal and beyond.
+fn quick_pitches() -> impl Iterator<Item = f64> {
+    (0..=24).map(|k| {
+        let k = f64::from(k);
+        // 0, +15°, −15°, +30°, … : the gripper down first.
+        let step = ((k + 1.0) / 2.0).floor() * 15f64.to_radians();
+        if k as u32 % 2 == 1 { step } else { -step }
+    })
 }
 
 /// The point at distance `r` from the yaw axis, azimuth `theta` \[rad\] and height `z`
@@ -251,27 +265,31 @@ impl Target {
         &self,
         arm: &Arm,
         plane: bool,
-        cells: &mut [(f64, Sample)],
+        cells: &[(f64, Sample)],
         depth: u32,
         budget: &mut usize,
     ) -> bool {
-        cells.sort_by(|a, b| a.0.total_cmp(&b.0));
+        let mut open: Vec<&(f64, Sample)> = cells.iter().filter(|c| c.0 <= 0.0).collect();
+        if open.is_empty() {
+            return true;
+        }
+        if depth == 0 {
+            return false;
+        }
+        open.sort_by(|a, b| a.0.total_cmp(&b.0));
         let hand = arm.geometry.hand().abs();
         let r5 = arm.all_limits()[4];
         let tilt = r5.0.abs().max(r5.1.abs());
-        cells.iter().all(|(excess, s)| {
-            if *excess > 0.0 {
-                return true;
-            }
-            if depth == 0 || *budget < 4 {
+        open.into_iter().all(|(_, s)| {
+            if *budget < 4 {
                 return false;
             }
             *budget -= 4;
-            let mut quarters: Vec<(f64, Sample)> = s
+            let quarters: Vec<(f64, Sample)> = s
                 .quarters(arm, plane)
                 .map(|c| (self.excess(&c, hand, tilt), c))
                 .collect();
-            self.rules_out_cells(arm, plane, &mut quarters, depth - 1, budget)
+            self.rules_out_cells(arm, plane, &quarters, depth - 1, budget)
         })
     }
 }
@@ -340,13 +358,13 @@ impl<'a> Reacher<'a> {
         let hand = self.arm.geometry.hand().abs();
         let r5 = self.arm.all_limits()[4];
         let tilt = r5.0.abs().max(r5.1.abs());
-        let mut cells: Vec<(f64, Sample)> = self
+        let cells: Vec<(f64, Sample)> = self
             .wrist
             .iter()
             .map(|s| (target.excess(s, hand, tilt), *s))
             .collect();
         let mut budget = BUDGET;
-        target.rules_out_cells(self.arm, plane, &mut cells, REFINEMENTS, &mut budget)
+        target.rules_out_cells(self.arm, plane, &cells, REFINEMENTS, &mut budget)
     }
 
     /// [`reachable`] at `p`.
@@ -355,9 +373,16 @@ impl<'a> Reacher<'a> {
         let clear = |q: &JointAngles| obstacles.clear(&arm.joint_points(q));
         match orientation {
             Orientation::Any if self.rules_out(p) => None,
-            Orientation::Any => {
-                reach_point(arm, obstacles, p, Base::Limited, Clearance::Here).witness
-            }
+            // Most reachable points are reached with the wrist roll at 0 at one of a few
+            // tool pitches (closed form, a microsecond each); the rest by the search.
+            Orientation::Any => quick_pitches()
+                .find_map(|phi| {
+                    arm.ik_pitch(p, phi)
+                        .valid()
+                        .find(|s| clear(&s.q))
+                        .map(|s| s.q)
+                })
+                .or_else(|| reach_point(arm, obstacles, p, Base::Limited, Clearance::Here).witness),
             Orientation::Approach(u) => arm
                 .ik_approach(p, &u)
                 .valid()
