@@ -15,6 +15,7 @@
 //! assert_relative_eq!(tool.translation.vector.z, 0.45246, epsilon = 1e-12);
 //! ```
 
+mod answer;
 mod calibration;
 mod description;
 mod error;
@@ -27,6 +28,9 @@ pub mod ticks;
 mod trig;
 mod urdf;
 
+pub use answer::{
+    Description, FkAnswer, FrameAnswer, IkAnswer, IkBranch, JointAnswer, JointDescription,
+};
 pub use calibration::{FittedServo, GripperCalibration, JointCalibration, ServoCalibration};
 pub use description::{Arm, FitProvenance, Geometry, NOMINAL_TOML};
 pub use error::{DescriptionError, DescriptionErrorKind};

@@ -135,6 +135,39 @@ pub enum IkStatus {
     },
 }
 
+impl fmt::Display for IkStatus {
+    /// One sentence: `solved`, or why there is no valid solution, with the numbers.
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        match self {
+            IkStatus::Solved => write!(f, "solved"),
+            IkStatus::OutOfReach {
+                reach: Reach::TooFar { beyond_m },
+            } => write!(
+                f,
+                "out of reach: the wrist pitch joint would be {beyond_m:.4} m beyond the \
+                 stretched arm"
+            ),
+            IkStatus::OutOfReach {
+                reach: Reach::TooNear { inside_m },
+            } => write!(
+                f,
+                "out of reach: the wrist pitch joint would be {inside_m:.4} m too close to the \
+                 shoulder"
+            ),
+            IkStatus::OutOfReach {
+                reach: Reach::Reachable,
+            } => write!(f, "out of reach"),
+            IkStatus::LimitBlocked { branch, least } => write!(
+                f,
+                "blocked by joint limits: every branch breaks one; the least is {branch}, \
+                 {} by {:.3} deg",
+                least.joint,
+                least.by_rad.to_degrees()
+            ),
+        }
+    }
+}
+
 /// All solution branches of one IK call (at most eight, no allocation).
 #[derive(Debug, Clone, Copy)]
 pub struct IkSolutions {
