@@ -144,4 +144,24 @@ impl Checks {
     pub fn clearance_violations(&self) -> impl Iterator<Item = &AboveCheck> {
         self.above.iter().filter(|a| a.violated())
     }
+
+    /// The least height over their required height of the `[above Z]` moves \[m\]
+    /// (negative where one dips below; infinite where none asks).
+    pub fn least_clearance_margin_m(&self) -> f64 {
+        self.above
+            .iter()
+            .map(|c| c.lowest_m - c.required_m)
+            .fold(f64::INFINITY, f64::min)
+    }
+
+    /// Whether the program keeps what its labels ask for: every straight run within
+    /// `line_tolerance_m` (when the program states one, [`Program::line_tolerance_m`])
+    /// and every `[above Z]` move above its height.
+    pub fn hold(&self, line_tolerance_m: Option<f64>) -> bool {
+        let line_ok = match (self.worst_line(), line_tolerance_m) {
+            (Some(w), Some(t)) => w.max_deviation_m <= t,
+            _ => true,
+        };
+        line_ok && self.clearance_violations().next().is_none()
+    }
 }

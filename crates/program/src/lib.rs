@@ -35,6 +35,7 @@ mod constraint;
 mod error;
 mod file;
 mod hash;
+mod simulation;
 mod trace;
 
 pub use check::{AboveCheck, Checks, LineCheck, distance_to_segment};
@@ -43,6 +44,7 @@ pub use constraint::Constraint;
 pub use error::{Fault, ProgramError};
 pub use file::{COUNT_KEY, END, HEADER, LINE_TOLERANCE_KEY, MAGIC, MAX_DURATION_S};
 pub use hash::arm_hash;
+pub use simulation::{RATE_RANGE_HZ, RateError, Simulation, check_rate};
 pub use trace::{MAX_GRID_SAMPLES, Sample, Trace};
 
 use arm::{SERVO_COUNT, Ticks};
@@ -63,6 +65,22 @@ impl Keyframe {
     pub fn constraint(&self) -> Option<Constraint> {
         Constraint::from_label(&self.label)
     }
+}
+
+/// Why no keyframe of a program is the one asked for.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum KeyframeError {
+    /// A number past the last keyframe.
+    #[error("keyframe {number} does not exist (the program has {keyframes})")]
+    NoSuchNumber {
+        /// The number asked for.
+        number: usize,
+        /// The program's keyframes.
+        keyframes: usize,
+    },
+    /// Neither a label of the program nor a number.
+    #[error("no keyframe is labelled {0:?}, and it is not a keyframe number")]
+    NoSuchLabel(String),
 }
 
 /// A servo program: metadata comments and keyframes.
@@ -87,6 +105,20 @@ impl Program {
         })
     }
 
+    /// The straight-line tolerance \[m\] its `[line]` moves are held to, when it states one
+    /// ([`LINE_TOLERANCE_KEY`]).
+    pub fn line_tolerance_m(&self) -> Option<f64> {
+        self.meta(LINE_TOLERANCE_KEY).and_then(|v| v.parse().ok())
+    }
+
+    /// The name of the arm description the program was written for (its `arm`
+    /// metadata, `unnamed` without), when its `arm-hash` is not `arm`'s; `None` when it
+    /// is `arm`'s or the program does not say.
+    pub fn other_arm(&self, arm: &arm::Arm) -> Option<&str> {
+        let hash = self.meta("arm-hash")?;
+        (hash != arm_hash(arm)).then(|| self.meta("arm").unwrap_or("unnamed"))
+    }
+
     /// Sets (or adds) a `key: value` preamble line.
     pub fn set_meta(&mut self, key: &str, value: &str) {
         let line = format!("# {key}: {value}");
@@ -97,6 +129,22 @@ impl Program {
         }) {
             Some(l) => *l = line,
             None => self.preamble.push(line),
+        }
+    }
+
+    /// The keyframe `spec` names: the first whose label it is, else the keyframe of that
+    /// number (0 = the first row), as `run --resume-from` and the execution log name them.
+    pub fn keyframe_index(&self, spec: &str) -> Result<usize, KeyframeError> {
+        if let Some(i) = self.keyframes.iter().position(|k| k.label == spec) {
+            return Ok(i);
+        }
+        match spec.parse::<usize>() {
+            Ok(i) if i < self.keyframes.len() => Ok(i),
+            Ok(i) => Err(KeyframeError::NoSuchNumber {
+                number: i,
+                keyframes: self.keyframes.len(),
+            }),
+            Err(_) => Err(KeyframeError::NoSuchLabel(spec.to_string())),
         }
     }
 
@@ -125,5 +173,65 @@ impl Program {
                 })
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn program(labels: &[&str]) -> Program {
+        Program {
+            keyframes: labels
+                .iter()
+                .enumerate()
+                .map(|(i, l)| Keyframe {
+                    time_s: i as f64,
+                    ticks: [127; SERVO_COUNT],
+                    label: (*l).to_string(),
+                })
+                .collect(),
+            ..Program::default()
+        }
+    }
+
+    #[test]
+    fn a_program_for_another_arm_names_it() {
+        let arm = arm::Arm::nominal();
+        let mut p = program(&["start"]);
+        assert_eq!(p.other_arm(&arm), None);
+        p.set_meta("arm-hash", &arm_hash(&arm));
+        assert_eq!(p.other_arm(&arm), None);
+        p.set_meta("arm-hash", "0123456789abcdef");
+        assert_eq!(p.other_arm(&arm), Some("unnamed"));
+        p.set_meta("arm", "my arm");
+        assert_eq!(p.other_arm(&arm), Some("my arm"));
+    }
+
+    #[test]
+    fn a_keyframe_is_named_by_its_label_first_then_its_number() {
+        let p = program(&["start", "red: above pick", "2", "red: above pick"]);
+        // The first keyframe of a label.
+        assert_eq!(p.keyframe_index("red: above pick"), Ok(1));
+        assert_eq!(p.keyframe_index("0"), Ok(0));
+        assert_eq!(p.keyframe_index("3"), Ok(3));
+        // A label that reads as a number is the label.
+        let p = program(&["start", "0"]);
+        assert_eq!(p.keyframe_index("0"), Ok(1));
+        assert_eq!(
+            p.keyframe_index("2"),
+            Err(KeyframeError::NoSuchNumber {
+                number: 2,
+                keyframes: 2
+            })
+        );
+        assert_eq!(
+            p.keyframe_index("2").map_err(|e| e.to_string()),
+            Err("keyframe 2 does not exist (the program has 2)".to_string())
+        );
+        assert_eq!(
+            p.keyframe_index("-1").map_err(|e| e.to_string()),
+            Err("no keyframe is labelled \"-1\", and it is not a keyframe number".to_string())
+        );
     }
 }

@@ -333,6 +333,16 @@ fn consecutive_line_moves_form_one_run() {
     assert!((c.lines[0].max_deviation_m - sagitta(40.0)).abs() <= 1e-12);
     assert!((c.lines[1].max_deviation_m - sagitta(20.0)).abs() <= 1e-12);
     assert_eq!(c.worst_line().unwrap().to_keyframe, 2);
+    // Held to the tolerance the program states: within it, or not.
+    let worst = c.lines[0].max_deviation_m;
+    let mut p = p;
+    assert_eq!(p.line_tolerance_m(), None);
+    assert!(c.hold(p.line_tolerance_m()));
+    p.set_meta(program::LINE_TOLERANCE_KEY, &format!("{:?}", worst * 0.5));
+    assert_eq!(p.line_tolerance_m(), Some(worst * 0.5));
+    assert!(!c.hold(p.line_tolerance_m()));
+    assert!(c.hold(Some(worst)));
+    assert_eq!(c.least_clearance_margin_m(), f64::INFINITY);
 }
 
 /// Forearm pointing 45° below horizontal (shoulder −45°, elbow −90°), wrist pitch from
@@ -378,6 +388,22 @@ fn an_above_move_that_dips_below_its_height_is_violated_with_its_lowest_point() 
     assert!((v.lowest_m - low).abs() <= 1e-12, "{} vs {low}", v.lowest_m);
     assert!(v.violated());
     assert_eq!(c.clearance_violations().count(), 1);
+    assert!(!c.hold(None));
+    assert_eq!(c.least_clearance_margin_m(), v.lowest_m - z);
+    let sim = program::Simulation {
+        rate_hz: 4.0,
+        trace: tr.clone(),
+        checks: c.clone(),
+        line_tolerance_m: None,
+    };
+    assert!(!sim.holds());
+    assert_eq!(
+        sim.to_string(),
+        format!(
+            "straight moves: none asked for\nclearance violated: {label} dips to {:.4} m, below {z:.4} m\n",
+            v.lowest_m
+        )
+    );
     // At 200 Hz: the lowest sample of the move, and within a sample step of the true low.
     let tr = Trace::sample(&p, &arm, 200.0);
     let c = Checks::measure(&p, &tr);
@@ -408,6 +434,7 @@ fn an_above_move_that_stays_above_its_height_is_not_violated() {
         assert_eq!(c.above[0].required_m, z);
         assert!(!c.above[0].violated(), "{:?}", c.above[0]);
         assert_eq!(c.clearance_violations().count(), 0);
+        assert!(c.hold(None) && c.least_clearance_margin_m() >= 0.0);
     }
     // A level move (base yaw only) stays at its height.
     let level = with(a, 0, 180);
@@ -522,5 +549,57 @@ fn servo_names_are_the_csv_header_columns() {
         format!("time_s,{},label", names.join(",")),
         program::HEADER,
         "the header columns follow the servo order"
+    );
+}
+
+#[test]
+fn a_simulation_samples_checks_and_says_both_in_json() {
+    let arm = Arm::nominal();
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../programs/stacking.csv");
+    let p = Program::read(&path, &arm).unwrap();
+    let sim = program::Simulation::run(&p, &arm, 20.0);
+    assert_eq!(sim.rate_hz, Trace::rate_for(&p, 20.0));
+    assert_eq!(sim.trace, Trace::sample(&p, &arm, 20.0));
+    assert_eq!(sim.checks, Checks::measure(&p, &sim.trace));
+    assert_eq!(sim.line_tolerance_m, Some(0.001));
+    assert_eq!(sim.holds(), sim.checks.hold(Some(0.001)));
+    let j = sim.to_json(&p);
+    assert_eq!(j["samples"], sim.trace.samples.len());
+    assert_eq!(j["duration_s"], p.duration_s());
+    assert_eq!(j["lines"].as_array().unwrap().len(), sim.checks.lines.len());
+    assert_eq!(j["above"].as_array().unwrap().len(), sim.checks.above.len());
+    assert_eq!(j["line_tolerance_m"], 0.001);
+    // In words: the worst straight run against the tolerance, then the clearance.
+    let text = sim.to_string();
+    let w = sim.checks.worst_line().unwrap();
+    let verdict = if w.max_deviation_m > 0.001 {
+        " — over"
+    } else {
+        ", within"
+    };
+    assert!(
+        text.starts_with(&format!(
+            "straight moves: {} runs, largest deviation {:.3} mm ({}){verdict} the 1.000 mm tolerance\n",
+            sim.checks.lines.len(),
+            w.max_deviation_m * 1e3,
+            w.label
+        )),
+        "{text}"
+    );
+    assert_eq!(text.lines().count(), 2, "{text}");
+    assert!(
+        text.lines().nth(1).unwrap().starts_with("clearance: "),
+        "{text}"
+    );
+    // The rates a simulation takes.
+    for ok in [0.001, 1.0, 1000.0] {
+        assert_eq!(program::check_rate(ok), Ok(()));
+    }
+    for bad in [0.0, 0.0009, 1000.5, f64::NAN, f64::INFINITY, -1.0] {
+        assert!(program::check_rate(bad).is_err(), "{bad}");
+    }
+    assert_eq!(
+        program::check_rate(0.0).map_err(|e| e.to_string()),
+        Err("the sampling rate must be from 0.001 to 1000 Hz (one sample per servo step at most), got 0.0".to_string())
     );
 }
