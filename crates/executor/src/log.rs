@@ -94,6 +94,14 @@ impl Log {
         })
     }
 
+    /// [`Log::to_file`], making the file's directory first when it is missing.
+    pub fn create(path: &Path) -> std::io::Result<Log> {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)?;
+        }
+        Log::to_file(path)
+    }
+
     /// Appends a row (and writes it through to the file).
     pub fn push(&mut self, row: Row) {
         if let Some(f) = &mut self.file {

@@ -259,6 +259,21 @@ impl RunReport {
             .map(|(_, due, at)| (at - due).abs())
             .fold(0.0, f64::max)
     }
+
+    /// The run as JSON (`run --json`, beside the program, the log and the protocol):
+    /// every keyframe reached with when it was due and when it was reached \[s\], the
+    /// largest timing error, the bytes sent, the fault and the stop in words (`null`
+    /// after a run that completed), and the last keyframe reached.
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "reached": self.reached.iter().map(|(i, due, at)| serde_json::json!({"keyframe": i, "due_s": due, "at_s": at})).collect::<Vec<_>>(),
+            "max_timing_error_s": self.max_timing_error_s(),
+            "bytes_sent": self.bytes_sent,
+            "fault": self.fault.as_ref().map(ToString::to_string),
+            "stop": self.stop.as_ref().map(ToString::to_string),
+            "last_reached": self.last_reached,
+        })
+    }
 }
 
 /// A port: anything that reads and writes bytes with a short timeout.

@@ -68,6 +68,56 @@ impl Schedule {
     pub fn from_keyframe(&self, from: usize) -> impl Iterator<Item = &Step> {
         self.steps.iter().filter(move |s| s.keyframe > from)
     }
+
+    /// What a run of `program` from keyframe `from` would send (`run --dry-run`): a line
+    /// of totals, then per burst its time, its keyframe, what it says and its bytes in
+    /// hex, each line ending in a newline.
+    pub fn listing(&self, program: &Program, from: usize) -> String {
+        let mut text = format!(
+            "dry run: {} keyframes, {:.3} s; {} bursts, {} bytes, {:.1} % of the {}-baud line\n",
+            program.keyframes.len(),
+            program.duration_s(),
+            self.steps.len(),
+            self.bytes(),
+            100.0 * self.line_utilisation(),
+            self.baud
+        );
+        for st in self.from_keyframe(from) {
+            text.push_str(&format!(
+                "{:9.3} s  → keyframe {:3}  {}\n             {}\n",
+                st.at_s,
+                st.keyframe,
+                st.describe(),
+                st.hex()
+            ));
+        }
+        text
+    }
+}
+
+impl Step {
+    /// What the burst says: its ARCOS commands, or `servo S → P` per SSC position,
+    /// comma separated.
+    pub fn describe(&self) -> String {
+        let what: Vec<String> = if self.commands.is_empty() {
+            self.ssc
+                .iter()
+                .map(|(s, p)| format!("servo {s} → {p}"))
+                .collect()
+        } else {
+            self.commands.iter().map(ToString::to_string).collect()
+        };
+        what.join(", ")
+    }
+
+    /// The burst's bytes in hex, space separated (`FA FB 06`).
+    pub fn hex(&self) -> String {
+        self.bytes
+            .iter()
+            .map(|b| format!("{b:02X}"))
+            .collect::<Vec<_>>()
+            .join(" ")
+    }
 }
 
 /// The two-rate plan of one joint's move: `k` ticks at `d` ms, the rest at `d + 1`.

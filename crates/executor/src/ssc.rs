@@ -1,5 +1,10 @@
 //! The standalone arm's generic controller (Mini SSC style): raw `255 s p` bytes.
 
+/// What a run over SSC cannot see, as `run` says it before it starts.
+pub const NO_READ_BACK: &str = "SSC has no read-back: dropped bytes, a silent or \
+unplugged controller and servos that do not follow go undetected; only failed writes and \
+interrupts stop this run (each then sends servo power off, 255 12 0)";
+
 /// The sync byte that starts every command.
 pub const SYNC: u8 = 255;
 

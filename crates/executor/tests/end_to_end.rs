@@ -329,6 +329,19 @@ fn a_silent_controller_stops_the_run_and_resume_completes_it() {
         "ARM_STOP was not sent although the line still carries it"
     );
     assert_log_holds_every_reached_keyframe(&report);
+    // As JSON: each keyframe reached, the fault and the stop in words.
+    let j = report.to_json();
+    assert_eq!(
+        j["reached"].as_array().map(Vec::len),
+        Some(report.reached.len())
+    );
+    assert_eq!(
+        j["fault"],
+        report.fault.as_ref().map(ToString::to_string).unwrap()
+    );
+    assert!(j["stop"].is_string());
+    assert_eq!(j["last_reached"], serde_json::json!(report.last_reached));
+    assert_eq!(j["bytes_sent"], report.bytes_sent);
     resume_completes(&arm, &program, &report);
 }
 

@@ -170,3 +170,44 @@ fn ssc_schedule_fits_the_line_and_sends_only_changes() {
         assert_eq!(last[s], Some(end[s].min(254)));
     }
 }
+
+#[test]
+fn the_dry_run_lists_every_burst_from_the_resumed_keyframe_with_its_bytes() {
+    let p = stacking();
+    let s = schedule::arcos(&p, 9600);
+    let text = s.listing(&p, 0);
+    let lines: Vec<&str> = text.lines().collect();
+    assert!(lines[0].starts_with(&format!(
+        "dry run: {} keyframes, {:.3} s; {} bursts, {} bytes,",
+        p.keyframes.len(),
+        p.duration_s(),
+        s.steps.len(),
+        s.bytes()
+    )));
+    let listed: Vec<&schedule::Step> = s.from_keyframe(0).collect();
+    assert_eq!(lines.len(), 1 + 2 * listed.len());
+    for (pair, st) in lines[1..].chunks(2).zip(&listed) {
+        assert!(pair[0].contains(&format!("→ keyframe {:3}  {}", st.keyframe, st.describe())));
+        // The hex line reads back as the burst's bytes.
+        let bytes: Vec<u8> = pair[1]
+            .split_whitespace()
+            .map(|h| u8::from_str_radix(h, 16).unwrap())
+            .collect();
+        assert_eq!(bytes, st.bytes);
+    }
+    // Resumed, the bursts up to that keyframe are left out.
+    let from = p.keyframes.len() / 2;
+    let resumed = s.listing(&p, from);
+    assert_eq!(
+        resumed.lines().count(),
+        1 + 2 * s.steps.iter().filter(|st| st.keyframe > from).count()
+    );
+    assert!(resumed.lines().count() < lines.len());
+    // SSC bursts say which servo goes where.
+    let ssc = schedule::ssc(&p, 9600, 50.0);
+    assert!(
+        ssc.steps
+            .iter()
+            .all(|st| st.describe().starts_with("servo "))
+    );
+}
