@@ -162,7 +162,7 @@ impl CliError {
                 ..Location::default()
             },
             CliError::Write(e) => Location {
-                file: file(&output_path(e).display()),
+                file: file(&e.path().display()),
                 ..Location::default()
             },
             CliError::BadArgument { flag, .. } => Location {
@@ -185,17 +185,6 @@ impl CliError {
                 .collect();
         }
         doc
-    }
-}
-
-/// The destination an output error names.
-fn output_path(e: &output::OutputError) -> &std::path::Path {
-    match e {
-        output::OutputError::NotADirectory { path, .. }
-        | output::OutputError::IsADirectory { path }
-        | output::OutputError::NotAFile { path }
-        | output::OutputError::IsAnInput { path }
-        | output::OutputError::Io { path, .. } => path,
     }
 }
 

@@ -41,3 +41,42 @@ pub enum OutputError {
         source: std::io::Error,
     },
 }
+
+impl OutputError {
+    /// The destination the error names.
+    pub fn path(&self) -> &std::path::Path {
+        match self {
+            OutputError::NotADirectory { path, .. }
+            | OutputError::IsADirectory { path }
+            | OutputError::NotAFile { path }
+            | OutputError::IsAnInput { path }
+            | OutputError::Io { path, .. } => path,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_error_names_its_destination() {
+        let p = PathBuf::from("out/a.csv");
+        for e in [
+            OutputError::NotADirectory {
+                path: p.clone(),
+                ancestor: PathBuf::from("out"),
+            },
+            OutputError::IsADirectory { path: p.clone() },
+            OutputError::NotAFile { path: p.clone() },
+            OutputError::IsAnInput { path: p.clone() },
+            OutputError::Io {
+                path: p.clone(),
+                source: std::io::Error::other("full"),
+            },
+        ] {
+            assert_eq!(e.path(), p);
+            assert!(e.to_string().starts_with("cannot write out/a.csv"), "{e}");
+        }
+    }
+}
