@@ -19,6 +19,17 @@ pub struct CrossValidation {
     pub rms_m: Option<f64>,
 }
 
+impl CrossValidation {
+    /// Largest held-out point residual over the poses whose fold was fitted \[m\].
+    pub fn max_m(&self) -> f64 {
+        self.held_out_m
+            .iter()
+            .flatten()
+            .copied()
+            .fold(0.0, f64::max)
+    }
+}
+
 /// Pose `i` is in fold `i mod k` (interleaved, so that folds span the plan).
 pub fn cross_validate(
     start: &Arm,
@@ -57,5 +68,26 @@ pub fn cross_validate(
         folds,
         held_out_m,
         rms_m: (count > 0).then(|| (sum / (3 * count) as f64).sqrt()),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_largest_held_out_residual_skips_the_poses_not_held_out() {
+        let cv = CrossValidation {
+            folds: 3,
+            held_out_m: vec![Some(0.001), None, Some(0.003), Some(0.002)],
+            rms_m: Some(0.002),
+        };
+        assert_eq!(cv.max_m(), 0.003);
+        let none = CrossValidation {
+            folds: 3,
+            held_out_m: vec![None, None],
+            rms_m: None,
+        };
+        assert_eq!(none.max_m(), 0.0);
     }
 }

@@ -67,6 +67,25 @@ impl Loss {
     }
 }
 
+/// A loss name that is none of `cauchy`, `huber` and `none`.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("expected cauchy, huber or none, got {0:?}")]
+pub struct UnknownLoss(pub String);
+
+impl std::str::FromStr for Loss {
+    type Err = UnknownLoss;
+
+    /// `cauchy`, `huber`, or `none` (plain least squares).
+    fn from_str(text: &str) -> Result<Loss, UnknownLoss> {
+        match text {
+            "cauchy" => Ok(Loss::Cauchy),
+            "huber" => Ok(Loss::Huber),
+            "none" => Ok(Loss::LeastSquares),
+            other => Err(UnknownLoss(other.to_string())),
+        }
+    }
+}
+
 /// What the fit may change and how.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FitOptions {
@@ -162,6 +181,11 @@ impl Fit {
     /// The fitted arm description (`start` with the fitted values).
     pub fn arm(&self, start: &Arm) -> Result<Arm, ParamError> {
         params::to_arm(start, &self.solved.theta)
+    }
+
+    /// Largest point residual of the start, outliers included \[m\].
+    pub fn max_before_m(&self) -> f64 {
+        self.before_m.iter().copied().fold(0.0, f64::max)
     }
 
     /// The fitted measurement frame `base_T_meas`.

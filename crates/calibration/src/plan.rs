@@ -59,6 +59,60 @@ impl Default for PlanOptions {
     }
 }
 
+/// The most poses a plan takes.
+pub const MAX_POSES: usize = 1000;
+/// The most candidate poses a plan draws.
+pub const MAX_CANDIDATES: usize = 1_000_000;
+/// The longest dwell at a pose \[s\].
+pub const MAX_DWELL_S: f64 = 600.0;
+/// The highest clearance above the mounting plane a plan may ask for \[m\].
+pub const MAX_CLEARANCE_M: f64 = 0.4;
+
+/// Which of a plan's options is out of its bounds.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum OptionsError {
+    /// Not 1..[`MAX_POSES`] poses.
+    #[error("the number of poses must be 1..1000, got {0}")]
+    Poses(usize),
+    /// Fewer candidates than poses, or more than [`MAX_CANDIDATES`].
+    #[error("must be at least the number of poses ({poses}) and at most 1000000, got {candidates}")]
+    Candidates {
+        /// Candidates asked for.
+        candidates: usize,
+        /// Poses asked for.
+        poses: usize,
+    },
+    /// A dwell that is not 0..[`MAX_DWELL_S`].
+    #[error("must be 0..600 s, got {0:?}")]
+    Dwell(f64),
+    /// A clearance that is not 0..[`MAX_CLEARANCE_M`].
+    #[error("must be 0..0.4 m, got {0:?}")]
+    Clearance(f64),
+}
+
+impl PlanOptions {
+    /// Checks the poses, the candidates, the dwell and the clearance against their
+    /// bounds, in that order.
+    pub fn check(&self) -> Result<(), OptionsError> {
+        if !(1..=MAX_POSES).contains(&self.poses) {
+            return Err(OptionsError::Poses(self.poses));
+        }
+        if !(self.candidates >= self.poses && self.candidates <= MAX_CANDIDATES) {
+            return Err(OptionsError::Candidates {
+                candidates: self.candidates,
+                poses: self.poses,
+            });
+        }
+        if !(self.dwell_s.is_finite() && (0.0..=MAX_DWELL_S).contains(&self.dwell_s)) {
+            return Err(OptionsError::Dwell(self.dwell_s));
+        }
+        if !(self.clearance_m.is_finite() && (0.0..=MAX_CLEARANCE_M).contains(&self.clearance_m)) {
+            return Err(OptionsError::Clearance(self.clearance_m));
+        }
+        Ok(())
+    }
+}
+
 /// Why no plan can be made.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum PlanError {
@@ -366,4 +420,59 @@ pub fn template(plan: &Plan, source: &str) -> String {
         ));
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn options_out_of_their_bounds_are_named_in_order() {
+        let ok = PlanOptions::default();
+        assert_eq!(ok.check(), Ok(()));
+        let with = |f: &dyn Fn(&mut PlanOptions)| {
+            let mut o = PlanOptions::default();
+            f(&mut o);
+            o.check()
+        };
+        assert_eq!(with(&|o| o.poses = 0), Err(OptionsError::Poses(0)));
+        assert_eq!(
+            with(&|o| o.poses = MAX_POSES + 1),
+            Err(OptionsError::Poses(1001))
+        );
+        assert_eq!(
+            with(&|o| o.candidates = 39),
+            Err(OptionsError::Candidates {
+                candidates: 39,
+                poses: 40
+            })
+        );
+        assert!(with(&|o| o.candidates = MAX_CANDIDATES + 1).is_err());
+        assert_eq!(with(&|o| o.candidates = 40), Ok(()));
+        for bad in [f64::NAN, f64::INFINITY, -1.0, 600.5] {
+            assert!(matches!(
+                with(&|o| o.dwell_s = bad),
+                Err(OptionsError::Dwell(_))
+            ));
+        }
+        assert_eq!(with(&|o| o.dwell_s = 0.0), Ok(()));
+        for bad in [f64::NAN, -0.01, 0.41] {
+            assert!(matches!(
+                with(&|o| o.clearance_m = bad),
+                Err(OptionsError::Clearance(_))
+            ));
+        }
+        // Poses first, then candidates, dwell and clearance.
+        assert_eq!(
+            with(&|o| {
+                o.dwell_s = -1.0;
+                o.poses = 0;
+            }),
+            Err(OptionsError::Poses(0))
+        );
+        assert_eq!(
+            with(&|o| o.dwell_s = -1.0).map_err(|e| e.to_string()),
+            Err("must be 0..600 s, got -1.0".to_string())
+        );
+    }
 }

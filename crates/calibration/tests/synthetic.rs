@@ -191,6 +191,26 @@ fn three_gross_outliers_are_flagged_and_do_not_drag_the_fit() {
     let f = fit(&Arm::nominal(), &data, &all_free()).expect("fits");
     assert_eq!(f.outliers, bad.to_vec());
     assert_recovered(&f, true);
+    // The report lists every pose, the outliers among them, and every free parameter.
+    let groups = all_free().groups;
+    let rows = calibration::output::summary(&f, groups);
+    let report = calibration::output::FitReport::new(&data, &f, None, Loss::Cauchy, &rows, 0.5);
+    assert_eq!(report.per_pose.len(), data.poses.len());
+    let flagged: Vec<usize> = report.outliers.iter().map(|p| p.line).collect();
+    let lines: Vec<usize> = bad.iter().map(|&i| data.poses[i].line).collect();
+    assert_eq!(flagged, lines);
+    assert!(report.per_pose.iter().all(|p| p.held_out_m.is_none()));
+    assert_eq!(report.per_pose[5].after_m, f.after_m[5]);
+    assert_eq!(report.parameters.len(), rows.len());
+    assert_eq!(report.parameters[0].parameter, rows[0].param.to_string());
+    assert_eq!((report.folds, report.held_out_rms_m), (0, None));
+    // The largest residual before the fit is one of them, and none is larger.
+    assert!(f.before_m.contains(&f.max_before_m()));
+    assert!(f.before_m.iter().all(|&r| r <= f.max_before_m()));
+    assert_eq!(
+        report.frame_translation_m,
+        <[f64; 3]>::from(f.frame().translation.vector)
+    );
     // Plain least squares is dragged: that is what the robust loss is for.
     let plain = fit(
         &Arm::nominal(),
@@ -359,4 +379,18 @@ fn parameters_the_noise_swamps_are_held_not_fitted() {
     for (p, se) in &f.standard_errors {
         assert!(*se <= calibration::identify::weak_limit(*p), "{p}: {se}");
     }
+}
+
+#[test]
+fn a_loss_reads_by_its_name() {
+    assert_eq!("cauchy".parse(), Ok(Loss::Cauchy));
+    assert_eq!("huber".parse(), Ok(Loss::Huber));
+    assert_eq!("none".parse(), Ok(Loss::LeastSquares));
+    let Err(e) = "Cauchy".parse::<Loss>() else {
+        panic!("names are lower case");
+    };
+    assert_eq!(
+        e.to_string(),
+        "expected cauchy, huber or none, got \"Cauchy\""
+    );
 }
