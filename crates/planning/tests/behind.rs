@@ -290,3 +290,115 @@ fn version_2_files_round_trip_and_version_1_files_are_read_without_the_half_behi
     let e = Map::from_text(&bad, "m.txt").unwrap_err();
     assert!(e.reason.contains("behind_index 1.5"), "{e}");
 }
+
+#[test]
+fn a_point_takes_the_numbers_of_its_side_of_the_yaw_axis() {
+    let arm = Arm::nominal();
+    let map = Map::compute(&arm, &spec(0.03, 20)).unwrap();
+    // A cell reached on both sides, with different indices.
+    let (i, c) = map
+        .cells
+        .iter()
+        .enumerate()
+        .find(|(_, c)| c.index > 0.0 && c.behind.index > 0.0 && c.index != c.behind.index)
+        .unwrap();
+    let (r, z) = map.center(i % map.nr, i / map.nr);
+    let front = map.at_point(&Vector3::new(r, 0.0, z));
+    assert_eq!(
+        (front.behind, front.index, front.pitch_range),
+        (false, c.index, c.pitch_range)
+    );
+    assert_eq!(front.cell, Some((r, z)));
+    assert_eq!(front.nearest, Some((r, z)));
+    assert!((front.r - r).abs() < 1e-15);
+    let back = map.at_point(&Vector3::new(-r, 0.0, z));
+    assert_eq!(
+        (back.behind, back.index, back.pitch_range),
+        (true, c.behind.index, c.behind.pitch_range)
+    );
+    // Off the grid: no cell, index 0, and the nearest reachable cell still found.
+    let far = map.at_point(&Vector3::new(5.0, 0.0, 0.1));
+    assert_eq!((far.cell, far.index, far.pitch_range), (None, 0.0, None));
+    assert!(far.nearest.is_some());
+    // A version 1 map holds nothing behind the axis: a point there takes the front's numbers.
+    let mut old = map.clone();
+    old.behind = false;
+    let back = old.at_point(&Vector3::new(-r, 0.0, z));
+    assert_eq!((back.behind, back.index), (false, c.index));
+}
+
+#[test]
+fn a_point_is_decided_by_solving_with_the_numbers_of_its_cell() {
+    use planning::workspace::{Orientation, reachable};
+    let arm = Arm::nominal();
+    let map = Map::compute(&arm, &spec(0.03, 20)).unwrap();
+    let down = Unit::new_normalize(Vector3::new(0.0, 0.0, -1.0));
+    for (p, approach) in [
+        (Vector3::new(0.25, 0.05, 0.05), None),
+        (Vector3::new(0.25, 0.05, 0.05), Some(down)),
+        (Vector3::new(-0.2, 0.0, 0.3), None),
+        (Vector3::new(3.0, 0.0, 0.0), None),
+    ] {
+        let a = map.reach(&arm, &p, approach);
+        let orientation = approach.map_or(Orientation::Any, Orientation::Approach);
+        assert_eq!(
+            a.witness,
+            reachable(&arm, &map.spec.obstacles, &p, orientation)
+        );
+        assert_eq!(a.at, map.at_point(&p));
+        let j = a.to_json();
+        assert_eq!(j["reachable"], a.witness.is_some());
+        assert_eq!(j["cell_behind_the_yaw_axis"], a.at.behind);
+        assert_eq!(j["approach"].is_null(), approach.is_none());
+        assert_eq!(j["point_m"], serde_json::json!([p.x, p.y, p.z]));
+    }
+    assert!(
+        map.reach(&arm, &Vector3::new(0.25, 0.05, 0.05), None)
+            .reachable()
+    );
+    assert!(
+        !map.reach(&arm, &Vector3::new(3.0, 0.0, 0.0), None)
+            .reachable()
+    );
+}
+
+#[test]
+fn the_answer_in_words_says_the_verdict_the_side_and_the_nearest_cell() {
+    let arm = Arm::nominal();
+    let map = Map::compute(&arm, &spec(0.03, 20)).unwrap();
+    let near = map
+        .reach(&arm, &Vector3::new(0.25, 0.05, 0.05), None)
+        .to_string();
+    let lines: Vec<&str> = near.lines().collect();
+    assert_eq!(lines[0], "(0.2500, 0.0500, 0.0500) m: reachable");
+    assert!(lines[1].starts_with("for example at ("), "{near}");
+    assert!(lines[2].contains("in front of the yaw axis (azimuth 0): reachability index"));
+    assert!(!near.contains("nearest reachable cell"));
+    let far = map
+        .reach(&arm, &Vector3::new(3.0, 0.0, 0.0), None)
+        .to_string();
+    assert!(far.starts_with("(3.0000, 0.0000, 0.0000) m: not reachable\ncell at r = 3.0000 m"));
+    assert!(
+        far.lines()
+            .last()
+            .unwrap()
+            .starts_with("nearest reachable cell: r = ")
+    );
+    let back = map
+        .reach(&arm, &Vector3::new(-0.2, 0.0, 0.3), None)
+        .to_string();
+    assert!(
+        back.contains("behind the yaw axis (azimuth 180 deg)"),
+        "{back}"
+    );
+    let mut old = map.clone();
+    old.behind = false;
+    let back = old
+        .reach(&arm, &Vector3::new(-0.2, 0.0, 0.3), None)
+        .to_string();
+    assert!(
+        back.contains("(azimuth 0; the map file holds nothing behind it)"),
+        "{back}"
+    );
+    assert!(near.ends_with('\n') && far.ends_with('\n'));
+}

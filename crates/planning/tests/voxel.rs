@@ -113,3 +113,26 @@ fn bad_grids_are_errors() {
         Err(MapError::NoDirections(0))
     ));
 }
+
+#[test]
+fn a_map_with_boxes_gets_its_volume_on_a_coarser_grid_and_one_without_none() {
+    let arm = Arm::nominal();
+    assert_eq!(
+        VoxelMap::for_map(&arm, &spec(0.03, 200, Vec::new())).unwrap(),
+        None
+    );
+    let v = VoxelMap::for_map(&arm, &spec(0.03, 200, vec![deck()]))
+        .unwrap()
+        .unwrap();
+    // The map's cells when coarse enough, at most 100 directions.
+    assert_eq!(v.spec, spec(0.03, 100, vec![deck()]));
+    assert_eq!(
+        v,
+        VoxelMap::compute(&arm, &spec(0.03, 100, vec![deck()])).unwrap()
+    );
+    // A finer map's voxels are 20 mm.
+    let v = VoxelMap::for_map(&arm, &spec(0.01, 12, vec![deck()]))
+        .unwrap()
+        .unwrap();
+    assert_eq!(v.spec, spec(0.02, 12, vec![deck()]));
+}

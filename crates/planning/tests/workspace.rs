@@ -1288,3 +1288,66 @@ fn never_over_claims(obstacles: Obstacles) {
         over.iter().take(5).cloned().collect::<Vec<_>>().join(", ")
     );
 }
+
+#[test]
+fn the_cell_count_is_the_cells_computed_and_the_ticks_given() {
+    let arm = Arm::nominal();
+    for res in [0.02, 0.0137, 0.05] {
+        let spec = spec(res, 8, plane());
+        let ticks = std::sync::atomic::AtomicU64::new(0);
+        let map = Map::compute_with_progress(&arm, &spec, &|| {
+            ticks.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        })
+        .unwrap();
+        let count = spec.cell_count(&arm);
+        assert_eq!(count, (map.nr * map.nz) as u64, "{res} m");
+        assert_eq!(count, map.cells.len() as u64, "{res} m");
+        assert_eq!(count, ticks.into_inner(), "{res} m");
+    }
+}
+
+#[test]
+fn an_analysis_holds_the_map_its_voxels_layer_and_levels_and_says_them_in_json() {
+    use planning::workspace::{Analysis, LevelReach, VoxelMap, programmable_accuracy};
+    let arm = Arm::nominal();
+    let heights = [0.02, 0.1];
+    let boxed = compute(&arm, &spec(0.04, 8, deck()));
+    let a = Analysis::of_map(&arm, boxed.clone(), &heights, 0.0).unwrap();
+    assert_eq!(a.map, boxed);
+    assert_eq!(a.voxels, VoxelMap::for_map(&arm, &boxed.spec).unwrap());
+    assert!(a.voxels.is_some());
+    assert_eq!(a.accuracy, programmable_accuracy(&arm, &boxed, 0.0));
+    assert_eq!(
+        a.levels,
+        heights.map(|z| LevelReach::compute(&arm, &boxed, z, 0.0))
+    );
+    let j = a.to_json();
+    let s = boxed.summary();
+    assert_eq!(j["cells"], boxed.nr * boxed.nz);
+    assert_eq!(j["reachable_cells"], s.reachable_cells);
+    assert_eq!(j["volume_m3"], s.volume_m3);
+    let (v, _) = a.voxels.as_ref().unwrap().volume_and_mean_index();
+    assert_eq!(j["voxels"]["volume_m3"], v);
+    assert_eq!(
+        j["programmable_accuracy"]["cells"],
+        a.accuracy.summary().cells
+    );
+    // In words.
+    assert_eq!(
+        s.to_string(),
+        format!(
+            "reachable volume: {:.4} m³; mean reachability index: {:.3}; maximum reach: {:.4} m",
+            s.volume_m3, s.mean_index, s.max_reach_m
+        )
+    );
+    let words = a.voxels.as_ref().unwrap().to_string();
+    assert!(
+        words.starts_with("on a 3-D grid of 40 mm voxels and 8 directions: reachable volume "),
+        "{words}"
+    );
+    // Without boxes the map's volume is exact: no voxels.
+    let free = Analysis::of_map(&arm, compute(&arm, &spec(0.04, 8, plane())), &[], 0.0).unwrap();
+    assert_eq!(free.voxels, None);
+    assert!(free.levels.is_empty());
+    assert!(free.to_json()["voxels"].is_null());
+}

@@ -33,6 +33,48 @@ pub struct AccuracyLayer {
     pub values_m: Vec<Option<f64>>,
 }
 
+/// The numbers of an [`AccuracyLayer`] over the cells that have a value.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AccuracySummary {
+    /// Cells with a value.
+    pub cells: usize,
+    /// The smallest value \[m\].
+    pub best_m: Option<f64>,
+    /// The median value (the upper one of an even count) \[m\].
+    pub median_m: Option<f64>,
+    /// Cells whose value is at most 0.5 mm.
+    pub within_half_mm: usize,
+}
+
+impl AccuracyLayer {
+    /// The layer's numbers over the cells that have a value.
+    pub fn summary(&self) -> AccuracySummary {
+        let mut values: Vec<f64> = self.values_m.iter().flatten().copied().collect();
+        values.sort_by(f64::total_cmp);
+        AccuracySummary {
+            cells: values.len(),
+            best_m: values.first().copied(),
+            median_m: values.get(values.len() / 2).copied(),
+            within_half_mm: values.iter().filter(|&&e| e <= 0.0005).count(),
+        }
+    }
+}
+
+impl std::fmt::Display for AccuracySummary {
+    /// `… cells, best … mm, median … mm, … within 0.5 mm` (`-` for a value of no cell).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mm = |v: Option<f64>| v.map_or("-".to_string(), |v| format!("{:.3}", v * 1e3));
+        write!(
+            f,
+            "{} cells, best {} mm, median {} mm, {} within 0.5 mm",
+            self.cells,
+            mm(self.best_m),
+            mm(self.median_m),
+            self.within_half_mm
+        )
+    }
+}
+
 /// The best tool-point error reachable by ticks at `p` with the approach within `tol` of
 /// straight down; `None` if no pose reaches `p` so.
 pub fn best_tick_error(arm: &Arm, p: &Vector3<f64>, tol: f64) -> Option<f64> {
@@ -106,6 +148,41 @@ pub fn programmable_accuracy(arm: &Arm, map: &Map, pitch_tolerance_rad: f64) -> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_summary_counts_the_cells_with_a_value() {
+        let layer = AccuracyLayer {
+            pitch_tolerance_rad: 0.0,
+            values_m: vec![
+                None,
+                Some(0.0004),
+                Some(0.002),
+                None,
+                Some(0.0005),
+                Some(0.001),
+            ],
+        };
+        let s = layer.summary();
+        assert_eq!(s.cells, 4);
+        assert_eq!(s.best_m, Some(0.0004));
+        // The upper median of 0.4, 0.5, 1 and 2 mm.
+        assert_eq!(s.median_m, Some(0.001));
+        assert_eq!(s.within_half_mm, 2);
+        assert_eq!(
+            s.to_string(),
+            "4 cells, best 0.400 mm, median 1.000 mm, 2 within 0.5 mm"
+        );
+        let empty = AccuracyLayer {
+            pitch_tolerance_rad: 0.0,
+            values_m: vec![None; 3],
+        }
+        .summary();
+        assert_eq!((empty.cells, empty.best_m, empty.median_m), (0, None, None));
+        assert_eq!(
+            empty.to_string(),
+            "0 cells, best - mm, median - mm, 0 within 0.5 mm"
+        );
+    }
 
     /// At a point of the stacking band, the error is what FK of the best ticks gives,
     /// never worse than the 3⁵ quantisation, and a tolerance only helps.

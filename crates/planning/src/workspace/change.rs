@@ -4,6 +4,8 @@
 use arm::Arm;
 use nalgebra::Vector3;
 
+use toml_input::InputError;
+
 use super::map::Map;
 use super::obstacles::Obstacles;
 use super::reachable::{Orientation, reachable};
@@ -49,6 +51,38 @@ pub struct PointChange {
     pub point: Vector3<f64>,
     /// Whether it becomes reachable (otherwise it stops being reachable).
     pub becomes_reachable: bool,
+}
+
+impl std::fmt::Display for PointChange {
+    /// `seam point at s = 12.0 mm (0.250, 0.000, 0.100) m stops being reachable`, or
+    /// ``object `red` pick (…) m stops being reachable`` (an object's point that becomes
+    /// reachable without its coordinates).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let p = self.point;
+        let verdict = if self.becomes_reachable {
+            "becomes reachable"
+        } else {
+            "stops being reachable"
+        };
+        match (&self.what, self.becomes_reachable) {
+            (PointKind::Seam { s_m }, _) => write!(
+                f,
+                "seam point at s = {:.1} mm ({:.3}, {:.3}, {:.3}) m {verdict}",
+                s_m * 1e3,
+                p.x,
+                p.y,
+                p.z
+            ),
+            (PointKind::Object { object, point }, false) => write!(
+                f,
+                "object `{object}` {point} ({:.3}, {:.3}, {:.3}) m {verdict}",
+                p.x, p.y, p.z
+            ),
+            (PointKind::Object { object, point }, true) => {
+                write!(f, "object `{object}` {point} {verdict}")
+            }
+        }
+    }
 }
 
 /// Which point of a job a [`PointChange`] is.
@@ -135,4 +169,87 @@ pub fn weld_changes(before: &Arm, after: &Arm, job: &WeldJob) -> Vec<PointChange
             becomes_reachable: a[i],
         })
         .collect()
+}
+
+/// The points of the job in `text` (from the file `file`) that `before` → `after` flips:
+/// a weld job (a file with a `seam`) by [`weld_changes`], else a pick-and-place task by
+/// [`task_changes`] among `obstacles`.
+pub fn job_changes(
+    before: &Arm,
+    after: &Arm,
+    text: &str,
+    file: &str,
+    obstacles: &Obstacles,
+) -> Result<Vec<PointChange>, InputError> {
+    let is_weld = text
+        .parse::<toml::Table>()
+        .is_ok_and(|t| t.contains_key("seam"));
+    Ok(if is_weld {
+        weld_changes(before, after, &WeldJob::from_toml_str(text, file)?)
+    } else {
+        task_changes(before, after, &Task::from_toml_str(text, file)?, obstacles)
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_point_change_reads_as_the_limits_report_lists_it() {
+        let seam = PointChange {
+            what: PointKind::Seam { s_m: 0.0125 },
+            point: Vector3::new(0.25, -0.0004, 0.1),
+            becomes_reachable: false,
+        };
+        assert_eq!(
+            seam.to_string(),
+            "seam point at s = 12.5 mm (0.250, -0.000, 0.100) m stops being reachable"
+        );
+        let pick = |becomes_reachable| PointChange {
+            what: PointKind::Object {
+                object: "red".to_string(),
+                point: "above pick",
+            },
+            point: Vector3::new(0.2, 0.05, 0.12),
+            becomes_reachable,
+        };
+        assert_eq!(
+            pick(false).to_string(),
+            "object `red` above pick (0.200, 0.050, 0.120) m stops being reachable"
+        );
+        assert_eq!(
+            pick(true).to_string(),
+            "object `red` above pick becomes reachable"
+        );
+    }
+
+    #[test]
+    fn a_job_file_is_a_weld_when_it_has_a_seam_and_errors_are_located() {
+        let arm = Arm::nominal();
+        let none = Obstacles {
+            mounting_plane: true,
+            boxes: Vec::new(),
+        };
+        let task = include_str!("../../../../programs/stacking.toml");
+        // The same arm: nothing flips.
+        assert_eq!(
+            job_changes(&arm, &arm, task, "stacking.toml", &none),
+            Ok(Vec::new())
+        );
+        let weld = include_str!("../../../../programs/weld-line.toml");
+        assert_eq!(
+            job_changes(&arm, &arm, weld, "weld-line.toml", &none),
+            Ok(Vec::new())
+        );
+        // A seam makes it a weld job: its own faults are reported.
+        let Err(e) = job_changes(&arm, &arm, "seam = 3\n", "bad.toml", &none) else {
+            panic!("a seam that is a number is refused");
+        };
+        assert_eq!(e.file, "bad.toml");
+        let Err(e) = job_changes(&arm, &arm, "name = \"x\"\n", "task.toml", &none) else {
+            panic!("a task without objects is refused");
+        };
+        assert_eq!(e.file, "task.toml");
+    }
 }

@@ -34,6 +34,91 @@ pub struct LimitChange {
     pub tick: u8,
 }
 
+/// Why a text is not a limit change (`JOINT.min=VALUE` or `JOINT.max=VALUE`).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum LimitParseError {
+    /// No `=`.
+    #[error("{0:?} must read JOINT.min=VALUE or JOINT.max=VALUE")]
+    NoValue(String),
+    /// No `.` before the `=`.
+    #[error("{0:?} must read JOINT.min or JOINT.max")]
+    NoBound(String),
+    /// Not a joint's name.
+    #[error("unknown joint {0:?} (base, shoulder, elbow, wrist_roll, wrist_pitch)")]
+    UnknownJoint(String),
+    /// Neither `min` nor `max`.
+    #[error("unknown bound {0:?} (min or max)")]
+    UnknownBound(String),
+    /// The value is not a number.
+    #[error("{0:?} is not a number")]
+    NotANumber(String),
+    /// The value is NaN or infinite.
+    #[error("{0:?} is not finite")]
+    NotFinite(String),
+    /// A value in ticks that is not a whole number.
+    #[error("{0:?} is not a whole tick")]
+    NotWholeTick(String),
+    /// The value, as a tick, is outside the servo's range.
+    #[error("{text:?} gives tick {tick}, outside 0..255")]
+    OutsideTicks {
+        /// The whole change as written.
+        text: String,
+        /// The tick it gives.
+        tick: f64,
+    },
+}
+
+impl LimitChange {
+    /// Reads `JOINT.min=VALUE` or `JOINT.max=VALUE` (joints by their servo's name:
+    /// `base`, `shoulder`, `elbow`, `wrist_roll`, `wrist_pitch`; blanks around each part
+    /// are ignored). VALUE is a tick, or with `deg` a model angle in degrees, taken to
+    /// the nearest tick of `arm`'s calibration.
+    pub fn parse(arm: &Arm, text: &str, deg: bool) -> Result<LimitChange, LimitParseError> {
+        let (lhs, value) = text
+            .split_once('=')
+            .ok_or_else(|| LimitParseError::NoValue(text.to_string()))?;
+        let (joint, bound) = lhs
+            .trim()
+            .split_once('.')
+            .ok_or_else(|| LimitParseError::NoBound(lhs.to_string()))?;
+        let joint = Joint::ALL
+            .into_iter()
+            .find(|j| j.servo().name() == joint.trim())
+            .ok_or_else(|| LimitParseError::UnknownJoint(joint.to_string()))?;
+        let bound = match bound.trim() {
+            "min" => Bound::Min,
+            "max" => Bound::Max,
+            other => return Err(LimitParseError::UnknownBound(other.to_string())),
+        };
+        let v: f64 = value
+            .trim()
+            .parse()
+            .map_err(|_| LimitParseError::NotANumber(value.to_string()))?;
+        if !v.is_finite() {
+            return Err(LimitParseError::NotFinite(value.to_string()));
+        }
+        let tick = if deg {
+            arm.joints[joint.index()].tick_exact(v.to_radians()).round()
+        } else {
+            if v.fract() != 0.0 {
+                return Err(LimitParseError::NotWholeTick(value.to_string()));
+            }
+            v
+        };
+        if !(0.0..=255.0).contains(&tick) {
+            return Err(LimitParseError::OutsideTicks {
+                text: text.to_string(),
+                tick,
+            });
+        }
+        Ok(LimitChange {
+            joint,
+            bound,
+            tick: tick as u8,
+        })
+    }
+}
+
 /// Why a limit change is refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum LimitError {
@@ -184,4 +269,71 @@ pub fn sensitivity(
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_limit_change_reads_back_as_written_in_ticks_and_in_degrees() {
+        let arm = Arm::nominal();
+        for joint in Joint::ALL {
+            for (bound, name) in [(Bound::Min, "min"), (Bound::Max, "max")] {
+                for tick in [0u8, 17, 200, 255] {
+                    let text = format!(" {} . {name} = {tick} ", joint.servo().name());
+                    let want = LimitChange { joint, bound, tick };
+                    assert_eq!(LimitChange::parse(&arm, &text, false), Ok(want));
+                    // The tick's own angle, in degrees, is that tick.
+                    let deg = arm.joints[joint.index()]
+                        .angle(f64::from(tick))
+                        .to_degrees();
+                    let text = format!("{}.{name}={deg}", joint.servo().name());
+                    assert_eq!(LimitChange::parse(&arm, &text, true), Ok(want), "{text}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_bad_limit_change_says_what_is_wrong() {
+        let arm = Arm::nominal();
+        let err = |text: &str, deg: bool| LimitChange::parse(&arm, text, deg).err();
+        use LimitParseError as E;
+        assert_eq!(
+            err("elbow.min", false),
+            Some(E::NoValue("elbow.min".into()))
+        );
+        assert_eq!(err("elbow=3", false), Some(E::NoBound("elbow".into())));
+        assert_eq!(
+            err("knee.min=3", false),
+            Some(E::UnknownJoint("knee".into()))
+        );
+        assert_eq!(
+            err("elbow.low=3", false),
+            Some(E::UnknownBound("low".into()))
+        );
+        assert_eq!(err("elbow.min=x", false), Some(E::NotANumber("x".into())));
+        assert_eq!(err("elbow.min=inf", true), Some(E::NotFinite("inf".into())));
+        assert_eq!(
+            err("elbow.min=3.5", false),
+            Some(E::NotWholeTick("3.5".into()))
+        );
+        assert_eq!(
+            err("elbow.max=256", false),
+            Some(E::OutsideTicks {
+                text: "elbow.max=256".into(),
+                tick: 256.0
+            })
+        );
+        assert_eq!(
+            err("elbow.max=256", false).map(|e| e.to_string()),
+            Some("\"elbow.max=256\" gives tick 256, outside 0..255".to_string())
+        );
+        // Degrees far past the servo's range.
+        assert!(matches!(
+            err("elbow.max=900", true),
+            Some(E::OutsideTicks { .. })
+        ));
+    }
 }

@@ -96,6 +96,31 @@ impl MapSpec {
         Ok(())
     }
 
+    /// The grid [`Map::compute`] visits for `arm`: cell centres from (r0, z0), `nr` × `nz`
+    /// cells of `resolution_m`, covering the arm's reach in r and its height range in z.
+    fn grid(&self, arm: &Arm) -> Grid {
+        let g = &arm.geometry;
+        let reach = g.r_sk1 + g.l_cl1 + g.forearm() + g.hand();
+        let res = self.resolution_m;
+        let z_lo = g.h_sk1 - (g.l_cl1 + g.forearm() + g.hand());
+        let z_hi = g.h_sk1 + g.l_cl1 + g.forearm() + g.hand();
+        let z0 = (z_lo / res).floor() * res + res / 2.0;
+        Grid {
+            r0: res / 2.0,
+            z0,
+            nr: (reach / res).ceil() as usize + 1,
+            nz: ((z_hi - z0) / res).ceil() as usize + 1,
+        }
+    }
+
+    /// The number of cells [`Map::compute`] visits for `arm` (each calls the progress
+    /// tick of [`Map::compute_with_progress`] once), for a spec that [`MapSpec::check`]
+    /// accepts.
+    pub fn cell_count(&self, arm: &Arm) -> u64 {
+        let g = self.grid(arm);
+        (g.nr as u64).saturating_mul(g.nz as u64)
+    }
+
     /// Refuses a grid of more than [`MAX_CELLS`] cells.
     pub(crate) fn check_cells(&self, cells: f64, reach_m: f64) -> Result<(), MapError> {
         if cells.is_finite() && cells <= MAX_CELLS {
@@ -109,6 +134,32 @@ impl MapSpec {
             })
         }
     }
+}
+
+/// What a map holds for a point in space ([`Map::at_point`]). Lengths \[m\], angles
+/// \[rad\].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MapPoint {
+    /// The point's distance from the yaw axis.
+    pub r: f64,
+    /// The centre (r, z) of its cell, if the grid holds it.
+    pub cell: Option<(f64, f64)>,
+    /// Whether the numbers are those behind the yaw axis (azimuth π).
+    pub behind: bool,
+    /// The cell's reachability index on that side (0 outside the grid).
+    pub index: f64,
+    /// The cell's pitch range with the wrist roll at 0 on that side.
+    pub pitch_range: Option<(f64, f64)>,
+    /// The centre (r, z) of the nearest reachable cell.
+    pub nearest: Option<(f64, f64)>,
+}
+
+/// A map's grid over (r, z): the first cell centre and the number of cells each way.
+struct Grid {
+    r0: f64,
+    z0: f64,
+    nr: usize,
+    nz: usize,
 }
 
 /// What the half-plane behind the yaw axis holds at a cell's mirror image: the point
@@ -265,6 +316,17 @@ pub struct Summary {
     pub reachable_cells: usize,
     /// Closed-form kinematic evaluations made (IK branches, FK and Jacobian calls).
     pub evaluations: u64,
+}
+
+impl std::fmt::Display for Summary {
+    /// `reachable volume: … m³; mean reachability index: …; maximum reach: … m`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "reachable volume: {:.4} m³; mean reachability index: {:.3}; maximum reach: {:.4} m",
+            self.volume_m3, self.mean_index, self.max_reach_m
+        )
+    }
 }
 
 /// The map over (r, z).
@@ -529,14 +591,8 @@ impl Map {
         let cells = (reach / spec.resolution_m + 2.0)
             * (2.0 * (g.l_cl1 + g.forearm() + g.hand()) / spec.resolution_m + 3.0);
         spec.check_cells(cells, reach)?;
-        let reach = g.r_sk1 + g.l_cl1 + g.forearm() + g.hand();
         let res = spec.resolution_m;
-        let nr = (reach / res).ceil() as usize + 1;
-        let z_lo = g.h_sk1 - (g.l_cl1 + g.forearm() + g.hand());
-        let z_hi = g.h_sk1 + g.l_cl1 + g.forearm() + g.hand();
-        let z0 = (z_lo / res).floor() * res + res / 2.0;
-        let nz = ((z_hi - z0) / res).ceil() as usize + 1;
-        let r0 = res / 2.0;
+        let Grid { r0, z0, nr, nz } = spec.grid(arm);
         let dirs = fibonacci_sphere(spec.directions);
         let results: Vec<(Cell, u64)> = (0..nr * nz)
             .into_par_iter()
@@ -651,6 +707,32 @@ impl Map {
         let iz = ((z - self.z0_m) / res).round();
         (ir >= 0.0 && iz >= 0.0 && (ir as usize) < self.nr && (iz as usize) < self.nz)
             .then_some((ir as usize, iz as usize))
+    }
+
+    /// What the map holds for the point `p` of the base frame: its cell in the arm's
+    /// plane (r the distance from the yaw axis), with the numbers of the side of the yaw
+    /// axis the point is on — in front (x ≥ 0, azimuth 0), or behind it (azimuth π)
+    /// where the map holds that half — and the nearest reachable cell.
+    pub fn at_point(&self, p: &Vector3<f64>) -> MapPoint {
+        let r = p.x.hypot(p.y);
+        let at = self.locate(r, p.z);
+        let cell = at.and_then(|(ir, iz)| self.cell(ir, iz).copied());
+        let behind = self.behind && p.x < 0.0;
+        let (index, pitch_range) = match cell {
+            Some(c) if behind => (c.behind.index, c.behind.pitch_range),
+            Some(c) => (c.index, c.pitch_range),
+            None => (0.0, None),
+        };
+        MapPoint {
+            r,
+            cell: at.map(|(ir, iz)| self.center(ir, iz)),
+            behind,
+            index,
+            pitch_range,
+            nearest: self
+                .nearest_reachable(r, p.z)
+                .map(|(ir, iz)| self.center(ir, iz)),
+        }
     }
 
     /// The reachable cell nearest to (r, z) (for answers that say where to go instead).

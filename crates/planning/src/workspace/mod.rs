@@ -38,6 +38,8 @@
 //! reachable volume voxel by voxel.
 
 mod accuracy;
+mod analysis;
+mod answer;
 mod change;
 mod directions;
 mod file;
@@ -48,20 +50,28 @@ mod map;
 mod obstacles;
 mod point;
 mod reachable;
+mod scene;
 mod voxel;
 
-pub use accuracy::{AZIMUTHS, AccuracyLayer, best_tick_error, programmable_accuracy};
-pub use change::{CellChange, PointChange, PointKind, cell_changes, task_changes, weld_changes};
+pub use accuracy::{
+    AZIMUTHS, AccuracyLayer, AccuracySummary, best_tick_error, programmable_accuracy,
+};
+pub use analysis::Analysis;
+pub use answer::ReachAnswer;
+pub use change::{
+    CellChange, PointChange, PointKind, cell_changes, job_changes, task_changes, weld_changes,
+};
 pub use directions::fibonacci_sphere;
 pub use file::{MAGIC as MAP_MAGIC, MapFileError};
 pub use half::Half;
 pub use level::{Level, LevelReach, reach_level};
 pub use limits::{
-    Bound, Comparison, LimitChange, LimitError, Sensitivity, compare, sensitivity, with_limits,
+    Bound, Comparison, LimitChange, LimitError, LimitParseError, Sensitivity, compare, sensitivity,
+    with_limits,
 };
 pub use map::{
     Behind, Cell, MAX_CELLS, MAX_DIRECTIONS, MAX_RESOLUTION_M, MIN_PITCH_STEP_RAD,
-    MIN_RESOLUTION_M, Map, MapError, MapSpec, Summary,
+    MIN_RESOLUTION_M, Map, MapError, MapPoint, MapSpec, Summary,
 };
 pub use obstacles::{BoxObstacle, Obstacles};
 pub use point::{
@@ -69,4 +79,5 @@ pub use point::{
     reach_point_with,
 };
 pub use reachable::{Orientation, Reacher, cylindrical, down_pitches, reachable};
-pub use voxel::VoxelMap;
+pub use scene::{Scene, SceneError};
+pub use voxel::{VOXEL_DIRECTIONS, VOXEL_RESOLUTION_M, VoxelMap};

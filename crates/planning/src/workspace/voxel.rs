@@ -27,7 +27,29 @@ pub struct VoxelMap {
     pub evaluations: u64,
 }
 
+/// The coarsest voxel the volume of a map with boxes is counted on \[m\] (a finer map's
+/// voxels are this size: the grid has a dimension more).
+pub const VOXEL_RESOLUTION_M: f64 = 0.02;
+/// The most directions per voxel of the volume of a map with boxes.
+pub const VOXEL_DIRECTIONS: usize = 100;
+
 impl VoxelMap {
+    /// The exact reachable volume that goes with a map of `spec`: where boxes break the
+    /// yaw symmetry, the grid of `spec` with voxels of at least [`VOXEL_RESOLUTION_M`] and
+    /// at most [`VOXEL_DIRECTIONS`] directions; `None` without boxes (the map's own
+    /// volume is exact then).
+    pub fn for_map(arm: &Arm, spec: &MapSpec) -> Result<Option<VoxelMap>, MapError> {
+        if spec.obstacles.boxes.is_empty() {
+            return Ok(None);
+        }
+        let vspec = MapSpec {
+            resolution_m: spec.resolution_m.max(VOXEL_RESOLUTION_M),
+            directions: spec.directions.min(VOXEL_DIRECTIONS),
+            ..spec.clone()
+        };
+        VoxelMap::compute(arm, &vspec).map(Some)
+    }
+
     /// Computes the grid in parallel (deterministic for any thread count).
     pub fn compute(arm: &Arm, spec: &MapSpec) -> Result<VoxelMap, MapError> {
         spec.check()?;
@@ -107,5 +129,19 @@ impl VoxelMap {
             reached.iter().sum::<f64>() / reached.len() as f64
         };
         (v, mean)
+    }
+}
+
+impl std::fmt::Display for VoxelMap {
+    /// `on a 3-D grid of 20 mm voxels and 100 directions: reachable volume … m³, mean
+    /// index …`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let (volume, mean) = self.volume_and_mean_index();
+        write!(
+            f,
+            "on a 3-D grid of {:.0} mm voxels and {} directions: reachable volume {volume:.4} m³, mean index {mean:.3}",
+            self.spec.resolution_m * 1e3,
+            self.spec.directions
+        )
     }
 }
