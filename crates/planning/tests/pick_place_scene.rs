@@ -200,3 +200,64 @@ fn the_automatic_order_is_never_slower_than_the_file_order() {
         }
     }
 }
+
+#[test]
+fn the_wall_scene_file_plans_as_its_boxes_say_and_the_summary_reports_each_move_and_box() {
+    let arm = Arm::nominal();
+    let t = stacking();
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../programs/wall-scene.toml"),
+    )
+    .unwrap();
+    let scene = planning::workspace::Scene::from_toml_str(&text, "wall-scene.toml").unwrap();
+    // The file's wall is the scene box `wall`.
+    assert_eq!(scene.environment(), wall());
+    let opts = PlanOptions {
+        env: scene.environment(),
+        order: Order::File,
+    };
+    let s = plan_with(&t, &arm, "stacking.toml", &opts).unwrap().summary;
+    // One group per run of a label, its numbers the least over the run.
+    let groups = s.move_groups();
+    let mut runs: Vec<Vec<&planning::pick_place::MoveClearance>> = Vec::new();
+    for m in &s.moves {
+        match runs.last_mut() {
+            Some(r) if r[0].label == m.label => r.push(m),
+            _ => runs.push(vec![m]),
+        }
+    }
+    assert_eq!(groups.len(), runs.len());
+    assert!(groups.len() < s.moves.len(), "some moves share a label");
+    for (g, run) in groups.iter().zip(&runs) {
+        assert_eq!(g.label, run[0].label);
+        let least = run
+            .iter()
+            .map(|m| m.margin_clearance_m)
+            .fold(f64::INFINITY, f64::min);
+        assert_eq!(g.margin.0, least);
+        let bound = run
+            .iter()
+            .map(|m| m.margin_bound_m)
+            .fold(f64::INFINITY, f64::min);
+        assert_eq!(g.bound, bound);
+        for (k, d) in g.objects.iter().enumerate() {
+            let ds: Vec<f64> = run.iter().filter_map(|m| m.objects_m[k]).collect();
+            let want = (!ds.is_empty()).then(|| ds.iter().copied().fold(f64::INFINITY, f64::min));
+            assert_eq!(*d, want, "{} object {k}", g.label);
+        }
+    }
+    // The JSON: every move, each object by name, the wall by its name, the verdict.
+    let j = s.to_json(&t);
+    assert_eq!(j["moves"].as_array().unwrap().len(), s.moves.len());
+    let names: Vec<&String> = j["moves"][0]["objects_m"]
+        .as_object()
+        .unwrap()
+        .keys()
+        .collect();
+    let mut want: Vec<&String> = t.objects.iter().map(|o| &o.name).collect();
+    want.sort();
+    assert_eq!(names, want);
+    assert_eq!(j["scene"][0]["box"], "wall");
+    assert_eq!(j["meets_margin"], true);
+    assert_eq!(j["cycle_time_s"], s.cycle_time_s);
+}

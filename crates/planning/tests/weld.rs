@@ -1148,3 +1148,85 @@ fn the_tick_dp_equals_brute_force_on_short_seams() {
         }
     }
 }
+
+#[test]
+fn the_plan_and_fig11_as_json_hold_every_point_pass_branch_and_root() {
+    let arm = Arm::nominal();
+    let job = WeldJob::from_toml_str(LINE_TOML, "weld-line.toml").unwrap();
+    let plan = plan(&arm, &job, &WeldOptions::default(), "weld-line.toml").unwrap();
+    let j = plan.to_json();
+    assert_eq!(j["keyframes"], plan.program.keyframes.len());
+    assert_eq!(j["points"].as_array().unwrap().len(), plan.points.len());
+    let passes: Vec<[usize; 2]> = plan.passes.iter().map(|r| [r.start, r.end]).collect();
+    assert_eq!(j["passes"], serde_json::json!(passes));
+    assert_eq!(j["densification_rounds"], plan.rounds);
+    assert_eq!(j["max_program_tip_error_m"], plan.max_program_tip_error_m);
+    let i = plan.points.len() / 2;
+    let f = planning::weld::figures::fig11(&arm, &job, &plan, i).unwrap();
+    let j = f.to_json();
+    assert_eq!(j["point"], i);
+    let curves = j["curves"].as_array().unwrap();
+    assert_eq!(curves.len(), planning::weld::BRANCHES.len());
+    let samples: usize = curves
+        .iter()
+        .map(|c| c["theta_rad_l_star_m"].as_array().unwrap().len())
+        .sum();
+    assert_eq!(samples, f.curve.len());
+    assert_eq!(j["roots"].as_array().unwrap().len(), f.roots.len());
+    assert_eq!(j["stage1"]["theta_rad"], f.stage1.0);
+    assert_eq!(
+        j["theta_reference"],
+        planning::weld::figures::THETA_REFERENCE
+    );
+    assert!(["front", "back"].contains(&curves[0]["branch"]["yaw"].as_str().unwrap()));
+}
+
+#[test]
+fn a_plan_notes_what_it_does_otherwise_than_its_job_asks_in_order() {
+    use planning::weld::notes::Note;
+    use planning::weld::plan::{Shortened, Unreachable};
+    let arm = Arm::nominal();
+    let job = WeldJob::from_toml_str(LINE_TOML, "weld-line.toml").unwrap();
+    let mut plan = plan(&arm, &job, &WeldOptions::default(), "weld-line.toml").unwrap();
+    // The example keeps its speed and tolerance, with nothing shortened, flipped or left.
+    assert!(plan.slowest_travel_m_s >= job.travel_speed_m_s * 0.999);
+    assert!(plan.notes(&job).is_empty(), "{:?}", plan.notes(&job));
+    // A job asking more than the plan gives.
+    let mut asked = job.clone();
+    asked.travel_speed_m_s = plan.slowest_travel_m_s * 2.0;
+    asked.tolerance_m = plan.max_interpolation_error_m / 2.0;
+    plan.flips = vec![1];
+    plan.shortened = vec![Shortened {
+        pass: 2,
+        what: "approach",
+        length_m: 0.004,
+    }];
+    plan.skipped = vec![Unreachable {
+        index: 7,
+        s_m: 0.05,
+        tip: [0.3, 0.0, 0.1],
+        residual_m: 0.0,
+        reason: "out of reach".to_string(),
+    }];
+    let notes = plan.notes(&asked);
+    assert!(matches!(notes[0], Note::Slowed { .. }));
+    assert!(matches!(notes[1], Note::OffSeam { rounds, .. } if rounds == plan.rounds));
+    assert!(matches!(notes[2], Note::Shortened(s, a) if s.pass == 2 && a == job.approach_m));
+    assert_eq!(notes[3], Note::Flip(1, plan.points[1].s_m));
+    assert!(matches!(notes[4], Note::Skipped(u) if u.index == 7));
+    assert_eq!(notes.len(), 5);
+    assert_eq!(
+        notes[4].to_string(),
+        "skipped: point at s = 50.0 mm (0.3000, 0.0000, 0.1000): out of reach"
+    );
+    assert!(
+        notes[0]
+            .to_string()
+            .starts_with("travel speed: the joints' speed limits slow the tip to ")
+    );
+    assert!(
+        notes[2]
+            .to_string()
+            .starts_with("approach of pass 2 shortened to 4.0 mm: ")
+    );
+}

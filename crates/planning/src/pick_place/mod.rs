@@ -17,6 +17,7 @@
 
 mod order;
 mod plan;
+mod summary;
 mod task;
 mod transfer;
 
@@ -25,5 +26,6 @@ pub use plan::{
     ApproachHeight, Limiter, Margin, MoveClearance, ObjectClearance, Plan, PlanError, PlanOptions,
     QuantisationError, SceneClearance, Summary, TransferPath, blocks, plan, plan_with,
 };
+pub use summary::MoveGroup;
 pub use task::{GripperSpec, Motion, Object, Task};
 pub use transfer::MAX_SAMPLES;

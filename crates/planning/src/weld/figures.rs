@@ -11,7 +11,7 @@ use program::{Program, Trace};
 use super::job::WeldJob;
 use super::plan::{PointReport, WeldPlan};
 use super::pose::wire_of;
-use super::sweep::{SweepBranch, l_star_curve, sweep};
+use super::sweep::{BRANCHES, SweepBranch, l_star_curve, sweep};
 
 /// θ samples of the Fig. 11 curve (the strip has half as many).
 pub const THETA_SAMPLES: usize = 720;
@@ -63,6 +63,41 @@ pub struct Fig11 {
     pub fitted_theta_rad: f64,
     /// Whether the point's pose is the planar one.
     pub planar: bool,
+}
+
+impl Fig11 {
+    /// The data as JSON (`weld --json`'s `fig11`): the curve per branch as
+    /// `[θ, l*]` pairs, every root, stage 1's root, the fit's θ and [`THETA_REFERENCE`].
+    pub fn to_json(&self) -> serde_json::Value {
+        let branch = |b: &SweepBranch| serde_json::json!({"yaw": format!("{:?}", b.yaw).to_lowercase(), "forearm_sign": b.forearm_sign});
+        let curves: Vec<serde_json::Value> = BRANCHES
+            .iter()
+            .map(|b| {
+                let pts: Vec<[f64; 2]> = self
+                    .curve
+                    .iter()
+                    .filter(|(_, br, _)| br == b)
+                    .map(|(t, _, l)| [*t, *l])
+                    .collect();
+                serde_json::json!({"branch": branch(b), "theta_rad_l_star_m": pts})
+            })
+            .collect();
+        serde_json::json!({
+            "point": self.point,
+            "s_m": self.s_m,
+            "l_cl1_m": self.l_cl1_m,
+            "theta_reference": THETA_REFERENCE,
+            "curves": curves,
+            "roots": self.roots.iter().map(|r| serde_json::json!({
+                "branch": branch(&r.branch),
+                "theta_rad": r.theta_rad,
+                "inside_limits": r.inside_limits,
+            })).collect::<Vec<_>>(),
+            "stage1": {"theta_rad": self.stage1.0, "l_star_m": self.stage1.1},
+            "fitted": {"theta_rad": self.fitted_theta_rad},
+            "planar": self.planar,
+        })
+    }
 }
 
 /// The Fig. 11 data at seam point `i` of the plan, if it has one.

@@ -11,12 +11,14 @@
 //!   errors along the seam).
 //! - [`solve`]: the three stages over a list of points; [`plan`]: densification, tick
 //!   quantisation, the program and its summary; [`ticks`]: the exact tick search per seam
-//!   point and the choice of ticks along each pass.
+//!   point and the choice of ticks along each pass; [`notes`]: what a plan does
+//!   otherwise than its job asks, in words.
 
 pub mod branch;
 pub mod figures;
 pub mod fit;
 pub mod job;
+pub mod notes;
 pub mod plan;
 pub mod pose;
 pub mod seam;

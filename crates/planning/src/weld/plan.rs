@@ -235,6 +235,31 @@ pub struct WeldPlan {
     pub duration_s: f64,
 }
 
+impl WeldPlan {
+    /// The plan's numbers as JSON (`weld --json`, beside the paths of its files): the
+    /// program's size, every point and pass, the three stages' summaries and timings.
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "keyframes": self.program.keyframes.len(),
+            "duration_s": self.duration_s,
+            "points": self.points,
+            "skipped": self.skipped,
+            "passes": self.passes.iter().map(|r| [r.start, r.end]).collect::<Vec<_>>(),
+            "flips": self.flips,
+            "shortened": self.shortened,
+            "stage1": self.stage1,
+            "fitted": self.fitted,
+            "programmed": self.programmed,
+            "fit": self.fit,
+            "stage_times_s": self.stage_times_s,
+            "densification_rounds": self.rounds,
+            "max_interpolation_error_m": self.max_interpolation_error_m,
+            "max_program_tip_error_m": self.max_program_tip_error_m,
+            "slowest_travel_m_s": self.slowest_travel_m_s,
+        })
+    }
+}
+
 /// Why a weld cannot be planned.
 #[derive(Debug, Error)]
 pub enum WeldError {
