@@ -4,10 +4,37 @@
 use std::path::{Path, PathBuf};
 
 use arm::Arm;
+use planning::pick_place::Task;
+use planning::weld::WeldJob;
+use toml_input::InputError;
 
 use crate::error::ReportError;
 use crate::html::{HtmlReport, HtmlSection, write_index};
-use crate::job::Page;
+use crate::job::{Job, Page};
+
+/// The example jobs, embedded so that the demo runs from any directory.
+const STACKING: &str = include_str!("../../../programs/stacking.toml");
+const WELD_LINE: &str = include_str!("../../../programs/weld-line.toml");
+const WELD_ARC: &str = include_str!("../../../programs/weld-arc.toml");
+
+/// The demo's jobs: the stacking task, the weld along a line and along an arc (the
+/// committed examples of `programs/`).
+pub fn jobs() -> Result<Vec<Job>, InputError> {
+    Ok(vec![
+        Job::Task(
+            Task::from_toml_str(STACKING, "programs/stacking.toml")?,
+            "stacking.toml".to_string(),
+        ),
+        Job::Weld(
+            WeldJob::from_toml_str(WELD_LINE, "programs/weld-line.toml")?,
+            "weld-line.toml".to_string(),
+        ),
+        Job::Weld(
+            WeldJob::from_toml_str(WELD_ARC, "programs/weld-arc.toml")?,
+            "weld-arc.toml".to_string(),
+        ),
+    ])
+}
 
 /// The workspace's headline numbers, as the index shows them.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -18,6 +45,15 @@ pub struct WorkspaceNumbers {
     pub mean_index: f64,
     /// Maximum reach \[m\].
     pub max_reach_m: f64,
+}
+
+/// The link back from each report of the demo (one directory below the index) to the
+/// index.
+pub fn up() -> Option<(String, PathBuf)> {
+    Some((
+        "all of the demo".to_string(),
+        PathBuf::from("../index.html"),
+    ))
 }
 
 /// What each job of the demo is, for its section of the index.
@@ -108,4 +144,23 @@ pub fn index(
         },
         dir,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_demo_runs_the_three_examples_each_described() {
+        let Ok(jobs) = jobs() else {
+            panic!("the embedded examples are valid");
+        };
+        let names: Vec<String> = jobs.iter().map(Job::name).collect();
+        assert_eq!(names, ["stacking", "weld-line", "weld-arc"]);
+        assert!(names.iter().all(|n| !about(n).is_empty()));
+        assert!(matches!(jobs[0], Job::Task(..)));
+        assert!(matches!(jobs[2], Job::Weld(..)));
+        // Each page is one directory below the index.
+        assert_eq!(up().map(|(_, p)| p), Some(PathBuf::from("../index.html")));
+    }
 }

@@ -38,6 +38,6 @@ pub use chart::{Chart, Series, SeriesStyle};
 pub use error::ReportError;
 pub use heatmap::{Category, Heatmap, Palette, render_heatmap};
 pub use html::{HtmlReport, HtmlSection, write_index};
-pub use program_charts::{inputs_chart, side_view_chart, top_view_chart};
+pub use program_charts::{inputs_chart, side_view_chart, simulation_charts, top_view_chart};
 pub use render::{render, render_png, render_svg};
 pub use ticks::{Ticks, linear_ticks, log_ticks, tick_labels};

@@ -90,6 +90,59 @@ pub struct Limits<'a> {
     pub task_lines: &'a [String],
 }
 
+impl Limits<'_> {
+    /// The comparison in lines (`limits`' summary): the grid, the volume and the mean
+    /// index before and after with their change, the cells lost, gained, narrowed and
+    /// widened, and the volume lost and gained.
+    pub fn summary_lines(&self) -> [String; 5] {
+        let (sb, sa) = self.summaries;
+        let cmp = self.comparison;
+        [
+            format!("grid: {}", grid_line(self.before)),
+            format!(
+                "reachable volume: {:.4} → {:.4} m³ ({:+.4} m³)",
+                sb.volume_m3, sa.volume_m3, cmp.volume_change_m3
+            ),
+            format!(
+                "mean reachability index: {:.3} → {:.3} ({:+.3})",
+                sb.mean_index, sa.mean_index, cmp.mean_index_change
+            ),
+            format!(
+                "cells lost: {}, gained: {}; reachable over fewer azimuths: {}, more: {}",
+                cmp.cells_lost, cmp.cells_gained, cmp.cells_narrowed, cmp.cells_widened
+            ),
+            format!(
+                "volume lost: {:.4} m³, gained: {:.4} m³",
+                cmp.volume_lost_m3, cmp.volume_gained_m3
+            ),
+        ]
+    }
+
+    /// The numbers as JSON (`limits --json`, beside the page's path): the changes, the
+    /// volumes and indices before and after, the grid, the cells and volume lost and
+    /// gained, the sensitivity and the task points.
+    pub fn to_json(&self) -> serde_json::Value {
+        let (sb, sa) = self.summaries;
+        let cmp = self.comparison;
+        let spec = &self.before.spec;
+        serde_json::json!({
+            "changes": self.changes,
+            "before": {"volume_m3": sb.volume_m3, "mean_index": sb.mean_index, "max_reach_m": sb.max_reach_m},
+            "after": {"volume_m3": sa.volume_m3, "mean_index": sa.mean_index, "max_reach_m": sa.max_reach_m},
+            "resolution_m": spec.resolution_m,
+            "directions": spec.directions,
+            "cells_lost": cmp.cells_lost,
+            "cells_gained": cmp.cells_gained,
+            "cells_narrowed": cmp.cells_narrowed,
+            "cells_widened": cmp.cells_widened,
+            "volume_lost_m3": cmp.volume_lost_m3,
+            "volume_gained_m3": cmp.volume_gained_m3,
+            "sensitivity": self.sensitivity.iter().map(|s| serde_json::json!({"joint": s.joint, "bound": s.bound.name(), "ticks": s.ticks, "volume_per_tick_m3": s.volume_per_tick_m3})).collect::<Vec<_>>(),
+            "task_points": self.task_lines,
+        })
+    }
+}
+
 /// Writes the overlay (PNG and SVG) and `index.html` into `dir` (which exists); returns
 /// the page's path.
 pub fn page(l: &Limits<'_>, dir: &Path) -> Result<PathBuf, ReportError> {

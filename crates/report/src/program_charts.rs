@@ -6,6 +6,20 @@ use program::{Program, Trace};
 
 use crate::chart::{Chart, Series, SeriesStyle};
 
+/// The charts of a program's simulation by their file stems: the inputs, and the tool
+/// path of `trace` from the side and from above.
+pub fn simulation_charts(
+    program: &Program,
+    trace: &Trace,
+    title: &str,
+) -> [(&'static str, Chart); 3] {
+    [
+        ("inputs", inputs_chart(program, title)),
+        ("path-side", side_view_chart(trace, program, title)),
+        ("path-top", top_view_chart(trace, program, title)),
+    ]
+}
+
 /// The six servo inputs \[ticks\] against time \[s\]. The program interpolates linearly
 /// between keyframes, so the keyframes are exactly the polyline's vertices.
 pub fn inputs_chart(program: &Program, title: &str) -> Chart {

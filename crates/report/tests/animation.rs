@@ -802,3 +802,48 @@ fn shadows_and_drop_lines_lie_on_the_floor_under_what_casts_them() {
     // The blocks were seen in the air (carried, stacked), with their drop lines.
     assert!(raised > 10, "{raised} raised blocks");
 }
+
+#[test]
+fn the_animation_and_its_strip_as_json_name_both_files_and_every_number() {
+    let gif = report::AnimationSummary {
+        file: PathBuf::from("r/animation.gif"),
+        frames: 10,
+        frame_delay_cs: 4,
+        playback_fps: 25.0,
+        speed: 2.0,
+        size: (640, 480),
+        program_s: 0.8,
+        playback_s: 0.4,
+    };
+    let strip = report::StripSummary {
+        file: PathBuf::from("r/animation-keyframes.png"),
+        keyframes: vec![0, 3],
+        times_s: vec![0.0, 0.8],
+        grid: (2, 1),
+        size: (640, 240),
+    };
+    let j = gif.to_json(&strip);
+    assert_eq!(j["gif"], "r/animation.gif");
+    assert_eq!(j["strip"], "r/animation-keyframes.png");
+    assert_eq!(
+        (j["frames"].as_u64(), j["frame_delay_cs"].as_u64()),
+        (Some(10), Some(4))
+    );
+    assert_eq!(j["size_px"], serde_json::json!([640, 480]));
+    assert_eq!(j["strip_size_px"], serde_json::json!([640, 240]));
+    assert_eq!(j["strip_keyframes"], serde_json::json!([0, 3]));
+    assert_eq!(j["strip_times_s"], serde_json::json!([0.0, 0.8]));
+    assert_eq!(
+        (j["speed"].as_f64(), j["playback_s"].as_f64()),
+        (Some(2.0), Some(0.4))
+    );
+    // In words.
+    assert_eq!(
+        gif.to_string(),
+        "r/animation.gif: 10 frames of 640×480 px, 40 ms each (25.0 fps), 2× speed: 0.80 s of program in 0.40 s"
+    );
+    assert_eq!(
+        strip.to_string(),
+        "r/animation-keyframes.png: 2 key frames (640×240 px) at t = 0.00, 0.80 s"
+    );
+}

@@ -474,3 +474,15 @@ fn every_series_is_in_the_legend_drawn_as_the_series_is_and_beside_the_plot() {
         assert!(right >= 4, "series {i}: {right} legend pixels of {rgb:?}");
     }
 }
+
+#[test]
+fn a_simulation_charts_the_inputs_and_the_tool_path_from_the_side_and_from_above() {
+    let p = stacking();
+    let trace = Trace::sample(&p, &Arm::nominal(), 20.0);
+    let charts = report::simulation_charts(&p, &trace, "stacking");
+    let stems: Vec<&str> = charts.iter().map(|(s, _)| *s).collect();
+    assert_eq!(stems, ["inputs", "path-side", "path-top"]);
+    assert_eq!(charts[0].1, inputs_chart(&p, "stacking"));
+    assert_eq!(charts[1].1, side_view_chart(&trace, &p, "stacking"));
+    assert_eq!(charts[2].1, top_view_chart(&trace, &p, "stacking"));
+}

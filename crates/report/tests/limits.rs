@@ -109,3 +109,54 @@ fn every_cell_drawn_agrees_with_the_two_maps() {
         format!("lost ({} cells)", cmp.cells_lost)
     );
 }
+
+#[test]
+fn the_json_holds_the_changes_the_comparison_the_sensitivity_and_the_task_points() {
+    let before = map(&[true, true, false, true, false]);
+    let after = map(&[true, false, true, true, false]);
+    let cmp = compare(&before, &after);
+    let cells = cell_changes(&before, &after);
+    let changes = ["elbow.min=40".to_string()];
+    let sens = [planning::workspace::Sensitivity {
+        joint: Joint::Elbow,
+        bound: Bound::Min,
+        ticks: 5,
+        volume_per_tick_m3: 2e-6,
+    }];
+    let lines = ["t.toml: object `red` pick becomes reachable".to_string()];
+    let l = report::limits::Limits {
+        arm: &Arm::nominal(),
+        changes: &changes,
+        before: &before,
+        summaries: (before.summary(), after.summary()),
+        comparison: &cmp,
+        cells: &cells,
+        sensitivity: &sens,
+        checked: &[],
+        task_lines: &lines,
+    };
+    let j = l.to_json();
+    assert_eq!(j["changes"], serde_json::json!(changes));
+    assert_eq!(
+        (j["cells_lost"].as_u64(), j["cells_gained"].as_u64()),
+        (Some(1), Some(1))
+    );
+    assert_eq!(j["volume_lost_m3"], cmp.volume_lost_m3);
+    assert_eq!(j["before"]["volume_m3"], before.summary().volume_m3);
+    assert_eq!(j["directions"], before.spec.directions);
+    assert_eq!(j["sensitivity"][0]["joint"], "elbow");
+    assert_eq!(j["sensitivity"][0]["bound"], "min");
+    assert_eq!(j["task_points"][0], lines[0]);
+    // In words: the grid first, then the volumes and the cells.
+    let words = l.summary_lines();
+    assert_eq!(
+        words[0],
+        format!("grid: {}", report::limits::grid_line(&before))
+    );
+    assert!(
+        words[3].starts_with("cells lost: 1, gained: 1;"),
+        "{}",
+        words[3]
+    );
+    assert!(words[1].starts_with("reachable volume: "));
+}

@@ -19,6 +19,7 @@ use rayon::prelude::*;
 use super::camera::Camera;
 use super::palette::{Palette, TRANSPARENT_INDEX};
 use super::render::{self, Caption};
+use super::strip::StripSummary;
 use super::{
     AnimationOptions, Overlay, OverlaySim, Scene, fit_camera, frame_times, keyframe_label,
 };
@@ -46,6 +47,46 @@ pub struct AnimationSummary {
     pub program_s: f64,
     /// How long one pass of the animation plays \[s\] (frames × delay).
     pub playback_s: f64,
+}
+
+impl std::fmt::Display for AnimationSummary {
+    /// `FILE: N frames of W×H px, D ms each (F fps), S× speed: P s of program in Q s`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "{}: {} frames of {}×{} px, {} ms each ({:.1} fps), {}× speed: {:.2} s of program in {:.2} s",
+            self.file.display(),
+            self.frames,
+            self.size.0,
+            self.size.1,
+            u32::from(self.frame_delay_cs) * 10,
+            self.playback_fps,
+            self.speed,
+            self.program_s,
+            self.playback_s,
+        )
+    }
+}
+
+impl AnimationSummary {
+    /// The animation and its key-frame `strip` as JSON (`animate --json`): the files,
+    /// frames, delays, speed, sizes and times.
+    pub fn to_json(&self, strip: &StripSummary) -> serde_json::Value {
+        serde_json::json!({
+            "gif": self.file.display().to_string(),
+            "frames": self.frames,
+            "frame_delay_cs": self.frame_delay_cs,
+            "playback_fps": self.playback_fps,
+            "speed": self.speed,
+            "size_px": [self.size.0, self.size.1],
+            "program_s": self.program_s,
+            "playback_s": self.playback_s,
+            "strip": strip.file.display().to_string(),
+            "strip_keyframes": strip.keyframes,
+            "strip_times_s": strip.times_s,
+            "strip_size_px": [strip.size.0, strip.size.1],
+        })
+    }
 }
 
 /// Renders `program` on `arm` (with `overlay`) as an animated GIF at `path` and returns

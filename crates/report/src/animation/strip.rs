@@ -35,6 +35,22 @@ pub struct StripSummary {
     pub size: (u32, u32),
 }
 
+impl std::fmt::Display for StripSummary {
+    /// `FILE: N key frames (W×H px) at t = T1, T2, … s`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let times: Vec<String> = self.times_s.iter().map(|t| format!("{t:.2}")).collect();
+        write!(
+            f,
+            "{}: {} key frames ({}×{} px) at t = {} s",
+            self.file.display(),
+            self.keyframes.len(),
+            self.size.0,
+            self.size.1,
+            times.join(", "),
+        )
+    }
+}
+
 /// `n` of `count` indices, evenly spread from the first to the last.
 fn spread(count: usize, n: usize) -> Vec<usize> {
     match (count, n) {

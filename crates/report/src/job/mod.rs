@@ -44,7 +44,40 @@ pub struct Page {
     pub strip: PathBuf,
 }
 
+impl Page {
+    /// The page as JSON (`report --json`, each page of `demo --json`): its name, its path
+    /// and its headline numbers as `[name, value]` pairs.
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "name": self.name,
+            "index": self.index.display().to_string(),
+            "headline": self.headline,
+        })
+    }
+}
+
 impl Job {
+    /// A program as it is, named by its `task` metadata, else by the stem of its file
+    /// `path` (`program` without one).
+    pub fn program(program: Program, path: &Path) -> Job {
+        let name = program
+            .meta("task")
+            .map(str::to_string)
+            .or_else(|| path.file_stem().map(|s| s.to_string_lossy().into_owned()))
+            .unwrap_or_else(|| "program".to_string());
+        Job::Program(program, name)
+    }
+
+    /// The steps of making its page, for a progress bar: one per message [`page`] gives
+    /// (planning, the weld charts, simulating, animating), and the page itself.
+    pub fn steps(&self) -> u64 {
+        match self {
+            Job::Task(..) => 4,
+            Job::Weld(..) => 5,
+            Job::Program(..) => 3,
+        }
+    }
+
     /// The job's name: the task's or weld's own, or the program's.
     pub fn name(&self) -> String {
         match self {
@@ -249,11 +282,7 @@ pub fn page_in(
         ));
     }
     let mut sim = Vec::new();
-    for (file, chart) in [
-        ("inputs", crate::inputs_chart(&program, &name)),
-        ("path-side", crate::side_view_chart(&trace, &program, &name)),
-        ("path-top", crate::top_view_chart(&trace, &program, &name)),
-    ] {
+    for (file, chart) in crate::simulation_charts(&program, &trace, &name) {
         let png = dir.join(file).with_extension("png");
         // The weld charts already drew the inputs.
         if !(file == "inputs" && weld_charts_written) {
