@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use arm::Arm;
 use calibration::params::Groups;
-use calibration::plan::{Criterion, PlanOptions, plan, program, template};
+use calibration::plan::{Criterion, OptionsError, PlanOptions, plan, program, template};
 use serde::Serialize;
 
 use crate::Outcome;
@@ -33,9 +33,7 @@ fn bad(flag: &'static str, reason: String) -> CliError {
 
 /// `<stem>-measurements.csv` beside the program.
 fn default_template(program: &Path) -> PathBuf {
-    let stem = program
-        .file_stem()
-        .map_or("calibration".into(), |s| s.to_string_lossy().into_owned());
+    let stem = super::stem(program, "calibration");
     program.with_file_name(format!("{stem}-measurements.csv"))
 }
 
@@ -50,34 +48,31 @@ pub(crate) fn run(
     let Some(output) = &a.output else {
         return Err(bad("-o", "--plan needs -o PROGRAM.csv".to_string()));
     };
-    if !(1..=1000).contains(&poses) {
-        return Err(bad(
-            "--plan",
-            format!("the number of poses must be 1..1000, got {poses}"),
-        ));
-    }
-    if !(c.candidates >= poses && c.candidates <= 1_000_000) {
-        return Err(bad(
-            "--candidates",
-            format!(
-                "must be at least the number of poses ({poses}) and at most 1000000, got {}",
-                c.candidates
-            ),
-        ));
-    }
-    if !(c.dwell.is_finite() && (0.0..=600.0).contains(&c.dwell)) {
-        return Err(bad(
-            "--dwell",
-            format!("must be 0..600 s, got {:?}", c.dwell),
-        ));
-    }
-    if !(c.clearance.is_finite() && (0.0..=0.4).contains(&c.clearance)) {
-        return Err(bad(
-            "--clearance",
-            format!("must be 0..0.4 m, got {:?}", c.clearance),
-        ));
-    }
-    let obstacles = super::workspace::obstacles(c.scene.as_deref(), c.deck.as_deref(), false)?;
+    let mut opts = PlanOptions {
+        poses,
+        candidates: c.candidates,
+        seed: c.seed,
+        // Planned for every parameter, so that the same poses serve any --fit.
+        groups: Groups {
+            geometry: true,
+            frame: true,
+        },
+        clearance_m: c.clearance,
+        dwell_s: c.dwell,
+        criterion: Criterion::A,
+        ..PlanOptions::default()
+    };
+    opts.check().map_err(|e| {
+        let flag = match e {
+            OptionsError::Poses(_) => "--plan",
+            OptionsError::Candidates { .. } => "--candidates",
+            OptionsError::Dwell(_) => "--dwell",
+            OptionsError::Clearance(_) => "--clearance",
+        };
+        bad(flag, e.to_string())
+    })?;
+    opts.obstacles =
+        super::workspace::scene(c.scene.as_deref(), c.deck.as_deref(), false)?.obstacles;
     let template_path = c
         .template
         .clone()
@@ -88,36 +83,13 @@ pub(crate) fn run(
             "the template must not overwrite the program".to_string(),
         ));
     }
-    let opts = PlanOptions {
-        poses,
-        candidates: c.candidates,
-        seed: c.seed,
-        // Planned for every parameter, so that the same poses serve any --fit.
-        groups: Groups {
-            geometry: true,
-            frame: true,
-        },
-        clearance_m: c.clearance,
-        obstacles,
-        dwell_s: c.dwell,
-        criterion: Criterion::A,
-    };
     let planned = plan(arm, &opts)?;
     let source = format!("{poses} -o {}", output.display());
     let prog = program(arm, &planned, c.dwell, &source);
-    let faults = prog.validate(arm);
-    if !faults.is_empty() {
-        return Err(CliError::Program(program::ProgramError::Invalid {
-            file: output.display().to_string(),
-            faults,
-        }));
-    }
-    let csv = prog.to_csv();
-    let tmpl = template(&planned, &source);
     // The program and its template land together, or not at all.
     let mut outputs = Outputs::new();
-    outputs.text(output, &csv)?;
-    outputs.text(&template_path, &tmpl)?;
+    outputs.program(&prog, output, arm)?;
+    outputs.text(&template_path, &template(&planned, &source))?;
     let written = outputs.commit()?;
     if json {
         let doc = PlanJson {
@@ -131,8 +103,7 @@ pub(crate) fn run(
             candidates: c.candidates,
             log_det_information: planned.log_det,
         };
-        serde_json::to_writer_pretty(&mut *out, &doc)?;
-        writeln!(out)?;
+        super::print_json(out, &doc)?;
     } else {
         writeln!(
             out,

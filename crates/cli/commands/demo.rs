@@ -3,14 +3,10 @@
 //! workspace report; and one page linking them all.
 
 use std::io::Write;
-use std::path::PathBuf;
 use std::time::Instant;
 
 use arm::Arm;
-use planning::pick_place::Task;
-use planning::weld::WeldJob;
-use report::demo::WorkspaceNumbers;
-use report::job::{Job, Page, page};
+use report::job::{Page, page};
 
 use crate::Outcome;
 use crate::args::{DemoArgs, WorkspaceArgs};
@@ -19,38 +15,8 @@ use crate::commands::workspace;
 use crate::error::CliError;
 use crate::outputs::Outputs;
 
-/// The example jobs, embedded so that the demo runs from any directory.
-const STACKING: &str = include_str!("../../../programs/stacking.toml");
-const WELD_LINE: &str = include_str!("../../../programs/weld-line.toml");
-const WELD_ARC: &str = include_str!("../../../programs/weld-arc.toml");
-
 /// Steps of the demo (three jobs, the workspace, the index).
 const STEPS: usize = 5;
-
-/// The link back from each report to the demo's page.
-fn up() -> Option<(String, PathBuf)> {
-    Some((
-        "all of the demo".to_string(),
-        PathBuf::from("../index.html"),
-    ))
-}
-
-fn jobs() -> Result<Vec<Job>, CliError> {
-    Ok(vec![
-        Job::Task(
-            Task::from_toml_str(STACKING, "programs/stacking.toml")?,
-            "stacking.toml".to_string(),
-        ),
-        Job::Weld(
-            WeldJob::from_toml_str(WELD_LINE, "programs/weld-line.toml")?,
-            "weld-line.toml".to_string(),
-        ),
-        Job::Weld(
-            WeldJob::from_toml_str(WELD_ARC, "programs/weld-arc.toml")?,
-            "weld-arc.toml".to_string(),
-        ),
-    ])
-}
 
 pub(crate) fn run(
     arm: &Arm,
@@ -67,7 +33,7 @@ pub(crate) fn run(
     let mut outputs = Outputs::new();
     let out_dir = outputs.dir(&a.out)?;
     let mut pages: Vec<Page> = Vec::new();
-    for (k, job) in jobs()?.into_iter().enumerate() {
+    for (k, job) in report::demo::jobs()?.into_iter().enumerate() {
         bar.set_position(k as u64);
         let name = job.name();
         let step = std::sync::Mutex::new(String::new());
@@ -75,7 +41,7 @@ pub(crate) fn run(
             arm,
             job,
             &out_dir.join(&name),
-            up(),
+            report::demo::up(),
             &opts,
             &|m| {
                 if let Ok(mut s) = step.lock() {
@@ -108,35 +74,21 @@ pub(crate) fn run(
         heights: "0.02,0.1,0.2".to_string(),
         pitch_tolerance: 0.0,
         out: out_dir.join("workspace"),
-        up: up(),
+        up: report::demo::up(),
     };
-    let mut ws_json = Vec::new();
-    let ws = bar.suspend(|| workspace::run(arm, &ws_args, true, &mut ws_json));
-    if let Err(e) = outputs.check(ws) {
-        bar.finish_and_clear();
-        return Err(e);
-    }
-    let ws_json = outputs.unstage(&String::from_utf8_lossy(&ws_json));
-    let ws: serde_json::Value = serde_json::from_str(&ws_json)?;
+    let ws = bar.suspend(|| workspace::make(arm, &ws_args));
+    let mut ws = match outputs.check(ws) {
+        Ok(ws) => ws,
+        Err(e) => {
+            bar.finish_and_clear();
+            return Err(e);
+        }
+    };
+    ws.unstage(|text| outputs.unstage(text));
     bar.set_position(4);
     bar.set_message("index");
-    let number = |k: &str| {
-        ws.get(k)
-            .and_then(serde_json::Value::as_f64)
-            .unwrap_or(f64::NAN)
-    };
     let elapsed = started.elapsed().as_secs_f64();
-    let index = report::demo::index(
-        arm,
-        &pages,
-        &WorkspaceNumbers {
-            volume_m3: number("volume_m3"),
-            mean_index: number("mean_index"),
-            max_reach_m: number("max_reach_m"),
-        },
-        elapsed,
-        &out_dir,
-    );
+    let index = report::demo::index(arm, &pages, &ws.analysis.map.summary(), elapsed, &out_dir);
     match &index {
         Ok(_) => {
             bar.set_message("done");
@@ -149,13 +101,12 @@ pub(crate) fn run(
     if json {
         let doc = serde_json::json!({
             "index": index.display().to_string(),
-            "pages": pages.iter().map(|p| serde_json::json!({"name": p.name, "index": p.index.display().to_string(), "headline": p.headline})).collect::<Vec<_>>(),
-            "workspace": ws,
+            "pages": pages.iter().map(Page::to_json).collect::<Vec<_>>(),
+            "workspace": ws.json(),
             "elapsed_s": elapsed,
             "written": crate::outputs::written_json(&written),
         });
-        serde_json::to_writer_pretty(&mut *out, &doc)?;
-        writeln!(out)?;
+        super::print_json(out, &doc)?;
         return Ok(Outcome::Success);
     }
     for p in &pages {

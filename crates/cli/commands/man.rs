@@ -73,8 +73,7 @@ pub(crate) fn run(a: &ManArgs, json: bool, out: &mut dyn Write) -> Result<Outcom
     let written: Vec<PathBuf> = outputs.commit()?;
     if json {
         let doc = serde_json::json!({"written": crate::outputs::written_json(&written)});
-        serde_json::to_writer_pretty(&mut *out, &doc)?;
-        writeln!(out)?;
+        super::print_json(out, &doc)?;
     } else {
         crate::outputs::print_written(out, &written)?;
     }

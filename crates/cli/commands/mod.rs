@@ -41,3 +41,36 @@ pub(crate) fn load_arm(path: Option<&Path>) -> Result<Arm, CliError> {
         }
     }
 }
+
+/// The text of the input file `path`, noted as an input (no output of the run may be it).
+pub(crate) fn read_input(path: &Path) -> Result<String, CliError> {
+    crate::outputs::note_input(path);
+    toml_input::read_text(path).map_err(|source| CliError::ReadInput {
+        path: path.to_path_buf(),
+        source,
+    })
+}
+
+/// The file name of a path, for metadata that must not depend on where it was run.
+pub(crate) fn file_name(p: &Path) -> String {
+    p.file_name().map_or_else(
+        || p.display().to_string(),
+        |n| n.to_string_lossy().into_owned(),
+    )
+}
+
+/// The stem of a path's file name, or `default` where it has none.
+pub(crate) fn stem(path: &Path, default: &str) -> String {
+    path.file_stem()
+        .map_or_else(|| default.to_string(), |s| s.to_string_lossy().into_owned())
+}
+
+/// Prints `doc` as a command's `--json` document: pretty, and a newline after it.
+pub(crate) fn print_json(
+    out: &mut dyn std::io::Write,
+    doc: &impl serde::Serialize,
+) -> Result<(), CliError> {
+    serde_json::to_writer_pretty(&mut *out, doc)?;
+    writeln!(out)?;
+    Ok(())
+}

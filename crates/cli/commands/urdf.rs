@@ -26,8 +26,7 @@ pub(crate) fn run(
                     "urdf": path.display().to_string(),
                     "written": crate::outputs::written_json(&written),
                 });
-                serde_json::to_writer_pretty(&mut *out, &doc)?;
-                writeln!(out)?;
+                super::print_json(out, &doc)?;
             } else {
                 crate::outputs::print_written(out, &written)?;
             }

@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use arm::Arm;
 use planning::pick_place::Task;
 use planning::weld::WeldJob;
+use planning::workspace::Summary;
 use toml_input::InputError;
 
 use crate::error::ReportError;
@@ -36,17 +37,6 @@ pub fn jobs() -> Result<Vec<Job>, InputError> {
     ])
 }
 
-/// The workspace's headline numbers, as the index shows them.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct WorkspaceNumbers {
-    /// Reachable volume \[m³\].
-    pub volume_m3: f64,
-    /// Mean reachability index.
-    pub mean_index: f64,
-    /// Maximum reach \[m\].
-    pub max_reach_m: f64,
-}
-
 /// The link back from each report of the demo (one directory below the index) to the
 /// index.
 pub fn up() -> Option<(String, PathBuf)> {
@@ -71,12 +61,12 @@ pub fn about(name: &str) -> &'static str {
 }
 
 /// Writes the demo's `index.html` into `dir`: the jobs' `pages` (each in the directory of
-/// its name), the workspace report (in `workspace/`) with its numbers `ws`, and
+/// its name), the workspace report (in `workspace/`) with its map's numbers `ws`, and
 /// `elapsed_s`, how long the demo took. Returns the page's path.
 pub fn index(
     arm: &Arm,
     pages: &[Page],
-    ws: &WorkspaceNumbers,
+    ws: &Summary,
     elapsed_s: f64,
     dir: &Path,
 ) -> Result<PathBuf, ReportError> {
