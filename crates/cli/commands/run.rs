@@ -7,48 +7,18 @@ use arm::Arm;
 use executor::arcos::StatusLayout;
 use executor::log::Log;
 use executor::run::{Progress, RunOptions, run_arcos, run_ssc};
-use executor::schedule::{self, Schedule};
+use executor::schedule;
 use program::Program;
 
 use crate::Outcome;
 use crate::args::{LayoutArg, ProtocolArg, RunArgs};
 use crate::error::CliError;
 
-/// The keyframe of `--resume-from`: a label (first match) or a keyframe number.
-fn resume_index(program: &Program, spec: &str) -> Result<usize, CliError> {
-    if let Some(i) = program.keyframes.iter().position(|k| k.label == spec) {
-        return Ok(i);
-    }
-    match spec.parse::<usize>() {
-        Ok(i) if i < program.keyframes.len() => Ok(i),
-        Ok(i) => Err(CliError::BadArgument {
-            flag: "--resume-from",
-            reason: format!(
-                "keyframe {i} does not exist (the program has {})",
-                program.keyframes.len()
-            ),
-        }),
-        Err(_) => Err(CliError::BadArgument {
-            flag: "--resume-from",
-            reason: format!("no keyframe is labelled {spec:?}, and it is not a keyframe number"),
-        }),
-    }
-}
-
 fn default_log(program: &Path) -> PathBuf {
-    let stem = program.file_stem().map_or_else(
-        || "program".to_string(),
-        |s| s.to_string_lossy().into_owned(),
-    );
     PathBuf::from("reports")
-        .join(stem)
+        .join(super::stem(program, "program"))
         .join("execution-log.csv")
 }
-
-/// The line an SSC run starts with.
-pub(crate) const SSC_NO_READ_BACK: &str = "SSC has no read-back: dropped bytes, a silent or \
-unplugged controller and servos that do not follow go undetected; only failed writes and \
-interrupts stop this run (each then sends servo power off, 255 12 0)";
 
 /// Refuses a log that would overwrite the program, that is a directory, or that lies under
 /// a regular file: checked before the port is opened.
@@ -74,65 +44,6 @@ fn refuse_log_path(log: &Path, program: &Path) -> Result<(), CliError> {
     Ok(())
 }
 
-/// The one place `run` writes a file: its log, created (with its directory) once the port
-/// is open, and flushed row by row as the run goes (a record of what the arm did, so it is
-/// not staged).
-fn open_log(path: &Path) -> Result<Log, CliError> {
-    let write_error = |source| CliError::WriteOutput {
-        path: path.to_path_buf(),
-        source,
-    };
-    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
-        std::fs::create_dir_all(dir).map_err(write_error)?;
-    }
-    Log::to_file(path).map_err(write_error)
-}
-
-fn hex(bytes: &[u8]) -> String {
-    bytes
-        .iter()
-        .map(|b| format!("{b:02X}"))
-        .collect::<Vec<_>>()
-        .join(" ")
-}
-
-fn dry_run(
-    program: &Program,
-    schedule: &Schedule,
-    from: usize,
-    out: &mut dyn Write,
-) -> Result<(), CliError> {
-    writeln!(
-        out,
-        "dry run: {} keyframes, {:.3} s; {} bursts, {} bytes, {:.1} % of the {}-baud line",
-        program.keyframes.len(),
-        program.duration_s(),
-        schedule.steps.len(),
-        schedule.bytes(),
-        100.0 * schedule.line_utilisation(),
-        schedule.baud
-    )?;
-    for st in schedule.from_keyframe(from) {
-        let what: Vec<String> = if st.commands.is_empty() {
-            st.ssc
-                .iter()
-                .map(|(s, p)| format!("servo {s} → {p}"))
-                .collect()
-        } else {
-            st.commands.iter().map(ToString::to_string).collect()
-        };
-        writeln!(
-            out,
-            "{:9.3} s  → keyframe {:3}  {}\n             {}",
-            st.at_s,
-            st.keyframe,
-            what.join(", "),
-            hex(&st.bytes)
-        )?;
-    }
-    Ok(())
-}
-
 pub(crate) fn run(
     arm: &Arm,
     a: &RunArgs,
@@ -142,7 +53,12 @@ pub(crate) fn run(
     // Everything is checked before the port is touched: an invalid program sends nothing.
     let program = Program::read(&a.program, arm)?;
     let from = match &a.resume_from {
-        Some(spec) => resume_index(&program, spec)?,
+        Some(spec) => program
+            .keyframe_index(spec)
+            .map_err(|e| CliError::BadArgument {
+                flag: "--resume-from",
+                reason: e.to_string(),
+            })?,
         None => 0,
     };
     // --baud and --power-up-wait are bounded as they are parsed (args.rs).
@@ -163,7 +79,7 @@ pub(crate) fn run(
         ProtocolArg::Ssc => schedule::ssc(&program, a.baud, opts.ssc_rate_hz),
     };
     if a.dry_run {
-        dry_run(&program, &schedule, from, out)?;
+        write!(out, "{}", schedule.listing(&program, from))?;
         return Ok(Outcome::Success);
     }
     let port_path = a.port.clone().unwrap_or_default();
@@ -177,13 +93,19 @@ pub(crate) fn run(
         port: port_path.clone(),
         reason: e.to_string(),
     })?;
-    let log = open_log(&log_path)?;
+    // The one place `run` writes a file: its log, created (with its directory) once the
+    // port is open, and flushed row by row as the run goes (a record of what the arm did,
+    // so it is not staged).
+    let log = Log::create(&log_path).map_err(|source| CliError::WriteOutput {
+        path: log_path.clone(),
+        source,
+    })?;
     if a.protocol == ProtocolArg::Ssc {
         if json {
             // Standard output stays one JSON document (it has "read_back": false).
-            eprintln!("{SSC_NO_READ_BACK}");
+            eprintln!("{}", executor::ssc::NO_READ_BACK);
         } else {
-            writeln!(out, "{SSC_NO_READ_BACK}")?;
+            writeln!(out, "{}", executor::ssc::NO_READ_BACK)?;
             out.flush()?;
         }
     }
@@ -216,20 +138,12 @@ pub(crate) fn run(
     }
     let k = &program.keyframes;
     if json {
-        let doc = serde_json::json!({
-            "program": a.program.display().to_string(),
-            "log": log_path.display().to_string(),
-            "reached": report.reached.iter().map(|(i, due, at)| serde_json::json!({"keyframe": i, "due_s": due, "at_s": at})).collect::<Vec<_>>(),
-            "max_timing_error_s": report.max_timing_error_s(),
-            "bytes_sent": report.bytes_sent,
-            "fault": report.fault.as_ref().map(ToString::to_string),
-            "stop": report.stop.as_ref().map(ToString::to_string),
-            "last_reached": report.last_reached,
-            "read_back": a.protocol == ProtocolArg::Arcos,
-            "written": crate::outputs::written_json(std::slice::from_ref(&log_path)),
-        });
-        serde_json::to_writer_pretty(&mut *out, &doc)?;
-        writeln!(out)?;
+        let mut doc = report.to_json();
+        doc["program"] = serde_json::json!(a.program.display().to_string());
+        doc["log"] = serde_json::json!(log_path.display().to_string());
+        doc["read_back"] = serde_json::json!(a.protocol == ProtocolArg::Arcos);
+        doc["written"] = crate::outputs::written_json(std::slice::from_ref(&log_path));
+        super::print_json(out, &doc)?;
     } else {
         writeln!(
             out,
