@@ -2,63 +2,14 @@
 
 use std::io::Write;
 
-use arm::{Arm, IkSolution, IkStatus, Quantized, Reach};
+use arm::{Arm, IkStatus};
 use nalgebra::Vector3;
-use serde::Serialize;
 
 use crate::Outcome;
 use crate::args::IkArgs;
 use crate::error::CliError;
 use crate::parse;
 use crate::table::{Table, f};
-
-#[derive(Serialize)]
-struct BranchJson<'a> {
-    #[serde(flatten)]
-    solution: &'a IkSolution,
-    valid: bool,
-    quantized: Quantized,
-}
-
-#[derive(Serialize)]
-struct IkJson<'a> {
-    arm: &'a str,
-    target_m: [f64; 3],
-    #[serde(skip_serializing_if = "Option::is_none")]
-    pitch_rad: Option<f64>,
-    #[serde(skip_serializing_if = "Option::is_none")]
-    approach: Option<[f64; 3]>,
-    status: IkStatus,
-    branches: Vec<BranchJson<'a>>,
-}
-
-/// One sentence saying why there is no valid solution.
-fn why(status: &IkStatus) -> String {
-    match status {
-        IkStatus::Solved => "solved".to_string(),
-        IkStatus::OutOfReach {
-            reach: Reach::TooFar { beyond_m },
-        } => format!(
-            "out of reach: the wrist pitch joint would be {:.4} m beyond the stretched arm",
-            beyond_m
-        ),
-        IkStatus::OutOfReach {
-            reach: Reach::TooNear { inside_m },
-        } => format!(
-            "out of reach: the wrist pitch joint would be {:.4} m too close to the shoulder",
-            inside_m
-        ),
-        IkStatus::OutOfReach {
-            reach: Reach::Reachable,
-        } => "out of reach".to_string(),
-        IkStatus::LimitBlocked { branch, least } => format!(
-            "blocked by joint limits: every branch breaks one; the least is {branch}, \
-             {} by {:.3} deg",
-            least.joint,
-            least.by_rad.to_degrees()
-        ),
-    }
-}
 
 pub(crate) fn run(
     arm: &Arm,
@@ -89,32 +40,14 @@ pub(crate) fn run(
             });
         }
     };
-    let status = sols.status();
-    let shown: Vec<&IkSolution> = sols.iter().filter(|s| a.all || s.is_valid()).collect();
-    let branches: Vec<BranchJson> = shown
-        .iter()
-        .map(|s| BranchJson {
-            solution: s,
-            valid: s.is_valid(),
-            quantized: arm.quantize_best(&s.q),
-        })
-        .collect();
-    let outcome = if matches!(status, IkStatus::Solved) {
+    let answer = arm.ik_answer(&target, pitch, approach.as_ref(), &sols, a.all);
+    let outcome = if matches!(answer.status, IkStatus::Solved) {
         Outcome::Success
     } else {
         Outcome::NoSolution
     };
     if json {
-        let doc = IkJson {
-            arm: &arm.name,
-            target_m: [target.x, target.y, target.z],
-            pitch_rad: pitch,
-            approach: approach.map(|u| [u.x, u.y, u.z]),
-            status,
-            branches,
-        };
-        serde_json::to_writer_pretty(&mut *out, &doc)?;
-        writeln!(out)?;
+        super::print_json(out, &answer)?;
         return Ok(outcome);
     }
     write!(
@@ -131,10 +64,10 @@ pub(crate) fn run(
     writeln!(
         out,
         "status: {} ({valid} of {} branches valid)",
-        why(&status),
+        answer.status,
         sols.len()
     )?;
-    if branches.is_empty() {
+    if answer.branches.is_empty() {
         if !sols.is_empty() && !a.all {
             writeln!(out, "(--all shows the branches that break a limit)")?;
         }
@@ -152,8 +85,8 @@ pub(crate) fn run(
         "tick err [deg]",
         "limits",
     ]);
-    for b in &branches {
-        let s = b.solution;
+    for b in &answer.branches {
+        let s = &b.solution;
         let mut note = match s.violation {
             None => "ok".to_string(),
             Some(v) => format!("{} {:.2} deg out", v.joint, v.by_rad.to_degrees()),
