@@ -14,36 +14,25 @@ use crate::args::{AnimateArgs, FrameArg, ViewArg};
 use crate::error::CliError;
 use crate::outputs::Outputs;
 
-fn stem(path: &Path) -> String {
-    path.file_stem().map_or_else(
-        || "program".to_string(),
-        |s| s.to_string_lossy().into_owned(),
-    )
-}
-
 /// The GIF: `-o`, or reports/<program name>/animation.gif.
 fn gif_path(a: &AnimateArgs) -> PathBuf {
     a.output.clone().unwrap_or_else(|| {
         PathBuf::from("reports")
-            .join(stem(&a.program))
+            .join(super::stem(&a.program, "program"))
             .join("animation.gif")
     })
 }
 
 /// The strip: `--strip`, or <GIF name>-keyframes.png next to the GIF.
 fn strip_path(a: &AnimateArgs, gif: &Path) -> PathBuf {
-    a.strip
-        .clone()
-        .unwrap_or_else(|| gif.with_file_name(format!("{}-keyframes.png", stem(gif))))
+    a.strip.clone().unwrap_or_else(|| {
+        gif.with_file_name(format!("{}-keyframes.png", super::stem(gif, "program")))
+    })
 }
 
 /// Reads and checks a pick-and-place task file.
 pub(crate) fn load_task(path: &Path) -> Result<Task, CliError> {
-    crate::outputs::note_input(path);
-    let text = toml_input::read_text(path).map_err(|source| CliError::ReadInput {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = super::read_input(path)?;
     Ok(Task::from_toml_str(&text, &path.display().to_string())?)
 }
 
@@ -94,13 +83,10 @@ pub(crate) fn run(
     let opts = options(a)?;
     crate::outputs::note_input(&a.program);
     let program = Program::read(&a.program, arm)?;
-    if let Some(h) = program.meta("arm-hash")
-        && h != program::arm_hash(arm)
-    {
+    if let Some(other) = program.other_arm(arm) {
         eprintln!(
-            "warning: {} was written for another arm description ({}), animating it on {:?}",
+            "warning: {} was written for another arm description ({other}), animating it on {:?}",
             a.program.display(),
-            program.meta("arm").unwrap_or("unnamed"),
             arm.name
         );
     }
@@ -176,48 +162,12 @@ pub(crate) fn run(
     keys.file = strip;
 
     if json {
-        let doc = serde_json::json!({
-            "gif": animation.file.display().to_string(),
-            "frames": animation.frames,
-            "frame_delay_cs": animation.frame_delay_cs,
-            "playback_fps": animation.playback_fps,
-            "speed": animation.speed,
-            "size_px": [animation.size.0, animation.size.1],
-            "program_s": animation.program_s,
-            "playback_s": animation.playback_s,
-            "strip": keys.file.display().to_string(),
-            "strip_keyframes": keys.keyframes,
-            "strip_times_s": keys.times_s,
-            "strip_size_px": [keys.size.0, keys.size.1],
-            "written": crate::outputs::written_json(&written),
-        });
-        serde_json::to_writer_pretty(&mut *out, &doc)?;
-        writeln!(out)?;
+        let mut doc = animation.to_json(&keys);
+        doc["written"] = crate::outputs::written_json(&written);
+        super::print_json(out, &doc)?;
         return Ok(Outcome::Success);
     }
-    writeln!(
-        out,
-        "{}: {} frames of {}×{} px, {} ms each ({:.1} fps), {}× speed: {:.2} s of program in {:.2} s",
-        animation.file.display(),
-        animation.frames,
-        animation.size.0,
-        animation.size.1,
-        u32::from(animation.frame_delay_cs) * 10,
-        animation.playback_fps,
-        animation.speed,
-        animation.program_s,
-        animation.playback_s,
-    )?;
-    let times: Vec<String> = keys.times_s.iter().map(|t| format!("{t:.2}")).collect();
-    writeln!(
-        out,
-        "{}: {} key frames ({}×{} px) at t = {} s",
-        keys.file.display(),
-        keys.keyframes.len(),
-        keys.size.0,
-        keys.size.1,
-        times.join(", "),
-    )?;
+    writeln!(out, "{animation}\n{keys}")?;
     writeln!(out, "rendered in {render_s:.2} s")?;
     crate::outputs::print_written(out, &written)?;
     Ok(Outcome::Success)

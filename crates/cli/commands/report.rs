@@ -2,7 +2,6 @@
 //! numbers, the charts of the planning and simulation commands, and the animation.
 
 use std::io::Write;
-use std::path::Path;
 
 use arm::Arm;
 use program::Program;
@@ -28,13 +27,6 @@ pub(crate) fn animation_options(speed: f64) -> Result<AnimationOptions, CliError
     Ok(opts)
 }
 
-fn file_name(p: &Path) -> String {
-    p.file_name().map_or_else(
-        || p.display().to_string(),
-        |n| n.to_string_lossy().into_owned(),
-    )
-}
-
 pub(crate) fn run(
     arm: &Arm,
     a: &ReportArgs,
@@ -42,17 +34,11 @@ pub(crate) fn run(
     out: &mut dyn Write,
 ) -> Result<Outcome, CliError> {
     let job = match (&a.task, &a.weld, &a.program) {
-        (Some(t), None, None) => Job::Task(animate::load_task(t)?, file_name(t)),
-        (None, Some(w), None) => Job::Weld(weld::load_job(w)?, file_name(w)),
+        (Some(t), None, None) => Job::Task(animate::load_task(t)?, super::file_name(t)),
+        (None, Some(w), None) => Job::Weld(weld::load_job(w)?, super::file_name(w)),
         (None, None, Some(p)) => {
             crate::outputs::note_input(p);
-            let program = Program::read(p, arm)?;
-            let name = program
-                .meta("task")
-                .map(str::to_string)
-                .or_else(|| p.file_stem().map(|s| s.to_string_lossy().into_owned()))
-                .unwrap_or_else(|| "program".to_string());
-            Job::Program(program, name)
+            Job::program(Program::read(p, arm)?, p)
         }
         _ => {
             return Err(CliError::BadArgument {
@@ -67,13 +53,7 @@ pub(crate) fn run(
     // The program, the charts, the animation and the page land together, or not at all.
     let mut outputs = Outputs::new();
     let staged = outputs.dir(&dir)?;
-    // One step per message of `page`, and the page itself.
-    let steps = match &job {
-        Job::Task(..) => 4,
-        Job::Weld(..) => 5,
-        Job::Program(..) => 3,
-    };
-    let bar = crate::progress::steps(steps);
+    let bar = crate::progress::steps(job.steps());
     let step = std::sync::Mutex::new(String::new());
     let env = crate::commands::pick_place::environment(a.scene.as_deref(), a.deck.as_deref())?;
     let page = page_in(
@@ -105,14 +85,9 @@ pub(crate) fn run(
     page.index = outputs.dest(&page.index);
     let written = outputs.commit()?;
     if json {
-        let doc = serde_json::json!({
-            "name": page.name,
-            "index": page.index.display().to_string(),
-            "headline": page.headline,
-            "written": crate::outputs::written_json(&written),
-        });
-        serde_json::to_writer_pretty(&mut *out, &doc)?;
-        writeln!(out)?;
+        let mut doc = page.to_json();
+        doc["written"] = crate::outputs::written_json(&written);
+        super::print_json(out, &doc)?;
         return Ok(Outcome::Success);
     }
     for (k, v) in &page.headline {
