@@ -5,7 +5,6 @@ use std::path::Path;
 
 use arm::Arm;
 use planning::weld::WeldJob;
-use planning::weld::figures::{Fig11, THETA_REFERENCE};
 use planning::weld::plan::{self, StageSummary, WeldOptions, WeldPlan};
 
 use crate::Outcome;
@@ -14,20 +13,9 @@ use crate::error::CliError;
 use crate::outputs::Outputs;
 use crate::table::{Table, f};
 
-fn file_name(p: &Path) -> String {
-    p.file_name().map_or_else(
-        || p.display().to_string(),
-        |n| n.to_string_lossy().into_owned(),
-    )
-}
-
 /// Reads and checks a weld job file.
 pub(crate) fn load_job(path: &Path) -> Result<WeldJob, CliError> {
-    crate::outputs::note_input(path);
-    let text = toml_input::read_text(path).map_err(|source| CliError::ReadInput {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = super::read_input(path)?;
     Ok(WeldJob::from_toml_str(&text, &path.display().to_string())?)
 }
 
@@ -42,7 +30,7 @@ pub(crate) fn run(
         skip_unreachable: a.skip_unreachable,
         ..WeldOptions::default()
     };
-    let plan = plan::plan(arm, &job, &opts, &file_name(&a.job))?;
+    let plan = plan::plan(arm, &job, &opts, &super::file_name(&a.job))?;
     if let Some(i) = a.fig11_point
         && i >= plan.points.len()
     {
@@ -77,30 +65,16 @@ pub(crate) fn run(
     };
     let written = outputs.commit()?;
     if json {
-        let doc = serde_json::json!({
-            "program": path.display().to_string(),
-            "keyframes": plan.program.keyframes.len(),
-            "duration_s": plan.duration_s,
-            "points": plan.points,
-            "skipped": plan.skipped,
-            "passes": plan.passes.iter().map(|r| [r.start, r.end]).collect::<Vec<_>>(),
-            "flips": plan.flips,
-            "shortened": plan.shortened,
-            "stage1": plan.stage1,
-            "fitted": plan.fitted,
-            "programmed": plan.programmed,
-            "fit": plan.fit,
-            "stage_times_s": plan.stage_times_s,
-            "densification_rounds": plan.rounds,
-            "max_interpolation_error_m": plan.max_interpolation_error_m,
-            "max_program_tip_error_m": plan.max_program_tip_error_m,
-            "slowest_travel_m_s": plan.slowest_travel_m_s,
-            "charts": files.iter().map(|p| p.display().to_string()).collect::<Vec<_>>(),
-            "written": crate::outputs::written_json(&written),
-            "fig11": a.fig11_point.and_then(|i| planning::weld::figures::fig11(arm, &job, &plan, i)).map(|f| fig11_json(&f)),
-        });
-        serde_json::to_writer_pretty(&mut *out, &doc)?;
-        writeln!(out)?;
+        let mut doc = plan.to_json();
+        doc["program"] = serde_json::json!(path.display().to_string());
+        doc["charts"] = files.iter().map(|p| p.display().to_string()).collect();
+        doc["written"] = crate::outputs::written_json(&written);
+        doc["fig11"] = serde_json::json!(
+            a.fig11_point
+                .and_then(|i| planning::weld::figures::fig11(arm, &job, &plan, i))
+                .map(|f| f.to_json())
+        );
+        super::print_json(out, &doc)?;
         return Ok(Outcome::Success);
     }
     summary(&job, &plan, &path, out)?;
@@ -111,38 +85,6 @@ pub(crate) fn run(
     writeln!(out)?;
     crate::outputs::print_written(out, &written)?;
     Ok(Outcome::Success)
-}
-
-/// The Fig. 11 data as JSON: the curve per branch, the roots, the chosen ones.
-fn fig11_json(f: &Fig11) -> serde_json::Value {
-    let branch = |b: &planning::weld::SweepBranch| serde_json::json!({"yaw": format!("{:?}", b.yaw).to_lowercase(), "forearm_sign": b.forearm_sign});
-    let curves: Vec<serde_json::Value> = planning::weld::BRANCHES
-        .iter()
-        .map(|b| {
-            let pts: Vec<[f64; 2]> = f
-                .curve
-                .iter()
-                .filter(|(_, br, _)| br == b)
-                .map(|(t, _, l)| [*t, *l])
-                .collect();
-            serde_json::json!({"branch": branch(b), "theta_rad_l_star_m": pts})
-        })
-        .collect();
-    serde_json::json!({
-        "point": f.point,
-        "s_m": f.s_m,
-        "l_cl1_m": f.l_cl1_m,
-        "theta_reference": THETA_REFERENCE,
-        "curves": curves,
-        "roots": f.roots.iter().map(|r| serde_json::json!({
-            "branch": branch(&r.branch),
-            "theta_rad": r.theta_rad,
-            "inside_limits": r.inside_limits,
-        })).collect::<Vec<_>>(),
-        "stage1": {"theta_rad": f.stage1.0, "l_star_m": f.stage1.1},
-        "fitted": {"theta_rad": f.fitted_theta_rad},
-        "planar": f.planar,
-    })
 }
 
 fn stage_rows(t: &mut Table, name: &str, s: &StageSummary) {
@@ -249,50 +191,8 @@ fn summary(
             g.programmed_tip_error_m.max * 1e3
         )?;
     }
-    if plan.slowest_travel_m_s < job.travel_speed_m_s * 0.999 {
-        writeln!(
-            out,
-            "travel speed: the joints' speed limits slow the tip to {:.2} mm/s in places (asked {:.2} mm/s)",
-            plan.slowest_travel_m_s * 1e3,
-            job.travel_speed_m_s * 1e3
-        )?;
-    }
-    if plan.max_interpolation_error_m > job.tolerance_m {
-        writeln!(
-            out,
-            "warning: after {} densification rounds the wire tip still leaves the seam by {:.3} mm between keyframes (tolerance {:.3} mm)",
-            plan.rounds,
-            plan.max_interpolation_error_m * 1e3,
-            job.tolerance_m * 1e3
-        )?;
-    }
-    for s in &plan.shortened {
-        writeln!(
-            out,
-            "{} of pass {} shortened to {:.1} mm: {:.1} mm along the torch axis is out of reach",
-            s.what,
-            s.pass,
-            s.length_m * 1e3,
-            job.approach_m * 1e3
-        )?;
-    }
-    for &i in &plan.flips {
-        writeln!(
-            out,
-            "flip: no continuous branch reaches seam point {i} (s = {:.1} mm); the arm retreats, changes branch and approaches again",
-            plan.points[i].s_m * 1e3
-        )?;
-    }
-    for u in &plan.skipped {
-        writeln!(
-            out,
-            "skipped: point at s = {:.1} mm ({:.4}, {:.4}, {:.4}): {}",
-            u.s_m * 1e3,
-            u.tip[0],
-            u.tip[1],
-            u.tip[2],
-            u.reason
-        )?;
+    for note in plan.notes(job) {
+        writeln!(out, "{note}")?;
     }
     writeln!(out)?;
     let mut t = Table::new(["stage", "quantity", "max", "rms"]);
