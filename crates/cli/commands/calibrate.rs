@@ -55,8 +55,7 @@ pub(crate) fn run(
                     "description": path.display().to_string(),
                     "written": crate::outputs::written_json(&written),
                 });
-                serde_json::to_writer_pretty(&mut *out, &doc)?;
-                writeln!(out)?;
+                super::print_json(out, &doc)?;
             } else {
                 writeln!(out, "firmware: {}", info.version)?;
                 crate::outputs::print_written(out, &written)?;
@@ -65,29 +64,4 @@ pub(crate) fn run(
         None => write!(out, "{text}")?,
     }
     Ok(Outcome::Success)
-}
-
-/// The current time as UTC ISO 8601 (`2026-12-15T20:41:07Z`).
-pub(crate) fn utc_now() -> String {
-    let secs = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_secs());
-    let days = (secs / 86_400) as i64;
-    let rem = secs % 86_400;
-    // Civil date from days since 1970-01-01 (H. Hinnant's algorithm).
-    let z = days + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z - era * 146_097;
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let day = doy - (153 * mp + 2) / 5 + 1;
-    let month = if mp < 10 { mp + 3 } else { mp - 9 };
-    let year = yoe + era * 400 + i64::from(month <= 2);
-    format!(
-        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}Z",
-        rem / 3600,
-        rem / 60 % 60,
-        rem % 60
-    )
 }

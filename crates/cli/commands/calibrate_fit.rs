@@ -8,95 +8,28 @@ use std::time::Instant;
 
 use arm::Arm;
 use calibration::crossval::{CrossValidation, cross_validate};
-use calibration::fit::{Fit, FitOptions, Loss, OUTLIER_THRESHOLD, fit};
+use calibration::fit::{FitOptions, Loss, OUTLIER_THRESHOLD, UnknownLoss, fit};
 use calibration::measurements::Measurements;
-use calibration::output::{Row, Status, fitted_arm, summary};
+use calibration::output::{FitReport, Row, Status, fitted_arm, summary, utc_now};
 use calibration::params::Groups;
 use report::calibration::{mm, value};
 use serde::Serialize;
 
-use super::calibrate::utc_now;
 use crate::Outcome;
 use crate::args::CalibrateArgs;
 use crate::error::CliError;
 use crate::outputs::Outputs;
 use crate::table::Table;
 
-#[derive(Serialize)]
-struct ParamJson {
-    parameter: String,
-    unit: &'static str,
-    start: f64,
-    fitted: f64,
-    standard_error: Option<f64>,
-    status: Status,
-}
-
-#[derive(Serialize)]
-struct PoseJson<'a> {
-    line: usize,
-    label: &'a str,
-    before_m: f64,
-    after_m: f64,
-    held_out_m: Option<f64>,
-    outlier: bool,
-}
-
+/// `calibrate --fit --json`: the files, then every number of the fit.
 #[derive(Serialize)]
 struct FitJson<'a> {
     measurements: String,
     output: &'a Path,
     report: PathBuf,
     written: Vec<PathBuf>,
-    poses: usize,
-    loss: Loss,
-    parameters: Vec<ParamJson>,
-    undetermined: Vec<String>,
-    rms_before_m: f64,
-    rms_m: f64,
-    max_m: f64,
-    held_out_rms_m: Option<f64>,
-    folds: usize,
-    robust_scale_m: f64,
-    outliers: Vec<PoseJson<'a>>,
-    per_pose: Vec<PoseJson<'a>>,
-    frame_translation_m: [f64; 3],
-    frame_rotation_vector_rad: [f64; 3],
-    irls_rounds: usize,
-    evaluations: usize,
-    termination: String,
-    fit_time_s: f64,
-}
-
-fn loss(text: &str) -> Result<Loss, CliError> {
-    match text {
-        "cauchy" => Ok(Loss::Cauchy),
-        "huber" => Ok(Loss::Huber),
-        "none" => Ok(Loss::LeastSquares),
-        other => Err(CliError::BadArgument {
-            flag: "--loss",
-            reason: format!("expected cauchy, huber or none, got {other:?}"),
-        }),
-    }
-}
-
-fn pose_rows<'a>(
-    data: &'a Measurements,
-    f: &Fit,
-    cv: Option<&CrossValidation>,
-) -> Vec<PoseJson<'a>> {
-    data.poses
-        .iter()
-        .enumerate()
-        .map(|(i, p)| PoseJson {
-            line: p.line,
-            label: &p.label,
-            before_m: f.before_m[i],
-            after_m: f.after_m[i],
-            held_out_m: cv.and_then(|c| c.held_out_m[i]),
-            outlier: f.outliers.contains(&i),
-        })
-        .collect()
+    #[serde(flatten)]
+    fit: FitReport<'a>,
 }
 
 fn table(rows: &[Row]) -> String {
@@ -131,7 +64,13 @@ pub(crate) fn run(
             reason: "--fit needs -o FITTED.toml".to_string(),
         });
     };
-    let loss = loss(&c.loss)?;
+    let loss: Loss = c
+        .loss
+        .parse()
+        .map_err(|e: UnknownLoss| CliError::BadArgument {
+            flag: "--loss",
+            reason: e.to_string(),
+        })?;
     if !(c.max_rms.is_finite() && c.max_rms > 0.0) {
         return Err(CliError::BadArgument {
             flag: "--max-rms",
@@ -141,11 +80,7 @@ pub(crate) fn run(
             ),
         });
     }
-    crate::outputs::note_input(path);
-    let text = toml_input::read_text(path).map_err(|source| CliError::ReadInput {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let text = super::read_input(path)?;
     let file = path.display().to_string();
     let data = Measurements::parse(&text, &file)?;
     let groups = Groups {
@@ -187,17 +122,13 @@ pub(crate) fn run(
     // The description must read back as it is (the same checks as any --arm file).
     Arm::from_toml_str(&toml, &output.display().to_string())?;
     let rows = summary(&f, groups);
-    let stem = path
-        .file_stem()
-        .map_or("calibration".into(), |s| s.to_string_lossy().into_owned());
+    let stem = super::stem(path, "calibration");
     let report_dir = crate::outputs::side_dir(c.report.as_deref(), Some(output), &stem);
-    let undetermined: Vec<String> = f.undetermined.iter().map(|u| u.describe()).collect();
-    let frame = f.frame();
+    let numbers = FitReport::new(&data, &f, cv.as_ref(), loss, &rows, fit_time_s);
     // The description, the charts and the page land together, or not at all.
     let mut outputs = Outputs::new();
     outputs.text(output, &toml)?;
     let staged = outputs.dir(&report_dir)?;
-    let held_out = cv.as_ref().and_then(|c| c.rms_m);
     let index = outputs.check(report::calibration::page(
         &report::calibration::Calibration {
             start,
@@ -207,56 +138,22 @@ pub(crate) fn run(
             cv: cv.as_ref(),
             loss,
             rows: &rows,
-            undetermined: &undetermined,
+            undetermined: &numbers.undetermined,
             output,
         },
         &staged,
     ))?;
     let index = outputs.dest(&index);
     let written = outputs.commit()?;
-    let per_pose = pose_rows(&data, &f, cv.as_ref());
     if json {
-        let outliers = per_pose
-            .iter()
-            .filter(|p| p.outlier)
-            .map(|p| PoseJson { ..*p })
-            .collect();
         let doc = FitJson {
             measurements: file.clone(),
             output,
             report: index,
             written: written.clone(),
-            poses: data.poses.len(),
-            loss,
-            parameters: rows
-                .iter()
-                .map(|r| ParamJson {
-                    parameter: r.param.to_string(),
-                    unit: r.param.unit(),
-                    start: r.start,
-                    fitted: r.fitted,
-                    standard_error: r.standard_error,
-                    status: r.status,
-                })
-                .collect(),
-            undetermined,
-            rms_before_m: f.rms_before_m,
-            rms_m: f.rms_m,
-            max_m: f.max_m,
-            held_out_rms_m: held_out,
-            folds: cv.as_ref().map_or(0, |c| c.folds),
-            robust_scale_m: f.solved.scale_m,
-            outliers,
-            per_pose,
-            frame_translation_m: frame.translation.vector.into(),
-            frame_rotation_vector_rad: frame.rotation.scaled_axis().into(),
-            irls_rounds: f.solved.rounds,
-            evaluations: f.solved.evaluations,
-            termination: f.solved.termination.clone(),
-            fit_time_s,
+            fit: numbers,
         };
-        serde_json::to_writer_pretty(&mut *out, &doc)?;
-        writeln!(out)?;
+        super::print_json(out, &doc)?;
         return Ok(Outcome::Success);
     }
     writeln!(
@@ -267,9 +164,9 @@ pub(crate) fn run(
         rows.len()
     )?;
     write!(out, "{}", table(&rows))?;
-    if !undetermined.is_empty() {
+    if !numbers.undetermined.is_empty() {
         writeln!(out, "\nnot determined by the data (held at the start):")?;
-        for u in &undetermined {
+        for u in &numbers.undetermined {
             writeln!(out, "  {u}")?;
         }
     }
@@ -278,12 +175,10 @@ pub(crate) fn run(
         "RMS per coordinate".to_string(),
         mm(f.rms_before_m),
         mm(f.rms_m),
-        held_out.map_or("-".to_string(), mm),
+        numbers.held_out_rms_m.map_or("-".to_string(), mm),
     ]);
-    let max_before = f.before_m.iter().copied().fold(0.0, f64::max);
-    let max_held = cv
-        .as_ref()
-        .map(|c| c.held_out_m.iter().flatten().copied().fold(0.0, f64::max));
+    let max_before = f.max_before_m();
+    let max_held = cv.as_ref().map(CrossValidation::max_m);
     t.row([
         "max".to_string(),
         mm(max_before),
@@ -310,11 +205,12 @@ pub(crate) fn run(
             },
             mm(OUTLIER_THRESHOLD * f.solved.scale_m)
         )?;
-        for p in per_pose.iter().filter(|p| p.outlier) {
+        for p in &numbers.outliers {
             writeln!(out, "  {file}:{} {} {} mm", p.line, p.label, mm(p.after_m))?;
         }
     }
     if c.frame {
+        let frame = f.frame();
         let t = frame.translation.vector * 1e3;
         let (roll, pitch, yaw) = frame.rotation.euler_angles();
         writeln!(
