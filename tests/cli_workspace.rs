@@ -124,11 +124,16 @@ fn reach_answers_with_exit_codes_and_the_nearest_cell() {
     );
     let o = run(&["reach", "--map", map, "--point", "0.7,0,0.1"]);
     assert_eq!(o.status.code(), Some(1));
-    assert!(String::from_utf8_lossy(&o.stdout).contains("nearest reachable cell"));
+    assert!(String::from_utf8_lossy(&o.stdout).contains("nearest reachable point: ("));
     let o = run(&["reach", "--map", map, "--point", "0.7,0,0.1", "--json"]);
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["reachable"], false);
-    assert!(v["nearest_reachable_cell_r_z_m"].is_array());
+    // The point offered is one reach itself calls reachable.
+    let at = &v["nearest_reachable_point_m"];
+    let point = format!("{},{},{}", at[0], at[1], at[2]);
+    assert!(v["nearest_reachable_distance_m"].as_f64().unwrap() > 0.2);
+    let again = run(&["reach", "--map", map, "--point", &point]);
+    assert_eq!(again.status.code(), Some(0), "{point}");
     for (args, needle) in [
         (
             vec![

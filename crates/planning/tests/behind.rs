@@ -309,17 +309,15 @@ fn a_point_takes_the_numbers_of_its_side_of_the_yaw_axis() {
         (false, c.index, c.pitch_range)
     );
     assert_eq!(front.cell, Some((r, z)));
-    assert_eq!(front.nearest, Some((r, z)));
     assert!((front.r - r).abs() < 1e-15);
     let back = map.at_point(&Vector3::new(-r, 0.0, z));
     assert_eq!(
         (back.behind, back.index, back.pitch_range),
         (true, c.behind.index, c.behind.pitch_range)
     );
-    // Off the grid: no cell, index 0, and the nearest reachable cell still found.
+    // Off the grid: no cell, index 0.
     let far = map.at_point(&Vector3::new(5.0, 0.0, 0.1));
     assert_eq!((far.cell, far.index, far.pitch_range), (None, 0.0, None));
-    assert!(far.nearest.is_some());
     // A version 1 map holds nothing behind the axis: a point there takes the front's numbers.
     let mut old = map.clone();
     old.behind = false;
@@ -363,7 +361,7 @@ fn a_point_is_decided_by_solving_with_the_numbers_of_its_cell() {
 }
 
 #[test]
-fn the_answer_in_words_says_the_verdict_the_side_and_the_nearest_cell() {
+fn the_answer_in_words_says_the_verdict_the_side_and_the_nearest_point() {
     let arm = Arm::nominal();
     let map = Map::compute(&arm, &spec(0.03, 20)).unwrap();
     let near = map
@@ -373,17 +371,20 @@ fn the_answer_in_words_says_the_verdict_the_side_and_the_nearest_cell() {
     assert_eq!(lines[0], "(0.2500, 0.0500, 0.0500) m: reachable");
     assert!(lines[1].starts_with("for example at ("), "{near}");
     assert!(lines[2].contains("in front of the yaw axis (azimuth 0): reachability index"));
-    assert!(!near.contains("nearest reachable cell"));
     let far = map
         .reach(&arm, &Vector3::new(3.0, 0.0, 0.0), None)
         .to_string();
     assert!(far.starts_with("(3.0000, 0.0000, 0.0000) m: not reachable\ncell at r = 3.0000 m"));
+    let last = far.lines().last().unwrap();
+    assert!(last.starts_with("nearest reachable point: ("), "{far}");
+    let a = map.reach(&arm, &Vector3::new(3.0, 0.0, 0.0), None);
+    let n = a.nearest.unwrap();
     assert!(
-        far.lines()
-            .last()
-            .unwrap()
-            .starts_with("nearest reachable cell: r = ")
+        last.contains(&format!("{:.1} mm away", n.distance_m * 1e3)),
+        "{far}"
     );
+    // Where the point is reached, nothing is offered instead.
+    assert!(!near.contains("nearest reachable point"));
     let back = map
         .reach(&arm, &Vector3::new(-0.2, 0.0, 0.3), None)
         .to_string();
@@ -401,4 +402,40 @@ fn the_answer_in_words_says_the_verdict_the_side_and_the_nearest_cell() {
         "{back}"
     );
     assert!(near.ends_with('\n') && far.ends_with('\n'));
+}
+
+#[test]
+fn the_nearest_point_offered_is_one_the_answer_reaches_with_the_same_approach() {
+    let arm = Arm::nominal();
+    let map = Map::compute(&arm, &spec(0.02, 20)).unwrap();
+    let down = Unit::new_normalize(Vector3::new(0.0, 0.0, -1.0));
+    // (0.10, 0, 0.05): the nearest cell in the arm's plane is reached only behind the yaw
+    // axis; the point offered is reached where it is.
+    for (p, approach) in [
+        (Vector3::new(0.10, 0.0, 0.05), None),
+        (Vector3::new(0.10, 0.0, 0.05), Some(down)),
+        (Vector3::new(0.6, -0.2, 0.3), Some(down)),
+    ] {
+        let a = map.reach(&arm, &p, approach);
+        assert!(!a.reachable(), "{p:?}");
+        let n = a.nearest.unwrap();
+        let again = map.reach(&arm, &n.point_m, approach);
+        assert!(again.reachable(), "{p:?}: {:?}", n.point_m);
+        assert!(again.nearest.is_none());
+        let (tool, z) = arm.tool_point_and_approach(&n.configuration);
+        assert!((tool - n.point_m).norm() < 1e-9);
+        if let Some(u) = approach {
+            assert!(z.angle(&u) < 1e-9);
+        }
+        let j = a.to_json();
+        assert_eq!(
+            j["nearest_reachable_point_m"],
+            serde_json::json!([n.point_m.x, n.point_m.y, n.point_m.z])
+        );
+        assert_eq!(
+            j["nearest_reachable_distance_m"],
+            serde_json::json!(n.distance_m)
+        );
+        assert!((n.distance_m - (n.point_m - p).norm()).abs() < 1e-12);
+    }
 }

@@ -1,7 +1,7 @@
 //! A point decided with a map (`reach --map`): by solving for a configuration
 //! ([`reachable`]), never from the map's sample of directions, with the numbers the map
-//! holds for the point's cell on its side of the yaw axis and the nearest reachable cell;
-//! as JSON and in words.
+//! holds for the point's cell on its side of the yaw axis and, where the point is not
+//! reached, the nearest point that is ([`nearest_reachable`]); as JSON and in words.
 
 use std::fmt;
 
@@ -10,6 +10,7 @@ use nalgebra::{UnitVector3, Vector3};
 use serde_json::{Value, json};
 
 use super::map::{Map, MapPoint};
+use super::nearest::{Nearest, nearest_reachable};
 use super::reachable::{Orientation, reachable};
 
 /// The answer for one point (base frame \[m\]), with or without an approach direction.
@@ -24,6 +25,9 @@ pub struct ReachAnswer {
     pub witness: Option<JointAngles>,
     /// What the map holds for it.
     pub at: MapPoint,
+    /// Where the point is not reached: the nearest point that is, with the same
+    /// orientation ([`nearest_reachable`]).
+    pub nearest: Option<Nearest>,
 }
 
 impl Map {
@@ -36,11 +40,16 @@ impl Map {
         approach: Option<UnitVector3<f64>>,
     ) -> ReachAnswer {
         let orientation = approach.map_or(Orientation::Any, Orientation::Approach);
+        let witness = reachable(arm, &self.spec.obstacles, p, orientation);
         ReachAnswer {
             point: *p,
             approach,
-            witness: reachable(arm, &self.spec.obstacles, p, orientation),
+            witness,
             at: self.at_point(p),
+            nearest: witness
+                .is_none()
+                .then(|| nearest_reachable(arm, self, p, orientation))
+                .flatten(),
         }
     }
 }
@@ -53,7 +62,8 @@ impl ReachAnswer {
 
     /// The answer as JSON (`reach --json`): the point and approach, the verdict and a
     /// configuration in degrees, the cell (r, z) and its side, its index and pitch range
-    /// \[rad\], and the nearest reachable cell.
+    /// \[rad\], and the nearest reachable point (base frame \[m\]), its distance \[m\] and
+    /// a configuration reaching it \[deg\] (null where the point is reached).
     pub fn to_json(&self) -> Value {
         let (p, at) = (self.point, &self.at);
         json!({
@@ -65,7 +75,9 @@ impl ReachAnswer {
             "cell_behind_the_yaw_axis": at.behind,
             "reachability_index": at.index,
             "pitch_range_rad": at.pitch_range,
-            "nearest_reachable_cell_r_z_m": at.nearest,
+            "nearest_reachable_point_m": self.nearest.map(|n| [n.point_m.x, n.point_m.y, n.point_m.z]),
+            "nearest_reachable_distance_m": self.nearest.map(|n| n.distance_m),
+            "nearest_reachable_configuration_deg": self.nearest.map(|n| n.configuration.map(f64::to_degrees)),
         })
     }
 }
@@ -73,7 +85,7 @@ impl ReachAnswer {
 impl fmt::Display for ReachAnswer {
     /// The answer in lines: the point and the verdict, a configuration reaching it, the
     /// cell and its side of the yaw axis with its index, its pitch range, and where the
-    /// point is not reached the nearest reachable cell; each line ends in a newline.
+    /// point is not reached the nearest point that is; each line ends in a newline.
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let (p, at) = (self.point, &self.at);
         let approach = self.approach.map_or(String::new(), |u| {
@@ -113,13 +125,22 @@ impl fmt::Display for ReachAnswer {
                 hi.to_degrees()
             )?;
         }
-        if !self.reachable()
-            && let Some((nr, nz)) = at.nearest
-        {
+        if let Some(n) = &self.nearest {
+            let (q, x) = (n.configuration, n.point_m);
+            let q: Vec<String> = q.iter().map(|a| format!("{:.2}", a.to_degrees())).collect();
             writeln!(
                 f,
-                "nearest reachable cell: r = {nr:.4} m, z = {nz:.4} m ({:.1} mm away in the arm's plane)",
-                ((nr - at.r).powi(2) + (nz - p.z).powi(2)).sqrt() * 1e3
+                "nearest reachable point{}: ({:.4}, {:.4}, {:.4}) m, {:.1} mm away, at ({}) deg",
+                if self.approach.is_some() {
+                    " with that approach"
+                } else {
+                    ""
+                },
+                x.x,
+                x.y,
+                x.z,
+                n.distance_m * 1e3,
+                q.join(", ")
             )?;
         }
         Ok(())

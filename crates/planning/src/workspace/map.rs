@@ -150,8 +150,6 @@ pub struct MapPoint {
     pub index: f64,
     /// The cell's pitch range with the wrist roll at 0 on that side.
     pub pitch_range: Option<(f64, f64)>,
-    /// The centre (r, z) of the nearest reachable cell.
-    pub nearest: Option<(f64, f64)>,
 }
 
 /// A map's grid over (r, z): the first cell centre and the number of cells each way.
@@ -712,7 +710,7 @@ impl Map {
     /// What the map holds for the point `p` of the base frame: its cell in the arm's
     /// plane (r the distance from the yaw axis), with the numbers of the side of the yaw
     /// axis the point is on — in front (x ≥ 0, azimuth 0), or behind it (azimuth π)
-    /// where the map holds that half — and the nearest reachable cell.
+    /// where the map holds that half.
     pub fn at_point(&self, p: &Vector3<f64>) -> MapPoint {
         let r = p.x.hypot(p.y);
         let at = self.locate(r, p.z);
@@ -729,27 +727,7 @@ impl Map {
             behind,
             index,
             pitch_range,
-            nearest: self
-                .nearest_reachable(r, p.z)
-                .map(|(ir, iz)| self.center(ir, iz)),
         }
-    }
-
-    /// The reachable cell nearest to (r, z) (for answers that say where to go instead).
-    pub fn nearest_reachable(&self, r: f64, z: f64) -> Option<(usize, usize)> {
-        let mut best: Option<(f64, (usize, usize))> = None;
-        for iz in 0..self.nz {
-            for ir in 0..self.nr {
-                if self.cells[iz * self.nr + ir].reachable() {
-                    let (cr, cz) = self.center(ir, iz);
-                    let d = (cr - r).powi(2) + (cz - z).powi(2);
-                    if best.is_none_or(|(bd, _)| d < bd) {
-                        best = Some((d, (ir, iz)));
-                    }
-                }
-            }
-        }
-        best.map(|(_, c)| c)
     }
 
     /// The volume the cell at column `ir`, row `iz` stands for \[m³\]: its area swept
