@@ -120,6 +120,7 @@ fn summary(
     path: &Path,
     out: &mut dyn Write,
 ) -> Result<(), CliError> {
+    writeln!(out, "{}", plan.verdict)?;
     writeln!(
         out,
         "program: {} ({} keyframes, {:.2} s)",
@@ -181,16 +182,6 @@ fn summary(
         g.interpolated_tip_error_m.max * 1e3,
         g.interpolated_tip_error_m.rms * 1e3
     )?;
-    if g.points_over_tolerance > 0 {
-        writeln!(
-            out,
-            "shortfall: at {} of {} seam points the ticks leave the tip more than {:.3} mm from the seam point (worst {:.3} mm; --points lists each)",
-            g.points_over_tolerance,
-            plan.points.len(),
-            job.tolerance_m * 1e3,
-            g.programmed_tip_error_m.max * 1e3
-        )?;
-    }
     for note in plan.notes(job) {
         writeln!(out, "{note}")?;
     }

@@ -1230,3 +1230,94 @@ fn a_plan_notes_what_it_does_otherwise_than_its_job_asks_in_order() {
             .starts_with("approach of pass 2 shortened to 4.0 mm: ")
     );
 }
+
+/// Every state the servos are commanded through from `a` to `b`: each servo linear in
+/// the step k/n (n the largest change), rounded to the nearest tick, halves upwards —
+/// in integers, computed here on its own.
+fn replayed_states(a: &[u8; 6], b: &[u8; 6]) -> Vec<[u8; 6]> {
+    let n = (0..6).map(|i| a[i].abs_diff(b[i])).max().unwrap() as i64;
+    (0..=n)
+        .map(|k| {
+            std::array::from_fn(|i| {
+                let (x, d) = (i64::from(a[i]), i64::from(b[i]) - i64::from(a[i]));
+                let m = n.max(1);
+                let v = if d >= 0 {
+                    x + (2 * d * k + m) / (2 * m)
+                } else {
+                    x - (2 * -d * k + m - 1) / (2 * m)
+                };
+                v as u8
+            })
+        })
+        .collect()
+}
+
+#[test]
+fn the_verdict_is_that_of_every_commanded_state_replayed_against_the_sampled_seam() {
+    let arm = Arm::nominal();
+    for (text, name) in [(LINE_TOML, "weld-line.toml"), (ARC_TOML, "weld-arc.toml")] {
+        let job = WeldJob::from_toml_str(text, name).unwrap();
+        let plan = plan(&arm, &job, &WeldOptions::default(), name).unwrap();
+        let v = plan.verdict;
+        // The seam, sampled every 0.05 mm.
+        let n = (job.seam.length() / 5e-5).ceil() as usize;
+        let seam: Vec<Vector3<f64>> = (0..=n)
+            .map(|i| job.seam.point(job.seam.length() * i as f64 / n as f64))
+            .collect();
+        let off = |ticks: &[u8; 6]| {
+            let q: JointAngles =
+                std::array::from_fn(|j| arm.joints[j].angle(f64::from(ticks[j])));
+            let t = arm.tool_pose(&q);
+            let tip = t.translation.vector + t.rotation * Vector3::x() * job.stick_out_m;
+            seam.iter().map(|s| (s - tip).norm()).fold(f64::INFINITY, f64::min)
+        };
+        let k = &plan.program.keyframes;
+        let seam_keyframes: Vec<usize> = (0..k.len())
+            .filter(|&i| k[i].label.starts_with("seam "))
+            .collect();
+        assert_eq!(seam_keyframes.len(), v.points, "{name}");
+        let (mut worst, mut over, mut segments) = (0.0_f64, 0, 0);
+        for w in seam_keyframes.windows(2).filter(|w| w[1] == w[0] + 1) {
+            segments += 1;
+            let here = replayed_states(&k[w[0]].ticks, &k[w[1]].ticks)
+                .iter()
+                .map(off)
+                .fold(0.0, f64::max);
+            worst = worst.max(here);
+            over += usize::from(here > job.tolerance_m);
+        }
+        assert_eq!(v.segments, segments, "{name}");
+        // Sampling the seam at 0.05 mm overstates a distance by at most 0.025 mm.
+        assert!(
+            (v.worst_between_m - worst).abs() < 3e-5,
+            "{name}: {} against {worst}",
+            v.worst_between_m
+        );
+        assert_eq!(v.segments_over_tolerance, over, "{name}");
+        let worst_at = seam_keyframes
+            .iter()
+            .zip(&plan.points)
+            .map(|(&i, p)| {
+                let q: JointAngles =
+                    std::array::from_fn(|j| arm.joints[j].angle(f64::from(k[i].ticks[j])));
+                let t = arm.tool_pose(&q);
+                (t.translation.vector + t.rotation * Vector3::x() * job.stick_out_m
+                    - Vector3::from(p.tip))
+                .norm()
+            })
+            .fold(0.0, f64::max);
+        assert!((v.worst_at_points_m - worst_at).abs() < 1e-9, "{name}");
+        assert_eq!(
+            v.meets_tolerance,
+            worst_at <= job.tolerance_m && worst <= job.tolerance_m,
+            "{name}"
+        );
+        let j = plan.to_json();
+        assert_eq!(j["tolerance_m"], serde_json::json!(job.tolerance_m));
+        assert_eq!(j["meets_tolerance"], serde_json::json!(v.meets_tolerance));
+        assert_eq!(j["points_over_tolerance"], serde_json::json!(v.points_over_tolerance));
+        let line = v.to_string();
+        assert!(line.starts_with("verdict: "), "{line}");
+        assert_eq!(line.contains("NOT within"), !v.meets_tolerance, "{line}");
+    }
+}

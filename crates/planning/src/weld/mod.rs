@@ -25,6 +25,7 @@ pub mod seam;
 pub mod solve;
 mod sweep;
 pub mod ticks;
+pub mod verdict;
 
 pub use job::{TorchSpec, WeldJob};
 pub use seam::Seam;

@@ -18,6 +18,7 @@ use super::job::WeldJob;
 use super::pose::{WeldPoint, wire_of};
 use super::solve::{Solution, SolveSettings, solve, stage1};
 use super::ticks::{ProgrammedPoint, choose_pass};
+use super::verdict::{Verdict, verdict};
 use crate::timing::{ceil_ms, joint_move_time};
 
 /// Planning options beyond the job file.
@@ -233,13 +234,20 @@ pub struct WeldPlan {
     pub slowest_travel_m_s: f64,
     /// Time of the program \[s\].
     pub duration_s: f64,
+    /// The program against the job's tolerance, at and between the seam keyframes.
+    pub verdict: Verdict,
 }
 
 impl WeldPlan {
     /// The plan's numbers as JSON (`weld --json`, beside the paths of its files): the
-    /// program's size, every point and pass, the three stages' summaries and timings.
+    /// tolerance and the verdict, the program's size, every point and pass, the three
+    /// stages' summaries and timings.
     pub fn to_json(&self) -> serde_json::Value {
         serde_json::json!({
+            "tolerance_m": self.verdict.tolerance_m,
+            "meets_tolerance": self.verdict.meets_tolerance,
+            "points_over_tolerance": self.verdict.points_over_tolerance,
+            "verdict": self.verdict,
             "keyframes": self.program.keyframes.len(),
             "duration_s": self.duration_s,
             "points": self.points,
@@ -731,6 +739,11 @@ fn build(
     }
     let max_program_tip_error_m = program_tip_error(arm, job, &program);
     let duration_s = program.duration_s();
+    let at_points: Vec<f64> = reports
+        .iter()
+        .map(|r| r.programmed.programmed_tip_error_m)
+        .collect();
+    let verdict = verdict(arm, job, &program, &at_points);
     Ok(WeldPlan {
         stage1: StageSummary::of(reports.iter().map(|r| &r.stage1)),
         fitted: StageSummary::of(reports.iter().map(|r| &r.fitted)),
@@ -752,6 +765,7 @@ fn build(
             job.travel_speed_m_s
         },
         duration_s,
+        verdict,
     })
 }
 

@@ -28,11 +28,33 @@ pub fn points_csv(job: &WeldJob, plan: &WeldPlan) -> String {
     out
 }
 
-/// The weld's headline numbers for its page: the seam, the program's length, the
+/// The weld's headline numbers for its page: the verdict against the tolerance first,
+/// then the seam, the program's length, the
 /// residual of stage 1 and of the fit, the wire tip off the seam, as programmed and
 /// between keyframes, and the fit's work.
 pub fn headline(job: &WeldJob, plan: &WeldPlan) -> Vec<(String, String)> {
+    let v = &plan.verdict;
     vec![
+        (
+            "verdict".to_string(),
+            plan.verdict
+                .to_string()
+                .trim_start_matches("verdict: ")
+                .to_string(),
+        ),
+        (
+            "tolerance; seam keyframes over it; motions between them over it".to_string(),
+            format!(
+                "{:.3} mm; {} of {} (worst {:.3} mm); {} of {} (worst {:.3} mm)",
+                v.tolerance_m * 1e3,
+                v.points_over_tolerance,
+                v.points,
+                v.worst_at_points_m * 1e3,
+                v.segments_over_tolerance,
+                v.segments,
+                v.worst_between_m * 1e3
+            ),
+        ),
         (
             "seam".to_string(),
             format!(
