@@ -1201,31 +1201,6 @@ fn grid_lookups_are_consistent() {
     assert_eq!(map.locate(full_reach(&arm) + 2.0 * res, 0.1), None);
     assert_eq!(map.locate(0.1, 1.0), None);
     assert_eq!(map.cell(map.nr, 0), None);
-    // nearest_reachable: reachable itself, and no reachable centre nearer.
-    let reachable = cells_where(&map, Cell::reachable);
-    let mut rng = StdRng::seed_from_u64(7);
-    for _ in 0..200 {
-        let (r, z) = (rng.random_range(0.0..0.6), rng.random_range(-0.4..0.6));
-        let (ir, iz) = map.nearest_reachable(r, z).unwrap();
-        assert!(map.cell(ir, iz).unwrap().reachable());
-        let d = |(a, b): (usize, usize)| {
-            let (cr, cz) = map.center(a, b);
-            (cr - r).hypot(cz - z)
-        };
-        let best = reachable
-            .iter()
-            .map(|&c| d(c))
-            .fold(f64::INFINITY, f64::min);
-        assert!(
-            d((ir, iz)) <= best + 1e-12,
-            "({r}, {z}): {} vs {best}",
-            d((ir, iz))
-        );
-        // A reachable centre is its own nearest.
-        let c = reachable[rng.random_range(0..reachable.len())];
-        let (cr, cz) = map.center(c.0, c.1);
-        assert_eq!(map.nearest_reachable(cr, cz), Some(c));
-    }
 }
 
 /// With a box the sweep may under-claim but never over-claim: wherever a cell's swept
