@@ -181,9 +181,9 @@ fn a_bad_job_exits_2_naming_the_file_line_and_key() {
 }
 
 /// A tolerance the tick lattice cannot meet is still planned (exit 0): the program is
-/// written and the shortfall is reported per point, in the summary and in --json.
+/// written and the verdict says so first, in the summary and in --json, per point too.
 #[test]
-fn a_tolerance_the_ticks_cannot_meet_is_planned_with_the_shortfall_reported() {
+fn a_tolerance_the_ticks_cannot_meet_is_planned_with_the_verdict_first() {
     let dir = scratch("shortfall");
     let job = job_with(&dir, "tolerance_m = 0.0005", "tolerance_m = 0.0001");
     let csv = dir.join("tight.csv");
@@ -197,7 +197,11 @@ fn a_tolerance_the_ticks_cannot_meet_is_planned_with_the_shortfall_reported() {
     let text = String::from_utf8_lossy(&o.stdout).to_string();
     assert_eq!(o.status.code(), Some(0), "{text}");
     assert!(csv.exists());
-    assert!(text.contains("shortfall: at "), "{text}");
+    // The verdict comes first, and says the tolerance is not met.
+    assert!(
+        text.starts_with("verdict: NOT within the 0.100 mm tolerance: "),
+        "{text}"
+    );
     let o = run(&[
         "--json",
         "weld",
@@ -208,6 +212,9 @@ fn a_tolerance_the_ticks_cannot_meet_is_planned_with_the_shortfall_reported() {
     ]);
     assert_eq!(o.status.code(), Some(0));
     let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(doc["tolerance_m"], serde_json::json!(0.0001));
+    assert_eq!(doc["meets_tolerance"], serde_json::json!(false));
+    assert_eq!(doc["points_over_tolerance"], doc["programmed"]["points_over_tolerance"]);
     let over = doc["programmed"]["points_over_tolerance"].as_u64().unwrap();
     let per_point = doc["points"]
         .as_array()

@@ -139,7 +139,7 @@ fn summary(
     )?;
     writeln!(
         out,
-        "wire tip off the seam between keyframes: {:.3} mm unquantised (tolerance {:.3} mm), {:.3} mm as programmed in ticks",
+        "wire tip off the seam between keyframes: {:.3} mm unquantised (tolerance {:.3} mm), {:.3} mm in ticks interpolated without rounding",
         plan.max_interpolation_error_m * 1e3,
         job.tolerance_m * 1e3,
         plan.max_program_tip_error_m * 1e3
@@ -178,7 +178,7 @@ fn summary(
     )?;
     writeln!(
         out,
-        "ticks between seam keyframes (servos moving tick by tick): tip {:.3} mm max, {:.3} mm rms off the seam",
+        "ticks between seam keyframes, interpolated without rounding (8 samples a motion): tip {:.3} mm max, {:.3} mm rms off the seam (the whole ticks the servos are commanded through: the verdict)",
         g.interpolated_tip_error_m.max * 1e3,
         g.interpolated_tip_error_m.rms * 1e3
     )?;
