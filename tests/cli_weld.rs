@@ -214,7 +214,10 @@ fn a_tolerance_the_ticks_cannot_meet_is_planned_with_the_verdict_first() {
     let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(doc["tolerance_m"], serde_json::json!(0.0001));
     assert_eq!(doc["meets_tolerance"], serde_json::json!(false));
-    assert_eq!(doc["points_over_tolerance"], doc["programmed"]["points_over_tolerance"]);
+    assert_eq!(
+        doc["points_over_tolerance"],
+        doc["programmed"]["points_over_tolerance"]
+    );
     let over = doc["programmed"]["points_over_tolerance"].as_u64().unwrap();
     let per_point = doc["points"]
         .as_array()

@@ -1265,11 +1265,12 @@ fn the_verdict_is_that_of_every_commanded_state_replayed_against_the_sampled_sea
             .map(|i| job.seam.point(job.seam.length() * i as f64 / n as f64))
             .collect();
         let off = |ticks: &[u8; 6]| {
-            let q: JointAngles =
-                std::array::from_fn(|j| arm.joints[j].angle(f64::from(ticks[j])));
+            let q: JointAngles = std::array::from_fn(|j| arm.joints[j].angle(f64::from(ticks[j])));
             let t = arm.tool_pose(&q);
             let tip = t.translation.vector + t.rotation * Vector3::x() * job.stick_out_m;
-            seam.iter().map(|s| (s - tip).norm()).fold(f64::INFINITY, f64::min)
+            seam.iter()
+                .map(|s| (s - tip).norm())
+                .fold(f64::INFINITY, f64::min)
         };
         let k = &plan.program.keyframes;
         let seam_keyframes: Vec<usize> = (0..k.len())
@@ -1315,7 +1316,10 @@ fn the_verdict_is_that_of_every_commanded_state_replayed_against_the_sampled_sea
         let j = plan.to_json();
         assert_eq!(j["tolerance_m"], serde_json::json!(job.tolerance_m));
         assert_eq!(j["meets_tolerance"], serde_json::json!(v.meets_tolerance));
-        assert_eq!(j["points_over_tolerance"], serde_json::json!(v.points_over_tolerance));
+        assert_eq!(
+            j["points_over_tolerance"],
+            serde_json::json!(v.points_over_tolerance)
+        );
         let line = v.to_string();
         assert!(line.starts_with("verdict: "), "{line}");
         assert_eq!(line.contains("NOT within"), !v.meets_tolerance, "{line}");
