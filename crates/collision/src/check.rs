@@ -156,7 +156,7 @@ impl ProgramCheck {
 }
 
 /// What the gripper does on one move, inferred from the program.
-#[derive(Debug, Clone, Default)]
+#[derive(Debug, Clone, Default, PartialEq)]
 struct Roles {
     /// The fingers grip or let go of this block (only the gripper moves).
     gripping: Option<usize>,
@@ -175,141 +175,292 @@ fn tool_point(arm: &Arm, t: &Ticks) -> Vector3<f64> {
         .vector
 }
 
-/// The moves next to keyframe `at` (before it when `before`, after it otherwise) in which
-/// the gripper does not move and the tool point stays within [`GRASP_DISTANCE_M`] of the
-/// vertical through `centre`: a descent to it or a lift from it.
-fn column(
-    arm: &Arm,
-    program: &Program,
-    at: usize,
-    centre: &Vector3<f64>,
-    before: bool,
-) -> Range<usize> {
-    let k = &program.keyframes;
-    let near = |i: usize| {
-        let p = tool_point(arm, &k[i].ticks);
-        (p.x - centre.x).hypot(p.y - centre.y) <= GRASP_DISTANCE_M
-    };
-    // Move i runs from keyframe i − 1 to keyframe i.
-    let fits = |i: usize| k[i - 1].ticks[5] == k[i].ticks[5] && near(i - 1) && near(i);
-    if before {
-        let mut first = at;
-        while first > 1 && fits(first - 1) {
-            first -= 1;
-        }
-        first..at
-    } else {
-        let mut end = at + 1;
-        while end < k.len() && fits(end) {
-            end += 1;
-        }
-        at + 1..end
-    }
+/// What a grasp or release gives the moves after it that stay in its column.
+#[derive(Debug, Clone, PartialEq)]
+enum After {
+    /// The block just let go is handled on the lift.
+    Handled(usize),
+    /// The carried block may press into these on the lift.
+    Supports(Vec<Other>),
 }
 
-/// The grasps and releases of `program` and the rules they give each move (index i for the
-/// move ending at keyframe i; index 0 unused).
-fn roles(arm: &Arm, program: &Program, world: &mut World<'_>) -> Vec<Roles> {
-    let k = &program.keyframes;
-    let mut roles = vec![Roles::default(); k.len()];
-    for i in 1..k.len() {
-        let (a, b) = (k[i - 1].ticks, k[i].ticks);
-        if a[..5] != b[..5] {
-            continue;
+/// A column after a grasp or release still open at the program's end: the moves appended
+/// next extend it while they stay in it.
+#[derive(Debug, Clone, PartialEq)]
+struct OpenColumn {
+    /// The block's centre at the grasp or release \[m\].
+    centre: Vector3<f64>,
+    /// What the moves in it get.
+    role: After,
+}
+
+/// The result of sweeping one move.
+#[derive(Debug, Clone, PartialEq)]
+struct Measured {
+    check: MoveCheck,
+    contact: Option<Contact>,
+}
+
+/// Where the blocks stand at the start of a move (it changes only at grasps and
+/// releases).
+#[derive(Debug, Clone, PartialEq)]
+struct Standing {
+    poses: Vec<Isometry3<f64>>,
+    held: Option<(usize, Isometry3<f64>)>,
+}
+
+/// The check of a program as it grows. Keyframes are appended with [`Checker::extend`],
+/// which infers the rules of the new moves; a move's rules are final once the gripper
+/// moves after it (a grasp's descent reaches back only over moves in which the gripper is
+/// still), and [`Checker::close`] makes the rest final at the program's end. Each move is
+/// swept once, with its final rules, when [`Checker::measure`] is given it: so a planner
+/// can check each step as it goes, or later, and [`Checker::finish`] always equals
+/// [`check_program`] of the keyframes appended.
+#[derive(Debug, Clone)]
+pub struct Checker<'a> {
+    arm: &'a Arm,
+    env: &'a Environment,
+    blocks: &'a [Block],
+    margin_m: f64,
+    /// The tick vectors so far, and their labels.
+    ticks: Vec<Ticks>,
+    labels: Vec<String>,
+    /// The rules of each move (index i for the move ending at keyframe i; 0 unused).
+    roles: Vec<Roles>,
+    /// The world of the rule inference, after the last move.
+    inferred: World<'a>,
+    /// The column after the last grasp or release, while the moves stay in it.
+    open: Option<OpenColumn>,
+    /// Where the blocks stand at the start of each move (index into `standing`).
+    standing_at: Vec<usize>,
+    standing: Vec<Standing>,
+    /// The measurement of each move (index i − 1 for move i), once measured.
+    measured: Vec<Option<Measured>>,
+    /// The moves before this one (index i for move i) have their final rules.
+    final_end: usize,
+    grasps: Vec<(usize, usize)>,
+}
+
+impl<'a> Checker<'a> {
+    /// A check of an empty program on `arm` among `blocks` (at their start) and `env`,
+    /// keeping `margin_m` from scene boxes and other blocks.
+    pub fn new(
+        arm: &'a Arm,
+        env: &'a Environment,
+        blocks: &'a [Block],
+        margin_m: f64,
+    ) -> Checker<'a> {
+        let world = World::new(env, blocks);
+        let standing = Standing {
+            poses: world.poses.clone(),
+            held: None,
+        };
+        Checker {
+            arm,
+            env,
+            blocks,
+            margin_m,
+            ticks: Vec::new(),
+            labels: Vec::new(),
+            roles: Vec::new(),
+            inferred: world,
+            open: None,
+            standing_at: Vec::new(),
+            standing: vec![standing],
+            measured: Vec::new(),
+            final_end: 1,
+            grasps: Vec::new(),
         }
+    }
+
+    /// Appends keyframes (ticks and labels) and infers their rules; returns the moves
+    /// whose rules became final (to be given to [`Checker::measure`]).
+    pub fn extend<'k>(
+        &mut self,
+        keyframes: impl IntoIterator<Item = (&'k Ticks, &'k str)>,
+    ) -> Range<usize> {
+        let old = self.ticks.len();
+        for (t, l) in keyframes {
+            self.ticks.push(*t);
+            self.labels.push(l.to_string());
+            self.roles.push(Roles::default());
+        }
+        for i in old.max(1)..self.ticks.len() {
+            self.infer(i);
+            self.standing_at.push(self.standing.len() - 1);
+            self.measured.push(None);
+            // The move's end changes what is carried.
+            let r = &self.roles[i];
+            if r.grasped.is_some() || r.gripping.is_some() {
+                let b = self.ticks[i];
+                let tool = self
+                    .arm
+                    .tool_pose_from_ticks(&[b[0], b[1], b[2], b[3], b[4]]);
+                let mut world = self.world_at(i);
+                if let Some(j) = r.grasped {
+                    world.grasp(j, &tool);
+                    self.grasps.push((j, i));
+                } else {
+                    world.release(&tool);
+                }
+                self.standing.push(Standing {
+                    poses: world.poses,
+                    held: world.held,
+                });
+            }
+        }
+        // Up to the last move of the gripper, the rules are final.
+        let last = (self.final_end..self.ticks.len())
+            .rev()
+            .find(|&i| self.ticks[i - 1][5] != self.ticks[i][5]);
+        let from = self.final_end;
+        if let Some(i) = last {
+            self.final_end = i + 1;
+        }
+        from..self.final_end
+    }
+
+    /// The program is complete: every move's rules are final. Returns the moves that
+    /// became so.
+    pub fn close(&mut self) -> Range<usize> {
+        let from = self.final_end;
+        self.final_end = self.ticks.len().max(1);
+        from..self.final_end
+    }
+
+    /// Sweeps the moves `moves` (index i for the move ending at keyframe i; their rules
+    /// final) and returns the first pair closer than its rule allows among them.
+    pub fn measure(&mut self, moves: Range<usize>) -> Option<Contact> {
+        let mut first = None;
+        for i in moves {
+            let m = self.sweep_move(i);
+            if first.is_none() {
+                first.clone_from(&m.contact);
+            }
+            self.measured[i - 1] = Some(m);
+        }
+        first
+    }
+
+    /// Whether move `i` (from keyframe i − 1 to i) keeps the gripper still and the tool
+    /// point within [`GRASP_DISTANCE_M`] of the vertical through `centre`: a descent to it
+    /// or a lift from it.
+    fn fits(&self, i: usize, centre: &Vector3<f64>) -> bool {
+        let near = |i: usize| {
+            let p = tool_point(self.arm, &self.ticks[i]);
+            (p.x - centre.x).hypot(p.y - centre.y) <= GRASP_DISTANCE_M
+        };
+        self.ticks[i - 1][5] == self.ticks[i][5] && near(i - 1) && near(i)
+    }
+
+    /// Sets `f` on the moves before keyframe `at` in its column.
+    fn column_before(&mut self, at: usize, centre: &Vector3<f64>, f: impl Fn(&mut Roles)) {
+        let mut m = at;
+        while m > 1 && self.fits(m - 1, centre) {
+            m -= 1;
+            f(&mut self.roles[m]);
+        }
+    }
+
+    /// Infers the rules move `i` brings (see the module documentation).
+    fn infer(&mut self, i: usize) {
+        // The column of the last grasp or release goes on while the moves stay in it.
+        if let Some(open) = self.open.take()
+            && self.fits(i, &open.centre)
+        {
+            match &open.role {
+                After::Handled(h) => self.roles[i].handled = Some(*h),
+                After::Supports(on) => self.roles[i].supports.clone_from(on),
+            }
+            self.open = Some(open);
+        }
+        let (a, b) = (self.ticks[i - 1], self.ticks[i]);
+        if a[..5] != b[..5] {
+            return;
+        }
+        let arm = self.arm;
         let (gap_a, gap_b) = (
             arm.gripper.gap(f64::from(a[5])),
             arm.gripper.gap(f64::from(b[5])),
         );
         let tool = arm.tool_pose_from_ticks(&[b[0], b[1], b[2], b[3], b[4]]);
-        match world.held {
+        match self.inferred.held {
             Some((h, tool_t_block)) => {
-                let w = world.blocks[h].size_m + GRASP_MARGIN_M;
+                let w = self.blocks[h].size_m + GRASP_MARGIN_M;
                 if gap_a <= w && gap_b > w {
                     // A release: the block stays at the tool's pose.
                     let pose = tool * tool_t_block;
-                    world.release(&tool);
-                    let on = world.supports_of(h, &pose, SUPPORT_TOLERANCE_M);
+                    self.inferred.release(&tool);
+                    let on = self.inferred.supports_of(h, &pose, SUPPORT_TOLERANCE_M);
                     let centre = pose.translation.vector;
-                    roles[i].gripping = Some(h);
-                    roles[i].supports = on.clone();
-                    for m in column(arm, program, i, &centre, true) {
-                        roles[m].supports = on.clone();
-                    }
-                    for m in column(arm, program, i, &centre, false) {
-                        roles[m].handled = Some(h);
-                    }
+                    self.roles[i].gripping = Some(h);
+                    self.roles[i].supports.clone_from(&on);
+                    self.column_before(i, &centre, |r| r.supports.clone_from(&on));
+                    self.open = Some(OpenColumn {
+                        centre,
+                        role: After::Handled(h),
+                    });
                 }
             }
             None => {
-                if let Some(j) = world.block_at(&tool, GRASP_DISTANCE_M) {
-                    let w = world.blocks[j].size_m + GRASP_MARGIN_M;
+                if let Some(j) = self.inferred.block_at(&tool, GRASP_DISTANCE_M) {
+                    let w = self.blocks[j].size_m + GRASP_MARGIN_M;
                     if gap_a > w && gap_b <= w {
-                        let pose = world.poses[j];
-                        let on = world.supports_of(j, &pose, SUPPORT_TOLERANCE_M);
+                        let pose = self.inferred.poses[j];
+                        let on = self.inferred.supports_of(j, &pose, SUPPORT_TOLERANCE_M);
                         let centre = pose.translation.vector;
-                        world.grasp(j, &tool);
-                        roles[i].gripping = Some(j);
-                        roles[i].grasped = Some(j);
-                        roles[i].handled = Some(j);
-                        for m in column(arm, program, i, &centre, true) {
-                            roles[m].handled = Some(j);
-                        }
-                        for m in column(arm, program, i, &centre, false) {
-                            roles[m].supports = on.clone();
-                        }
+                        self.inferred.grasp(j, &tool);
+                        self.roles[i].gripping = Some(j);
+                        self.roles[i].grasped = Some(j);
+                        self.roles[i].handled = Some(j);
+                        self.column_before(i, &centre, |r| r.handled = Some(j));
+                        self.open = Some(OpenColumn {
+                            centre,
+                            role: After::Supports(on),
+                        });
                     }
                 }
             }
         }
     }
-    roles
-}
 
-/// Checks `program` on `arm` among `blocks` (at their start) and `env`, keeping
-/// `margin_m` from scene boxes and other blocks: every commanded state and the motion
-/// between them (see the module documentation).
-pub fn check_program(
-    arm: &Arm,
-    program: &Program,
-    env: &Environment,
-    blocks: &[Block],
-    margin_m: f64,
-) -> ProgramCheck {
-    let roles = roles(arm, program, &mut World::new(env, blocks));
-    let mut world = World::new(env, blocks).with_margin(margin_m);
-    let mut moves = Vec::new();
-    let mut contacts = Vec::new();
-    let mut grasps = Vec::new();
-    let mut samples = 0;
-    let k = &program.keyframes;
-    let nb = blocks.len();
-    for i in 1..k.len() {
-        let (a, b) = (k[i - 1].ticks, k[i].ticks);
-        let tool = arm.tool_pose_from_ticks(&[b[0], b[1], b[2], b[3], b[4]]);
-        let r = &roles[i];
+    /// The world at the start of move `i`, with its rules.
+    fn world_at(&self, i: usize) -> World<'a> {
+        let s = &self.standing[self.standing_at[i - 1]];
+        let r = &self.roles[i];
+        let mut world = World::new(self.env, self.blocks).with_margin(self.margin_m);
+        world.poses.clone_from(&s.poses);
+        world.held = s.held;
         world.gripping = r.gripping;
         world.handled = r.handled;
         world.supports.clone_from(&r.supports);
-        let swept = sweep(arm, &world, &a, &b);
-        samples += swept.measured;
+        world
+    }
+
+    /// Sweeps move `i`.
+    fn sweep_move(&self, i: usize) -> Measured {
+        let world = self.world_at(i);
+        let (a, b) = (self.ticks[i - 1], self.ticks[i]);
+        let nb = self.blocks.len();
+        let swept = sweep(self.arm, &world, &a, &b);
         let c: &Clearances = &swept.at_states;
-        if let Some(v) = c.violation.or(swept.bound.violation) {
-            contacts.push(Contact {
-                keyframe: i,
-                label: k[i].label.clone(),
-                body: world.body_name(v.body),
-                other: world.other_name(world.other(v.other)),
-                distance_m: v.distance_m,
-                required_m: v.required_m,
-                ticks: v.ticks.unwrap_or(a.map(f64::from)),
-                description: world.describe(&v),
-            });
-        }
+        let label = &self.labels[i];
+        let contact = c.violation.or(swept.bound.violation).map(|v| Contact {
+            keyframe: i,
+            label: label.clone(),
+            body: world.body_name(v.body),
+            other: world.other_name(world.other(v.other)),
+            distance_m: v.distance_m,
+            required_m: v.required_m,
+            ticks: v.ticks.unwrap_or(a.map(f64::from)),
+            description: world.describe(&v),
+        });
         let block_clearance_m = (0..nb)
             .map(|j| (world.held.is_none_or(|(h, _)| h != j)).then_some(c.distance_m[j]))
             .collect();
-        let fixed_clearance_m = (0..env.fixed.len()).map(|f| c.distance_m[nb + f]).collect();
+        let fixed_clearance_m = (0..self.env.fixed.len())
+            .map(|f| c.distance_m[nb + f])
+            .collect();
         let (mut best, mut nearest) = (f64::INFINITY, (String::new(), String::new()));
         for (kk, d) in c.distance_m.iter().enumerate() {
             if *d < best
@@ -323,33 +474,132 @@ pub fn check_program(
             || (String::new(), String::new()),
             |(body, kk)| (world.body_name(body), world.other_name(world.other(kk))),
         );
-        moves.push(MoveCheck {
-            keyframe: i,
-            label: k[i].label.clone(),
-            samples: swept.measured,
-            block_clearance_m,
-            fixed_clearance_m,
-            clearance_m: best,
-            nearest,
-            margin_clearance_m: c.margin_distance_m,
-            margin_nearest,
-            margin_bound_m: swept.bound.margin_distance_m,
-        });
-        // The move's end changes what is carried.
-        if let Some(j) = r.grasped {
-            world.grasp(j, &tool);
-            grasps.push((j, i));
-        } else if r.gripping.is_some() {
-            world.release(&tool);
+        Measured {
+            check: MoveCheck {
+                keyframe: i,
+                label: label.clone(),
+                samples: swept.measured,
+                block_clearance_m,
+                fixed_clearance_m,
+                clearance_m: best,
+                nearest,
+                margin_clearance_m: c.margin_distance_m,
+                margin_nearest,
+                margin_bound_m: swept.bound.margin_distance_m,
+            },
+            contact,
         }
     }
-    world.gripping = None;
-    ProgramCheck {
-        moves,
-        contacts,
-        grasps,
-        final_poses: world.poses.clone(),
-        samples,
-        margin_m,
+
+    /// Configurations measured so far.
+    pub fn samples(&self) -> usize {
+        self.measured
+            .iter()
+            .flatten()
+            .map(|m| m.check.samples)
+            .sum()
     }
+
+    /// What the check found: the program is closed and every move not measured yet is
+    /// measured.
+    pub fn finish(mut self) -> ProgramCheck {
+        self.close();
+        for i in 1..self.ticks.len() {
+            if self.measured[i - 1].is_none() {
+                self.measured[i - 1] = Some(self.sweep_move(i));
+            }
+        }
+        let final_poses = self.standing.last().map_or_else(
+            || World::new(self.env, self.blocks).poses,
+            |s| s.poses.clone(),
+        );
+        let measured: Vec<Measured> = self.measured.into_iter().flatten().collect();
+        ProgramCheck {
+            samples: measured.iter().map(|m| m.check.samples).sum(),
+            contacts: measured.iter().filter_map(|m| m.contact.clone()).collect(),
+            moves: measured.into_iter().map(|m| m.check).collect(),
+            grasps: self.grasps,
+            final_poses,
+            margin_m: self.margin_m,
+        }
+    }
+
+    /// What the check of the keyframes still to come depends on, besides them, as raw
+    /// words for comparison: where the blocks stand, the open column of the last grasp or
+    /// release, and the tick vectors since the gripper last moved (a grasp's descent may
+    /// reach back over them). Two checkers with equal keys check every continuation
+    /// alike.
+    pub fn key(&self) -> Vec<u64> {
+        let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<u64>>();
+        let mut k = Vec::new();
+        if let Some(s) = self.standing.last() {
+            for pose in &s.poses {
+                k.extend(bits(pose.translation.vector.as_slice()));
+                k.extend(bits(pose.rotation.coords.as_slice()));
+            }
+            match &s.held {
+                Some((h, t)) => {
+                    k.push(*h as u64);
+                    k.extend(bits(t.translation.vector.as_slice()));
+                    k.extend(bits(t.rotation.coords.as_slice()));
+                }
+                None => k.push(u64::MAX),
+            }
+        }
+        match &self.open {
+            Some(o) => {
+                k.extend(bits(o.centre.as_slice()));
+                match &o.role {
+                    After::Handled(h) => k.extend([0, *h as u64]),
+                    After::Supports(on) => {
+                        k.push(1);
+                        k.extend(on.iter().map(|x| match x {
+                            Other::Block(i) => *i as u64,
+                            Other::Fixed(i) => (1 << 32) + *i as u64,
+                            Other::Plane => u64::MAX,
+                        }));
+                    }
+                }
+            }
+            None => k.push(u64::MAX),
+        }
+        let n = self.ticks.len();
+        let mut first = n.saturating_sub(1);
+        while first > 0 && self.ticks[first - 1][5] == self.ticks[first][5] {
+            first -= 1;
+        }
+        k.push((n - first) as u64);
+        k.extend(self.ticks[first..].iter().flatten().map(|&t| u64::from(t)));
+        k
+    }
+
+    /// Keyframes appended so far.
+    pub fn len(&self) -> usize {
+        self.ticks.len()
+    }
+
+    /// Whether no keyframe has been appended.
+    pub fn is_empty(&self) -> bool {
+        self.ticks.is_empty()
+    }
+}
+
+/// Checks `program` on `arm` among `blocks` (at their start) and `env`, keeping
+/// `margin_m` from scene boxes and other blocks: every commanded state and the motion
+/// between them (see the module documentation).
+pub fn check_program(
+    arm: &Arm,
+    program: &Program,
+    env: &Environment,
+    blocks: &[Block],
+    margin_m: f64,
+) -> ProgramCheck {
+    let mut c = Checker::new(arm, env, blocks, margin_m);
+    c.extend(
+        program
+            .keyframes
+            .iter()
+            .map(|k| (&k.ticks, k.label.as_str())),
+    );
+    c.finish()
 }

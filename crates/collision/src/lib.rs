@@ -21,8 +21,8 @@ mod sweep;
 mod world;
 
 pub use check::{
-    Contact, GRASP_DISTANCE_M, GRASP_MARGIN_M, MoveCheck, ProgramCheck, SUPPORT_TOLERANCE_M,
-    check_program,
+    Checker, Contact, GRASP_DISTANCE_M, GRASP_MARGIN_M, MoveCheck, ProgramCheck,
+    SUPPORT_TOLERANCE_M, check_program,
 };
 pub use distance::{DISTANCE_TOLERANCE_M, distance, plane_clearance};
 pub use links::{

@@ -135,3 +135,56 @@ fn a_block_in_the_way_and_a_box_across_the_path_are_found() {
             .is_empty()
     );
 }
+
+#[test]
+fn the_check_as_the_program_grows_equals_the_check_of_the_whole_program() {
+    let arm = Arm::nominal();
+    let program = stacking(&arm);
+    let env = Environment {
+        mounting_plane: true,
+        fixed: vec![Fixed {
+            name: "wall".to_string(),
+            shape: Shape::aabb([0.18, -0.095, 0.0], [0.34, -0.085, 0.08]),
+        }],
+    };
+    // Blue standing where red is put down: a contact.
+    let mut moved = blocks();
+    moved[2].start = Vector3::new(0.26, 0.05, 0.01);
+    let mut contacts = 0;
+    for (env, b) in [(plane(), blocks()), (env, blocks()), (plane(), moved)] {
+        let whole = check_program(&arm, &program, &env, &b, 0.005);
+        contacts += whole.contacts.len();
+        let k = &program.keyframes;
+        let mut rng = StdRng::seed_from_u64(7);
+        for _ in 0..4 {
+            let mut c = collision::Checker::new(&arm, &env, &b, 0.005);
+            let mut at = 0;
+            let mut settled = Vec::new();
+            while at < k.len() {
+                let n = rng.random_range(1..=6).min(k.len() - at);
+                let r = c.extend(k[at..at + n].iter().map(|k| (&k.ticks, k.label.as_str())));
+                // Settled moves never come back: each is swept once, with its final rules.
+                assert!(
+                    settled
+                        .iter()
+                        .all(|s: &std::ops::Range<usize>| s.end <= r.start)
+                );
+                settled.push(r.clone());
+                // Measured as they settle, or some of them only at the end.
+                if rng.random_bool(0.7) {
+                    let _ = c.measure(r);
+                }
+                at += n;
+            }
+            assert_eq!(c.len(), k.len());
+            assert_eq!(c.finish(), whole);
+        }
+        // The first contact of a measured range is the whole check's first contact.
+        let mut c = collision::Checker::new(&arm, &env, &b, 0.005);
+        let r = c.extend(k.iter().map(|k| (&k.ticks, k.label.as_str())));
+        let close = c.close();
+        let first = c.measure(r.start..close.end);
+        assert_eq!(first.as_ref(), whole.contacts.first());
+    }
+    assert!(contacts > 0);
+}

@@ -17,15 +17,17 @@
 
 mod order;
 mod plan;
+mod search;
 mod summary;
 mod task;
 mod transfer;
 
-pub use order::{MAX_ORDERS, Order, must_precede, orders};
+pub use order::{Order, must_precede, orders};
 pub use plan::{
     ApproachHeight, Limiter, Margin, MoveClearance, ObjectClearance, Plan, PlanError, PlanOptions,
     QuantisationError, SceneClearance, Summary, TransferPath, blocks, plan, plan_with,
 };
+pub use search::{BEAM_WIDTH, Found, MAX_EXACT, OrderSearch, shortest};
 pub use summary::MoveGroup;
 pub use task::{GripperSpec, Motion, Object, Task};
 pub use transfer::MAX_SAMPLES;

@@ -6,16 +6,14 @@
 
 use super::task::{Object, Task};
 
-/// The most orders [`Order::Auto`] plans.
-pub const MAX_ORDERS: usize = 120;
-
 /// The order the objects are moved in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Order {
     /// As the task file lists them.
     #[default]
     File,
-    /// The feasible order with the shortest program, among those the stack allows.
+    /// The feasible order with the shortest program, among those the stack allows: proved
+    /// so up to [`super::MAX_EXACT`] objects, a heuristic beyond (see [`super::shortest`]).
     Auto,
 }
 
@@ -37,8 +35,9 @@ pub fn must_precede(a: &Object, b: &Object) -> bool {
 }
 
 /// The orders (as indices into `task.objects`) that respect [`must_precede`], in
-/// lexicographic order (the file's order first when it is allowed), at most
-/// [`MAX_ORDERS`].
+/// lexicographic order (the file's order first when it is allowed). All of them: up to
+/// n! for n objects, so this is for comparisons on small tasks; the planner searches
+/// with [`super::shortest`].
 pub fn orders(task: &Task) -> Vec<Vec<usize>> {
     let n = task.objects.len();
     let o = &task.objects;
@@ -48,9 +47,6 @@ pub fn orders(task: &Task) -> Vec<Vec<usize>> {
         let ok = (0..n).all(|i| (i + 1..n).all(|j| !must_precede(&o[perm[j]], &o[perm[i]])));
         if ok {
             out.push(perm.clone());
-            if out.len() >= MAX_ORDERS {
-                break;
-            }
         }
         // The next permutation in lexicographic order.
         let Some(i) = (0..n.saturating_sub(1))

@@ -1,15 +1,18 @@
 //! The pick-and-place planner.
 
+use std::collections::HashMap;
 use std::fmt;
+use std::ops::Range;
+use std::sync::{Arc, Mutex};
 
 use arm::ticks::{DirectionTerm, TickBox, TickObjective, TipLine, ToolAxis};
 use arm::{Arm, IkStatus, JOINT_COUNT, JointAngles, Reach, Servo, Ticks};
-use collision::{Block, Environment, World};
+use collision::{Block, Checker, Environment, World};
 use nalgebra::Vector3;
 use program::{Constraint, Keyframe, Program};
-use rayon::prelude::*;
 
-use super::order::{Order, orders};
+use super::order::Order;
+use super::search::OrderSearch;
 use super::task::Task;
 use super::transfer::{MAX_SAMPLES, plan_path, segment_violation};
 use crate::path::{max_deviation_from_line, min_height};
@@ -114,6 +117,8 @@ pub struct Summary {
     pub least_margin_bound_m: f64,
     /// The smallest clearance to each scene box, in the scene's order.
     pub scene: Vec<SceneClearance>,
+    /// How the order was chosen, when it was searched for ([`Order::Auto`]).
+    pub search: Option<OrderSearch>,
 }
 
 /// The height a descent starts at and its lift ends at.
@@ -351,8 +356,26 @@ fn describe(status: &IkStatus) -> String {
     }
 }
 
+/// The keyframes of one straight move: (ticks, duration \[s\], what set it), the
+/// configuration it ends in and its largest deviation from the line \[m\].
+#[derive(Debug, Clone)]
+struct LineMoves {
+    steps: Vec<(Ticks, f64, Limiter)>,
+    q: JointAngles,
+    max_deviation_m: f64,
+}
+
+/// What planners of one task share when many of them plan from similar states: the
+/// straight moves already planned, by their label and the state they start from (a
+/// straight move does not depend on the blocks).
+#[derive(Debug, Default)]
+pub(super) struct Memo {
+    lines: Mutex<HashMap<(String, Vec<u64>), Result<LineMoves, PlanError>>>,
+}
+
 /// The planner's state while it appends keyframes.
-struct Planner<'a> {
+#[derive(Clone)]
+pub(super) struct Planner<'a> {
     arm: &'a Arm,
     task: &'a Task,
     keyframes: Vec<Keyframe>,
@@ -368,6 +391,16 @@ struct Planner<'a> {
     world: World<'a>,
     /// The transfers so far.
     transfers: Vec<TransferPath>,
+    /// The check of the keyframes so far, as they are written.
+    checker: Checker<'a>,
+    /// Every pick and place so far: object, point, target, ticks, pitch.
+    targets: Vec<(String, &'static str, Vector3<f64>, Ticks, f64)>,
+    /// Every approach height so far.
+    approach: Vec<ApproachHeight>,
+    /// The gripper tick that opens it.
+    open_tick: u8,
+    /// Straight moves planned before, shared with other planners of the task.
+    memo: Option<Arc<Memo>>,
 }
 
 impl<'a> Planner<'a> {
@@ -394,8 +427,19 @@ impl<'a> Planner<'a> {
         point: &'static str,
         p: &Vector3<f64>,
     ) -> Result<JointAngles, PlanError> {
+        self.solve_near(&self.q, object, point, p)
+    }
+
+    /// The valid IK solution (gripper vertical) nearest `q`.
+    fn solve_near(
+        &self,
+        q: &JointAngles,
+        object: &str,
+        point: &'static str,
+        p: &Vector3<f64>,
+    ) -> Result<JointAngles, PlanError> {
         let sols = self.arm.ik_pitch(p, self.pitch);
-        match sols.nearest_valid(&self.q) {
+        match sols.nearest_valid(q) {
             Some(s) => Ok(s.q),
             None => Err(PlanError::Unreachable {
                 object: object.to_string(),
@@ -527,10 +571,8 @@ impl<'a> Planner<'a> {
     }
 
     /// A straight move of the tool point from the current pose to the pose that reaches
-    /// `to`, gripper fixed. The line runs between the tool points of the two written tick
-    /// vectors (what the arm really does; the endpoints' own offsets from their targets
-    /// are quantisation errors, reported apart); keyframes are inserted by bisection
-    /// until the joint-interpolated motion stays within the line tolerance.
+    /// `to`, gripper fixed (see [`Planner::line_moves`]), appended; taken from the memo
+    /// when the same move was planned from the same state before.
     fn line(
         &mut self,
         object: &str,
@@ -540,6 +582,49 @@ impl<'a> Planner<'a> {
         end: Option<[u8; JOINT_COUNT]>,
     ) -> Result<(), PlanError> {
         let label = format!("{object}: {step} {}", Constraint::Line);
+        let moves = match &self.memo {
+            Some(memo) => {
+                let mut key: Vec<u64> = self.q.iter().map(|v| v.to_bits()).collect();
+                key.extend(self.ticks.iter().map(|&t| u64::from(t)));
+                key.extend([self.pitch, to.x, to.y, to.z].map(f64::to_bits));
+                key.extend(end.iter().flatten().map(|&t| u64::from(t)));
+                key.push(point.len() as u64);
+                let key = (label.clone(), key);
+                let known = memo.lines.lock().ok().and_then(|m| m.get(&key).cloned());
+                match known {
+                    Some(m) => m,
+                    None => {
+                        let m = self.line_moves(object, step, point, to, end);
+                        if let Ok(mut lines) = memo.lines.lock() {
+                            lines.insert(key, m.clone());
+                        }
+                        m
+                    }
+                }
+            }
+            None => self.line_moves(object, step, point, to, end),
+        }?;
+        for (t, d, lim) in moves.steps {
+            self.push(t, d, lim, label.clone());
+        }
+        self.q = moves.q;
+        self.max_line_dev = self.max_line_dev.max(moves.max_deviation_m);
+        Ok(())
+    }
+
+    /// The keyframes of a straight move of the tool point from the current pose to the
+    /// pose that reaches `to`, gripper fixed. The line runs between the tool points of the
+    /// two written tick vectors (what the arm really does; the endpoints' own offsets from
+    /// their targets are quantisation errors, reported apart); keyframes are inserted by
+    /// bisection until the joint-interpolated motion stays within the line tolerance.
+    fn line_moves(
+        &self,
+        object: &str,
+        step: &str,
+        point: &'static str,
+        to: Vector3<f64>,
+        end: Option<[u8; JOINT_COUNT]>,
+    ) -> Result<LineMoves, PlanError> {
         let gripper = self.ticks[5];
         let tol = self.task.motion.line_tolerance_m;
         let q_end = self.solve(object, point, &to)?;
@@ -549,6 +634,12 @@ impl<'a> Planner<'a> {
         };
         let from = self.tool_point(&self.ticks);
         let to = self.tool_point(&t_end);
+        let mut out = LineMoves {
+            steps: Vec::new(),
+            q: self.q,
+            max_deviation_m: 0.0,
+        };
+        let mut ticks = self.ticks;
         // Work list of parameter values still to reach, in order (nearest on top).
         let mut stack = vec![(1.0f64, 0u32)];
         let mut s0 = 0.0f64;
@@ -557,10 +648,10 @@ impl<'a> Planner<'a> {
                 (q_end, t_end)
             } else {
                 let p1 = from + (to - from) * s1;
-                let q1 = self.solve(object, point, &p1)?;
+                let q1 = self.solve_near(&out.q, object, point, &p1)?;
                 (q1, self.ticks_on_line(&q1, gripper, &from, &to, &p1))
             };
-            let dev = max_deviation_from_line(self.arm, &self.ticks, &t1, &from, &to);
+            let dev = max_deviation_from_line(self.arm, &ticks, &t1, &from, &to);
             if dev > tol {
                 if depth >= MAX_DEPTH {
                     return Err(PlanError::LineTolerance {
@@ -575,25 +666,22 @@ impl<'a> Planner<'a> {
                 stack.push(((s0 + s1) / 2.0, depth + 1));
                 continue;
             }
-            self.max_line_dev = self.max_line_dev.max(dev);
+            out.max_deviation_m = out.max_deviation_m.max(dev);
             let length = (to - from).norm() * (s1 - s0);
-            let (tj, servo) = joint_move_time(
-                self.arm,
-                &self.ticks,
-                &t1,
-                self.task.motion.joint_speed_fraction,
-            );
+            let (tj, servo) =
+                joint_move_time(self.arm, &ticks, &t1, self.task.motion.joint_speed_fraction);
             let tv = length / self.task.motion.vertical_speed_m_s;
             let (d, lim) = if tj >= tv {
                 (tj, Limiter::Servo(servo))
             } else {
                 (tv, Limiter::VerticalSpeed)
             };
-            self.q = q1;
-            self.push(t1, d, lim, label.clone());
+            out.q = q1;
+            out.steps.push((t1, d, lim));
+            ticks = t1;
             s0 = s1;
         }
-        Ok(())
+        Ok(out)
     }
 
     fn tool_point(&self, t: &Ticks) -> Vector3<f64> {
@@ -718,270 +806,359 @@ pub fn plan(task: &Task, arm: &Arm, source: &str) -> Result<Plan, PlanError> {
 }
 
 /// Plans a pick-and-place task for `arm` among `opts.env`, in the order `opts.order` asks
-/// for. With [`Order::Auto`], every order the stack allows is planned and the shortest
-/// feasible program wins (the first in the file's order on a tie); when none is feasible,
-/// the file order's reason is returned.
+/// for. With [`Order::Auto`], the feasible order with the shortest program (the first in
+/// lexicographic order of the file's indices on a tie; see [`super::search`]); when none
+/// is feasible, the file order's reason is returned.
 pub fn plan_with(
     task: &Task,
     arm: &Arm,
     source: &str,
     opts: &PlanOptions,
 ) -> Result<Plan, PlanError> {
+    let order: Vec<usize> = (0..task.objects.len()).collect();
     match opts.order {
-        Order::File => plan_in_order(task, arm, source, &opts.env),
-        Order::Auto => {
-            let candidates = orders(task);
-            let plans: Vec<Result<Plan, PlanError>> = candidates
-                .par_iter()
-                .map(|order| {
-                    let mut t = task.clone();
-                    t.objects = order.iter().map(|&i| task.objects[i].clone()).collect();
-                    plan_in_order(&t, arm, source, &opts.env)
-                })
-                .collect();
-            let mut best: Option<Plan> = None;
-            for p in plans.into_iter().flatten() {
-                if best
-                    .as_ref()
-                    .is_none_or(|b| p.summary.cycle_time_s < b.summary.cycle_time_s)
-                {
-                    best = Some(p);
-                }
+        Order::File => plan_in_order(task, arm, source, &opts.env, &order),
+        Order::Auto => match super::search::shortest(task, arm, &opts.env) {
+            Some(found) => {
+                let mut plan = plan_in_order(task, arm, source, &opts.env, &found.order)?;
+                plan.summary.search = Some(found.report);
+                Ok(plan)
             }
-            match best {
-                Some(p) => Ok(p),
-                None => plan_in_order(task, arm, source, &opts.env),
-            }
-        }
+            None => plan_in_order(task, arm, source, &opts.env, &order),
+        },
     }
 }
 
-/// Plans the objects in the task's order.
-fn plan_in_order(
+/// Plans the objects of `task` in `order` (indices into `task.objects`).
+pub(super) fn plan_in_order(
     task: &Task,
     arm: &Arm,
     source: &str,
     env: &Environment,
+    order: &[usize],
 ) -> Result<Plan, PlanError> {
-    let cal = arm.servos();
-    let home: Ticks = arm.home_ticks();
-    let home_q = arm.home_angles();
-    let open_tick = match task.gripper.open_gap_m {
-        Some(g) => arm.gripper.tick_for_gap(g),
-        None => arm.gripper.servo.max,
-    };
-    let widest = arm.gripper.gap_open_m;
-    let open_m = task.gripper.open_gap_m.map_or(widest, |g| g.min(widest));
-    if let Some(o) = task.objects.iter().find(|o| o.width_m >= open_m) {
-        return Err(PlanError::TooWide {
-            object: o.name.clone(),
-            width_m: o.width_m,
-            open_m,
-            asked: task.gripper.open_gap_m.is_some_and(|g| g > widest),
-        });
-    }
     let blocks = blocks(task);
-    let mut p = Planner {
-        arm,
-        task,
-        keyframes: Vec::new(),
-        q: home_q,
-        ticks: home,
-        time_ms: 0,
-        pace: Vec::new(),
-        max_line_dev: 0.0,
-        min_transfer: f64::INFINITY,
-        pitch: 0.0,
-        world: World::new(env, &blocks).with_margin(task.motion.clearance_m),
-        transfers: Vec::new(),
-    };
-    p.keyframes.push(Keyframe {
-        time_s: 0.0,
-        ticks: home,
-        label: "start".to_string(),
-    });
-    let mut targets = Vec::new();
-    let mut approach = Vec::new();
-    for (index, o) in task.objects.iter().enumerate() {
+    let mut p = Planner::start(task, arm, env, &blocks)?;
+    for &i in order {
+        let moves = p.object(i)?;
+        p.measure(moves)?;
+    }
+    let moves = p.home()?;
+    p.measure(moves)?;
+    Ok(p.finish(source))
+}
+
+impl<'a> Planner<'a> {
+    /// The planner at home, nothing moved yet, checking against `env` and `blocks` (the
+    /// task's objects at their start, [`blocks`]).
+    pub(super) fn start(
+        task: &'a Task,
+        arm: &'a Arm,
+        env: &'a Environment,
+        blocks: &'a [Block],
+    ) -> Result<Planner<'a>, PlanError> {
+        let open_tick = match task.gripper.open_gap_m {
+            Some(g) => arm.gripper.tick_for_gap(g),
+            None => arm.gripper.servo.max,
+        };
+        let widest = arm.gripper.gap_open_m;
+        let open_m = task.gripper.open_gap_m.map_or(widest, |g| g.min(widest));
+        if let Some(o) = task.objects.iter().find(|o| o.width_m >= open_m) {
+            return Err(PlanError::TooWide {
+                object: o.name.clone(),
+                width_m: o.width_m,
+                open_m,
+                asked: task.gripper.open_gap_m.is_some_and(|g| g > widest),
+            });
+        }
+        let home: Ticks = arm.home_ticks();
+        let mut p = Planner {
+            arm,
+            task,
+            keyframes: Vec::new(),
+            q: arm.home_angles(),
+            ticks: home,
+            time_ms: 0,
+            pace: Vec::new(),
+            max_line_dev: 0.0,
+            min_transfer: f64::INFINITY,
+            pitch: 0.0,
+            world: World::new(env, blocks).with_margin(task.motion.clearance_m),
+            transfers: Vec::new(),
+            checker: Checker::new(arm, env, blocks, task.motion.clearance_m),
+            targets: Vec::new(),
+            approach: Vec::new(),
+            open_tick,
+            memo: None,
+        };
+        p.keyframes.push(Keyframe {
+            time_s: 0.0,
+            ticks: home,
+            label: "start".to_string(),
+        });
+        Ok(p)
+    }
+
+    /// The same planner sharing `memo` with others.
+    pub(super) fn with_memo(mut self, memo: Arc<Memo>) -> Planner<'a> {
+        self.memo = Some(memo);
+        self
+    }
+
+    /// The program's duration so far \[ms\].
+    pub(super) fn time_ms(&self) -> u64 {
+        self.time_ms
+    }
+
+    /// What the rest of the plan depends on besides the objects still to move: the
+    /// configuration, where every block stands, and the state of the check (see
+    /// [`Checker::key`]). Two planners with equal keys (and the same
+    /// objects moved) plan every continuation alike, taking the same time.
+    pub(super) fn key(&self) -> Vec<u64> {
+        let mut k: Vec<u64> = self.q.iter().map(|v| v.to_bits()).collect();
+        k.extend(self.ticks.iter().map(|&t| u64::from(t)));
+        k.push(self.pitch.to_bits());
+        k.push(self.transfers.len() as u64);
+        for pose in &self.world.poses {
+            k.extend(pose.translation.vector.iter().map(|v| v.to_bits()));
+            k.extend(pose.rotation.coords.iter().map(|v| v.to_bits()));
+        }
+        k.push(self.world.held.map_or(u64::MAX, |(h, _)| h as u64));
+        k.extend(self.checker.key());
+        k
+    }
+
+    /// Infers the rules of the keyframes appended since the last call (with `close`, the
+    /// program is complete); returns the moves whose rules became final, for
+    /// [`Planner::measure`].
+    fn settle(&mut self, close: bool) -> Range<usize> {
+        let done = self.checker.len();
+        let r = self.checker.extend(
+            self.keyframes[done..]
+                .iter()
+                .map(|k| (&k.ticks, k.label.as_str())),
+        );
+        if close {
+            r.start..self.checker.close().end
+        } else {
+            r
+        }
+    }
+
+    /// Sweeps `moves` of the program as written; the first pair closer than its rule
+    /// allows, as a plan error.
+    pub(super) fn measure(&mut self, moves: Range<usize>) -> Result<(), PlanError> {
+        match self.checker.measure(moves) {
+            Some(c) => Err(PlanError::Collision {
+                object: c.label.split(':').next().unwrap_or("home").to_string(),
+                step: c.label.clone(),
+                body: c.body.clone(),
+                other: c.other.clone(),
+                distance_m: c.distance_m,
+                required_m: c.required_m,
+                ticks: Box::new(c.ticks),
+            }),
+            None => Ok(()),
+        }
+    }
+
+    /// Moves object `index` of the task from its pick point to its place point (paper
+    /// §6). Returns the moves to check ([`Planner::measure`]): those whose rules this
+    /// settled.
+    pub(super) fn object(&mut self, index: usize) -> Result<Range<usize>, PlanError> {
+        let (arm, task) = (self.arm, self.task);
+        let o = &task.objects[index];
+        let open_tick = self.open_tick;
         let pick = Vector3::from(o.pick);
         let place = Vector3::from(o.place);
         let close_tick = arm
             .gripper
             .tick_for_gap((o.width_m - task.gripper.squeeze_m).max(0.0));
         // Check both points first, so an unreachable object fails before any planning.
-        p.pitch = 0.0;
+        self.pitch = 0.0;
         for (point, at) in [("pick", &pick), ("place", &place)] {
-            p.solve(&o.name, point, at)?;
+            self.solve(&o.name, point, at)?;
         }
-        let (pick_z, pick_limit) = p.approach_height(&pick);
-        let (place_z, place_limit) = p.approach_height(&place);
+        let (pick_z, pick_limit) = self.approach_height(&pick);
+        let (place_z, place_limit) = self.approach_height(&place);
         let above_pick = Vector3::new(pick.x, pick.y, pick_z);
         let above_place = Vector3::new(place.x, place.y, place_z);
-        approach.push(ApproachHeight {
+        self.approach.push(ApproachHeight {
             object: o.name.clone(),
             point: "pick",
             height_m: pick_z,
             limited_by: pick_limit,
         });
-        approach.push(ApproachHeight {
+        self.approach.push(ApproachHeight {
             object: o.name.clone(),
             point: "place",
             height_m: place_z,
             limited_by: place_limit,
         });
-        let (pick_ticks, pick_pitch) = p.grasp(&o.name, "pick", &pick, &above_pick)?;
-        p.pitch = pick_pitch;
-        let qa = p.solve(&o.name, "above pick", &above_pick)?;
-        let ta = p.ticks_for(&qa, open_tick);
-        p.transfer(
+        let (pick_ticks, pick_pitch) = self.grasp(&o.name, "pick", &pick, &above_pick)?;
+        self.pitch = pick_pitch;
+        let qa = self.solve(&o.name, "above pick", &above_pick)?;
+        let ta = self.ticks_for(&qa, open_tick);
+        self.transfer(
             &o.name,
             format!("{}: to above pick (gripper open)", o.name),
             qa,
             ta,
         )?;
-        p.line(&o.name, "down to pick", "pick", pick, Some(pick_ticks))?;
-        targets.push((o.name.clone(), "pick", pick, p.ticks, pick_pitch));
-        p.grip(close_tick, format!("{}: close", o.name));
-        let tool = arm.tool_pose_from_ticks(&five(&p.ticks));
-        p.world.grasp(index, &tool);
-        p.line(&o.name, "lift", "above pick", above_pick, None)?;
-        p.pitch = 0.0;
-        let (place_ticks, place_pitch) = p.grasp(&o.name, "place", &place, &above_place)?;
-        p.pitch = place_pitch;
-        let qb = p.solve(&o.name, "above place", &above_place)?;
-        let tb = p.ticks_for(&qb, close_tick);
-        p.transfer(&o.name, format!("{}: to above place", o.name), qb, tb)?;
-        p.line(&o.name, "down to place", "place", place, Some(place_ticks))?;
-        targets.push((o.name.clone(), "place", place, p.ticks, place_pitch));
-        p.grip(open_tick, format!("{}: open", o.name));
-        let tool = arm.tool_pose_from_ticks(&five(&p.ticks));
-        p.world.release(&tool);
-        p.line(&o.name, "lift", "above place", above_place, None)?;
-        p.pitch = 0.0;
+        self.line(&o.name, "down to pick", "pick", pick, Some(pick_ticks))?;
+        self.targets
+            .push((o.name.clone(), "pick", pick, self.ticks, pick_pitch));
+        self.grip(close_tick, format!("{}: close", o.name));
+        let tool = arm.tool_pose_from_ticks(&five(&self.ticks));
+        self.world.grasp(index, &tool);
+        self.line(&o.name, "lift", "above pick", above_pick, None)?;
+        self.pitch = 0.0;
+        let (place_ticks, place_pitch) = self.grasp(&o.name, "place", &place, &above_place)?;
+        self.pitch = place_pitch;
+        let qb = self.solve(&o.name, "above place", &above_place)?;
+        let tb = self.ticks_for(&qb, close_tick);
+        self.transfer(&o.name, format!("{}: to above place", o.name), qb, tb)?;
+        self.line(&o.name, "down to place", "place", place, Some(place_ticks))?;
+        self.targets
+            .push((o.name.clone(), "place", place, self.ticks, place_pitch));
+        self.grip(open_tick, format!("{}: open", o.name));
+        let tool = arm.tool_pose_from_ticks(&five(&self.ticks));
+        self.world.release(&tool);
+        self.line(&o.name, "lift", "above place", above_place, None)?;
+        self.pitch = 0.0;
+        Ok(self.settle(false))
     }
-    p.transfer("home", "home".to_string(), home_q, home)?;
 
-    let mut program = Program {
-        keyframes: p.keyframes,
-        ..Program::default()
-    };
-    program.set_meta("task", &task.name);
-    program.set_meta("arm", &arm.name);
-    program.set_meta("arm-hash", &program::arm_hash(arm));
-    program.set_meta("generator", &format!("pioneer-arm pick-place {source}"));
-    program.set_meta(
-        "line-tolerance-m",
-        &format!("{}", task.motion.line_tolerance_m),
-    );
-
-    // The written program, checked as a whole at tick resolution (what the servos do).
-    let check = collision::check_program(arm, &program, env, &blocks, task.motion.clearance_m);
-    if let Some(c) = check.contacts.first() {
-        let object = c.label.split(':').next().unwrap_or("home").to_string();
-        return Err(PlanError::Collision {
-            object,
-            step: c.label.clone(),
-            body: c.body.clone(),
-            other: c.other.clone(),
-            distance_m: c.distance_m,
-            required_m: c.required_m,
-            ticks: Box::new(c.ticks),
-        });
+    /// The move home, which completes the program. Returns the moves still to check.
+    pub(super) fn home(&mut self) -> Result<Range<usize>, PlanError> {
+        let (home_q, home) = (self.arm.home_angles(), self.arm.home_ticks());
+        self.transfer("home", "home".to_string(), home_q, home)?;
+        Ok(self.settle(true))
     }
-    let moves = check
-        .moves
-        .iter()
-        .map(|m| MoveClearance {
-            label: m.label.clone(),
-            clearance_m: m.clearance_m,
-            body: m.nearest.0.clone(),
-            other: m.nearest.1.clone(),
-            objects_m: m.block_clearance_m.clone(),
-            margin_clearance_m: m.margin_clearance_m,
-            margin_pair: m.margin_nearest.clone(),
-            margin_bound_m: m.margin_bound_m,
-        })
-        .collect();
-    let scene = check
-        .fixed_clearances()
-        .into_iter()
-        .zip(&env.fixed)
-        .map(|((clearance_m, at), f)| SceneClearance {
-            name: f.name.clone(),
-            clearance_m,
-            at,
-        })
-        .collect();
-    let objects = check
-        .block_clearances()
-        .into_iter()
-        .zip(&task.objects)
-        .map(|(c, o)| {
-            let (clearance_m, at) = c.unwrap_or((f64::INFINITY, String::new()));
-            ObjectClearance {
-                object: o.name.clone(),
+
+    /// The program and its summary, from a planner that has moved every object and gone
+    /// home.
+    pub(super) fn finish(self, source: &str) -> Plan {
+        let (arm, task) = (self.arm, self.task);
+        let env = self.world.env;
+        let cal = arm.servos();
+        let mut program = Program {
+            keyframes: self.keyframes,
+            ..Program::default()
+        };
+        program.set_meta("task", &task.name);
+        program.set_meta("arm", &arm.name);
+        program.set_meta("arm-hash", &program::arm_hash(arm));
+        program.set_meta("generator", &format!("pioneer-arm pick-place {source}"));
+        program.set_meta(
+            "line-tolerance-m",
+            &format!("{}", task.motion.line_tolerance_m),
+        );
+        let order = self
+            .targets
+            .iter()
+            .filter(|t| t.1 == "pick")
+            .map(|t| t.0.clone())
+            .collect();
+        // The written program as a whole at tick resolution (what the servos do), checked
+        // as it was written.
+        let check = self.checker.finish();
+        let moves = check
+            .moves
+            .iter()
+            .map(|m| MoveClearance {
+                label: m.label.clone(),
+                clearance_m: m.clearance_m,
+                body: m.nearest.0.clone(),
+                other: m.nearest.1.clone(),
+                objects_m: m.block_clearance_m.clone(),
+                margin_clearance_m: m.margin_clearance_m,
+                margin_pair: m.margin_nearest.clone(),
+                margin_bound_m: m.margin_bound_m,
+            })
+            .collect();
+        let scene = check
+            .fixed_clearances()
+            .into_iter()
+            .zip(&env.fixed)
+            .map(|((clearance_m, at), f)| SceneClearance {
+                name: f.name.clone(),
                 clearance_m,
                 at,
-            }
-        })
-        .collect();
-
-    let quantisation = targets
-        .into_iter()
-        .map(|(object, point, target, ticks, pitch_rad)| {
-            let q = arm.angles_from_ticks(&five(&ticks));
-            let (at, z) = arm.tool_point_and_approach(&q);
-            let down = -Vector3::z();
-            QuantisationError {
-                object,
-                point,
-                error_m: (at - target).norm(),
-                approach_from_vertical_rad: z.cross(&down).norm().atan2(z.dot(&down)),
-                pitch_rad,
-            }
-        })
-        .collect();
-    let margins = Servo::ALL
-        .iter()
-        .enumerate()
-        .filter_map(|(i, &servo)| {
-            program
-                .keyframes
-                .iter()
-                .map(|k| {
-                    let t = k.ticks[i];
-                    ((t - cal[i].min).min(cal[i].max - t), &k.label)
-                })
-                .min_by_key(|(m, _)| *m)
-                .map(|(ticks, at)| Margin {
-                    servo,
-                    ticks,
-                    at: at.clone(),
-                })
-        })
-        .collect();
-    let mut pace = p.pace;
-    pace.sort_by(|a, b| b.1.total_cmp(&a.1));
-    let summary = Summary {
-        cycle_time_s: program.duration_s(),
-        keyframes: program.keyframes.len(),
-        pace,
-        margins,
-        quantisation,
-        max_line_deviation_m: p.max_line_dev,
-        min_transfer_height_m: p.min_transfer,
-        order: task.objects.iter().map(|o| o.name.clone()).collect(),
-        approach,
-        transfers: p.transfers,
-        moves,
-        objects,
-        checked_configurations: check.samples,
-        clearance_margin_m: task.motion.clearance_m,
-        least_margin_clearance_m: check.margin_clearance_m(),
-        least_margin_bound_m: check.margin_bound_m(),
-        scene,
-    };
-    Ok(Plan { program, summary })
+            })
+            .collect();
+        let objects = check
+            .block_clearances()
+            .into_iter()
+            .zip(&task.objects)
+            .map(|(c, o)| {
+                let (clearance_m, at) = c.unwrap_or((f64::INFINITY, String::new()));
+                ObjectClearance {
+                    object: o.name.clone(),
+                    clearance_m,
+                    at,
+                }
+            })
+            .collect();
+        let quantisation = self
+            .targets
+            .into_iter()
+            .map(|(object, point, target, ticks, pitch_rad)| {
+                let q = arm.angles_from_ticks(&five(&ticks));
+                let (at, z) = arm.tool_point_and_approach(&q);
+                let down = -Vector3::z();
+                QuantisationError {
+                    object,
+                    point,
+                    error_m: (at - target).norm(),
+                    approach_from_vertical_rad: z.cross(&down).norm().atan2(z.dot(&down)),
+                    pitch_rad,
+                }
+            })
+            .collect();
+        let margins = Servo::ALL
+            .iter()
+            .enumerate()
+            .filter_map(|(i, &servo)| {
+                program
+                    .keyframes
+                    .iter()
+                    .map(|k| {
+                        let t = k.ticks[i];
+                        ((t - cal[i].min).min(cal[i].max - t), &k.label)
+                    })
+                    .min_by_key(|(m, _)| *m)
+                    .map(|(ticks, at)| Margin {
+                        servo,
+                        ticks,
+                        at: at.clone(),
+                    })
+            })
+            .collect();
+        let mut pace = self.pace;
+        pace.sort_by(|a, b| b.1.total_cmp(&a.1));
+        let summary = Summary {
+            cycle_time_s: program.duration_s(),
+            keyframes: program.keyframes.len(),
+            pace,
+            margins,
+            quantisation,
+            max_line_deviation_m: self.max_line_dev,
+            min_transfer_height_m: self.min_transfer,
+            order,
+            approach: self.approach,
+            transfers: self.transfers,
+            moves,
+            objects,
+            checked_configurations: check.samples,
+            clearance_margin_m: task.motion.clearance_m,
+            least_margin_clearance_m: check.margin_clearance_m(),
+            least_margin_bound_m: check.margin_bound_m(),
+            scene,
+            search: None,
+        };
+        Plan { program, summary }
+    }
 }
 
 /// Servos 1–5 of a tick vector.
