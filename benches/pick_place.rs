@@ -1,6 +1,7 @@
 //! Pick and place with collision checking: the stacking example (programs/stacking.toml),
 //! the same around the wall scene (programs/wall-scene.toml), a random 5-object task
-//! (3 to 5 cubes drawn as the tests draw them, the first with five), the program check
+//! (3 to 5 cubes drawn as the tests draw them, the first with five), its automatic order
+//! and that of eight cubes standing apart (every order allowed), the program check
 //! alone, and one box–box distance.
 
 use std::hint::black_box;
@@ -71,6 +72,41 @@ fn five_cubes(arm: &Arm) -> Task {
     task(&text)
 }
 
+/// A task of `n` 20 mm cubes standing apart in the gripper-vertical band, each put down
+/// on the plane (seeded): no stack, so every order is allowed, the search's worst case.
+fn free_cubes(arm: &Arm, n: usize, seed: u64) -> Task {
+    let mut rng = StdRng::seed_from_u64(seed);
+    let reach = |p: [f64; 3]| {
+        arm.ik_pitch(&Vector3::from(p), 0.0)
+            .valid()
+            .next()
+            .is_some()
+    };
+    let mut spots: Vec<[f64; 2]> = Vec::new();
+    let mut spot = |rng: &mut StdRng| loop {
+        let rho: f64 = rng.random_range(0.25..0.30);
+        let az: f64 = rng.random_range(-85.0f64..85.0).to_radians();
+        let xy = [rho * az.cos(), rho * az.sin()];
+        if spots
+            .iter()
+            .all(|s| (s[0] - xy[0]).hypot(s[1] - xy[1]) >= 0.055)
+            && reach([xy[0], xy[1], 0.01])
+        {
+            spots.push(xy);
+            return xy;
+        }
+    };
+    let mut text = "name = \"free\"\nclearance_height_m = 0.06\n".to_string();
+    for i in 0..n {
+        let (p, q) = (spot(&mut rng), spot(&mut rng));
+        text += &format!(
+            "[[object]]\nname = \"o{i}\"\npick = [{}, {}, 0.01]\nplace = [{}, {}, 0.01]\nwidth_m = 0.02\n",
+            p[0], p[1], q[0], q[1]
+        );
+    }
+    task(&text)
+}
+
 fn pick_place(c: &mut Criterion) {
     let arm = Arm::nominal();
     let stacking = task(include_str!("../programs/stacking.toml"));
@@ -131,6 +167,16 @@ fn pick_place(c: &mut Criterion) {
     };
     g.bench_function("box_box_distance", |b| {
         b.iter(|| black_box(collision::distance(black_box(&a), black_box(&bx))))
+    });
+    g.finish();
+    // Eight cubes, every one of the 40320 orders allowed: the exact search's target is
+    // 10 s. Ten samples of one plan each.
+    let eight = free_cubes(&arm, 8, 2);
+    let mut g = c.benchmark_group("pick_place_order");
+    g.sample_size(10);
+    g.measurement_time(std::time::Duration::from_secs(60));
+    g.bench_function("eight_cubes_auto_order", |b| {
+        b.iter(|| black_box(plan_with(black_box(&eight), &arm, "e.toml", &auto)))
     });
     g.finish();
 }

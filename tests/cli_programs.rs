@@ -459,6 +459,37 @@ fn a_valid_task_the_planner_refuses_exits_1_with_the_objects_named_and_keeps_the
     let o = run(&["pick-place", s(&task), "--order", "auto", "-o", s(&out)]);
     assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
     assert!(stdout(&o).contains("order: green, "), "{}", stdout(&o));
+    // Of the two orders the stack allows (green before red), the other is ruled out.
+    assert!(
+        stdout(&o).contains(": the shortest of 2 orders the stack allows, proved: the other is infeasible or no shorter ("),
+        "{}",
+        stdout(&o)
+    );
+    let o = run(&[
+        "--json",
+        "pick-place",
+        s(&task),
+        "--order",
+        "auto",
+        "-o",
+        s(&out),
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let search = &v["order_search"];
+    assert_eq!(search["exact"], true);
+    assert_eq!(search["orders_allowed"], 2);
+    assert_eq!(search["orders_ruled_out"], 1);
+    assert_eq!(v["order"][0], "green");
+    // The file's order was not searched for.
+    let o = run(&[
+        "--json",
+        "pick-place",
+        "programs/stacking.toml",
+        "-o",
+        s(&out),
+    ]);
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v["order_search"].is_null());
 }
 
 #[test]

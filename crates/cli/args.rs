@@ -603,7 +603,7 @@ pub(crate) struct PickPlaceArgs {
     pub deck: Option<String>,
 
     /// The order the objects are moved in: as the task file lists them, or the shortest
-    /// feasible order the stack allows.
+    /// feasible order the stack allows (proved up to 8 objects, a heuristic beyond).
     #[arg(long, value_enum, default_value_t = OrderArg::File)]
     pub order: OrderArg,
 }
@@ -613,7 +613,7 @@ pub(crate) struct PickPlaceArgs {
 pub(crate) enum OrderArg {
     /// As the task file lists them.
     File,
-    /// The shortest feasible order.
+    /// The shortest feasible order (proved up to 8 objects, a heuristic beyond).
     Auto,
 }
 

@@ -79,7 +79,10 @@ pub(crate) fn run(
         s.keyframes
     )?;
     writeln!(out, "cycle time: {:.3} s", s.cycle_time_s)?;
-    writeln!(out, "order: {}", s.order.join(", "))?;
+    match &s.search {
+        Some(search) => writeln!(out, "order: {}: {}", s.order.join(", "), search.describe())?,
+        None => writeln!(out, "order: {}", s.order.join(", "))?,
+    }
     if let Some((lim, t)) = s.pace.first() {
         writeln!(
             out,

@@ -64,6 +64,51 @@ pub struct OrderSearch {
     pub failed_checks: usize,
 }
 
+impl OrderSearch {
+    /// The search in words, after the order: what it proves and what it cost.
+    pub fn describe(&self) -> String {
+        let allowed = self.orders_allowed.map_or_else(
+            || "the orders (not counted beyond 20 objects)".to_string(),
+            |a| format!("{a} orders"),
+        );
+        let cost = format!(
+            "{} partial plans, {} merged, {} swept for clearances",
+            self.partial_plans, self.merged, self.checked
+        );
+        match (self.exact, self.orders_ruled_out) {
+            (true, _) if self.orders_allowed == Some(1) => {
+                format!("the only order the stack allows ({cost})")
+            }
+            (true, Some(1)) => format!(
+                "the shortest of {allowed} the stack allows, proved: the other is infeasible or no shorter ({cost})"
+            ),
+            (true, Some(r)) => format!(
+                "the shortest of {allowed} the stack allows, proved: the other {r} are infeasible or no shorter ({cost})"
+            ),
+            (true, None) => format!("the shortest of {allowed} the stack allows, proved ({cost})"),
+            (false, r) => format!(
+                "a heuristic beyond {MAX_EXACT} objects (the {BEAM_WIDTH} fastest partial plans kept per object added): {} of {allowed} the stack allows proved infeasible or no shorter ({cost})",
+                r.map_or_else(|| "some".to_string(), |r| r.to_string())
+            ),
+        }
+    }
+
+    /// The search as JSON.
+    pub fn to_json(&self) -> serde_json::Value {
+        serde_json::json!({
+            "exact": self.exact,
+            "orders_allowed": self.orders_allowed.and_then(|v| u64::try_from(v).ok()),
+            "orders_ruled_out": self.orders_ruled_out.and_then(|v| u64::try_from(v).ok()),
+            "partial_plans": self.partial_plans,
+            "infeasible": self.infeasible,
+            "merged": self.merged,
+            "checked": self.checked,
+            "failed_checks": self.failed_checks,
+            "words": self.describe(),
+        })
+    }
+}
+
 /// The chosen order and how it was found.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Found {

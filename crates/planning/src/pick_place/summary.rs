@@ -69,6 +69,7 @@ impl Summary {
             "cycle_time_s": self.cycle_time_s,
             "keyframes": self.keyframes,
             "order": self.order,
+            "order_search": self.search.as_ref().map(super::OrderSearch::to_json),
             "pace": self.pace.iter().map(|(l, t)| json!({"limiter": l.to_string(), "time_s": t})).collect::<Vec<_>>(),
             "margins": self.margins.iter().map(|m| json!({"servo": m.servo.name(), "ticks": m.ticks, "at": m.at})).collect::<Vec<_>>(),
             "quantisation": self.quantisation.iter().map(|q| json!({"object": q.object, "point": q.point, "error_m": q.error_m, "approach_from_vertical_rad": q.approach_from_vertical_rad, "pitch_rad": q.pitch_rad})).collect::<Vec<_>>(),
