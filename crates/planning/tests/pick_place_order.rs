@@ -126,8 +126,14 @@ fn beyond_eight_objects_the_order_is_a_heuristic_and_says_so() {
     // Nine blocks, most stacked three high: many orders, few allowed next at each step.
     let t = cubes(&arm, 9, 4, 0.9);
     let s = shortest(&t, &arm, &PlanOptions::default().env).unwrap();
-    eprintln!("{:?}", s.report);
     assert!(!s.report.exact);
+    assert!(
+        s.report.describe().starts_with(
+            "a heuristic beyond 8 objects (the 49 fastest partial plans kept per object added): "
+        ),
+        "{}",
+        s.report.describe()
+    );
     let allowed = orders(&t).len() as u128;
     assert_eq!(s.report.orders_allowed, Some(allowed));
     let ruled = s.report.orders_ruled_out.unwrap();
@@ -154,4 +160,29 @@ fn beyond_eight_objects_the_order_is_a_heuristic_and_says_so() {
     if let Ok(file) = file {
         assert!(file.summary.cycle_time_s >= auto.summary.cycle_time_s);
     }
+}
+
+#[test]
+fn more_objects_than_the_search_takes_are_refused_naming_the_count() {
+    let mut text = "name = \"many\"\nclearance_height_m = 0.06\n".to_string();
+    for i in 0..64 {
+        text += &format!(
+            "[[object]]\nname = \"o{i}\"\npick = [0.27, 0.0, 0.01]\nplace = [0.27, 0.0, 0.01]\nwidth_m = 0.02\n"
+        );
+    }
+    let t = Task::from_toml_str(&text, "many.toml").unwrap();
+    let e = plan_with(
+        &t,
+        &Arm::nominal(),
+        "many.toml",
+        &PlanOptions {
+            order: Order::Auto,
+            ..PlanOptions::default()
+        },
+    )
+    .unwrap_err();
+    assert_eq!(
+        e.to_string(),
+        "the task has 64 objects; `--order auto` orders at most 63 (plan them in the file's order, or in parts)"
+    );
 }

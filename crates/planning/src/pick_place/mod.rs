@@ -27,7 +27,7 @@ pub use plan::{
     ApproachHeight, Limiter, Margin, MoveClearance, ObjectClearance, Plan, PlanError, PlanOptions,
     QuantisationError, SceneClearance, Summary, TransferPath, blocks, plan, plan_with,
 };
-pub use search::{BEAM_WIDTH, Found, MAX_EXACT, OrderSearch, shortest};
+pub use search::{Found, MAX_EXACT, MAX_OBJECTS, OrderSearch, PARTIAL_PLAN_BUDGET, shortest};
 pub use summary::MoveGroup;
 pub use task::{GripperSpec, Motion, Object, Task};
 pub use transfer::MAX_SAMPLES;

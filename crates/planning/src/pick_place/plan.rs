@@ -278,6 +278,16 @@ pub enum PlanError {
         /// Where \[fractional ticks of servos 1–6\]: a commanded state, or between two.
         ticks: Box<[f64; 6]>,
     },
+    /// The automatic order was asked for more objects than the search takes.
+    #[error(
+        "the task has {objects} objects; `--order auto` orders at most {max} (plan them in the file's order, or in parts)"
+    )]
+    TooManyToOrder {
+        /// The task's objects.
+        objects: usize,
+        /// The most the search takes.
+        max: usize,
+    },
     /// No collision-free transfer was found within the search's effort.
     #[error(
         "{step}: no path keeping the {:.1} mm clearance margin found within {samples} random samples (the straight move: {straight})",
@@ -818,6 +828,12 @@ pub fn plan_with(
     let order: Vec<usize> = (0..task.objects.len()).collect();
     match opts.order {
         Order::File => plan_in_order(task, arm, source, &opts.env, &order),
+        Order::Auto if task.objects.len() > super::search::MAX_OBJECTS => {
+            Err(PlanError::TooManyToOrder {
+                objects: task.objects.len(),
+                max: super::search::MAX_OBJECTS,
+            })
+        }
         Order::Auto => match super::search::shortest(task, arm, &opts.env) {
             Some(found) => {
                 let mut plan = plan_in_order(task, arm, source, &opts.env, &found.order)?;

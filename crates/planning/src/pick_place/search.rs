@@ -18,8 +18,9 @@
 //!
 //! With at most [`MAX_EXACT`] objects every node is kept: the result is the shortest
 //! feasible order of all those the stack allows, exactly as planning each of them on its
-//! own would find. With more, each set size keeps only the [`BEAM_WIDTH`] nodes with the
-//! fastest paths: the result is then a heuristic, and says so.
+//! own would find. With more, each set size keeps only the nodes with the fastest paths,
+//! as many as keep the partial plans within [`PARTIAL_PLAN_BUDGET`] (at least one): the
+//! result is then a heuristic, and says so.
 
 use arm::Arm;
 use collision::{Block, Environment};
@@ -33,8 +34,11 @@ use super::task::Task;
 
 /// The most objects the search keeps every partial plan for (exact).
 pub const MAX_EXACT: usize = 8;
-/// The nodes kept per set size beyond [`MAX_EXACT`] objects.
-pub const BEAM_WIDTH: usize = 24;
+/// Beyond [`MAX_EXACT`] objects, about the most partial plans the search plans: each set
+/// size keeps ⌊budget / n²⌋ nodes (at least one) of n objects.
+pub const PARTIAL_PLAN_BUDGET: usize = 4000;
+/// The most objects the search takes (the sets are bit masks).
+pub const MAX_OBJECTS: usize = 63;
 /// The most objects the orders are counted for (the count is over 2ⁿ sets).
 const MAX_COUNTED: usize = 20;
 
@@ -42,8 +46,11 @@ const MAX_COUNTED: usize = 20;
 #[derive(Debug, Clone, PartialEq)]
 pub struct OrderSearch {
     /// Whether the order is proved the shortest of all the stack allows (every partial
-    /// plan kept); otherwise a heuristic (the fastest [`BEAM_WIDTH`] kept per set size).
+    /// plan kept); otherwise a heuristic (the fastest [`OrderSearch::kept`] kept per set
+    /// size).
     pub exact: bool,
+    /// The nodes kept per set size when the search is a heuristic.
+    pub kept: Option<usize>,
     /// The orders the stack allows (`None` beyond 20 objects, where they are not
     /// counted).
     pub orders_allowed: Option<u128>,
@@ -87,7 +94,8 @@ impl OrderSearch {
             ),
             (true, None) => format!("the shortest of {allowed} the stack allows, proved ({cost})"),
             (false, r) => format!(
-                "a heuristic beyond {MAX_EXACT} objects (the {BEAM_WIDTH} fastest partial plans kept per object added): {} of {allowed} the stack allows proved infeasible or no shorter ({cost})",
+                "a heuristic beyond {MAX_EXACT} objects (the {} fastest partial plans kept per object added): {} of {allowed} the stack allows proved infeasible or no shorter ({cost})",
+                self.kept.unwrap_or(1),
                 r.map_or_else(|| "some".to_string(), |r| r.to_string())
             ),
         }
@@ -97,6 +105,7 @@ impl OrderSearch {
     pub fn to_json(&self) -> serde_json::Value {
         serde_json::json!({
             "exact": self.exact,
+            "kept_per_object_added": self.kept,
             "orders_allowed": self.orders_allowed.and_then(|v| u64::try_from(v).ok()),
             "orders_ruled_out": self.orders_ruled_out.and_then(|v| u64::try_from(v).ok()),
             "partial_plans": self.partial_plans,
@@ -171,13 +180,14 @@ fn completions(preds: &[u64]) -> Vec<u128> {
 }
 
 /// The shortest feasible order of `task`'s objects among `env` (see the module
-/// documentation), or `None` when no order can be planned (or the task has more than 63
-/// objects).
+/// documentation), or `None` when no order can be planned or the task has more than
+/// [`MAX_OBJECTS`].
 pub fn shortest(task: &Task, arm: &Arm, env: &Environment) -> Option<Found> {
     let n = task.objects.len();
-    if n >= 64 {
+    if n > MAX_OBJECTS {
         return None;
     }
+    let width = (PARTIAL_PLAN_BUDGET / (n * n).max(1)).max(1);
     let blocks: Vec<Block> = blocks(task);
     let preds = predecessors(task);
     let preds = &preds;
@@ -185,6 +195,7 @@ pub fn shortest(task: &Task, arm: &Arm, env: &Environment) -> Option<Found> {
     let rest = |set: u64| counts.as_ref().map_or(0, |c| c[set as usize]);
     let mut report = OrderSearch {
         exact: true,
+        kept: None,
         orders_allowed: counts.as_ref().map(|c| c[0]),
         orders_ruled_out: None,
         partial_plans: 0,
@@ -272,13 +283,14 @@ pub fn shortest(task: &Task, arm: &Arm, env: &Environment) -> Option<Found> {
             });
         }
         next.sort_by(|&a, &b| nodes[a].best.cmp(&nodes[b].best));
-        if n > MAX_EXACT && next.len() > BEAM_WIDTH {
+        if n > MAX_EXACT && next.len() > width {
             report.exact = false;
-            for &k in &next[BEAM_WIDTH..] {
+            report.kept = Some(width);
+            for &k in &next[width..] {
                 // Cut off: no edge leaves it.
                 nodes[k].orders = 0;
             }
-            next.truncate(BEAM_WIDTH);
+            next.truncate(width);
         }
         layer = next;
     }
