@@ -177,6 +177,7 @@ pub(crate) fn make(arm: &Arm, a: &WorkspaceArgs) -> Result<Made, CliError> {
             arm,
             map,
             voxels: analysis.voxels.as_ref(),
+            azimuths: analysis.azimuths.as_ref(),
             levels: &analysis.levels,
             accuracy: &analysis.accuracy,
             compute_s,
@@ -225,6 +226,15 @@ pub(crate) fn run(
         s.evaluations as f64 / made.compute_s.max(1e-9) / 1e6
     )?;
     writeln!(out, "{s}")?;
+    if made.analysis.azimuths.is_some() {
+        writeln!(
+            out,
+            "with the boxes: reachable volume {:.4} m³ over the azimuths each ring is reached at (tried every {:.0}°); the {:.4} m³ above is what is reached at every azimuth the base allows (conservative)",
+            made.analysis.volume_m3(),
+            360.0 / planning::workspace::AZIMUTH_SAMPLES as f64,
+            s.volume_m3
+        )?;
+    }
     if let Some(v) = &made.analysis.voxels {
         writeln!(out, "with the boxes, {v}")?;
     }

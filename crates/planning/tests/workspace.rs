@@ -1300,7 +1300,15 @@ fn an_analysis_holds_the_map_its_voxels_layer_and_levels_and_says_them_in_json()
     let s = boxed.summary();
     assert_eq!(j["cells"], boxed.nr * boxed.nz);
     assert_eq!(j["reachable_cells"], s.reachable_cells);
-    assert_eq!(j["volume_m3"], s.volume_m3);
+    // With a box, the volume over the azimuths reached, and the conservative one beside.
+    let az = a.azimuths.as_ref().unwrap();
+    assert_eq!(
+        *az,
+        planning::workspace::AzimuthReach::compute(&arm, &boxed)
+    );
+    assert_eq!(j["volume_m3"], az.volume_m3(&boxed));
+    assert_eq!(j["volume_every_azimuth_m3"], s.volume_m3);
+    assert!(az.volume_m3(&boxed) >= s.volume_m3);
     let (v, _) = a.voxels.as_ref().unwrap().volume_and_mean_index();
     assert_eq!(j["voxels"]["volume_m3"], v);
     assert_eq!(

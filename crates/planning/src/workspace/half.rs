@@ -14,7 +14,9 @@ pub struct Half {
     /// Whether this is the half behind the yaw axis.
     pub behind: bool,
     /// Whether the map reaches the point on this side (some orientation, the base in its
-    /// limits): [`super::Cell::reachable_at`] at azimuth 0 or π.
+    /// limits): [`super::Cell::reachable_at`] at azimuth 0 or π, or, where boxes make that
+    /// answer conservative, some sampled direction reached there (the index above 0: a
+    /// configuration inside every limit and clear at that azimuth).
     pub reached: bool,
     /// The reachability index on this side.
     pub index: f64,
@@ -36,7 +38,7 @@ impl Map {
             Half {
                 cell,
                 behind,
-                reached: c.reachable_at(PI, self.yaw_limits),
+                reached: c.reachable_at(PI, self.yaw_limits) || b.index > 0.0,
                 index: b.index,
                 pitch_range: b.pitch_range,
                 manipulability: b.manipulability,
@@ -46,7 +48,7 @@ impl Map {
             Half {
                 cell,
                 behind,
-                reached: c.reachable_at(0.0, self.yaw_limits),
+                reached: c.reachable_at(0.0, self.yaw_limits) || c.index > 0.0,
                 index: c.index,
                 pitch_range: c.pitch_range,
                 manipulability: c.manipulability,

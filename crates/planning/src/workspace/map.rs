@@ -357,14 +357,14 @@ struct Scratch {
 }
 
 /// Joints 2–5 inside their limits (the base is swept).
-fn inside_but_base(arm: &Arm, q: &JointAngles) -> bool {
+pub(super) fn inside_but_base(arm: &Arm, q: &JointAngles) -> bool {
     (1..JOINT_COUNT).all(|i| {
         let (lo, hi) = arm.all_limits()[i];
         q[i] >= lo - 1e-12 && q[i] <= hi + 1e-12
     })
 }
 
-fn wrap(a: f64) -> f64 {
+pub(super) fn wrap(a: f64) -> f64 {
     (a + PI).rem_euclid(TAU) - PI
 }
 

@@ -41,6 +41,7 @@
 mod accuracy;
 mod analysis;
 mod answer;
+mod azimuth;
 mod change;
 mod directions;
 mod file;
@@ -60,6 +61,7 @@ pub use accuracy::{
 };
 pub use analysis::Analysis;
 pub use answer::ReachAnswer;
+pub use azimuth::{AZIMUTH_SAMPLES, AzimuthReach, CANDIDATE_DIRECTIONS, azimuth};
 pub use change::{
     CellChange, PointChange, PointKind, cell_changes, job_changes, task_changes, weld_changes,
 };

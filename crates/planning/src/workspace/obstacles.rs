@@ -40,7 +40,7 @@ impl BoxObstacle {
 impl BoxObstacle {
     /// The box swept about the yaw axis: (ρ_min, ρ_max, z_min, z_max), ρ the horizontal
     /// distance from the axis.
-    fn ring(&self) -> (f64, f64, f64, f64) {
+    pub fn ring(&self) -> (f64, f64, f64, f64) {
         let clamp0 = |lo: f64, hi: f64| {
             if lo <= 0.0 && hi >= 0.0 {
                 0.0

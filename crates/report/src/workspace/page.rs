@@ -4,9 +4,11 @@
 use std::path::{Path, PathBuf};
 
 use arm::Arm;
-use planning::workspace::{AccuracyLayer, LevelReach, Map, VoxelMap};
+use planning::workspace::{
+    AZIMUTH_SAMPLES, AccuracyLayer, AzimuthReach, LevelReach, Map, VoxelMap,
+};
 
-use super::side::{accuracy_view, side_views};
+use super::side::{accuracy_view, azimuth_view, side_views};
 use super::top::{gripper_down_view, top_view};
 use crate::error::ReportError;
 use crate::heatmap::{Heatmap, render_heatmap};
@@ -40,6 +42,8 @@ pub struct Workspace<'a> {
     pub map: &'a Map,
     /// With box obstacles, the exact volume on a 3-D grid.
     pub voxels: Option<&'a VoxelMap>,
+    /// With box obstacles, the azimuths at which each ring cell is reached.
+    pub azimuths: Option<&'a AzimuthReach>,
     /// The top views' answers, one per height.
     pub levels: &'a [LevelReach],
     /// The programmable-accuracy layer.
@@ -63,6 +67,15 @@ pub struct Files {
 /// Every chart of `w`, each with the stem of its file, in the order of [`Files::charts`].
 pub fn charts(w: &Workspace<'_>) -> Vec<(String, Heatmap)> {
     let mut charts = side_views(w.arm, w.map);
+    if let Some(a) = w.azimuths {
+        charts.insert(
+            0,
+            (
+                "azimuths-reached".to_string(),
+                azimuth_view(w.arm, w.map, a),
+            ),
+        );
+    }
     for l in w.levels {
         // No dot in the stem: the extension is added to it.
         charts.push((
@@ -108,10 +121,21 @@ fn html(w: &Workspace<'_>, charts: &[PathBuf]) -> HtmlReport {
     let spec = &map.spec;
     let mut headline = vec![
         ("arm".to_string(), arm.name.clone()),
-        (
-            "reachable volume".to_string(),
-            format!("{:.4} m³", s.volume_m3),
-        ),
+        match w.azimuths {
+            Some(a) => (
+                "reachable volume".to_string(),
+                format!(
+                    "{:.4} m³ over the azimuths each ring is reached at (tried every {:.0}°); {:.4} m³ reached at every azimuth the base allows (conservative)",
+                    a.volume_m3(map),
+                    360.0 / AZIMUTH_SAMPLES as f64,
+                    s.volume_m3
+                ),
+            ),
+            None => (
+                "reachable volume".to_string(),
+                format!("{:.4} m³", s.volume_m3),
+            ),
+        },
         (
             "mean reachability index".to_string(),
             format!("{:.3}", s.mean_index),

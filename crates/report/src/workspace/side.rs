@@ -2,7 +2,7 @@
 //! arm's base and the mounting plane drawn over them.
 
 use arm::Arm;
-use planning::workspace::{AccuracyLayer, Half, Map};
+use planning::workspace::{AZIMUTH_SAMPLES, AccuracyLayer, AzimuthReach, Half, Map};
 
 use crate::animation::BASE_RADIUS_M;
 use crate::chart::{Series, SeriesStyle};
@@ -199,4 +199,72 @@ pub fn accuracy_view(arm: &Arm, map: &Map, layer: &AccuracyLayer) -> Heatmap {
         },
         None,
     )
+}
+
+/// The palette index of the boxes' swept shadows (apart from the base's orange).
+pub(crate) const SHADOW_COLOR: usize = 3;
+
+/// The fraction of azimuths at which each ring cell is reached among the map's boxes, over
+/// (r, z) with r ≥ 0 (a cell is a ring about the yaw axis), with each box's shadow swept
+/// about the axis (the ring it fills at some azimuth) and the base and the plane drawn
+/// over it.
+pub fn azimuth_view(arm: &Arm, map: &Map, reach: &AzimuthReach) -> Heatmap {
+    let values = (0..map.nz)
+        .flat_map(|iz| (0..map.nr).map(move |ir| iz * map.nr + ir))
+        .map(|i| {
+            let f = reach.fraction[i];
+            (f > 0.0).then_some(100.0 * f)
+        })
+        .collect();
+    let mut h = Heatmap {
+        title: format!(
+            "azimuths at which each ring is reached, among {} box{} (every {:.0}°)",
+            map.spec.obstacles.boxes.len(),
+            if map.spec.obstacles.boxes.len() == 1 { "" } else { "es" },
+            360.0 / AZIMUTH_SAMPLES as f64
+        ),
+        x_label: "r: distance from the yaw axis [m] (each cell a ring about it)".to_string(),
+        y_label: "z: height above the mounting plane [m]".to_string(),
+        x0: map.r0_m,
+        dx: map.spec.resolution_m,
+        nx: map.nr,
+        y0: map.z0_m,
+        dy: map.spec.resolution_m,
+        ny: map.nz,
+        values,
+        value_label: "azimuths reached [% of the circle]".to_string(),
+        range: Some((0.0, 100.0)),
+        palette: Palette::Sequential,
+        equal_aspect: true,
+        notes: vec![
+            "The share of the circle each ring is reached at: a box in the way, or the base range, leaves out the rest.".to_string(),
+        ],
+        ..Heatmap::default()
+    };
+    let (r_lo, r_hi) = map.r_span();
+    h.overlays = side_overlays(
+        arm,
+        map.spec.obstacles.mounting_plane,
+        (r_lo.max(0.0), r_hi),
+    );
+    // The base's outline reaches behind the axis: keep r ≥ 0 in the frame.
+    for o in &mut h.overlays {
+        for p in &mut o.points {
+            p.0 = p.0.max(0.0);
+        }
+    }
+    for (k, b) in map.spec.obstacles.boxes.iter().enumerate() {
+        let (r0, r1, z0, z1) = b.ring();
+        h.overlays.push(Series {
+            name: if k == 0 {
+                "box swept about the yaw axis (its shadow)".to_string()
+            } else {
+                String::new()
+            },
+            points: vec![(r0, z0), (r1, z0), (r1, z1), (r0, z1), (r0, z0)],
+            style: SeriesStyle::Dashed,
+            color: SHADOW_COLOR,
+        });
+    }
+    h
 }
