@@ -247,3 +247,78 @@ fn the_nominal_map_draws_cells_reached_only_behind_at_negative_r() {
     assert_eq!(front, at(0.0));
     assert_eq!(behind, at(PI));
 }
+
+#[test]
+fn titles_notes_and_captions_give_one_height_for_each_top_view() {
+    let (arm, map) = coarse();
+    for z in [0.02, 0.0304, 0.1] {
+        let level = LevelReach::compute(&arm, &map, z, 0.0);
+        let mm = report::workspace::height_mm(z);
+        let stem = format!("top-z{mm}mm");
+        let caption = report::captions::caption(std::path::Path::new(&format!("{stem}.png")));
+        assert!(
+            caption.starts_with(&format!("Top view at {mm} mm height")),
+            "{caption}"
+        );
+        for h in [
+            top_view(&level, map.yaw_limits),
+            gripper_down_view(&level, true),
+        ] {
+            assert!(h.title.contains(&format!("at z = {mm} mm")), "{}", h.title);
+            assert!(
+                h.notes[0].contains(&format!("at z = {mm} mm")),
+                "{}",
+                h.notes[0]
+            );
+        }
+    }
+}
+
+#[test]
+fn the_azimuth_chart_draws_each_rings_share_and_each_boxs_shadow() {
+    use planning::workspace::{AzimuthReach, BoxObstacle, Obstacles};
+    let arm = Arm::nominal();
+    let wall = BoxObstacle {
+        min: [0.18, -0.095, 0.0],
+        max: [0.34, -0.085, 0.08],
+    };
+    let spec = MapSpec {
+        resolution_m: 0.02,
+        directions: 20,
+        obstacles: Obstacles {
+            mounting_plane: true,
+            boxes: vec![wall],
+        },
+        ..MapSpec::default_for_report()
+    };
+    let map = Map::compute(&arm, &spec).unwrap();
+    let az = AzimuthReach::compute(&arm, &map);
+    let h = report::workspace::azimuth_view(&arm, &map, &az);
+    // Each cell its ring's share, in per cent, where it is reached at all.
+    assert_eq!((h.nx, h.ny), (map.nr, map.nz));
+    for (i, v) in h.values.iter().enumerate() {
+        let f = az.fraction[i];
+        assert_eq!(*v, (f > 0.0).then_some(100.0 * f));
+    }
+    assert_eq!(h.range, Some((0.0, 100.0)));
+    // The wall's shadow: the ring it fills about the yaw axis.
+    let (r0, r1, z0, z1) = wall.ring();
+    assert!((r0 - 0.18f64.hypot(0.085)).abs() < 1e-12);
+    assert!((r1 - 0.34f64.hypot(0.095)).abs() < 1e-12);
+    let shadow = h
+        .overlays
+        .iter()
+        .find(|s| s.name.contains("swept about the yaw axis"))
+        .unwrap();
+    assert!(shadow.points.contains(&(r0, z0)) && shadow.points.contains(&(r1, z1)));
+    // Nothing is drawn behind the axis: a ring has no sign.
+    assert!(
+        h.overlays
+            .iter()
+            .all(|s| s.points.iter().all(|p| p.0 >= 0.0))
+    );
+    // The ring through the wall's foot is reached at some azimuths, not all.
+    let (ir, iz) = map.locate(0.25, 0.02).unwrap();
+    let f = az.fraction[iz * map.nr + ir];
+    assert!(f > 0.0 && f < 1.0, "{f}");
+}

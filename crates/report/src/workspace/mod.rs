@@ -8,5 +8,5 @@ mod side;
 mod top;
 
 pub use page::{Files, Workspace, charts, page};
-pub use side::{R_LABEL, accuracy_view, side_overlays, side_view, side_views};
-pub use top::{DOWN_VALUE, REACHED_VALUE, UNREACHED_VALUE, gripper_down_view, top_view};
+pub use side::{R_LABEL, accuracy_view, azimuth_view, side_overlays, side_view, side_views};
+pub use top::{DOWN_VALUE, REACHED_VALUE, UNREACHED_VALUE, gripper_down_view, height_mm, top_view};

@@ -9,7 +9,7 @@ use planning::workspace::{
 };
 
 use super::side::{accuracy_view, azimuth_view, side_views};
-use super::top::{gripper_down_view, top_view};
+use super::top::{gripper_down_view, height_mm, top_view};
 use crate::error::ReportError;
 use crate::heatmap::{Heatmap, render_heatmap};
 use crate::html::{HtmlReport, HtmlSection, write_index};
@@ -79,13 +79,13 @@ pub fn charts(w: &Workspace<'_>) -> Vec<(String, Heatmap)> {
     for l in w.levels {
         // No dot in the stem: the extension is added to it.
         charts.push((
-            format!("top-z{:.0}mm", l.level.z_m * 1e3),
+            format!("top-z{}mm", height_mm(l.level.z_m)),
             top_view(l, w.map.yaw_limits),
         ));
     }
     for l in w.levels {
         charts.push((
-            format!("down-z{:.0}mm", l.level.z_m * 1e3),
+            format!("down-z{}mm", height_mm(l.level.z_m)),
             gripper_down_view(l, w.map.spec.obstacles.mounting_plane),
         ));
     }

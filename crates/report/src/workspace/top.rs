@@ -42,6 +42,11 @@ fn top_overlays() -> Vec<Series> {
     }]
 }
 
+/// A level's height as every title, note, file name and caption gives it \[mm, whole\].
+pub fn height_mm(z_m: f64) -> String {
+    format!("{:.0}", z_m * 1e3)
+}
+
 /// A heat map of the level's grid with `values`, seen from above.
 fn level_map(l: &LevelReach, title: String, values: Vec<Option<f64>>) -> Heatmap {
     let g = &l.level;
@@ -83,7 +88,7 @@ pub fn top_view(l: &LevelReach, yaw_limits: (f64, f64)) -> Heatmap {
         .collect();
     let mut h = level_map(
         l,
-        format!("reachable area at z = {z:.3} m (top view)"),
+        format!("reachable area at z = {} mm (top view)", height_mm(z)),
         values,
     );
     h.categories = vec![
@@ -99,7 +104,8 @@ pub fn top_view(l: &LevelReach, yaw_limits: (f64, f64)) -> Heatmap {
         },
     ];
     h.notes = vec![format!(
-        "Seen from above at z = {z:.3} m; the base swept over its range ({:.0}° to {:.0}°).",
+        "Seen from above at z = {} mm; the base swept over its range ({:.0}° to {:.0}°).",
+        height_mm(z),
         yaw_limits.0.to_degrees(),
         yaw_limits.1.to_degrees()
     )];
@@ -129,7 +135,10 @@ pub fn gripper_down_view(l: &LevelReach, mounting_plane: bool) -> Heatmap {
     };
     let mut h = level_map(
         l,
-        format!("where the gripper can point down at z = {z:.3} m (top view)"),
+        format!(
+            "where the gripper can point down at z = {} mm (top view)",
+            height_mm(z)
+        ),
         values,
     );
     h.categories = vec![
@@ -150,7 +159,8 @@ pub fn gripper_down_view(l: &LevelReach, mounting_plane: bool) -> Heatmap {
         },
     ];
     h.notes = vec![format!(
-        "Pick and place: the tool point at z = {z:.3} m with the gripper vertical {within} (wrist roll 0), inside every joint limit{}.",
+        "Pick and place: the tool point at z = {} mm with the gripper vertical {within} (wrist roll 0), inside every joint limit{}.",
+        height_mm(z),
         if mounting_plane {
             ", links above the mounting plane"
         } else {
