@@ -71,14 +71,11 @@ pub(crate) fn e<E: std::fmt::Display>(err: E) -> String {
 
 /// The ticks of an axis over `range` drawn `pixels` long.
 pub(crate) fn axis_ticks(range: (f64, f64), pixels: u32, spacing: u32, log: bool) -> Ticks {
+    let most = (pixels / spacing.max(1)).clamp(2, 12) as usize;
     if log {
-        log_ticks(range.0, range.1)
+        log_ticks(range.0, range.1, most)
     } else {
-        linear_ticks(
-            range.0,
-            range.1,
-            (pixels / spacing.max(1)).clamp(2, 12) as usize,
-        )
+        linear_ticks(range.0, range.1, most)
     }
 }
 

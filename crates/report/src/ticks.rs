@@ -65,26 +65,75 @@ pub fn linear_ticks(lo: f64, hi: f64, max_ticks: usize) -> Ticks {
     Ticks { values, labels }
 }
 
-/// Ticks on a log10 axis whose positions run over `lo..=hi` (log10 of the values): the
-/// decades, and 2 and 5 times them when fewer than three decades are in range.
-pub fn log_ticks(lo: f64, hi: f64) -> Ticks {
+/// The fewest labelled ticks a log axis shows (when its length allows them).
+const MIN_LOG_TICKS: usize = 5;
+
+/// The mantissas of a log axis' ticks within each decade, coarsest first.
+const LOG_MANTISSAS: [&[f64]; 4] = [
+    &[1.0],
+    &[1.0, 2.0, 5.0],
+    &[1.0, 2.0, 3.0, 5.0, 7.0],
+    &[1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0],
+];
+
+/// The tick positions of one mantissa set over `lo..=hi` (log10 of the values).
+fn log_positions(lo: f64, hi: f64, mantissas: &[f64]) -> Vec<f64> {
+    let (d0, d1) = (lo.floor() as i32, hi.ceil() as i32);
+    (d0..=d1)
+        .flat_map(|d| mantissas.iter().map(move |m| f64::from(d) + m.log10()))
+        .filter(|v| *v >= lo - 1e-12 && *v <= hi + 1e-12)
+        .collect()
+}
+
+/// Ticks on a log10 axis whose positions run over `lo..=hi` (log10 of the values), at
+/// most `max_ticks + 1` of them: the decades, or, where they give fewer than
+/// [`MIN_LOG_TICKS`], the coarsest finer set that gives that many (1, 2 and 5; then 1, 2,
+/// 3, 5 and 7; then every whole mantissa and 1.5). A range too narrow for any of them
+/// (within one step of a mantissa) takes linear ticks over its values, placed at their
+/// logs; so every log axis reads at least two labelled values, and at least four where
+/// its length allows.
+pub fn log_ticks(lo: f64, hi: f64, max_ticks: usize) -> Ticks {
     let (lo, hi) = (lo.min(hi), lo.max(hi));
-    let mut values = Vec::new();
-    if lo.is_finite() && hi.is_finite() && hi > lo {
-        let (d0, d1) = (lo.floor() as i32, hi.ceil() as i32);
-        let few = hi.floor() - lo.ceil() < 2.0;
-        for d in d0..=d1 {
-            for m in [1.0f64, 2.0, 5.0] {
-                if m != 1.0 && !few {
-                    continue;
-                }
-                let v = f64::from(d) + m.log10();
-                if v >= lo - 1e-12 && v <= hi + 1e-12 {
-                    values.push(v);
-                }
-            }
-        }
+    if !(lo.is_finite() && hi.is_finite() && hi > lo) {
+        return Ticks {
+            values: Vec::new(),
+            labels: Vec::new(),
+        };
     }
+    let most = max_ticks.max(MIN_LOG_TICKS) + 1;
+    let sets: Vec<Vec<f64>> = LOG_MANTISSAS
+        .iter()
+        .map(|m| log_positions(lo, hi, m))
+        .collect();
+    let decades = &sets[0];
+    let values = if decades.len() > most {
+        // More decades than room: every k-th one.
+        let k = decades.len().div_ceil(most);
+        decades.iter().step_by(k).copied().collect()
+    } else if let Some(v) = sets
+        .iter()
+        .find(|v| v.len() >= MIN_LOG_TICKS && v.len() <= most)
+    {
+        v.clone()
+    } else {
+        let richest = sets
+            .iter()
+            .filter(|v| v.len() <= most)
+            .max_by_key(|v| v.len())
+            .cloned()
+            .unwrap_or_default();
+        if richest.len() >= 3 {
+            richest
+        } else {
+            // Narrower than the finest mantissas: linear ticks over the values.
+            let t = linear_ticks(10f64.powf(lo), 10f64.powf(hi), MIN_LOG_TICKS);
+            let values = t.values.iter().map(|v| v.log10()).collect();
+            return Ticks {
+                values,
+                labels: t.labels,
+            };
+        }
+    };
     let labels = values
         .iter()
         .map(|v| {
@@ -270,17 +319,43 @@ mod tests {
     }
 
     #[test]
-    fn log_ticks_are_decades_with_twos_and_fives_when_few() {
-        let t = log_ticks(-3.2, 1.4);
+    fn log_ticks_are_decades_with_finer_mantissas_when_few() {
+        let t = log_ticks(-3.2, 1.4, 10);
         assert_eq!(t.labels, ["0.001", "0.01", "0.1", "1", "10"]);
         assert_eq!(t.values, [-3.0, -2.0, -1.0, 0.0, 1.0]);
-        let t = log_ticks(-1.5, 0.5);
+        let t = log_ticks(-1.5, 0.5, 10);
         assert_eq!(t.labels, ["0.05", "0.1", "0.2", "0.5", "1", "2"]);
-        // Three decades: decades only; fewer: 2 and 5 times them, small values as m×10ⁿ.
-        assert_eq!(log_ticks(-7.0, -5.0).labels, ["10⁻⁷", "10⁻⁶", "10⁻⁵"]);
+        // Four decades give five ticks; three give four, so 2 and 5 times them join.
         assert_eq!(
-            log_ticks(-6.8, -5.2).labels,
+            log_ticks(-7.0, -3.0, 10).labels,
+            ["10⁻⁷", "10⁻⁶", "10⁻⁵", "10⁻⁴", "0.001"]
+        );
+        assert_eq!(log_ticks(-7.0, -4.0, 10).values.len(), 10);
+        assert_eq!(
+            log_ticks(-6.8, -5.2, 10).labels,
             ["2×10⁻⁷", "5×10⁻⁷", "10⁻⁶", "2×10⁻⁶", "5×10⁻⁶"]
         );
+        // Many decades on a short axis: no more than it has room for.
+        let t = log_ticks(-13.0, 0.5, 10);
+        assert_eq!(t.values, [-13.0, -11.0, -9.0, -7.0, -5.0, -3.0, -1.0]);
+    }
+
+    #[test]
+    fn a_log_axis_under_two_decades_reads_at_least_four_values() {
+        // The programmed-error chart's range: 0.19 mm to 2.6 mm.
+        let (lo, hi) = (0.19f64.log10(), 2.6f64.log10());
+        let t = log_ticks(lo, hi, 10);
+        assert!(t.values.len() >= 4, "{t:?}");
+        assert_eq!(t.labels, ["0.2", "0.3", "0.5", "0.7", "1", "2"]);
+        // Narrower still: every whole mantissa, then linear ticks over the values.
+        for (a, b) in [(0.6f64, 1.4f64), (0.42, 0.58), (1.01, 1.09)] {
+            let t = log_ticks(a.log10(), b.log10(), 10);
+            assert!(t.values.len() >= 3, "{a}..{b}: {t:?}");
+            assert!(t.values.windows(2).all(|w| w[0] < w[1]), "{a}..{b}: {t:?}");
+            for (v, l) in t.values.iter().zip(&t.labels) {
+                let x: f64 = l.parse().unwrap();
+                assert!((x.log10() - v).abs() < 1e-9, "{l} at {v}");
+            }
+        }
     }
 }
