@@ -408,8 +408,8 @@ fn the_strip_decodes_with_the_promised_size() {
     assert_eq!(s.keyframes[0], 0);
     assert_eq!(*s.keyframes.last().unwrap(), p.keyframes.len() - 1);
     assert_eq!(s.times_s[5], p.duration_s());
-    assert_eq!(s.grid, (3, 2));
-    assert_eq!(s.size, (600, 300));
+    assert_eq!(s.grid, (2, 3));
+    assert_eq!(s.size, (400, 450));
     let decoder = png::Decoder::new(std::fs::File::open(&path).unwrap());
     let reader = decoder.read_info().unwrap();
     let info = reader.info();
@@ -607,7 +607,7 @@ fn weld_line_overlay() -> Overlay {
 }
 
 #[test]
-fn the_seam_close_up_spans_two_fifths_of_the_picture() {
+fn the_seam_close_up_spans_a_quarter_of_the_picture() {
     let arm = Arm::nominal();
     let p = Program::read(&root().join("programs/weld-line.csv"), &arm).unwrap();
     let overlay = weld_line_overlay();
@@ -630,11 +630,12 @@ fn the_seam_close_up_spans_two_fifths_of_the_picture() {
     };
     let close = on_screen(Framing::Seam);
     let work = on_screen(Framing::Work);
-    // The 100 mm seam, seen obliquely, spans more than two fifths of the picture's width
-    // in close-up, and several times what it spans in the view of the whole arm.
-    assert!(close > 0.4 * 640.0, "the seam spans {close:.0} px");
+    // The 100 mm seam, seen obliquely, spans more than a quarter of the picture's width
+    // in close-up (whose box also holds the wire and the fingers whole from the approach
+    // to the retreat), and well over twice what it spans in the view of the whole arm.
+    assert!(close > 0.27 * 640.0, "the seam spans {close:.0} px");
     assert!(
-        close > 3.0 * work,
+        close > 2.4 * work,
         "close-up {close:.0} px, work {work:.0} px"
     );
 }
@@ -846,4 +847,122 @@ fn the_animation_and_its_strip_as_json_name_both_files_and_every_number() {
         strip.to_string(),
         "r/animation-keyframes.png: 2 key frames (640×240 px) at t = 0.00, 0.80 s"
     );
+}
+
+/// The corners of a solid \[m\]: a box's eight, a cylinder's ends pushed out by its radius
+/// along every base axis.
+fn corners(solid: &Solid) -> Vec<Vector3<f64>> {
+    match solid.shape {
+        Shape::Box {
+            centre,
+            rotation,
+            half_extents: h,
+        } => (0..8)
+            .map(|i| {
+                let s = |bit: usize, v: f64| if i & bit == 0 { -v } else { v };
+                centre + rotation * Vector3::new(s(1, h.x), s(2, h.y), s(4, h.z))
+            })
+            .collect(),
+        Shape::Cylinder { start, end, radius } => [start, end]
+            .into_iter()
+            .flat_map(|p| {
+                [Vector3::x(), Vector3::y(), Vector3::z()]
+                    .into_iter()
+                    .flat_map(move |a| [p + a * radius, p - a * radius])
+            })
+            .collect(),
+    }
+}
+
+#[test]
+fn the_seam_close_up_draws_whole_solids_only_and_the_wire_in_every_frame() {
+    let arm = Arm::nominal();
+    let p = Program::read(&root().join("programs/weld-line.csv"), &arm).unwrap();
+    let overlay = weld_line_overlay();
+    let opts = AnimationOptions {
+        framing: Framing::Seam,
+        ..quick()
+    };
+    let cam = fit_camera(&arm, &p, &overlay, &opts);
+    assert_eq!(cam.crossing, report::Crossing::LeftOut);
+    // It shows the work: from the end of the move out of home to the start of the move
+    // back, where the arm is in its box.
+    let times = frame_times(&p, &opts);
+    let k = &p.keyframes;
+    assert_eq!(times[0], k[1].time_s);
+    assert_eq!(*times.last().unwrap(), k[k.len() - 2].time_s);
+    assert_eq!(
+        report::shown_span(&p, &opts),
+        (k[1].time_s, k[k.len() - 2].time_s)
+    );
+    let mut left_out = 0;
+    for (t, scene) in times.iter().zip(scenes(&arm, &p, &overlay, &times)) {
+        let drawn = report::drawn_solids(&cam, &scene);
+        for s in &drawn {
+            for c in corners(s) {
+                assert!(
+                    cam.holds(&c, 1e-6),
+                    "t = {t}: {:?} is drawn but reaches {c:?} outside {cam:?}",
+                    s.part
+                );
+            }
+        }
+        left_out += scene.solids.len() - drawn.len();
+        // The wire and the fingers holding it are drawn at every frame.
+        for part in [Part::Wire, Part::Arm(Link::FingerMinus)] {
+            assert!(
+                drawn.iter().any(|s| s.part == part),
+                "t = {t}: no {part:?} in the close-up"
+            );
+        }
+    }
+    // The rest of the arm crosses the walls: it is left out, not cut.
+    assert!(left_out > 0);
+    // A camera framed on the work cuts instead, and draws every solid.
+    let work = fit_camera(&arm, &p, &overlay, &quick());
+    assert_eq!(work.crossing, report::Crossing::Cut);
+    let scene = &scenes(&arm, &p, &overlay, &[0.0])[0];
+    assert_eq!(report::drawn_solids(&work, scene).len(), scene.solids.len());
+}
+
+#[test]
+fn the_seam_close_up_holds_the_seam_inside_the_picture_and_from_above_spans_half_of_it() {
+    let arm = Arm::nominal();
+    let p = Program::read(&root().join("programs/weld-line.csv"), &arm).unwrap();
+    let overlay = weld_line_overlay();
+    let seam = overlay.seam.clone().unwrap();
+    let size = (640, 480);
+    let margin = 8;
+    for view in [View::Iso, View::Side, View::Top] {
+        let opts = AnimationOptions {
+            view,
+            framing: Framing::Seam,
+            ..AnimationOptions::default()
+        };
+        let cam = fit_camera(&arm, &p, &overlay, &opts);
+        let px: Vec<(i32, i32)> = seam.iter().map(|q| cam.project(size, q)).collect();
+        for q in &px {
+            assert!(
+                q.0 >= margin && q.0 < 640 - margin && q.1 >= margin && q.1 < 480 - margin,
+                "{view:?}: a seam point at {q:?}"
+            );
+        }
+        if view == View::Top {
+            // Seen from above the 100 mm seam runs along y: the view turns so that it
+            // runs across the picture, and spans more than half its width.
+            assert!(cam.turned());
+            let xs = px.iter().map(|q| q.0);
+            let span = xs.clone().max().unwrap() - xs.min().unwrap();
+            assert!(span > 320, "the seam spans {span} px of 640");
+        }
+    }
+}
+
+#[test]
+fn the_strip_labels_read_at_eleven_pixels_where_a_page_shows_it() {
+    // A page is at most 72 em (1152 px at 16 px) wide, and shows the strip within it.
+    let page_px = 1152.0;
+    let strip_px = (report::STRIP_COLUMNS as u32 * AnimationOptions::default().size.0) as f64;
+    let shown = f64::from(report::LABEL_PX) * (page_px / strip_px).min(1.0);
+    assert!(shown >= 11.0, "labels read at {shown:.1} px");
 }

@@ -11,6 +11,8 @@ use plotters::coord::cartesian::Cartesian3d;
 use plotters::coord::ranged3d::{ProjectionMatrix, ProjectionMatrixBuilder};
 use plotters::coord::types::RangedCoordf64;
 
+use super::clip::Crossing;
+
 /// The chart's margin inside the picture on every side \[px\].
 pub(crate) const MARGIN_PX: i32 = 4;
 /// Room left beside the projected axis box for the tick labels \[px\].
@@ -97,6 +99,8 @@ pub struct Camera {
     pub y: (f64, f64),
     /// z range \[m\].
     pub z: (f64, f64),
+    /// What becomes of a solid that crosses the box's walls.
+    pub crossing: Crossing,
 }
 
 impl Camera {
@@ -135,6 +139,25 @@ impl Camera {
             x: range(lo.x, hi.x),
             y: range(lo.y, hi.y),
             z: (z0, z1),
+            crossing: Crossing::Cut,
+        }
+    }
+
+    /// Whether the view from above is turned a quarter so that y runs across the
+    /// picture (x down it): when the box is longer in y than in x, so that its longer side
+    /// lies along the picture's wider side.
+    pub fn turned(&self) -> bool {
+        self.view == View::Top && self.y.1 - self.y.0 > self.x.1 - self.x.0
+    }
+
+    /// The projection's angles (yaw, pitch) \[rad\]: the view's, the view from above
+    /// turned a quarter when [`Camera::turned`].
+    pub(crate) fn yaw_pitch(&self) -> (f64, f64) {
+        let (yaw, pitch) = self.view.yaw_pitch();
+        if self.turned() {
+            (yaw + std::f64::consts::FRAC_PI_2, pitch)
+        } else {
+            (yaw, pitch)
         }
     }
 
@@ -159,7 +182,7 @@ impl Camera {
         sizes: (i32, i32, i32),
         centre: (i32, i32),
     ) -> impl FnOnce(ProjectionMatrixBuilder) -> ProjectionMatrix {
-        let (yaw, pitch) = self.view.yaw_pitch();
+        let (yaw, pitch) = self.yaw_pitch();
         move |mut pb| {
             pb.yaw = yaw;
             pb.pitch = pitch;

@@ -1,11 +1,37 @@
-//! Clipping to the camera's axis box: what lies outside it (the parked pose above a
-//! box framed on the work, the arm beyond a close-up) is cut at the box's walls, so the
-//! picture outside the box keeps only the axes, labels and captions. Faces are clipped
-//! by Sutherland–Hodgman, segments by Liang–Barsky.
+//! Clipping to the camera's axis box: what lies outside it is cut at the box's walls, so
+//! the picture outside the box keeps only the axes, labels and captions. Lines and
+//! shadows are cut; a solid that crosses the walls is cut too (the parked pose above a
+//! box framed on the work, a deck wider than it) or, in the seam close-up, left out
+//! whole, as [`Crossing`] says: a gripper sliced at a close-up's walls reads as flat
+//! sheets. Faces are clipped by Sutherland–Hodgman, segments by Liang–Barsky.
 
 use nalgebra::Vector3;
 
 use super::camera::Camera;
+use super::mesh::faces;
+use super::scene::{Scene, Shape, Solid};
+
+/// What the renderer does with a solid that crosses the axis box's walls.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Crossing {
+    /// Cut at the walls.
+    #[default]
+    Cut,
+    /// Left out whole: only the solids wholly inside the box are drawn.
+    LeftOut,
+}
+
+/// The solids of `scene` that the camera draws, in the scene's order: all of them (each
+/// cut at the walls) or, when solids crossing the walls are left out, those wholly
+/// inside the box (every corner of their faces).
+pub fn drawn_solids<'a>(cam: &Camera, scene: &'a Scene) -> Vec<&'a Solid> {
+    let bounds = Bounds::of(cam);
+    scene
+        .solids
+        .iter()
+        .filter(|s| cam.crossing == Crossing::Cut || bounds.holds_shape(&s.shape))
+        .collect()
+}
 
 /// How far outside the box a point still counts as inside \[m\] (points on the walls,
 /// such as shadows on the floor z = 0, stay).
@@ -30,6 +56,13 @@ impl Bounds {
     /// Whether `p` is inside.
     pub fn holds(&self, p: &Vector3<f64>) -> bool {
         (0..3).all(|k| p[k] >= self.lo[k] && p[k] <= self.hi[k])
+    }
+
+    /// Whether every corner of the faces of `shape` is inside.
+    pub fn holds_shape(&self, shape: &Shape) -> bool {
+        faces(shape)
+            .iter()
+            .all(|f| f.points.iter().all(|p| self.holds(p)))
     }
 
     /// The six walls as (axis, bound, whether the inside is above the bound).
@@ -112,6 +145,7 @@ mod tests {
             x: (0.0, 1.0),
             y: (0.0, 1.0),
             z: (0.0, 1.0),
+            crossing: Crossing::Cut,
         })
     }
 

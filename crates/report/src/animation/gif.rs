@@ -16,6 +16,7 @@ use plotters::prelude::*;
 use program::Program;
 use rayon::prelude::*;
 
+use super::backdrop;
 use super::camera::Camera;
 use super::palette::{Palette, TRANSPARENT_INDEX};
 use super::render::{self, Caption};
@@ -122,7 +123,9 @@ pub fn animate_gif_with_progress(
     let camera = fit_camera(arm, program, overlay, opts);
     let (w, h) = opts.size;
     let delay = opts.frame_delay_cs();
-    let background = background(&camera, opts.size).map_err(failed)?;
+    let (background, _) =
+        backdrop::backdrop(&camera, opts.size, &backdrop::legend_entries(overlay))
+            .map_err(failed)?;
     let palette = Palette::get();
     // check() bounds the size to u16.
     let (w16, h16) = (w as u16, h as u16);
@@ -132,6 +135,10 @@ pub fn animate_gif_with_progress(
         .set_repeat(::gif::Repeat::Infinite)
         .map_err(gif_error)?;
     let mut sim = OverlaySim::new(overlay);
+    if let Some(&first) = times.first() {
+        sim.advance_to(arm, program, first);
+        sim.clear_trace();
+    }
     let mut previous: Option<Vec<u8>> = None;
     let mut done = 0;
     progress(0, times.len());
@@ -200,21 +207,8 @@ pub fn animate_gif_with_progress(
     })
 }
 
-/// The static background as an RGB buffer.
-fn background(camera: &Camera, size: (u32, u32)) -> Result<Vec<u8>, String> {
-    let mut rgb = vec![0u8; size.0 as usize * size.1 as usize * 3];
-    {
-        let backend = BitMapBackend::<RGBPixel>::with_buffer_and_format(&mut rgb, size)
-            .map_err(|e| e.to_string())?;
-        let area = backend.into_drawing_area();
-        render::draw_background(&area, camera)?;
-        area.present().map_err(|e| e.to_string())?;
-    }
-    Ok(rgb)
-}
-
-/// Draws a scene over the background already in `rgb`.
-fn draw_into(
+/// Draws a scene over the backdrop already in `rgb`.
+pub(crate) fn draw_into(
     rgb: &mut [u8],
     size: (u32, u32),
     camera: &Camera,

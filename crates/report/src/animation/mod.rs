@@ -11,6 +11,7 @@
 //! renderer draws a frame (the shadows, then the painter's algorithm over shaded faces
 //! and lines), and the GIF and strip writers put frames into files.
 
+mod backdrop;
 mod camera;
 mod clip;
 mod gif;
@@ -27,13 +28,15 @@ use nalgebra::Vector3;
 use program::Program;
 
 pub use self::camera::{CAMERA_PADDING_M, Camera, View};
+pub use self::clip::{Crossing, drawn_solids};
 pub use self::gif::{AnimationSummary, animate_gif, animate_gif_with_progress};
 pub use self::guides::{Caster, HeightGuide, POINT_MARK_M};
 pub use self::overlay::{
     CarriedObject, GRASP_DISTANCE_M, GRASP_MARGIN_M, Overlay, OverlaySim, OverlayState,
 };
+pub use self::render::LABEL_PX;
 pub use self::scene::{Part, Polyline, Scene, Shape, Solid, TARGET_MARGIN_M, WIRE_RADIUS_M};
-pub use self::strip::{MAX_STRIP_FRAMES, StripSummary, key_frame_strip};
+pub use self::strip::{MAX_STRIP_FRAMES, STRIP_COLUMNS, StripSummary, key_frame_strip};
 pub use collision::{
     BASE_RADIUS_M, FINGER_THICKNESS_M, FINGER_WIDTH_M, FOREARM_SECTION_M, HAND_SECTION_M, Link,
     PALM_SECTION_M, SHOULDER_OFFSET_WIDTH_M, UPPER_ARM_SECTION_M, WRIST_SECTION_M,
@@ -60,9 +63,11 @@ pub enum Framing {
     /// Everything drawn at every sample, the parked pose included.
     All,
     /// A close-up of the seam: the seam ± [`SEAM_MARGIN_M`], up to half the wire's length
-    /// above it (the wire, its tip and its trace there); the rest of the arm is cut at
-    /// the box's walls.
-    /// Without a seam, the same as [`Framing::Work`].
+    /// above it, and the wire and the fingers whole at its keyframes; a
+    /// solid that crosses the box's walls (the rest of the arm) is left out, not cut. It
+    /// shows the program from the end of its first move to the start of its last (the
+    /// moves from and back to the parked pose run outside its box): see [`shown_span`].
+    /// Without a seam, the same as [`Framing::Work`] (but for the span shown).
     Seam,
 }
 
@@ -181,16 +186,28 @@ impl AnimationOptions {
     }
 }
 
-/// The program times of the frames \[s\]: 0, one frame step, two, … (see
-/// [`AnimationOptions::frame_step_s`]) while before the program's end, then the end itself.
+/// The span of program time an animation shows \[s\]: all of it, or, in the seam
+/// close-up of a program of more than two keyframes, from the end of its first move to
+/// the start of its last.
+pub fn shown_span(program: &Program, opts: &AnimationOptions) -> (f64, f64) {
+    let k = &program.keyframes;
+    match (opts.framing, k.len()) {
+        (Framing::Seam, n) if n > 2 => (k[1].time_s, k[n - 2].time_s),
+        _ => (0.0, program.duration_s()),
+    }
+}
+
+/// The program times of the frames \[s\]: the start of [`shown_span`], one frame step
+/// later, two, … (see [`AnimationOptions::frame_step_s`]) while before its end, then the
+/// end itself (for the whole program: 0, …, its duration).
 pub fn frame_times(program: &Program, opts: &AnimationOptions) -> Vec<f64> {
-    let end = program.duration_s();
+    let (start, end) = shown_span(program, opts);
     let step = opts.frame_step_s();
     let mut times = Vec::new();
     if step.is_finite() && step > 0.0 {
         // At most MAX_FRAMES, whatever the options (check_program refuses more).
         for i in 0..MAX_FRAMES as u32 {
-            let t = f64::from(i) * step;
+            let t = start + f64::from(i) * step;
             if t >= end - 1e-9 {
                 break;
             }
@@ -252,6 +269,62 @@ pub fn tool_path(arm: &Arm, program: &Program) -> Vec<nalgebra::Vector3<f64>> {
     out
 }
 
+/// The parts of the gripper the seam close-up holds whole where the wire welds.
+const WELDING_PARTS: [Part; 3] = [
+    Part::Wire,
+    Part::Arm(Link::FingerMinus),
+    Part::Arm(Link::FingerPlus),
+];
+
+/// How far the seam close-up's box reaches beyond the gripper it holds \[m\].
+const GRIPPER_PADDING_M: f64 = 0.004;
+
+/// The seam close-up: a box holding the seam ± [`SEAM_MARGIN_M`], up to half the wire's
+/// length above it, and the wire and the fingers whole at every keyframe it
+/// shows (from the approach to the retreat); solids that cross its walls are left out
+/// (cut there, the gripper would read as flat sheets).
+fn seam_camera(
+    arm: &Arm,
+    program: &Program,
+    overlay: &Overlay,
+    seam: &[Vector3<f64>],
+    view: View,
+) -> Camera {
+    // High enough for the lower half of the wire standing on the seam.
+    let rise = Vector3::z() * overlay.wire_stick_out_m.unwrap_or(0.0) / 2.0;
+    let m = SEAM_MARGIN_M - GRIPPER_PADDING_M;
+    let pad = [-m, m];
+    let around = |p: Vector3<f64>| {
+        pad.into_iter().flat_map(move |dx| {
+            pad.into_iter()
+                .flat_map(move |dy| pad.into_iter().map(move |dz| p + Vector3::new(dx, dy, dz)))
+        })
+    };
+    let seam_box = seam.iter().flat_map(|&p| [p, p + rise]).flat_map(around);
+    // Every keyframe the close-up shows: from the approach to the retreat.
+    let k = &program.keyframes;
+    let shown = if k.len() > 2 {
+        &k[1..k.len() - 1]
+    } else {
+        &k[..]
+    };
+    let times: Vec<f64> = shown.iter().map(|k| k.time_s).collect();
+    let gripper: Vec<Vector3<f64>> = scenes(arm, program, overlay, &times)
+        .iter()
+        .flat_map(|s| {
+            s.solids
+                .iter()
+                .filter(|w| WELDING_PARTS.contains(&w.part))
+                .flat_map(|w| mesh::faces(&w.shape))
+                .flat_map(|f| f.points)
+                .collect::<Vec<_>>()
+        })
+        .collect();
+    let mut cam = Camera::fit(view, seam_box.chain(gripper), GRIPPER_PADDING_M);
+    cam.crossing = Crossing::LeftOut;
+    cam
+}
+
 /// Rate of the samples that fit the camera \[Hz\] (besides every keyframe).
 const CAMERA_SAMPLE_HZ: f64 = 10.0;
 
@@ -269,10 +342,7 @@ pub fn fit_camera(
     if let (Framing::Seam, Some(seam)) = (opts.framing, &overlay.seam)
         && !seam.is_empty()
     {
-        // High enough for the lower half of the wire standing on the seam.
-        let rise = Vector3::z() * overlay.wire_stick_out_m.unwrap_or(0.0) / 2.0;
-        let points = seam.iter().flat_map(|&p| [p, p + rise]);
-        return Camera::fit(view, points, SEAM_MARGIN_M);
+        return seam_camera(arm, program, overlay, seam, view);
     }
     let end = program.duration_s();
     let k = &program.keyframes;

@@ -157,6 +157,13 @@ impl<'a> OverlaySim<'a> {
         self.step(arm, &program.ticks_at(t))
     }
 
+    /// Forgets the wire trace so far: an animation that starts later than the program
+    /// (the seam close-up) traces the wire tip from its first frame, not with one straight
+    /// segment from the parked pose.
+    pub fn clear_trace(&mut self) {
+        self.state.wire_trace.clear();
+    }
+
     /// The current state.
     pub fn state(&self) -> &OverlayState {
         &self.state

@@ -14,9 +14,10 @@ use super::scene::Part;
 use collision::Link;
 
 /// Brightness steps of a shaded face.
-pub(crate) const SHADE_LEVELS: usize = 12;
-/// The brightness of a face turned away from the light (ambient light), 0..1.
-pub(crate) const AMBIENT: f64 = 0.4;
+pub(crate) const SHADE_LEVELS: usize = 10;
+/// The brightness of a face turned away from the light (ambient light), 0..1: high
+/// enough that no part's darkest face reads as black.
+pub(crate) const AMBIENT: f64 = 0.5;
 
 /// The picture's background.
 pub(crate) const BACKGROUND: RGBColor = RGBColor(255, 255, 255);
@@ -46,8 +47,8 @@ const OBJECT_COLORS: [(u8, u8, u8); 6] = [
     (40, 180, 190),
 ];
 
-/// The parts drawn as shaded solids (every object colour once).
-const SOLID_PARTS: [Part; 15] = [
+/// The parts drawn as shaded solids (every object colour once), each in its own colour.
+pub(crate) const SOLID_PARTS: [Part; 16] = [
     Part::Arm(Link::Base),
     Part::Arm(Link::ShoulderOffset),
     Part::Arm(Link::UpperArm),
@@ -55,9 +56,10 @@ const SOLID_PARTS: [Part; 15] = [
     Part::Arm(Link::Wrist),
     Part::Arm(Link::Hand),
     Part::Arm(Link::Palm),
-    // Both fingers (one colour: the palette has no room for a second).
+    // Both fingers: the gripper's two jaws, one colour.
     Part::Arm(Link::FingerMinus),
     Part::Wire,
+    Part::SceneBox,
     Part::Object(0),
     Part::Object(1),
     Part::Object(2),
@@ -69,14 +71,16 @@ const SOLID_PARTS: [Part; 15] = [
 /// The full-brightness colour of a part.
 pub(crate) fn part_color(part: Part) -> RGBColor {
     let (r, g, b) = match part {
-        // The scene's boxes (the robot's deck) share the base's grey: the palette is full.
-        Part::Arm(Link::Base) | Part::SceneBox => (95, 95, 105),
-        Part::Arm(Link::ShoulderOffset | Link::Wrist) => (235, 150, 40),
+        Part::Arm(Link::Base) => (120, 120, 132),
+        Part::Arm(Link::ShoulderOffset) => (235, 150, 40),
         Part::Arm(Link::UpperArm) => (60, 110, 190),
-        Part::Arm(Link::Forearm) => (85, 145, 215),
-        Part::Arm(Link::Hand) => (150, 150, 160),
-        Part::Arm(Link::Palm) => (115, 115, 125),
-        Part::Arm(Link::FingerMinus | Link::FingerPlus) => (70, 70, 78),
+        Part::Arm(Link::Forearm) => (95, 165, 230),
+        Part::Arm(Link::Wrist) => (140, 95, 185),
+        Part::Arm(Link::Hand) => (180, 180, 192),
+        Part::Arm(Link::Palm) => (215, 180, 110),
+        Part::Arm(Link::FingerMinus | Link::FingerPlus) => (70, 150, 150),
+        // The scene's boxes (a deck, a wall): a warm light grey, apart from the arm.
+        Part::SceneBox => (200, 188, 165),
         // A target in its object's colour, at full brightness (a palette entry).
         Part::Object(i) | Part::Target(i) => OBJECT_COLORS[i % OBJECT_COLORS.len()],
         Part::Wire => (200, 120, 50),
@@ -214,5 +218,41 @@ impl Palette {
             out.push(i);
         }
         out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_part_has_its_own_colour_and_every_shade_is_a_palette_entry_that_is_not_black() {
+        let colours: Vec<RGBColor> = SOLID_PARTS.iter().map(|&p| part_color(p)).collect();
+        for (i, a) in colours.iter().enumerate() {
+            for b in &colours[i + 1..] {
+                assert_ne!(a, b, "two parts share {a:?}");
+            }
+        }
+        // The fingers and the scene's boxes differ from the base, the wrist from the
+        // shoulder offset: the parts that once shared a colour.
+        let c = |l| part_color(Part::Arm(l));
+        assert_ne!(c(Link::FingerMinus), c(Link::Base));
+        assert_ne!(part_color(Part::SceneBox), c(Link::Base));
+        assert_ne!(c(Link::Wrist), c(Link::ShoulderOffset));
+        assert_eq!(c(Link::FingerMinus), c(Link::FingerPlus));
+        let palette = Palette::get();
+        for part in SOLID_PARTS {
+            for level in 0..SHADE_LEVELS {
+                let s = level_color(part_color(part), level);
+                let i = palette.index(s.0, s.1, s.2);
+                let at = usize::from(i) * 3;
+                assert_eq!(
+                    &palette.rgb[at..at + 3],
+                    &[s.0, s.1, s.2],
+                    "{part:?} shade {level} is not exact"
+                );
+                assert!(s.0.max(s.1).max(s.2) >= 45, "{part:?} shade {level}: {s:?}");
+            }
+        }
     }
 }

@@ -1,5 +1,6 @@
 //! Drawing one frame with plotters' 3D chart: the static background (axis panels, the
-//! mounting-plane grid, an axis triad) and the scene on top of it (the shadows on the
+//! mounting-plane grid; the axis triad's arrows, placed by the backdrop) and the scene on
+//! top of it (the shadows on the
 //! mounting plane first, then faces sorted back to front along the view direction, the
 //! painter's algorithm, with Lambert shading; the seam, the wire trace, the target
 //! outlines and the dashed drop lines as lines; the time and keyframe label).
@@ -16,7 +17,7 @@ use plotters::prelude::*;
 use nalgebra::Vector3;
 
 use super::camera::{Camera, MARGIN_PX};
-use super::clip::Bounds;
+use super::clip::{Bounds, drawn_solids};
 use super::mesh::{Face, faces};
 use super::palette::{
     self, AXIS, BACKGROUND, DROP_LINE, FLOOR_GRID, PANEL, PANEL_GRID, SHADOW, TEXT,
@@ -24,6 +25,9 @@ use super::palette::{
 use super::scene::Scene;
 use crate::font;
 
+/// The size of the tick labels, the view caption and the legend \[px\]: a page shows a
+/// key-frame strip of two 640 px tiles at some 1150 px, where these read at 11–12 px.
+pub const LABEL_PX: u32 = 13;
 /// Spacing of the grid on the mounting plane \[m\].
 const FLOOR_GRID_STEP_M: f64 = 0.05;
 /// Width of the seam and trace lines and of the target outlines \[px\].
@@ -87,8 +91,9 @@ impl Projector {
     }
 }
 
-/// Draws what every frame shares: the background, the axis panels with their grids and
-/// labels, the mounting-plane grid and an axis triad.
+/// Draws the axes every frame shares: the background, the axis panels with their grids
+/// and labels, the mounting-plane grid and the view's caption (the backdrop adds the
+/// triad and the legend where this leaves room).
 pub(crate) fn draw_background<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
     cam: &Camera,
@@ -115,7 +120,7 @@ pub(crate) fn draw_background<DB: DrawingBackend>(
         .y_labels(if cam.view.looks_along(2) { 0 } else { 6 })
         .z_labels(if cam.view.looks_along(1) { 0 } else { 6 })
         .tick_size(4)
-        .label_style((font::FAMILY, 11).into_font().color(&AXIS))
+        .label_style((font::FAMILY, LABEL_PX).into_font().color(&AXIS))
         .x_formatter(&x_label)
         .y_formatter(&z_label)
         .z_formatter(&y_label)
@@ -149,49 +154,98 @@ pub(crate) fn draw_background<DB: DrawingBackend>(
                 .map_err(|e| e.to_string())?;
         }
     }
-    draw_triad(area, &Projector::of(&chart, cam))?;
     let (_, h) = area.dim_in_pixel();
     let caption = format!("{} view; base frame [m]", cam.view.name());
     let h = i32::try_from(h).unwrap_or(i32::MAX);
     area.draw(&Text::new(
         caption,
         (90, h - 18),
-        (font::FAMILY, 11).into_font().color(&AXIS),
+        (font::FAMILY, LABEL_PX).into_font().color(&AXIS),
     ))
     .map_err(|e| e.to_string())
 }
 
-/// Arrows along the base axes x, y, z in the bottom left corner.
-fn draw_triad<DB: DrawingBackend>(
+/// The length of an arrow of the axis triad \[px\].
+const TRIAD_ARROW_PX: f64 = 25.0;
+/// How far from the triad's origin an arrow's letter goes \[px\].
+const TRIAD_LETTER_PX: f64 = 34.0;
+/// The size of a triad letter's box (width, height) \[px\].
+const TRIAD_LETTER_BOX_PX: (i32, i32) = (10, 16);
+
+/// One arrow of the axis triad: its axis' name, its direction on the picture (a unit of
+/// the picture's scale per metre of the axis) and its colour.
+#[derive(Debug, Clone, Copy)]
+pub(crate) struct Arrow {
+    name: &'static str,
+    dir: (f64, f64),
+    color: RGBColor,
+}
+
+impl Arrow {
+    /// The arrow's tip and the letter's position about the triad's origin \[px\].
+    fn tip_and_letter(&self) -> ((i32, i32), (i32, i32)) {
+        let (dx, dy) = self.dir;
+        (
+            ((dx * TRIAD_ARROW_PX) as i32, (dy * TRIAD_ARROW_PX) as i32),
+            (
+                (dx * TRIAD_LETTER_PX) as i32 - 3,
+                (dy * TRIAD_LETTER_PX) as i32 - 6,
+            ),
+        )
+    }
+
+    /// The points the arrow and its letter cover about the triad's origin \[px\].
+    pub fn extent(&self) -> [(i32, i32); 4] {
+        let (tip, letter) = self.tip_and_letter();
+        let (w, h) = TRIAD_LETTER_BOX_PX;
+        [(0, 0), tip, letter, (letter.0 + w, letter.1 + h)]
+    }
+}
+
+/// The arrows of the axis triad of `cam` on `area`: the base axes x, y, z as the view
+/// shows them (an axis seen end-on has none).
+pub(crate) fn triad_arrows<DB: DrawingBackend>(
     area: &DrawingArea<DB, Shift>,
-    proj: &Projector,
-) -> Result<(), String> {
-    let (_, h) = area.dim_in_pixel();
-    let origin = (40, i32::try_from(h).unwrap_or(i32::MAX) - 40);
+    cam: &Camera,
+) -> Result<Vec<Arrow>, String> {
+    let chart = chart(area, cam)?;
+    let proj = Projector::of(&chart, cam);
     let axes = [
         ("x", Vector3::x(), RGBColor(255, 0, 0)),
         ("y", Vector3::y(), RGBColor(0, 128, 0)),
         ("z", Vector3::z(), RGBColor(0, 0, 255)),
     ];
     let norm = proj.screen_x.norm().max(1e-12);
-    for (name, axis, color) in axes {
-        let (dx, dy) = (
-            proj.screen_x.dot(&axis) / norm,
-            proj.screen_y.dot(&axis) / norm,
-        );
-        if dx.hypot(dy) < 0.1 {
-            continue; // seen end-on
-        }
-        let tip = (origin.0 + (dx * 25.0) as i32, origin.1 + (dy * 25.0) as i32);
-        area.draw(&PathElement::new(vec![origin, tip], color.stroke_width(2)))
-            .map_err(|e| e.to_string())?;
-        let label = (
-            origin.0 + (dx * 34.0) as i32 - 3,
-            origin.1 + (dy * 34.0) as i32 - 6,
-        );
+    Ok(axes
+        .into_iter()
+        .filter_map(|(name, axis, color)| {
+            let dir = (
+                proj.screen_x.dot(&axis) / norm,
+                proj.screen_y.dot(&axis) / norm,
+            );
+            // An axis seen end-on has no arrow.
+            (dir.0.hypot(dir.1) >= 0.1).then_some(Arrow { name, dir, color })
+        })
+        .collect())
+}
+
+/// Draws the axis triad's `arrows` from `origin` \[px\].
+pub(crate) fn draw_triad<DB: DrawingBackend>(
+    area: &DrawingArea<DB, Shift>,
+    origin: (i32, i32),
+    arrows: &[Arrow],
+) -> Result<(), String> {
+    for a in arrows {
+        let (tip, letter) = a.tip_and_letter();
+        let tip = (origin.0 + tip.0, origin.1 + tip.1);
+        area.draw(&PathElement::new(
+            vec![origin, tip],
+            a.color.stroke_width(2),
+        ))
+        .map_err(|e| e.to_string())?;
         area.draw(&Text::new(
-            name,
-            label,
+            a.name,
+            (origin.0 + letter.0, origin.1 + letter.1),
             (font::FAMILY, 12).into_font().color(&AXIS),
         ))
         .map_err(|e| e.to_string())?;
@@ -290,7 +344,7 @@ pub(crate) fn draw_scene<DB: DrawingBackend>(
             }
         }
     }
-    for solid in &scene.solids {
+    for solid in drawn_solids(cam, scene) {
         for face in faces(&solid.shape) {
             if face.normal.dot(&toward) <= 1e-9 {
                 continue; // back face of a convex solid: hidden by its front faces

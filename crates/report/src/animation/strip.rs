@@ -1,24 +1,26 @@
 //! A PNG strip of key frames, for documents: up to [`MAX_STRIP_FRAMES`] program
-//! keyframes, evenly spread over the program, as tiles in rows of three, each with its
-//! time and keyframe label.
+//! keyframes, evenly spread over the span the animation shows, as tiles in rows of
+//! [`STRIP_COLUMNS`] (two: a page shows the strip at most some 1150 px wide, and its
+//! tiles' labels stay readable at that size), each with its time and keyframe label.
 
 use std::path::{Path, PathBuf};
 
 use arm::Arm;
-use plotters::backend::RGBPixel;
 use plotters::prelude::*;
 use program::Program;
 use rayon::prelude::*;
 
+use super::backdrop;
+use super::gif::draw_into;
 use super::palette::BACKGROUND;
-use super::render::{self, Caption};
-use super::{AnimationOptions, Overlay, OverlaySim, Scene, fit_camera, frame_times};
+use super::render::Caption;
+use super::{AnimationOptions, Overlay, OverlaySim, Scene, fit_camera, frame_times, shown_span};
 use crate::ReportError;
 
 /// The most key frames in a strip.
 pub const MAX_STRIP_FRAMES: usize = 6;
 /// Tiles per row.
-const COLUMNS: usize = 3;
+pub const STRIP_COLUMNS: usize = 2;
 
 /// What [`key_frame_strip`] wrote.
 #[derive(Debug, Clone, PartialEq)]
@@ -62,7 +64,8 @@ fn spread(count: usize, n: usize) -> Vec<usize> {
     }
 }
 
-/// Draws up to [`MAX_STRIP_FRAMES`] keyframes of `program`, evenly chosen, as tiles of
+/// Draws up to [`MAX_STRIP_FRAMES`] keyframes of `program` in the span the animation
+/// shows ([`shown_span`](super::shown_span)), evenly chosen, as tiles of
 /// `opts.size` into a PNG at `path` (the same camera as [`animate_gif`](super::animate_gif)
 /// with these options; the overlay is stepped through the animation's frames up to each
 /// keyframe). The file is written only when every tile was drawn.
@@ -80,10 +83,18 @@ pub fn key_frame_strip(
     };
     opts.check().map_err(failed)?;
     crate::render::prepare(path)?;
-    let keyframes = spread(
-        program.keyframes.len(),
-        program.keyframes.len().min(MAX_STRIP_FRAMES),
-    );
+    // The keyframes inside the span the animation shows.
+    let (start, end) = shown_span(program, opts);
+    let inside: Vec<usize> = (0..program.keyframes.len())
+        .filter(|&i| {
+            let t = program.keyframes[i].time_s;
+            t >= start - 1e-9 && t <= end + 1e-9
+        })
+        .collect();
+    let keyframes: Vec<usize> = spread(inside.len(), inside.len().min(MAX_STRIP_FRAMES))
+        .into_iter()
+        .map(|j| inside[j])
+        .collect();
     let times_s: Vec<f64> = keyframes
         .iter()
         .map(|&i| program.keyframes[i].time_s)
@@ -96,6 +107,10 @@ pub fn key_frame_strip(
         .collect();
     timeline.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.is_some().cmp(&b.1.is_some())));
     let mut sim = OverlaySim::new(overlay);
+    if let Some(&(first, _)) = timeline.first() {
+        sim.advance_to(arm, program, first);
+        sim.clear_trace();
+    }
     let mut tiles: Vec<Option<Scene>> = vec![None; times_s.len()];
     for (t, key) in timeline {
         let state = sim.advance_to(arm, program, t);
@@ -106,28 +121,23 @@ pub fn key_frame_strip(
     let camera = fit_camera(arm, program, overlay, opts);
     let (w, h) = opts.size;
     let n = tiles.len().max(1);
-    let grid = (n.min(COLUMNS), n.div_ceil(COLUMNS));
+    let grid = (n.min(STRIP_COLUMNS), n.div_ceil(STRIP_COLUMNS));
     let size = (w * grid.0 as u32, h * grid.1 as u32);
+    let (backdrop, _) = backdrop::backdrop(&camera, opts.size, &backdrop::legend_entries(overlay))
+        .map_err(failed)?;
     let rendered = tiles
         .par_iter()
         .enumerate()
         .map(|(j, scene)| {
-            let mut rgb = vec![0u8; w as usize * h as usize * 3];
-            {
-                let backend = BitMapBackend::<RGBPixel>::with_buffer_and_format(&mut rgb, (w, h))
-                    .map_err(|e| e.to_string())?;
-                let area = backend.into_drawing_area();
-                render::draw_background(&area, &camera)?;
-                if let Some(scene) = scene {
-                    let i = keyframes[j];
-                    let label = format!("keyframe {i}: {}", program.keyframes[i].label);
-                    let caption = Caption {
-                        time_s: times_s[j],
-                        label: &label,
-                    };
-                    render::draw_scene(&area, &camera, scene, &caption)?;
-                }
-                area.present().map_err(|e| e.to_string())?;
+            let mut rgb = backdrop.clone();
+            if let Some(scene) = scene {
+                let i = keyframes[j];
+                let label = format!("keyframe {i}: {}", program.keyframes[i].label);
+                let caption = Caption {
+                    time_s: times_s[j],
+                    label: &label,
+                };
+                draw_into(&mut rgb, opts.size, &camera, scene, &caption)?;
             }
             Ok(rgb)
         })
@@ -138,7 +148,7 @@ pub fn key_frame_strip(
         .draw_rect((0, 0), (size.0 as i32, size.1 as i32), &BACKGROUND, true)
         .map_err(|e| failed(e.to_string()))?;
     for (j, rgb) in rendered.iter().enumerate() {
-        let (col, row) = ((j % COLUMNS) as u32, (j / COLUMNS) as u32);
+        let (col, row) = ((j % STRIP_COLUMNS) as u32, (j / STRIP_COLUMNS) as u32);
         // Tile offsets lie inside the picture, far below i32::MAX.
         let at = ((col * w) as i32, (row * h) as i32);
         backend
