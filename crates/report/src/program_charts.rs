@@ -1,7 +1,8 @@
 //! Charts of a servo program: the six inputs over time (the paper's Fig. 5) and the tool
-//! path seen from the side and from above.
+//! path seen from the side and from above (with a weld's seam and wire tip).
 
 use arm::Servo;
+use nalgebra::Vector3;
 use program::{Program, Trace};
 
 use crate::chart::{Chart, Series, SeriesStyle};
@@ -48,16 +49,48 @@ pub fn inputs_chart(program: &Program, title: &str) -> Chart {
     }
 }
 
-fn path_chart(
-    trace: &Trace,
-    program: &Program,
-    title: &str,
-    view: &str,
-    axes: (usize, usize),
-    labels: (&str, &str),
-) -> Chart {
-    let pick = |p: &nalgebra::Vector3<f64>| (p[axes.0], p[axes.1]);
-    let path = trace.samples.iter().map(|s| pick(&s.base_p_tool)).collect();
+/// A view of a path: from the side (the distance from the yaw axis against the height,
+/// the arm's plane as the workspace maps draw it) or from above (x against y).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PathView {
+    /// r = √(x² + y²) against z.
+    Side,
+    /// x against y.
+    Top,
+}
+
+impl PathView {
+    /// The point \[m\] as drawn in this view.
+    pub fn project(self, p: &Vector3<f64>) -> (f64, f64) {
+        match self {
+            PathView::Side => (p.x.hypot(p.y), p.z),
+            PathView::Top => (p.x, p.y),
+        }
+    }
+
+    /// The axis labels (x, y).
+    pub fn labels(self) -> (&'static str, &'static str) {
+        match self {
+            PathView::Side => ("r: from the yaw axis [m]", "z [m]"),
+            PathView::Top => ("x [m]", "y [m]"),
+        }
+    }
+
+    /// Its name in a chart's title.
+    fn name(self) -> &'static str {
+        match self {
+            PathView::Side => "side view",
+            PathView::Top => "top view",
+        }
+    }
+}
+
+fn path_chart(trace: &Trace, program: &Program, title: &str, view: PathView) -> Chart {
+    let path = trace
+        .samples
+        .iter()
+        .map(|s| view.project(&s.base_p_tool))
+        .collect();
     // Keyframe markers: the samples at keyframe times (each keyframe time is sampled).
     let mut marks = Vec::new();
     let mut next = 0usize;
@@ -65,17 +98,18 @@ fn path_chart(
         if let Some(k) = program.keyframes.get(next)
             && (s.time_s - k.time_s).abs() < 1e-9
         {
-            marks.push(pick(&s.base_p_tool));
+            marks.push(view.project(&s.base_p_tool));
             next += 1;
         }
     }
+    let (x_label, y_label) = view.labels();
     Chart {
-        title: format!("{title}: tool path, {view}"),
-        x_label: labels.0.to_string(),
-        y_label: labels.1.to_string(),
+        title: format!("{title}: tool path, {}", view.name()),
+        x_label: x_label.to_string(),
+        y_label: y_label.to_string(),
         series: vec![
             Series {
-                name: "tool point".to_string(),
+                name: "tool point (the grip point)".to_string(),
                 points: path,
                 style: SeriesStyle::Line,
                 color: 0,
@@ -93,26 +127,34 @@ fn path_chart(
     }
 }
 
-/// The tool path in the x–z plane (seen from the robot's right side).
+/// The tool path seen from the side: its distance from the yaw axis against its height.
 pub fn side_view_chart(trace: &Trace, program: &Program, title: &str) -> Chart {
-    path_chart(
-        trace,
-        program,
-        title,
-        "side view",
-        (0, 2),
-        ("x [m]", "z [m]"),
-    )
+    path_chart(trace, program, title, PathView::Side)
 }
 
 /// The tool path in the x–y plane (seen from above).
 pub fn top_view_chart(trace: &Trace, program: &Program, title: &str) -> Chart {
-    path_chart(
-        trace,
-        program,
-        title,
-        "top view",
-        (0, 1),
-        ("x [m]", "y [m]"),
-    )
+    path_chart(trace, program, title, PathView::Top)
+}
+
+/// Adds a weld's `seam` and the `wire_tip` path (base frame \[m\]) to a tool-path chart
+/// drawn in `view`, after the tool point's path and its keyframes: the wire tip, then the
+/// seam (drawn over it: the tip runs within millimetres of it).
+pub fn add_weld_paths(
+    chart: &mut Chart,
+    view: PathView,
+    seam: &[Vector3<f64>],
+    wire_tip: &[Vector3<f64>],
+) {
+    let line = |name: &str, points: &[Vector3<f64>], color: usize| Series {
+        name: name.to_string(),
+        points: points.iter().map(|p| view.project(p)).collect(),
+        style: SeriesStyle::Line,
+        color,
+    };
+    chart.series.push(line("wire tip", wire_tip, 2));
+    chart.series.push(line("seam", seam, 6));
+    chart.title = chart
+        .title
+        .replace("tool path", "tool path, wire tip and seam");
 }

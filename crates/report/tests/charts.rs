@@ -9,8 +9,8 @@ use std::path::{Path, PathBuf};
 use arm::{Arm, Servo};
 use program::{Program, Trace};
 use report::{
-    Chart, ReportError, Series, SeriesStyle, inputs_chart, render, render_png, render_svg,
-    side_view_chart, top_view_chart,
+    Chart, PathView, ReportError, Series, SeriesStyle, inputs_chart, render, render_png,
+    render_svg, side_view_chart, top_view_chart,
 };
 
 fn stacking() -> Program {
@@ -75,24 +75,25 @@ fn the_path_charts_hold_the_trace_and_the_keyframes() {
                 arm.tool_point_and_approach(&q).0
             })
             .collect();
-        for (chart, axes) in [
-            (side_view_chart(&trace, &p, "stacking"), (0, 2)),
-            (top_view_chart(&trace, &p, "stacking"), (0, 1)),
+        for (chart, view) in [
+            (side_view_chart(&trace, &p, "stacking"), PathView::Side),
+            (top_view_chart(&trace, &p, "stacking"), PathView::Top),
         ] {
             assert_eq!(chart.series.len(), 2, "{}", chart.title);
             assert!(chart.equal_aspect);
             let path: Vec<(f64, f64)> = trace
                 .samples
                 .iter()
-                .map(|s| (s.base_p_tool[axes.0], s.base_p_tool[axes.1]))
+                .map(|s| view.project(&s.base_p_tool))
                 .collect();
             assert_eq!(chart.series[0].points, path, "{}: the path", chart.title);
             assert_eq!(chart.series[0].style, SeriesStyle::Line);
             let marks = &chart.series[1].points;
             assert_eq!(marks.len(), p.keyframes.len(), "{}", chart.title);
             for (i, (m, k)) in marks.iter().zip(&keyframe_points).enumerate() {
+                let k = view.project(k);
                 assert!(
-                    (m.0 - k[axes.0]).abs() <= 1e-12 && (m.1 - k[axes.1]).abs() <= 1e-12,
+                    (m.0 - k.0).abs() <= 1e-12 && (m.1 - k.1).abs() <= 1e-12,
                     "{}: keyframe {i} marker {m:?} vs FK {k:?}",
                     chart.title
                 );
@@ -101,9 +102,22 @@ fn the_path_charts_hold_the_trace_and_the_keyframes() {
         }
     }
     let side = side_view_chart(&Trace::sample(&p, &arm, 10.0), &p, "t");
+    // The side view plots the distance from the yaw axis, as its caption says.
     assert_eq!(
         (side.x_label.as_str(), side.y_label.as_str()),
-        ("x [m]", "z [m]")
+        ("r: from the yaw axis [m]", "z [m]")
+    );
+    let caption = report::captions::caption(Path::new("path-side.png"));
+    assert!(
+        caption.contains("distance from the yaw axis against height"),
+        "{caption}"
+    );
+    let p0 = p.keyframes[0].ticks;
+    let q = arm.angles_from_ticks(&[p0[0], p0[1], p0[2], p0[3], p0[4]]);
+    let tool = arm.tool_point_and_approach(&q).0;
+    assert_eq!(
+        PathView::Side.project(&tool),
+        (tool.x.hypot(tool.y), tool.z)
     );
     let top = top_view_chart(&Trace::sample(&p, &arm, 10.0), &p, "t");
     assert_eq!(
