@@ -12,11 +12,11 @@ const KNOWN: &[(&str, &str)] = &[
     ),
     (
         "path-side",
-        "The tool point's path seen from the side (distance from the yaw axis against height), sampled through the servos' interpolation",
+        "The tool point's path seen from the side (distance from the yaw axis against height), sampled through the servos' interpolation; for a weld also the seam and the wire tip",
     ),
     (
         "path-top",
-        "The tool point's path seen from above (x against y in the base frame)",
+        "The tool point's path seen from above (x against y in the base frame); for a weld also the seam and the wire tip",
     ),
     (
         "animation",
@@ -44,7 +44,7 @@ const KNOWN: &[(&str, &str)] = &[
     ),
     (
         "errors",
-        "The wire tip's distance from the seam and the torch direction's error along the seam, for each solver stage",
+        "The wire tip's distance from its seam point at each seam keyframe, with the written ticks and with stage 1's ticks, against the tolerance (linear, in mm); the error of the angles before rounding to ticks in a note",
     ),
     (
         "theta",
@@ -52,7 +52,7 @@ const KNOWN: &[(&str, &str)] = &[
     ),
     (
         "programmed-error",
-        "The wire tip's error as programmed in ticks at each seam point against the tolerance, with the best tick vector of the searched box and the tick-by-tick motion to the next keyframe",
+        "The wire tip's error as programmed in ticks at each seam point against the tolerance (log axis), with the best tick vector of the searched box and the ticks interpolated without rounding to the next keyframe; the worst commanded state between keyframes in a note",
     ),
     (
         "reachability-index",

@@ -74,7 +74,11 @@ pub fn index(
         .iter()
         .map(|p| HtmlSection {
             heading: p.name.clone(),
-            text: about(&p.name).to_string(),
+            text: if p.terms.is_empty() {
+                about(&p.name).to_string()
+            } else {
+                format!("{}\n\n{}", about(&p.name), p.terms)
+            },
             // The arm is the index's own headline.
             table: p.headline.iter().skip(1).cloned().collect(),
             images: vec![PathBuf::from(&p.name).join(&p.strip)],

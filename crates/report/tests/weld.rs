@@ -33,12 +33,12 @@ fn the_error_and_theta_series_are_the_plans_values_at_its_points() {
         plan.points.iter().map(|p| (p.s_m * 1e3, f(p))).collect()
     };
     assert_eq!(
-        at(&tip, "stage 1, angles"),
-        want(&|p| p.stage1.tip_error_m * 1e3)
+        at(&tip, "stage 1, ticks (best of 3⁵ around its angles)"),
+        want(&|p| p.stage1.tip_error_quantised_m * 1e3)
     );
     assert_eq!(
-        at(&tip, "final, ticks"),
-        want(&|p| p.fitted.tip_error_quantised_m * 1e3)
+        at(&tip, "written ticks (what the servos are commanded)"),
+        want(&|p| p.programmed.programmed_tip_error_m * 1e3)
     );
     assert_eq!(at(&theta, "final"), want(&|p| p.theta_rad[1].to_degrees()));
     assert_eq!(
@@ -52,7 +52,7 @@ fn the_error_and_theta_series_are_the_plans_values_at_its_points() {
     // Tick by tick to the next keyframe: every point of a pass but its last.
     let inner: usize = plan.passes.iter().map(|r| r.len().saturating_sub(1)).sum();
     assert_eq!(
-        at(&programmed, "to the next keyframe, tick by tick (max)").len(),
+        at(&programmed, report::weld::INTERPOLATED_SERIES).len(),
         inner
     );
 }
@@ -122,5 +122,148 @@ fn the_wire_tip_welds_on_the_seam() {
             d <= plan.programmed.interpolated_tip_error_m.max + 1e-4,
             "{p:?} is {d} m off the seam"
         );
+    }
+}
+
+#[test]
+fn the_error_chart_plots_the_written_ticks_against_the_tolerance_on_a_linear_mm_axis() {
+    let (_, job, plan) = weld_line();
+    let d = SeamSeries::of(&plan);
+    let [tip, _] = report::weld::errors(&job, &plan, &d);
+    assert!(!tip.y_log, "a linear axis");
+    let ((_, _), (y0, y1)) = tip.bounds();
+    assert_eq!(y0, 0.0);
+    let written = tip
+        .series
+        .iter()
+        .find(|s| s.name.starts_with("written ticks"))
+        .unwrap();
+    let want: Vec<(f64, f64)> = plan
+        .points
+        .iter()
+        .map(|p| (p.s_m * 1e3, p.programmed.programmed_tip_error_m * 1e3))
+        .collect();
+    assert_eq!(written.points, want);
+    // Every plotted value is on the axis; the tolerance is a line at its value.
+    let tol = tip
+        .series
+        .iter()
+        .find(|s| s.name.starts_with("tolerance"))
+        .unwrap();
+    assert!(tol.points.iter().all(|p| p.1 == job.tolerance_m * 1e3));
+    for s in &tip.series {
+        assert!(
+            s.points.iter().all(|p| p.1 >= 0.0 && p.1 <= y1),
+            "{}",
+            s.name
+        );
+        // No un-quantised series: those errors are orders of magnitude below the axis.
+        assert!(s.points.iter().all(|p| p.1 > 1e-3), "{}", s.name);
+    }
+    // The continuous error is a note, with its number.
+    let fit = format!("{:.1e} mm", plan.fitted.tip_error_m.max * 1e3);
+    assert!(
+        tip.notes.iter().any(|n| n.contains(&fit)),
+        "{:?}",
+        tip.notes
+    );
+    // The caption says what is plotted: the tip against the tolerance, no torch error.
+    let caption = report::captions::caption(std::path::Path::new("errors.png"));
+    assert!(!caption.contains("torch"), "{caption}");
+    for word in ["written ticks", "tolerance", "linear", "note"] {
+        assert!(caption.contains(word), "{caption}: {word}");
+    }
+}
+
+#[test]
+fn the_programmed_error_chart_reads_several_values_on_its_log_axis_and_names_the_verdicts_worst() {
+    let (_, job, plan) = weld_line();
+    let c = report::weld::programmed(&job, &plan, &SeamSeries::of(&plan));
+    assert!(c.y_log);
+    let ((_, _), (y0, y1)) = c.bounds();
+    let ticks = report::log_ticks(y0, y1, 10);
+    assert!(ticks.labels.len() >= 5, "{ticks:?}");
+    let worst = format!("{:.3} mm", plan.verdict.worst_between_m * 1e3);
+    assert!(c.notes.iter().any(|n| n.contains(&worst)), "{:?}", c.notes);
+}
+
+#[test]
+fn the_headline_gives_one_number_per_quantity_in_mm_each_defined() {
+    let (_, job, plan) = weld_line();
+    let h = report::weld::headline(&job, &plan);
+    let row = |key: &str| -> &str {
+        let found: Vec<&(String, String)> = h.iter().filter(|(k, _)| k.contains(key)).collect();
+        assert_eq!(found.len(), 1, "one row for {key}: {h:?}");
+        &found[0].1
+    };
+    let mm = |m: f64| format!("{:.3} mm", m * 1e3);
+    let commanded = row("(commanded states)");
+    let interpolated = row("(ticks interpolated without rounding)");
+    assert!(
+        commanded.contains(&mm(plan.verdict.worst_between_m)),
+        "{commanded}"
+    );
+    assert!(
+        interpolated.starts_with(&format!(
+            "{:.3}",
+            plan.programmed.interpolated_tip_error_m.max * 1e3
+        )),
+        "{interpolated}"
+    );
+    // The verdict's number between keyframes is the commanded states', and only there.
+    let verdict = row("verdict");
+    let between = mm(plan.verdict.worst_between_m);
+    assert!(verdict.contains(&between));
+    let interp = mm(plan.programmed.interpolated_tip_error_m.max);
+    if interp != between {
+        assert!(!verdict.contains(&interp) && !commanded.contains(&interp));
+    }
+    let at = format!("; {:.3} / ", plan.verdict.worst_at_points_m * 1e3);
+    assert!(row("(written ticks)").contains(&at));
+    // Lengths in mm throughout: no value in metres.
+    for (k, v) in &h {
+        assert!(
+            !v.split([' ', ';', '(', ')']).any(|w| w == "m"),
+            "{k}: {v} is in metres"
+        );
+    }
+    // Each term the rows use is defined in the text beside the table.
+    for term in [
+        "At the seam keyframes (written ticks)",
+        "Between seam keyframes (commanded states)",
+        "Between seam keyframes (ticks interpolated without rounding)",
+        "Lattice bound",
+        "Continuous fit",
+    ] {
+        assert!(report::weld::TERMS.contains(term), "{term}");
+    }
+}
+
+#[test]
+fn the_tool_path_charts_of_a_weld_draw_the_seam_and_the_wire_tip() {
+    let (arm, job, plan) = weld_line();
+    let trace = program::Trace::sample(&plan.program, &arm, 20.0);
+    let seam = planning::weld::figures::seam_samples(&job, 50);
+    let tips: Vec<_> = wire_tip_path(&arm, &job, &plan)
+        .into_iter()
+        .map(|(p, _)| p)
+        .collect();
+    for (mut c, view) in [
+        (
+            report::side_view_chart(&trace, &plan.program, "w"),
+            report::PathView::Side,
+        ),
+        (
+            report::top_view_chart(&trace, &plan.program, "w"),
+            report::PathView::Top,
+        ),
+    ] {
+        report::add_weld_paths(&mut c, view, &seam, &tips);
+        let find = |name: &str| c.series.iter().find(|s| s.name == name).unwrap();
+        let want: Vec<(f64, f64)> = seam.iter().map(|p| view.project(p)).collect();
+        assert_eq!(find("seam").points, want);
+        assert_eq!(find("wire tip").points.len(), tips.len());
+        // Four series, so all of them are in the legend.
+        assert_eq!(c.series.len(), 4);
     }
 }

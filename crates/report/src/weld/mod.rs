@@ -20,8 +20,8 @@ use crate::heatmap::render_heatmap;
 use crate::render::render;
 
 pub use fig11::{fig11_chart, strip_chart};
-pub use points::{headline, points_csv};
-pub use seam::{errors, path_views, programmed};
+pub use points::{TERMS, headline, points_csv};
+pub use seam::{INTERPOLATED_SERIES, errors, path_views, programmed};
 
 /// Chart size \[px\].
 pub const SIZE: (u32, u32) = (1000, 600);

@@ -28,76 +28,84 @@ pub fn points_csv(job: &WeldJob, plan: &WeldPlan) -> String {
     out
 }
 
-/// The weld's headline numbers for its page: the verdict against the tolerance first,
-/// then the seam, the program's length, the
-/// residual of stage 1 and of the fit, the wire tip off the seam, as programmed and
-/// between keyframes, and the fit's work.
+/// What the headline's quantities are, for the text beside its table: one name for each,
+/// as the rows and the charts use it.
+pub const TERMS: &str = "What the weld's numbers measure (all in mm, by forward kinematics). At the seam keyframes (written ticks): the wire tip's distance from its seam point. Between seam keyframes (commanded states): the wire tip's largest distance from the seam at every state the servos are commanded through between two consecutive seam keyframes, each servo linear in ticks and rounded to the nearest tick as it is streamed; these two decide the verdict. Between seam keyframes (ticks interpolated without rounding): the same motion with fractional ticks, 8 samples a motion, the measure the planner's tick choice prices; the servos cannot execute fractional ticks, so it is not the verdict's. Lattice bound: the least tip error of any tick vector in a keyframe's searched box. Continuous fit: the fitted angles before rounding to ticks.";
+
+/// The weld's headline numbers for its page, in mm throughout: the verdict against the
+/// tolerance first, the wire tip at the seam keyframes and between them (the commanded
+/// states, then the ticks interpolated without rounding), the lattice bound, the
+/// continuous fit, the residual of stage 1 and of the fit, the seam, the program's
+/// length and the fit's work. [`TERMS`] says what each measures.
 pub fn headline(job: &WeldJob, plan: &WeldPlan) -> Vec<(String, String)> {
     let v = &plan.verdict;
+    let g = &plan.programmed;
+    let mm = |m: f64| m * 1e3;
     vec![
         (
             "verdict".to_string(),
-            plan.verdict
-                .to_string()
-                .trim_start_matches("verdict: ")
-                .to_string(),
+            v.to_string().trim_start_matches("verdict: ").to_string(),
         ),
         (
-            "tolerance; seam keyframes over it; motions between them over it".to_string(),
+            "tolerance".to_string(),
+            format!("{:.3} mm", mm(v.tolerance_m)),
+        ),
+        (
+            "at the seam keyframes (written ticks): keyframes over the tolerance; max / rms"
+                .to_string(),
             format!(
-                "{:.3} mm; {} of {} (worst {:.3} mm); {} of {} (worst {:.3} mm)",
-                v.tolerance_m * 1e3,
+                "{} of {}; {:.3} / {:.3} mm",
                 v.points_over_tolerance,
                 v.points,
-                v.worst_at_points_m * 1e3,
+                mm(v.worst_at_points_m),
+                mm(g.programmed_tip_error_m.rms)
+            ),
+        ),
+        (
+            "between seam keyframes (commanded states): motions over the tolerance; max"
+                .to_string(),
+            format!(
+                "{} of {}; {:.3} mm ({} states)",
                 v.segments_over_tolerance,
                 v.segments,
-                v.worst_between_m * 1e3
+                mm(v.worst_between_m),
+                v.states
+            ),
+        ),
+        (
+            "between seam keyframes (ticks interpolated without rounding): max / rms".to_string(),
+            format!(
+                "{:.3} / {:.3} mm",
+                mm(g.interpolated_tip_error_m.max),
+                mm(g.interpolated_tip_error_m.rms)
+            ),
+        ),
+        (
+            "lattice bound at the seam keyframes: max".to_string(),
+            format!("{:.3} mm", mm(g.lattice_bound_m.max)),
+        ),
+        (
+            "continuous fit at the seam keyframes: max".to_string(),
+            format!("{:.2e} mm", mm(plan.fitted.tip_error_m.max)),
+        ),
+        (
+            "max |l* − l_ČL1|: stage 1 → final".to_string(),
+            format!(
+                "{:.2e} mm → {:.2e} mm",
+                mm(plan.stage1.residual_m.max),
+                mm(plan.fitted.residual_m.max)
             ),
         ),
         (
             "seam".to_string(),
             format!(
                 "{:.1} mm, {} points, {} pass(es)",
-                job.seam.length() * 1e3,
+                mm(job.seam.length()),
                 plan.points.len(),
                 plan.passes.len()
             ),
         ),
         ("program".to_string(), format!("{:.2} s", plan.duration_s)),
-        (
-            "max |l* − l_ČL1|: stage 1 → final".to_string(),
-            format!(
-                "{:.2e} m → {:.2e} m",
-                plan.stage1.residual_m.max, plan.fitted.residual_m.max
-            ),
-        ),
-        (
-            "wire tip off the seam, max: angles / ticks".to_string(),
-            format!(
-                "{:.2e} mm / {:.3} mm",
-                plan.fitted.tip_error_m.max * 1e3,
-                plan.fitted.tip_error_quantised_m.max * 1e3
-            ),
-        ),
-        (
-            "wire tip as programmed in ticks: max / rms (best in the searched box, max)"
-                .to_string(),
-            format!(
-                "{:.3} / {:.3} mm ({:.3} mm)",
-                plan.programmed.programmed_tip_error_m.max * 1e3,
-                plan.programmed.programmed_tip_error_m.rms * 1e3,
-                plan.programmed.lattice_bound_m.max * 1e3
-            ),
-        ),
-        (
-            "wire tip between keyframes, tick by tick: max / rms".to_string(),
-            format!(
-                "{:.3} / {:.3} mm",
-                plan.programmed.interpolated_tip_error_m.max * 1e3,
-                plan.programmed.interpolated_tip_error_m.rms * 1e3
-            ),
-        ),
         (
             "fit".to_string(),
             format!(

@@ -136,25 +136,39 @@ fn mm_deg(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
         .collect()
 }
 
-/// Errors along the seam, stage 1 and final, before and after quantisation (tip errors on
-/// a log axis, against the tolerance), and θ along the seam.
+/// The top of a linear error axis from 0 \[mm\]: the largest value of `series` or the
+/// tolerance `tol_mm`, with a margin.
+fn error_axis_top(series: &[&[(f64, f64)]], tol_mm: f64) -> f64 {
+    let top = series
+        .iter()
+        .flat_map(|s| s.iter().map(|p| p.1))
+        .filter(|v| v.is_finite())
+        .fold(tol_mm, f64::max);
+    top * 1.08
+}
+
+/// The wire tip's error at the seam keyframes along the seam on a linear mm axis from 0,
+/// against the tolerance: with the written ticks (what the servos are commanded) and with
+/// stage 1's ticks (the best of 3⁵ around its angles), the error of the angles before
+/// rounding to ticks in a note (it is orders of magnitude smaller); and θ along the seam.
 pub fn errors(job: &WeldJob, plan: &WeldPlan, d: &SeamSeries) -> [Chart; 2] {
+    let stage1 = mm(&d.stage1_tip_ticks_m);
+    let written = mm(&d.programmed_tip_m);
+    let top = error_axis_top(&[&stage1, &written], job.tolerance_m * 1e3);
     let mut tip = chart(
-        format!("{}: wire-tip error along the seam", job.name),
+        format!("{}: wire-tip error at the seam keyframes", job.name),
         "s: along the seam [mm]",
-        "wire tip to seam point [mm] (log)",
+        "wire tip to seam point [mm]",
         vec![
-            series("stage 1, angles", mm(&d.stage1_tip_m), SeriesStyle::Line, 0),
             series(
-                "stage 1, ticks",
-                mm(&d.stage1_tip_ticks_m),
+                "stage 1, ticks (best of 3⁵ around its angles)",
+                stage1,
                 SeriesStyle::Line,
                 1,
             ),
-            series("final, angles", mm(&d.final_tip_m), SeriesStyle::Line, 2),
             series(
-                "final, ticks",
-                mm(&d.final_tip_ticks_m),
+                "written ticks (what the servos are commanded)",
+                written,
                 SeriesStyle::Line,
                 3,
             ),
@@ -162,8 +176,12 @@ pub fn errors(job: &WeldJob, plan: &WeldPlan, d: &SeamSeries) -> [Chart; 2] {
         ],
         false,
     );
-    tip.y_log = true;
-    tip.notes.extend(zeros_note(&tip));
+    tip.y_range = Some((0.0, top));
+    tip.notes.push(format!(
+        "Before rounding to ticks (the angles): stage 1 at most {:.3} mm, the fit at most {:.1e} mm.",
+        plan.stage1.tip_error_m.max * 1e3,
+        plan.fitted.tip_error_m.max * 1e3
+    ));
     let mut theta = chart(
         format!("{}: gripper direction θ along the seam", job.name),
         "s: along the seam [mm]",
@@ -183,8 +201,13 @@ pub fn errors(job: &WeldJob, plan: &WeldPlan, d: &SeamSeries) -> [Chart; 2] {
     [tip, theta]
 }
 
+/// The name of the programmed-error chart's series of the motion to the next keyframe.
+pub const INTERPOLATED_SERIES: &str =
+    "to the next keyframe, ticks interpolated without rounding (max)";
+
 /// The programmed tip error along the seam against the tolerance (log axis), with the
-/// best the searched box holds and the tick-interpolated error to the next keyframe.
+/// best the searched box holds and the error of the ticks interpolated without rounding
+/// to the next keyframe; the worst commanded state between keyframes in a note.
 pub fn programmed(job: &WeldJob, plan: &WeldPlan, d: &SeamSeries) -> Chart {
     let mut c = chart(
         format!("{}: wire-tip error as programmed in ticks", job.name),
@@ -204,7 +227,7 @@ pub fn programmed(job: &WeldJob, plan: &WeldPlan, d: &SeamSeries) -> Chart {
                 3,
             ),
             series(
-                "to the next keyframe, tick by tick (max)",
+                INTERPOLATED_SERIES,
                 mm(&d.interpolated_tip_m),
                 SeriesStyle::Line,
                 0,
@@ -214,6 +237,10 @@ pub fn programmed(job: &WeldJob, plan: &WeldPlan, d: &SeamSeries) -> Chart {
         false,
     );
     c.y_log = true;
+    c.notes.push(format!(
+        "Between seam keyframes the commanded states (whole ticks) put the wire tip up to {:.3} mm off the seam (the verdict).",
+        plan.verdict.worst_between_m * 1e3
+    ));
     c.notes.extend(zeros_note(&c));
     c
 }
