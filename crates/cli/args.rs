@@ -105,8 +105,7 @@ pub(crate) struct ManArgs {
 
 #[derive(Debug, Clone, Args)]
 pub(crate) struct MapArgs {
-    /// Cell size in r and z (`5mm`, `0.5cm`, `0.005` = metres) [default: 5mm; for `limits`,
-    /// which computes a map per limit, 10mm].
+    /// Cell size in r and z (`5mm`, `0.5cm`, `0.005` = metres) [default: 5mm].
     #[arg(long, allow_hyphen_values = true)]
     pub resolution: Option<String>,
 

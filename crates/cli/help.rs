@@ -139,6 +139,11 @@ pub(crate) const EXAMPLES: &[(&str, &str, bool)] = &[
     ),
 ];
 
+/// The `--resolution` help of `limits`, whose default differs from the other map
+/// commands' (`crate::commands::limits`).
+const LIMITS_RESOLUTION_HELP: &str =
+    "Cell size in r and z (`10mm`, `1cm`, `0.01` = metres) [default: 10mm: one map per limit end]";
+
 /// The examples indented for a help text.
 fn indented(examples: &str) -> String {
     examples
@@ -157,6 +162,13 @@ pub(crate) fn command() -> clap::Command {
         .term_width(80)
         .after_help("See --help for the rule for output paths and the form of errors.")
         .after_long_help(format!("{RULE}\n\n{ERRORS}"));
+    // `limits` computes a map per limit change, on a coarser grid by default.
+    cmd = cmd.mut_subcommand("limits", |c| {
+        c.mut_arg("resolution", |a| {
+            a.help(LIMITS_RESOLUTION_HELP)
+                .long_help(LIMITS_RESOLUTION_HELP)
+        })
+    });
     for (name, examples, writes) in EXAMPLES {
         let tail = if *writes { RULE } else { WRITES_NOTHING };
         let text = format!("Examples:\n{}\n\n{tail}", indented(examples));
@@ -206,6 +218,36 @@ mod tests {
         for (name, _, _) in EXAMPLES {
             assert!(cmd.find_subcommand(name).is_some(), "no command `{name}`");
         }
+    }
+
+    #[test]
+    fn each_map_command_states_the_one_resolution_it_uses_by_default() {
+        let cmd = command();
+        let help = |name: &str| {
+            let c = cmd
+                .find_subcommand(name)
+                .unwrap_or_else(|| panic!("{name}"));
+            let a = c
+                .get_arguments()
+                .find(|a| a.get_id() == "resolution")
+                .unwrap_or_else(|| panic!("{name} --resolution"));
+            [a.get_help(), a.get_long_help()]
+                .into_iter()
+                .flatten()
+                .map(|h| h.to_string())
+                .collect::<Vec<_>>()
+                .join(" ")
+        };
+        let limits = help("limits");
+        assert!(limits.contains("[default: 10mm"), "{limits}");
+        assert!(!limits.contains("5mm"), "{limits}");
+        assert_eq!(crate::commands::limits::DEFAULT_RESOLUTION, "10mm");
+        for name in ["workspace", "demo"] {
+            let h = help(name);
+            assert!(h.contains("[default: 5mm]"), "{name}: {h}");
+            assert!(!h.contains("10mm"), "{name}: {h}");
+        }
+        assert_eq!(crate::commands::workspace::DEFAULT_RESOLUTION, "5mm");
     }
 
     #[test]

@@ -76,7 +76,20 @@ pub(crate) fn run(
         out: out_dir.join("workspace"),
         up: report::demo::up(),
     };
-    let ws = bar.suspend(|| workspace::make(arm, &ws_args));
+    // Counted into the step's message, so that the bar keeps its `[k/n]`.
+    let ws = workspace::make_counted(
+        arm,
+        &ws_args,
+        Some(&|done, all| {
+            if done % 64 == 0 || done == all {
+                bar.set_message(if done == all {
+                    "workspace report: views and charts".to_string()
+                } else {
+                    format!("workspace report {done}/{all} cells")
+                });
+            }
+        }),
+    );
     let mut ws = match outputs.check(ws) {
         Ok(ws) => ws,
         Err(e) => {

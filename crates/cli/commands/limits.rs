@@ -14,7 +14,7 @@ use crate::error::CliError;
 
 /// The cell size of the what-if maps when `--resolution` is not given: `limits` computes
 /// two maps and one per relaxed limit end, so a coarser grid than the report's.
-const DEFAULT_RESOLUTION: &str = "10mm";
+pub(crate) const DEFAULT_RESOLUTION: &str = "10mm";
 use crate::outputs::Outputs;
 use crate::table::{Table, f};
 

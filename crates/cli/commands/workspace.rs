@@ -151,8 +151,18 @@ impl Made {
 }
 
 /// Computes the map, its layers and views, and writes the map file, the charts and the
-/// page (landing together, or not at all).
+/// page (landing together, or not at all), with a progress bar of its own.
 pub(crate) fn make(arm: &Arm, a: &WorkspaceArgs) -> Result<Made, CliError> {
+    make_counted(arm, a, None)
+}
+
+/// [`make`], telling `cells(done, all)` the cells computed instead of drawing a bar of
+/// its own when given (the demo counts them into its step).
+pub(crate) fn make_counted(
+    arm: &Arm,
+    a: &WorkspaceArgs,
+    cells: Option<&(dyn Fn(u64, u64) + Sync)>,
+) -> Result<Made, CliError> {
     let spec = map_spec(&a.map, DEFAULT_RESOLUTION)?;
     let heights = parse::number_list("--heights", &a.heights)?;
     if !(a.pitch_tolerance.is_finite() && (0.0..=45.0).contains(&a.pitch_tolerance)) {
@@ -162,7 +172,18 @@ pub(crate) fn make(arm: &Arm, a: &WorkspaceArgs) -> Result<Made, CliError> {
         });
     }
     let t0 = std::time::Instant::now();
-    let map = compute(arm, &spec, "workspace")?;
+    let map = match cells {
+        None => compute(arm, &spec, "workspace")?,
+        Some(cells) => {
+            let all = spec.cell_count(arm);
+            let done = std::sync::atomic::AtomicU64::new(0);
+            let tick = || {
+                let d = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+                cells(d, all);
+            };
+            Map::compute_with_progress(arm, &spec, &tick).map_err(map_error)?
+        }
+    };
     let compute_s = t0.elapsed().as_secs_f64();
     // The top and gripper-down views: each cell centre decided as `reach` decides a point.
     let analysis =
