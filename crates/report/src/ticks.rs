@@ -86,12 +86,11 @@ fn log_positions(lo: f64, hi: f64, mantissas: &[f64]) -> Vec<f64> {
 }
 
 /// Ticks on a log10 axis whose positions run over `lo..=hi` (log10 of the values), at
-/// most `max_ticks + 1` of them: the decades, or, where they give fewer than
-/// [`MIN_LOG_TICKS`], the coarsest finer set that gives that many (1, 2 and 5; then 1, 2,
-/// 3, 5 and 7; then every whole mantissa and 1.5). A range too narrow for any of them
-/// (within one step of a mantissa) takes linear ticks over its values, placed at their
-/// logs; so every log axis reads at least two labelled values, and at least four where
-/// its length allows.
+/// most `max_ticks + 1` of them (at least six allowed): the decades (every k-th one when
+/// they are more), or, where they give fewer than five, the coarsest finer set that gives
+/// that many (1, 2 and 5; then 1, 2, 3, 5 and 7; then every whole mantissa and 1.5), else
+/// the richest that fits. Where that is fewer than three, linear ticks over the values,
+/// placed at their logs: every log axis reads at least three labelled values.
 pub fn log_ticks(lo: f64, hi: f64, max_ticks: usize) -> Ticks {
     let (lo, hi) = (lo.min(hi), lo.max(hi));
     if !(lo.is_finite() && hi.is_finite() && hi > lo) {
