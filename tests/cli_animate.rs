@@ -74,7 +74,8 @@ fn animate_with_a_task_reports_in_json_where_it_wrote() {
     assert_eq!(v["strip"], strip.display().to_string());
     assert_eq!(v["frame_delay_cs"], 50);
     assert_eq!(v["size_px"], serde_json::json!([640, 480]));
-    assert_eq!(v["strip_size_px"], serde_json::json!([1920, 960]));
+    // Six tiles of 640×480 in rows of two.
+    assert_eq!(v["strip_size_px"], serde_json::json!([1280, 1440]));
     assert!(starts_with(&gif, b"GIF89a"));
     assert!(starts_with(&strip, b"\x89PNG\r\n\x1a\n"));
 }
