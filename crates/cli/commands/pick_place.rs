@@ -72,6 +72,9 @@ pub(crate) fn run(
         super::print_json(out, &doc)?;
         return Ok(Outcome::Success);
     }
+    // The verdict first; a plan that misses its tolerance is written all the same (exit
+    // 0, as `weld` does), and the verdict says so.
+    writeln!(out, "{}", s.verdict)?;
     writeln!(
         out,
         "program: {} ({} keyframes)",

@@ -26,6 +26,8 @@ pub use plan::{
     ApproachHeight, Limiter, Margin, MoveClearance, ObjectClearance, Plan, PlanError, PlanOptions,
     QuantisationError, SceneClearance, Summary, TransferPath, blocks, plan, plan_with,
 };
-pub use summary::MoveGroup;
-pub use task::{GripperSpec, Motion, Object, Task};
+pub use summary::{MoveGroup, Verdict, WorstTarget, line_deviations};
+pub use task::{
+    DEFAULT_TARGET_TOLERANCE_M, GripperSpec, MAX_TARGET_TOLERANCE_M, Motion, Object, Task,
+};
 pub use transfer::MAX_SAMPLES;

@@ -10,6 +10,7 @@ use program::{Constraint, Keyframe, Program};
 use rayon::prelude::*;
 
 use super::order::{Order, orders};
+use super::summary::Verdict;
 use super::task::Task;
 use super::transfer::{MAX_SAMPLES, plan_path, segment_violation};
 use crate::path::{max_deviation_from_line, min_height};
@@ -114,6 +115,9 @@ pub struct Summary {
     pub least_margin_bound_m: f64,
     /// The smallest clearance to each scene box, in the scene's order.
     pub scene: Vec<SceneClearance>,
+    /// The plan against its tolerances: the pick and place points, the descents and
+    /// lifts, the clearance margin.
+    pub verdict: Verdict,
 }
 
 /// The height a descent starts at and its lift ends at.
@@ -926,7 +930,7 @@ fn plan_in_order(
         })
         .collect();
 
-    let quantisation = targets
+    let quantisation: Vec<QuantisationError> = targets
         .into_iter()
         .map(|(object, point, target, ticks, pitch_rad)| {
             let q = arm.angles_from_ticks(&five(&ticks));
@@ -962,6 +966,14 @@ fn plan_in_order(
         .collect();
     let mut pace = p.pace;
     pace.sort_by(|a, b| b.1.total_cmp(&a.1));
+    let verdict = Verdict::measure(
+        arm,
+        task,
+        &program,
+        &quantisation,
+        check.margin_clearance_m(),
+        check.margin_bound_m(),
+    );
     let summary = Summary {
         cycle_time_s: program.duration_s(),
         keyframes: program.keyframes.len(),
@@ -980,6 +992,7 @@ fn plan_in_order(
         least_margin_clearance_m: check.margin_clearance_m(),
         least_margin_bound_m: check.margin_bound_m(),
         scene,
+        verdict,
     };
     Ok(Plan { program, summary })
 }

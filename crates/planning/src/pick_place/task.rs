@@ -43,6 +43,10 @@ pub struct Motion {
     /// How far the links, the fingers and the carried object keep from every scene box and
     /// every other object, at every commanded state and between them \[m\].
     pub clearance_m: f64,
+    /// How far the tool point of the written ticks may lie from a pick or place point for
+    /// the plan to meet its tolerance \[m\] (the verdict; a plan beyond it is still
+    /// written).
+    pub target_tolerance_m: f64,
 }
 
 /// A pick-and-place task.
@@ -90,6 +94,7 @@ struct RawMotion {
     vertical_speed_m_s: Option<Spanned<f64>>,
     line_tolerance_m: Option<Spanned<f64>>,
     clearance_m: Option<Spanned<f64>>,
+    target_tolerance_m: Option<Spanned<f64>>,
 }
 
 #[derive(Deserialize)]
@@ -117,6 +122,17 @@ pub const DEFAULT_JOINT_SPEED_FRACTION: f64 = 0.5;
 pub const DEFAULT_VERTICAL_SPEED_M_S: f64 = 0.05;
 /// Default straight-line tolerance \[m\].
 pub const DEFAULT_LINE_TOLERANCE_M: f64 = 0.001;
+/// Default tolerance on the pick and place points \[m\]: 3 mm, the contact allowance of
+/// the program check ([`collision::CONTACT_ALLOWANCE_M`]), which lets a carried block
+/// settle up to that far into what it is set on because the ticks that set it down miss
+/// the place point by up to that much. A grasp 3 mm off centre still closes on a 20 mm
+/// block (the nominal fingers open 50 mm: 15 mm a side to spare), pushing it 3 mm at
+/// most, and a 20 mm block set 3 mm off the one beneath it stands with its centre 7 mm
+/// inside that block's edge.
+pub const DEFAULT_TARGET_TOLERANCE_M: f64 = collision::CONTACT_ALLOWANCE_M;
+/// The largest target tolerance a task may ask for \[m\]: 50 mm, wider than any block the
+/// gripper can hold; beyond it the verdict would say nothing.
+pub const MAX_TARGET_TOLERANCE_M: f64 = 0.05;
 
 impl Task {
     /// Parses and checks a task file; `file` names it in errors.
@@ -196,6 +212,13 @@ impl Task {
                 collision::DEFAULT_CLEARANCE_M,
                 |x| (0.0..=collision::MAX_CLEARANCE_M).contains(&x),
                 "from 0 to 0.1 m",
+            )?,
+            target_tolerance_m: src.optional_number(
+                "motion.target_tolerance_m",
+                &m.target_tolerance_m,
+                DEFAULT_TARGET_TOLERANCE_M,
+                |x| (0.0..=MAX_TARGET_TOLERANCE_M).contains(&x),
+                "from 0 to 0.05 m",
             )?,
         };
         if raw.objects.get_ref().is_empty() {

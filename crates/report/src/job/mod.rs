@@ -145,8 +145,16 @@ pub fn page_in(
                 },
             )?;
             let s = &plan.summary;
-            // The verdict first: the planner refuses a task that breaks the margin, so a
-            // page exists only for a program that keeps it.
+            // The verdict first (after the arm, which the demo's index shows once for
+            // all pages), as `pick-place` prints it, then its three parts.
+            headline.push(("verdict".to_string(), s.verdict.headline()));
+            let [targets, lines, clearance] = s.verdict.parts();
+            for part in [targets, lines, clearance] {
+                let (what, words) = part.split_once(": ").unwrap_or(("", part.as_str()));
+                headline.push((format!("verdict: {what}"), words.to_string()));
+            }
+            // The planner refuses a task that breaks the margin, so a page exists only for
+            // a program that keeps it.
             headline.push((
                 "clearance margin".to_string(),
                 if s.least_margin_bound_m.is_finite() {
