@@ -342,3 +342,132 @@ fn bad_numbers_in_the_flags_exit_2_and_write_nothing() {
         assert!(stderr(&o).contains("--max-rms") && !fitted.exists());
     }
 }
+
+/// A synthetic measurements file (the perturbed arm in its base frame, 0.3 mm noise) with
+/// pose `bad` 20 mm off, behind three comment lines: its text.
+fn synthetic_file(bad: usize) -> String {
+    let poses: Vec<[u8; 5]> = (0..24u32)
+        .map(|k| {
+            let t = |a: u32, b: u32, lo: u32, span: u32| (lo + (a * k + b) % span) as u8;
+            [
+                t(37, 11, 40, 170),
+                t(53, 29, 90, 100),
+                t(71, 5, 70, 120),
+                t(29, 17, 40, 170),
+                t(47, 3, 60, 130),
+            ]
+        })
+        .collect();
+    let data = calibration::synthetic::measurements(
+        &calibration::synthetic::perturbed_arm(&Arm::nominal()),
+        &nalgebra::Isometry3::identity(),
+        &poses,
+        0.3e-3,
+        &[bad],
+        20e-3,
+        7,
+    );
+    calibration::synthetic::to_csv(&data, "synthetic\nthree comment lines\nbefore the header")
+}
+
+/// The verdict comes first: the held-out RMS against --max-rms, the outlier named by the
+/// line of the file it is on, with its row's ticks — in the terminal, in --json and first
+/// on the page; a bound just below the held-out RMS flips it, and the fit is written
+/// either way (exit 0).
+#[test]
+fn the_verdict_names_the_outlier_by_its_line_and_flips_with_max_rms() {
+    let bad = 13;
+    let text = synthetic_file(bad);
+    let file = scratch("verdict-measurements.csv");
+    std::fs::write(&file, &text).unwrap();
+    let line = text
+        .lines()
+        .position(|l| l.starts_with(&format!("{},", calibration::plan::pose_label(bad))))
+        .unwrap()
+        + 1;
+    let row: Vec<&str> = text.lines().nth(line - 1).unwrap().split(',').collect();
+    let ticks = row[1..6].join(", ");
+    let fit = |max_rms_mm: f64, json: bool, name: &str| {
+        let out = scratch(&format!("{name}.toml"));
+        let report = scratch(name);
+        let max = format!("{max_rms_mm}");
+        let mut args = vec![
+            "calibrate",
+            "--fit",
+            s(&file),
+            "--folds",
+            "4",
+            "--max-rms",
+            &max,
+            "-o",
+            s(&out),
+            "--report",
+            s(&report),
+        ];
+        if json {
+            args.push("--json");
+        }
+        let o = run(&args);
+        assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+        assert!(out.is_file(), "the fit is written");
+        let page = std::fs::read_to_string(report.join("index.html")).unwrap();
+        (String::from_utf8(o.stdout).unwrap(), page)
+    };
+    let (doc, _) = fit(5.0, true, "verdict-loose");
+    let v: Value = serde_json::from_str(&doc).unwrap();
+    let held_out = v["heldout_rms_m"].as_f64().unwrap();
+    let own = v["rms_m"].as_f64().unwrap();
+    assert_eq!(v["held_out_rms_m"].as_f64(), Some(held_out));
+    assert!(own < 0.99 * held_out, "{own} {held_out}");
+    assert_eq!(v["max_rms_m"].as_f64(), Some(5e-3));
+    assert_eq!(v["meets_tolerance"], Value::Bool(true));
+    assert_eq!(v["verdict_based_on"], "held_out");
+    let outliers = v["outliers"].as_array().unwrap();
+    assert_eq!(outliers.len(), 1);
+    assert_eq!(outliers[0]["line"].as_u64(), Some(line as u64));
+    let t: Vec<String> = outliers[0]["ticks"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|t| t.as_u64().unwrap().to_string())
+        .collect();
+    assert_eq!(t.join(", "), ticks);
+    assert_eq!(outliers[0]["angles_rad"].as_array().unwrap().len(), 5);
+    assert_eq!(outliers[0]["measured_m"].as_array().unwrap().len(), 3);
+    assert!(outliers[0]["residual_m"].as_f64().unwrap() > 10e-3);
+
+    for (factor, meets) in [(1.01, true), (0.99, false)] {
+        let bound_mm = held_out * 1e3 * factor;
+        let (terminal, page) = fit(bound_mm, false, &format!("verdict-{factor}"));
+        let first = terminal.lines().next().unwrap();
+        let want = format!(
+            "verdict: {} --max-rms {bound_mm:.3} mm: held-out RMS {:.3} mm per coordinate (4-fold cross-validation)",
+            if meets { "within" } else { "NOT within" },
+            held_out * 1e3
+        );
+        assert_eq!(first, want, "{terminal}");
+        let named = format!("{}:{line} ", s(&file));
+        let outlier = terminal.lines().nth(2).unwrap();
+        assert!(
+            outlier.starts_with(&format!("  {named}"))
+                && outlier.contains(&format!("ticks ({ticks})")),
+            "{terminal}"
+        );
+        // The page: the same verdict as its first headline, then the outlier by its line.
+        let rows: Vec<&str> = page.split("<tr><th scope=\"row\">").skip(1).collect();
+        assert!(
+            rows[0].starts_with(&format!(
+                "verdict</th><td class=\"value\">{}</td>",
+                &want["verdict: ".len()..]
+            )),
+            "{}",
+            rows[0]
+        );
+        assert!(
+            rows[1].starts_with(&format!("outlier: line {line}</th>")),
+            "{}",
+            rows[1]
+        );
+        assert!(page.contains(&named));
+    }
+}

@@ -37,3 +37,4 @@ pub mod output;
 pub mod params;
 pub mod plan;
 pub mod synthetic;
+pub mod verdict;

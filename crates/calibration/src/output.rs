@@ -8,6 +8,7 @@ use crate::crossval::CrossValidation;
 use crate::fit::{Fit, Loss};
 use crate::measurements::Measurements;
 use crate::params::{Groups, Param, ParamError};
+use crate::verdict::Verdict;
 
 /// What became of a parameter.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -131,6 +132,26 @@ pub struct PoseReport<'a> {
     pub outlier: bool,
 }
 
+impl<'a> PoseReport<'a> {
+    /// Pose `i` of `data` under `fit` (held out by `cv`, if made).
+    pub fn of(
+        data: &'a Measurements,
+        fit: &Fit,
+        cv: Option<&CrossValidation>,
+        i: usize,
+    ) -> PoseReport<'a> {
+        let p = &data.poses[i];
+        PoseReport {
+            line: p.line,
+            label: &p.label,
+            before_m: fit.before_m[i],
+            after_m: fit.after_m[i],
+            held_out_m: cv.and_then(|c| c.held_out_m[i]),
+            outlier: fit.outliers.contains(&i),
+        }
+    }
+}
+
 /// Every number of a fit (`calibrate --fit --json`, after the paths of its files).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FitReport<'a> {
@@ -154,8 +175,10 @@ pub struct FitReport<'a> {
     pub folds: usize,
     /// The robust scale σ̂ of the final round \[m\].
     pub robust_scale_m: f64,
-    /// The poses flagged as outliers.
-    pub outliers: Vec<PoseReport<'a>>,
+    /// The verdict first: the held-out RMS against the largest allowed, and the poses
+    /// flagged as outliers (`outliers`) by line and pose.
+    #[serde(flatten)]
+    pub verdict: Verdict<'a>,
     /// Every pose.
     pub per_pose: Vec<PoseReport<'a>>,
     /// The measurement frame's origin in the base frame \[m\].
@@ -174,7 +197,7 @@ pub struct FitReport<'a> {
 
 impl<'a> FitReport<'a> {
     /// The report of `fit` to `data` with `loss` (its summary `rows`, the held-out
-    /// residuals `cv`), which took `fit_time_s`.
+    /// residuals `cv`, its `verdict`), which took `fit_time_s`.
     pub fn new(
         data: &'a Measurements,
         fit: &Fit,
@@ -182,19 +205,10 @@ impl<'a> FitReport<'a> {
         loss: Loss,
         rows: &[Row],
         fit_time_s: f64,
+        verdict: Verdict<'a>,
     ) -> FitReport<'a> {
-        let per_pose: Vec<PoseReport<'a>> = data
-            .poses
-            .iter()
-            .enumerate()
-            .map(|(i, p)| PoseReport {
-                line: p.line,
-                label: &p.label,
-                before_m: fit.before_m[i],
-                after_m: fit.after_m[i],
-                held_out_m: cv.and_then(|c| c.held_out_m[i]),
-                outlier: fit.outliers.contains(&i),
-            })
+        let per_pose: Vec<PoseReport<'a>> = (0..data.poses.len())
+            .map(|i| PoseReport::of(data, fit, cv, i))
             .collect();
         let frame = fit.frame();
         FitReport {
@@ -218,7 +232,7 @@ impl<'a> FitReport<'a> {
             held_out_rms_m: cv.and_then(|c| c.rms_m),
             folds: cv.map_or(0, |c| c.folds),
             robust_scale_m: fit.solved.scale_m,
-            outliers: per_pose.iter().filter(|p| p.outlier).copied().collect(),
+            verdict,
             per_pose,
             frame_translation_m: frame.translation.vector.into(),
             frame_rotation_vector_rad: frame.rotation.scaled_axis().into(),

@@ -194,9 +194,17 @@ fn three_gross_outliers_are_flagged_and_do_not_drag_the_fit() {
     // The report lists every pose, the outliers among them, and every free parameter.
     let groups = all_free().groups;
     let rows = calibration::output::summary(&f, groups);
-    let report = calibration::output::FitReport::new(&data, &f, None, Loss::Cauchy, &rows, 0.5);
+    let fitted = f.arm(&Arm::nominal()).expect("a valid description");
+    let verdict = calibration::verdict::Verdict::new(&fitted, &data, &f, None, 1e-3);
+    let report =
+        calibration::output::FitReport::new(&data, &f, None, Loss::Cauchy, &rows, 0.5, verdict);
     assert_eq!(report.per_pose.len(), data.poses.len());
-    let flagged: Vec<usize> = report.outliers.iter().map(|p| p.line).collect();
+    let flagged: Vec<usize> = report
+        .verdict
+        .outliers
+        .iter()
+        .map(|p| p.pose.line)
+        .collect();
     let lines: Vec<usize> = bad.iter().map(|&i| data.poses[i].line).collect();
     assert_eq!(flagged, lines);
     assert!(report.per_pose.iter().all(|p| p.held_out_m.is_none()));

@@ -8,10 +8,11 @@ use std::time::Instant;
 
 use arm::Arm;
 use calibration::crossval::{CrossValidation, cross_validate};
-use calibration::fit::{FitOptions, Loss, OUTLIER_THRESHOLD, UnknownLoss, fit};
+use calibration::fit::{FitOptions, Loss, UnknownLoss, fit};
 use calibration::measurements::Measurements;
 use calibration::output::{FitReport, Row, Status, fitted_arm, summary, utc_now};
 use calibration::params::Groups;
+use calibration::verdict::Verdict;
 use report::calibration::{mm, value};
 use serde::Serialize;
 
@@ -124,7 +125,8 @@ pub(crate) fn run(
     let rows = summary(&f, groups);
     let stem = super::stem(path, "calibration");
     let report_dir = crate::outputs::side_dir(c.report.as_deref(), Some(output), &stem);
-    let numbers = FitReport::new(&data, &f, cv.as_ref(), loss, &rows, fit_time_s);
+    let verdict = Verdict::new(&fitted, &data, &f, cv.as_ref(), c.max_rms * 1e-3);
+    let numbers = FitReport::new(&data, &f, cv.as_ref(), loss, &rows, fit_time_s, verdict);
     // The description, the charts and the page land together, or not at all.
     let mut outputs = Outputs::new();
     outputs.text(output, &toml)?;
@@ -139,6 +141,7 @@ pub(crate) fn run(
             loss,
             rows: &rows,
             undetermined: &numbers.undetermined,
+            verdict: &numbers.verdict,
             output,
         },
         &staged,
@@ -156,6 +159,10 @@ pub(crate) fn run(
         super::print_json(out, &doc)?;
         return Ok(Outcome::Success);
     }
+    // The verdict first: the held-out RMS against --max-rms, and the outliers by line and
+    // pose. A fit beyond it is written all the same (exit 0), as a weld beyond its
+    // tolerance is; a fit that does not explain its own data is not (above).
+    writeln!(out, "{}", numbers.verdict)?;
     writeln!(
         out,
         "{file}: {} poses; {} of {} free parameters fitted ({loss:?} loss)",
@@ -180,35 +187,13 @@ pub(crate) fn run(
     let max_before = f.max_before_m();
     let max_held = cv.as_ref().map(CrossValidation::max_m);
     t.row([
-        "max".to_string(),
+        "max |r| (3-D norm)".to_string(),
         mm(max_before),
         mm(f.max_m),
         max_held.map_or("-".to_string(), mm),
     ]);
     writeln!(out)?;
     write!(out, "{}", t.render())?;
-    if f.outliers.is_empty() {
-        writeln!(
-            out,
-            "outliers: none (|r| > {OUTLIER_THRESHOLD} σ = {} mm)",
-            mm(OUTLIER_THRESHOLD * f.solved.scale_m)
-        )?;
-    } else {
-        writeln!(
-            out,
-            "outliers: {} {} (|r| > {OUTLIER_THRESHOLD} σ = {} mm), left out of the final fit:",
-            f.outliers.len(),
-            if f.outliers.len() == 1 {
-                "pose"
-            } else {
-                "poses"
-            },
-            mm(OUTLIER_THRESHOLD * f.solved.scale_m)
-        )?;
-        for p in &numbers.outliers {
-            writeln!(out, "  {file}:{} {} {} mm", p.line, p.label, mm(p.after_m))?;
-        }
-    }
     if c.frame {
         let frame = f.frame();
         let t = frame.translation.vector * 1e3;
