@@ -3,6 +3,8 @@
 //! the held-out RMS judges the fit, and a bound just below it or just above it flips the
 //! verdict; without cross-validation the verdict says it is on the fit's own RMS.
 
+#![allow(clippy::unwrap_used)] // test code: a panic is a test failure
+
 use arm::Arm;
 use calibration::crossval::cross_validate;
 use calibration::fit::{FitOptions, fit};

@@ -13,7 +13,7 @@ use std::path::Path;
 use arm::{Arm, IkStatus, Joint, Reach, SERVO_COUNT, Servo, Ticks};
 use collision::{Block, Environment};
 use nalgebra::Vector3;
-use planning::pick_place::{Plan, PlanError, Task, plan};
+use planning::pick_place::{DEFAULT_TARGET_TOLERANCE_M, Plan, PlanError, Task, plan};
 use program::{Checks, Keyframe, Program, Trace};
 use rand::rngs::StdRng;
 use rand::{Rng, SeedableRng};
@@ -154,6 +154,8 @@ fn check_plan_in(ctx: &str, task: &Task, arm: &Arm, plan: &Plan, env: &Environme
         None => arm.gripper.servo.max,
     };
     assert_eq!(s.quantisation.len(), 2 * task.objects.len(), "{ctx}");
+    // The tool point of each grasp and release by FK of its ticks, for the verdict.
+    let mut errors = Vec::new();
     for (n, o) in task.objects.iter().enumerate() {
         let close = tick_for_gap(arm, (o.width_m - task.gripper.squeeze_m).max(0.0));
         let step = |m: usize| &g[1 + 8 * n + m];
@@ -210,6 +212,7 @@ fn check_plan_in(ctx: &str, task: &Task, arm: &Arm, plan: &Plan, env: &Environme
             (5, place, &s.quantisation[2 * n + 1]),
         ] {
             let err = (fk(arm, &last(m).ticks) - target).norm();
+            errors.push(err);
             assert_eq!(q.object, o.name, "{ctx}");
             assert_eq!(q.point, if m == 1 { "pick" } else { "place" }, "{ctx}");
             assert!((q.error_m - err).abs() <= 1e-15, "{ctx}: {q:?} vs {err}");
@@ -324,6 +327,25 @@ fn check_plan_in(ctx: &str, task: &Task, arm: &Arm, plan: &Plan, env: &Environme
             m.at
         );
     }
+
+    // The verdict, from the errors measured here: the points over the task's tolerance,
+    // the worst of them, every descent and lift (4 per object) and the margin.
+    let v = &s.verdict;
+    let tol = task.motion.target_tolerance_m;
+    assert_eq!(v.targets, errors.len(), "{ctx}");
+    assert_eq!(
+        v.targets_over_tolerance,
+        errors.iter().filter(|&&e| e > tol).count(),
+        "{ctx}"
+    );
+    let worst = errors.iter().copied().fold(0.0, f64::max);
+    let w = v.worst_target.as_ref().unwrap();
+    assert!((w.error_m - worst).abs() <= 1e-15, "{ctx}");
+    assert_eq!(v.lines, 4 * task.objects.len(), "{ctx}");
+    assert_eq!(v.worst_line_deviation_m, s.max_line_deviation_m, "{ctx}");
+    assert_eq!(v.lines_over_tolerance, 0, "{ctx}");
+    assert!(v.clearance_meets_margin, "{ctx}");
+    assert_eq!(v.meets_tolerance, v.targets_over_tolerance == 0, "{ctx}");
 }
 
 fn distance_to_segment(p: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
@@ -546,8 +568,8 @@ fn two_hundred_random_tasks_are_planned_or_refused_with_a_confirmed_reason() {
         .map(|case| random_task(&mut rng, &arm, case))
         .collect();
     let objects: usize = tasks.iter().map(|(_, t)| t.objects.len()).sum();
-    // (planned, transfers around obstacles) per task, on every core.
-    let outcomes: Vec<(bool, usize)> = tasks
+    // (planned, transfers around obstacles, worst target error) per task, on every core.
+    let outcomes: Vec<(bool, usize, f64)> = tasks
         .par_iter()
         .enumerate()
         .map(|(case, (text, t))| {
@@ -561,11 +583,17 @@ fn two_hundred_random_tasks_are_planned_or_refused_with_a_confirmed_reason() {
                         .iter()
                         .filter(|x| x.waypoints > 0)
                         .count();
-                    (true, around)
+                    let worst = pl
+                        .summary
+                        .verdict
+                        .worst_target
+                        .as_ref()
+                        .map_or(0.0, |w| w.error_m);
+                    (true, around, worst)
                 }
                 Err(e) => {
                     confirm_refusal(&ctx, t, &arm, &env, &e);
-                    (false, 0)
+                    (false, 0, 0.0)
                 }
             }
         })
@@ -573,9 +601,18 @@ fn two_hundred_random_tasks_are_planned_or_refused_with_a_confirmed_reason() {
     let planned = outcomes.iter().filter(|o| o.0).count();
     let refused = outcomes.len() - planned;
     let searched: usize = outcomes.iter().map(|o| o.1).sum();
+    let worst = outcomes.iter().map(|o| o.2).fold(0.0, f64::max);
+    let missed = outcomes
+        .iter()
+        .filter(|o| o.2 > DEFAULT_TARGET_TOLERANCE_M)
+        .count();
     eprintln!(
-        "200 random tasks, {objects} objects: {planned} planned ({searched} transfers around obstacles), {refused} refused"
+        "200 random tasks, {objects} objects: {planned} planned ({searched} transfers around obstacles), {refused} refused; worst target error {:.3} mm, {missed} tasks beyond the default {:.1} mm",
+        worst * 1e3,
+        DEFAULT_TARGET_TOLERANCE_M * 1e3
     );
+    // The default target tolerance is what the best-tick search holds on this arm.
+    assert_eq!(missed, 0, "worst {worst}");
     assert!(objects >= 700, "{objects} objects");
     // Every point is reachable and the cubes stand apart: none is refused.
     assert_eq!(refused, 0);
