@@ -28,6 +28,8 @@ pub use plan::{
     QuantisationError, SceneClearance, Summary, TransferPath, blocks, plan, plan_with,
 };
 pub use search::{Found, MAX_EXACT, MAX_OBJECTS, OrderSearch, PARTIAL_PLAN_BUDGET, shortest};
-pub use summary::MoveGroup;
-pub use task::{GripperSpec, Motion, Object, Task};
+pub use summary::{MoveGroup, Verdict, WorstTarget, line_deviations};
+pub use task::{
+    DEFAULT_TARGET_TOLERANCE_M, GripperSpec, MAX_TARGET_TOLERANCE_M, Motion, Object, Task,
+};
 pub use transfer::MAX_SAMPLES;

@@ -13,6 +13,7 @@ use program::{Constraint, Keyframe, Program};
 
 use super::order::Order;
 use super::search::OrderSearch;
+use super::summary::Verdict;
 use super::task::Task;
 use super::transfer::{MAX_SAMPLES, plan_path, segment_violation};
 use crate::path::{max_deviation_from_line, min_height};
@@ -119,6 +120,9 @@ pub struct Summary {
     pub scene: Vec<SceneClearance>,
     /// How the order was chosen, when it was searched for ([`Order::Auto`]).
     pub search: Option<OrderSearch>,
+    /// The plan against its tolerances: the pick and place points, the descents and
+    /// lifts, the clearance margin.
+    pub verdict: Verdict,
 }
 
 /// The height a descent starts at and its lift ends at.
@@ -1116,7 +1120,7 @@ impl<'a> Planner<'a> {
                 }
             })
             .collect();
-        let quantisation = self
+        let quantisation: Vec<QuantisationError> = self
             .targets
             .into_iter()
             .map(|(object, point, target, ticks, pitch_rad)| {
@@ -1153,6 +1157,14 @@ impl<'a> Planner<'a> {
             .collect();
         let mut pace = self.pace;
         pace.sort_by(|a, b| b.1.total_cmp(&a.1));
+        let verdict = Verdict::measure(
+            arm,
+            task,
+            &program,
+            &quantisation,
+            check.margin_clearance_m(),
+            check.margin_bound_m(),
+        );
         let summary = Summary {
             cycle_time_s: program.duration_s(),
             keyframes: program.keyframes.len(),
@@ -1172,6 +1184,7 @@ impl<'a> Planner<'a> {
             least_margin_bound_m: check.margin_bound_m(),
             scene,
             search: None,
+            verdict,
         };
         Plan { program, summary }
     }
