@@ -379,12 +379,15 @@ struct LineMoves {
     max_deviation_m: f64,
 }
 
+/// A straight move's label and the state it starts from, as raw words.
+type LineKey = (String, Vec<u64>);
+
 /// What planners of one task share when many of them plan from similar states: the
 /// straight moves already planned, by their label and the state they start from (a
 /// straight move does not depend on the blocks).
 #[derive(Debug, Default)]
 pub(super) struct Memo {
-    lines: Mutex<HashMap<(String, Vec<u64>), Result<LineMoves, PlanError>>>,
+    lines: Mutex<HashMap<LineKey, Result<LineMoves, PlanError>>>,
 }
 
 /// The planner's state while it appends keyframes.

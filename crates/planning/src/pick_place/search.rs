@@ -129,6 +129,10 @@ pub struct Found {
     pub report: OrderSearch,
 }
 
+/// A path's duration \[ms\] and its order: compared as a pair, the faster first and, on a
+/// tie, the first in lexicographic order.
+type Path = (u64, Vec<usize>);
+
 /// A node: a set of objects moved and the planner's state, as the first path to it left
 /// it.
 struct Node<'a> {
@@ -136,8 +140,8 @@ struct Node<'a> {
     planner: Planner<'a>,
     /// The orders that reach it.
     orders: u128,
-    /// The fastest path to it so far: duration and order.
-    best: (u64, Vec<usize>),
+    /// The fastest path to it so far.
+    best: Path,
 }
 
 /// An object added to a node (`object` is `None` for the move home, to the end).
@@ -334,12 +338,12 @@ fn fastest_checked(
     nodes: &[Node<'_>],
     edges: &mut [Edge],
     report: &mut OrderSearch,
-) -> Option<(u64, Vec<usize>)> {
+) -> Option<Path> {
     loop {
         // Edges come parent before child: one pass settles every node.
-        let mut best: Vec<Option<((u64, Vec<usize>), Option<usize>)>> = vec![None; nodes.len()];
+        let mut best: Vec<Option<(Path, Option<usize>)>> = vec![None; nodes.len()];
         best[0] = Some(((0, Vec::new()), None));
-        let mut end: Option<((u64, Vec<usize>), usize)> = None;
+        let mut end: Option<(Path, usize)> = None;
         for (e, edge) in edges.iter().enumerate() {
             if edge.checked == Some(false) {
                 continue;
