@@ -58,6 +58,16 @@ fn workspace_writes_the_map_the_charts_and_a_page_that_links_only_existing_files
     );
     let html = std::fs::read_to_string(d.join("index.html")).unwrap();
     assert!(html.contains("programmable-accuracy.png"));
+    // The page gives the programmable-accuracy numbers the terminal prints.
+    let line = text
+        .lines()
+        .find_map(|l| l.strip_prefix("programmable accuracy (gripper down within 0.0 deg): "))
+        .unwrap();
+    assert!(
+        html.contains("programmable accuracy (gripper down within 0.0°)"),
+        "{html}"
+    );
+    assert!(html.contains(line), "{line}");
     assert!(
         html.contains("href=\"reach-map.txt\""),
         "the page links its map"
@@ -486,4 +496,49 @@ fn the_programmable_accuracy_layer_improves_with_a_pitch_tolerance() {
     // One tick moves the tool by millimetres: the best is below that, never zero.
     assert!(m(&a, "median_m") > 0.0 && m(&a, "median_m") < 0.003, "{a}");
     assert_eq!(b["pitch_tolerance_deg"].as_f64(), Some(10.0));
+}
+
+#[test]
+fn with_a_wall_the_page_gives_the_volume_over_the_azimuths_reached_and_the_conservative_one() {
+    let d = dir("wall");
+    let mut args = vec!["--json", "workspace", "--scene", "programs/wall-scene.toml"];
+    args.extend(COARSE);
+    args.extend(["--out", d.to_str().unwrap()]);
+    let o = run(&args);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let (true_v, every) = (
+        v["volume_m3"].as_f64().unwrap(),
+        v["volume_every_azimuth_m3"].as_f64().unwrap(),
+    );
+    assert!(true_v > every, "{v}");
+    assert_eq!(v["azimuth_samples"], 180);
+    let html = std::fs::read_to_string(d.join("index.html")).unwrap();
+    assert!(
+        html.contains(&format!(
+            "{true_v:.4} m³ over the azimuths each ring is reached at (tried every 2°); {every:.4} m³ reached at every azimuth the base allows (conservative)"
+        )),
+        "{html}"
+    );
+    // The azimuth chart comes first, with its file.
+    assert!(d.join("azimuths-reached.png").exists());
+    let first = html.find("azimuths-reached.png").unwrap();
+    assert!(first < html.find("reachability-index.png").unwrap());
+    // The point in front of the wall's foot: reach says reachable on this map.
+    let o = run(&[
+        "reach",
+        "--map",
+        d.join("reach-map.txt").to_str().unwrap(),
+        "--point",
+        "0.25,0,0.02",
+    ]);
+    assert_eq!(o.status.code(), Some(0));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).starts_with("(0.2500, 0.0000, 0.0200) m: reachable")
+    );
 }

@@ -186,3 +186,21 @@ fn more_objects_than_the_search_takes_are_refused_naming_the_count() {
         "the task has 64 objects; `--order auto` orders at most 63 (plan them in the file's order, or in parts)"
     );
 }
+
+#[test]
+fn free_objects_make_a_node_per_set_and_last_object_moved() {
+    let arm = Arm::nominal();
+    // Four cubes, each put down on the plane: every order allowed.
+    let t = cubes(&arm, 4, 9, 0.0);
+    let s = shortest(&t, &arm, &PlanOptions::default().env)
+        .unwrap()
+        .report;
+    assert_eq!(s.orders_allowed, Some(24));
+    assert_eq!(s.orders_ruled_out, Some(23));
+    assert!(s.exact && s.infeasible == 0);
+    // From the root 4, then each (set, last object) node extended by every object not
+    // moved yet: n + n (n − 1) 2ⁿ⁻² partial plans, n·2ⁿ⁻¹ − n of them merged into the
+    // n·2ⁿ⁻¹ nodes past the root.
+    assert_eq!(s.partial_plans, 4 + 4 * 3 * 4);
+    assert_eq!(s.merged, 4 + 4 * 3 * 4 - 4 * 8);
+}

@@ -55,6 +55,10 @@ const KNOWN: &[(&str, &str)] = &[
         "The wire tip's error as programmed in ticks at each seam point against the tolerance (log axis), with the best tick vector of the searched box and the ticks interpolated without rounding to the next keyframe; the worst commanded state between keyframes in a note",
     ),
     (
+        "azimuths-reached",
+        "Side view, r ≥ 0: the share of the circle of azimuths at which each ring about the yaw axis is reached among the scene's boxes (tried every 2°), with each box's shadow swept about the axis",
+    ),
+    (
         "reachability-index",
         "Reachability index over the arm's plane (distance from the yaw axis against height): the fraction of approach directions the tool point reaches at each cell",
     ),

@@ -178,6 +178,16 @@ fn html(w: &Workspace<'_>, charts: &[PathBuf]) -> HtmlReport {
             ),
         ),
     ];
+    let acc = w.accuracy.summary();
+    if acc.cells > 0 {
+        headline.push((
+            format!(
+                "programmable accuracy (gripper down within {:.1}°)",
+                w.accuracy.pitch_tolerance_rad.to_degrees()
+            ),
+            acc.to_string(),
+        ));
+    }
     if let Some(v) = w.voxels {
         let (vol, mean) = v.volume_and_mean_index();
         headline.push((

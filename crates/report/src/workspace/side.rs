@@ -183,7 +183,7 @@ pub fn side_views(arm: &Arm, map: &Map) -> Vec<(String, Heatmap)> {
 
 /// The "programmable accuracy" side view of `layer` (computed in front of the yaw axis).
 pub fn accuracy_view(arm: &Arm, map: &Map, layer: &AccuracyLayer) -> Heatmap {
-    side_view(
+    let mut h = side_view(
         arm,
         map,
         &format!(
@@ -198,7 +198,12 @@ pub fn accuracy_view(arm: &Arm, map: &Map, layer: &AccuracyLayer) -> Heatmap {
                 .map(|e| e * 1e3)
         },
         None,
-    )
+    );
+    h.notes.push(
+        "Computed in front of the yaw axis only (r > 0), the median over 9 azimuths across the base range; r < 0 is not computed."
+            .to_string(),
+    );
+    h
 }
 
 /// The palette index of the boxes' swept shadows (apart from the base's orange).
