@@ -403,10 +403,7 @@ fn limits_says_the_grid_it_computed_and_counts_what_the_volume_loses() {
     let text = String::from_utf8_lossy(&o.stdout);
     assert!(text.contains("grid: 10 mm cells, 20 directions"), "{text}");
     let help = String::from_utf8_lossy(&run(&["limits", "--help"]).stdout).to_string();
-    assert!(
-        help.contains("for `limits`") && help.contains("10mm"),
-        "{help}"
-    );
+    assert!(help.contains("[default: 10mm"), "{help}");
     let change: f64 = text
         .split("m³ (")
         .nth(1)

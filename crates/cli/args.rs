@@ -366,9 +366,10 @@ pub(crate) struct CalibrationArgs {
     #[arg(long, default_value = "cauchy", value_name = "LOSS")]
     pub loss: String,
 
-    /// The largest RMS residual per coordinate a fit may leave [mm]: a larger one means
-    /// the model cannot explain the measurements (another frame? try --frame), and
-    /// nothing is written (exit 1).
+    /// The largest RMS residual per coordinate a fit may leave [mm]: when the fit's own
+    /// RMS is larger, the model cannot explain the measurements (another frame? try
+    /// --frame), and nothing is written (exit 1); the held-out RMS is judged against it
+    /// in the verdict (the fit is written, and the verdict says whether it is within).
     #[arg(
         long,
         default_value_t = 5.0,

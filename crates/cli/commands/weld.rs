@@ -139,10 +139,9 @@ fn summary(
     )?;
     writeln!(
         out,
-        "wire tip off the seam between keyframes: {:.3} mm unquantised (tolerance {:.3} mm), {:.3} mm in ticks interpolated without rounding",
+        "wire tip off the seam between keyframes, the fitted angles before ticks: {:.3} mm (tolerance {:.3} mm)",
         plan.max_interpolation_error_m * 1e3,
         job.tolerance_m * 1e3,
-        plan.max_program_tip_error_m * 1e3
     )?;
     writeln!(
         out,

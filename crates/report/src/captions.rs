@@ -84,11 +84,11 @@ const KNOWN: &[(&str, &str)] = &[
     ),
     (
         "residuals",
-        "The tool-point residual of every measured pose before and after the calibration fit, outliers marked",
+        "The residual per coordinate (|r|/√3, the quantity of the headline RMS) of every measured pose before and after the calibration fit, outliers marked",
     ),
     (
         "residuals-after",
-        "The tool-point residual of every measured pose after the fit, and held out (k-fold cross-validation)",
+        "The residual per coordinate (|r|/√3, the quantity of the headline RMS) of every measured pose after the fit, and held out (k-fold cross-validation)",
     ),
 ];
 
