@@ -293,6 +293,10 @@ fn bad_map_arguments_exit_2_with_clear_messages() {
             "min < max",
         ),
         (
+            vec!["workspace", "--heights", "0.0201,0.0204", "--out", out],
+            "0.0201 and 0.0204 are both 20 mm, the charts' names (top-z20mm)",
+        ),
+        (
             vec!["limits", "--set", "base.min=300", "--out", out],
             "outside 0..255",
         ),
