@@ -824,7 +824,7 @@ pub fn plan(task: &Task, arm: &Arm, source: &str) -> Result<Plan, PlanError> {
 
 /// Plans a pick-and-place task for `arm` among `opts.env`, in the order `opts.order` asks
 /// for. With [`Order::Auto`], the feasible order with the shortest program (the first in
-/// lexicographic order of the file's indices on a tie; see [`super::search`]); when none
+/// lexicographic order of the file's indices on a tie; see [`super::shortest`]); when none
 /// is feasible, the file order's reason is returned.
 pub fn plan_with(
     task: &Task,
