@@ -42,10 +42,16 @@ pub(crate) fn load_arm(path: Option<&Path>) -> Result<Arm, CliError> {
     }
 }
 
-/// The text of the input file `path`, noted as an input (no output of the run may be it).
+/// The text of the input file `path` (at most [`toml_input::MAX_INPUT_BYTES`]), noted as
+/// an input (no output of the run may be it).
 pub(crate) fn read_input(path: &Path) -> Result<String, CliError> {
+    read_input_capped(path, toml_input::MAX_INPUT_BYTES)
+}
+
+/// [`read_input`] for a file of at most `limit` bytes.
+pub(crate) fn read_input_capped(path: &Path, limit: u64) -> Result<String, CliError> {
     crate::outputs::note_input(path);
-    toml_input::read_text(path).map_err(|source| CliError::ReadInput {
+    toml_input::read_text_capped(path, limit).map_err(|source| CliError::ReadInput {
         path: path.to_path_buf(),
         source,
     })

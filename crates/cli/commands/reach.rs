@@ -28,7 +28,7 @@ pub(crate) fn run(
         None => None,
         Some(t) => Some(parse::direction("--approach", t)?),
     };
-    let text = super::read_input(&a.map)?;
+    let text = super::read_input_capped(&a.map, toml_input::MAX_MAP_BYTES)?;
     let (map, hash) =
         Map::from_text(&text, &a.map.display().to_string()).map_err(|e| CliError::BadArgument {
             flag: "--map",

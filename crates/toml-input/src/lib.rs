@@ -230,11 +230,36 @@ impl<'de> serde::Deserialize<'de> for Vec3 {
     }
 }
 
-/// Reads a text file. A file that is not UTF-8 is an [`std::io::ErrorKind::InvalidData`]
-/// error that names the line and column of the first byte that is not, so the user can
-/// find it (the standard library's error says only "stream did not contain valid UTF-8").
+/// The largest input text file read [bytes]: 64 MiB (a task, a job, a scene, an arm
+/// description, a measurements file or a program of more than a million keyframes fit).
+pub const MAX_INPUT_BYTES: u64 = 64 << 20;
+/// The largest map file read [bytes]: 1 GiB (the finest map the limits allow, 4 million
+/// cells of about 200 bytes, fits).
+pub const MAX_MAP_BYTES: u64 = 1 << 30;
+
+/// Reads a text file of at most [`MAX_INPUT_BYTES`] ([`read_text_capped`]).
 pub fn read_text(path: &std::path::Path) -> std::io::Result<String> {
-    let bytes = std::fs::read(path)?;
+    read_text_capped(path, MAX_INPUT_BYTES)
+}
+
+/// Reads a text file of at most `limit` bytes. A longer one (or an endless one, such as
+/// `/dev/zero`) is an [`std::io::ErrorKind::InvalidData`] error, "file too large (limit
+/// … MiB)", after reading one byte past the limit and nothing more. A file that is not
+/// UTF-8 is an [`std::io::ErrorKind::InvalidData`] error that names the line and column
+/// of the first byte that is not, so the user can find it (the standard library's error
+/// says only "stream did not contain valid UTF-8").
+pub fn read_text_capped(path: &std::path::Path, limit: u64) -> std::io::Result<String> {
+    use std::io::Read;
+    let mut bytes = Vec::new();
+    std::fs::File::open(path)?
+        .take(limit.saturating_add(1))
+        .read_to_end(&mut bytes)?;
+    if bytes.len() as u64 > limit {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("file too large (limit {} MiB)", limit >> 20),
+        ));
+    }
     String::from_utf8(bytes).map_err(|e| {
         let bytes = e.as_bytes();
         let at = e.utf8_error().valid_up_to();
