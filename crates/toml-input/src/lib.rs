@@ -230,10 +230,10 @@ impl<'de> serde::Deserialize<'de> for Vec3 {
     }
 }
 
-/// The largest input text file read [bytes]: 64 MiB (a task, a job, a scene, an arm
+/// The largest input text file read \[bytes\]: 64 MiB (a task, a job, a scene, an arm
 /// description, a measurements file or a program of more than a million keyframes fit).
 pub const MAX_INPUT_BYTES: u64 = 64 << 20;
-/// The largest map file read [bytes]: 1 GiB (the finest map the limits allow, 4 million
+/// The largest map file read \[bytes\]: 1 GiB (the finest map the limits allow, 4 million
 /// cells of about 200 bytes, fits).
 pub const MAX_MAP_BYTES: u64 = 1 << 30;
 
