@@ -390,3 +390,245 @@ fn every_number_flag_survives_extreme_values() {
         }
     }
 }
+
+/// Positions per servo as the SSC controller received them: every step within the
+/// servo's speed over the time since that servo's last position (50 ms of line and
+/// scheduling jitter, a tick of rounding). The first violation, if any.
+fn ssc_jump(record: &Record, arm: &Arm) -> Option<String> {
+    let mut last: [Option<(f64, u8)>; 6] = [None; 6];
+    for c in &record.commands {
+        let ReceivedCommand::Ssc(SscCommand::Position { servo, position }) = c.command else {
+            continue;
+        };
+        let j = usize::from(servo);
+        if j >= 6 {
+            continue;
+        }
+        let speed = if j < 5 {
+            arm.joints[j].servo.max_speed_ticks_per_s
+        } else {
+            arm.gripper.servo.max_speed_ticks_per_s
+        };
+        if let Some((t, p)) = last[j] {
+            let allowed = speed * (c.time_s - t + 0.05) + 1.0;
+            if f64::from(position.abs_diff(p)) > allowed {
+                return Some(format!(
+                    "servo {j}: {p} → {position} in {:.3} s at {:.3} s",
+                    c.time_s - t,
+                    c.time_s
+                ));
+            }
+        }
+        last[j] = Some((c.time_s, position));
+    }
+    None
+}
+
+fn positions(r: &Record) -> usize {
+    ssc_commands(r)
+        .iter()
+        .filter(|c| matches!(c, SscCommand::Position { .. }))
+        .count()
+}
+
+/// What broke: `run --protocol ssc`, stopped with SIGSTOP and resumed with SIGCONT, sent
+/// every position due in the pause at once: 48 ticks of base and 142 of gripper in one
+/// go, skipping the close and the lift. Now the program clock is held: no servo is sent
+/// farther than its speed allows, and the run says how long it was held.
+#[test]
+fn sigstop_and_sigcont_hold_an_ssc_run_without_a_jump() {
+    let dir = scratch("cli_run", "ssc-STOP");
+    let log = dir.join("log.csv");
+    let arm = Arm::nominal();
+    let emu = Emulator::start(EmulatorConfig::new(Protocol::Ssc, arm.clone())).unwrap();
+    let child = spawn(&[
+        "run",
+        "programs/stacking.csv",
+        "--protocol",
+        "ssc",
+        "--port",
+        emu.path(),
+        "--log",
+        log.to_str().unwrap(),
+    ]);
+    wait_for(&emu, "60 positions", |r| positions(r) >= 60);
+    signal(&child, "STOP");
+    std::thread::sleep(Duration::from_millis(1500));
+    let before = positions(&emu.record());
+    signal(&child, "CONT");
+    wait_for(&emu, "60 positions after the pause", |r| {
+        positions(r) >= before + 60
+    });
+    signal(&child, "TERM");
+    let (status, out, err) = finish(child, "run");
+    assert_eq!(status.code(), Some(1), "{out}\n{err}");
+    assert!(out.contains("the stream was held up "), "{out}\n{err}");
+    std::thread::sleep(Duration::from_millis(200));
+    let record = emu.stop();
+    assert_eq!(ssc_jump(&record, &arm), None);
+    // The pause is one hold of about its length (a busy machine may add short ones).
+    let held: Vec<f64> = log_rows(&log, "hold")
+        .iter()
+        .filter_map(|r| {
+            let rest = r.split("the stream was held up ").nth(1)?;
+            rest.split(' ').next()?.parse().ok()
+        })
+        .collect();
+    assert!(held.iter().any(|&s| s >= 1.4), "{held:?}");
+}
+
+/// An ARCOS run stopped with SIGSTOP and resumed does not catch up either: it stops the
+/// arm at once, naming the pause.
+#[test]
+fn sigstop_and_sigcont_stop_an_arcos_run() {
+    let dir = scratch("cli_run", "arcos-STOP");
+    let log = dir.join("log.csv");
+    let emu = Emulator::start(EmulatorConfig::new(Protocol::Arcos, Arm::nominal())).unwrap();
+    let child = spawn(&[
+        "run",
+        "programs/stacking.csv",
+        "--port",
+        emu.path(),
+        "--log",
+        log.to_str().unwrap(),
+        "--power-up-wait",
+        "0.2",
+    ]);
+    wait_for(&emu, "a POS", |r| {
+        arcos_commands(r)
+            .iter()
+            .any(|c| matches!(c, Arcos::ArmPos { .. }))
+    });
+    signal(&child, "STOP");
+    std::thread::sleep(Duration::from_millis(1500));
+    let sent_before = arcos_commands(&emu.record()).len();
+    signal(&child, "CONT");
+    let (status, out, err) = finish(child, "run");
+    assert_eq!(status.code(), Some(1), "{out}\n{err}");
+    assert!(out.contains("stopped: the run was held up for"), "{out}");
+    std::thread::sleep(Duration::from_millis(200));
+    let got = arcos_commands(&emu.stop());
+    // After the pause: the stop, and nothing of the program.
+    assert_eq!(
+        &got[sent_before..],
+        &[Arcos::ArmStop(255), Arcos::Close],
+        "{got:?}"
+    );
+    assert!(log_rows(&log, "fault")[0].contains("held up"));
+}
+
+/// What broke: `--arm flipped.toml run programs/stacking.csv` ran a program planned for
+/// another description without a word. Now it is refused before the port is opened
+/// (exit 2), naming both descriptions and the value that differs; `--allow-other-arm`
+/// runs it with a warning.
+#[test]
+fn a_program_for_another_arm_is_refused_naming_what_changed() {
+    let dir = scratch("cli_run", "other-arm");
+    let nominal = String::from_utf8(run(&["describe"]).stdout).unwrap();
+    let flipped = nominal
+        .replacen("sign = -1", "sign = 1", 1)
+        .replace("name = \"Pioneer Arm (nominal)\"", "name = \"flipped\"");
+    let arm = dir.join("flipped.toml");
+    std::fs::write(&arm, flipped).unwrap();
+    let log = dir.join("log.csv");
+    let args = [
+        "--arm",
+        arm.to_str().unwrap(),
+        "run",
+        "programs/stacking.csv",
+        "--port",
+        "/nonexistent/port",
+        "--log",
+        log.to_str().unwrap(),
+    ];
+    let o = run(&args);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let err = stderr(&o);
+    for part in [
+        "programs/stacking.csv was written for the arm description \"Pioneer Arm (nominal)\"",
+        "not \"flipped\"",
+        "1 value(s) differ: servo.base.sign -1 → 1",
+        "--allow-other-arm",
+    ] {
+        assert!(err.contains(part), "{part:?} missing from {err}");
+    }
+    assert!(!log.exists(), "nothing may be written");
+    // Overridden: the run goes on to the port (which does not exist: exit 2 naming it).
+    let mut allowed = args.to_vec();
+    allowed.push("--allow-other-arm");
+    let o = run(&allowed);
+    let err = stderr(&o);
+    assert!(
+        err.contains("running it as it is (--allow-other-arm)"),
+        "{err}"
+    );
+    assert!(err.contains("/nonexistent/port"), "{err}");
+    // The description the program was planned for runs it without a word.
+    let o = run(&["run", "programs/stacking.csv", "--dry-run"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(stderr(&o).is_empty(), "{}", stderr(&o));
+}
+
+/// What broke: at 1200 baud the ARCOS schedule asked joints for 1 ms per tick (1000
+/// ticks/s) and oversubscribed the line. Now a program the line cannot carry, even
+/// slowed, is refused before the port is touched, with the numbers and the slowest baud
+/// that runs it.
+#[test]
+fn a_line_too_slow_for_the_program_is_refused_with_the_numbers() {
+    let o = run(&[
+        "run",
+        "programs/stacking.csv",
+        "--baud",
+        "1200",
+        "--port",
+        "/nonexistent/port",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let err = stderr(&o);
+    for part in [
+        "--baud: at 1200 baud the program cannot run",
+        "the line 58 % used",
+        "ms late",
+        "--baud 4800 runs it as written",
+    ] {
+        assert!(err.contains(part), "{part:?} missing from {err}");
+    }
+    assert!(!err.contains("/nonexistent/port"), "{err}");
+}
+
+/// A program the line carries only slowed runs slowed, and `run` says so first.
+#[test]
+fn a_program_the_line_carries_only_slowed_runs_slowed_and_says_so() {
+    let dir = scratch("cli_run", "slowed");
+    let program = dir.join("fast.csv");
+    std::fs::write(
+        &program,
+        "# pioneer-arm program v1\n\
+         time_s,base,shoulder,elbow,wrist_roll,wrist_pitch,gripper,label\n\
+         0.000,77,77,77,77,77,77,start\n\
+         1.000,177,177,177,177,177,177,there\n\
+         # end of program\n",
+    )
+    .unwrap();
+    let p = program.to_str().unwrap();
+    let o = run(&["run", p, "--dry-run", "--baud", "2400"]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let out = String::from_utf8_lossy(&o.stdout);
+    let mut lines = out.lines();
+    let first = lines.next().unwrap_or_default();
+    assert!(
+        first.starts_with(
+            "at 2400 baud the program runs 1.34× slower than written, 1.340 s instead of 1.000 s"
+        ),
+        "{out}"
+    );
+    assert!(
+        lines
+            .next()
+            .unwrap_or_default()
+            .starts_with("dry run: 2 keyframes, 1.340 s")
+    );
+    // The default line runs it as written, without a word about it.
+    let o = run(&["run", p, "--dry-run"]);
+    assert!(String::from_utf8_lossy(&o.stdout).starts_with("dry run: 2 keyframes, 1.000 s"));
+}

@@ -320,6 +320,12 @@ pub(crate) struct RunArgs {
     /// Keep the arm powered where the program ends, instead of parking it.
     #[arg(long)]
     pub no_park: bool,
+
+    /// Run a program written for another arm description than --arm as it is (refused
+    /// otherwise, naming the values that differ): the same ticks put the other arm
+    /// elsewhere. A calibrated arm should have its programs planned again instead.
+    #[arg(long)]
+    pub allow_other_arm: bool,
 }
 
 #[derive(Debug, Args)]

@@ -55,6 +55,11 @@ pub(crate) enum CliError {
     /// A command-line value is malformed or out of range.
     #[error("{flag}: {reason}")]
     BadArgument { flag: &'static str, reason: String },
+    /// `run` of a program written for another arm description (nothing is sent).
+    #[error(
+        "{0}. The same ticks put this arm elsewhere: plan the program again for it (pick-place or weld with the same --arm; a calibrated arm should), or pass --allow-other-arm to run it as it is"
+    )]
+    OtherArm(String),
     /// An output file could not be written.
     #[error("cannot write {path}: {source}")]
     WriteOutput {

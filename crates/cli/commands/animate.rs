@@ -83,11 +83,10 @@ pub(crate) fn run(
     let opts = options(a)?;
     crate::outputs::note_input(&a.program);
     let program = Program::read(&a.program, arm)?;
-    if let Some(other) = program.other_arm(arm) {
+    if let Some(other) = program.written_for_other(arm) {
         eprintln!(
-            "warning: {} was written for another arm description ({other}), animating it on {:?}",
-            a.program.display(),
-            arm.name
+            "warning: {} was {other}; animating it as it is",
+            a.program.display()
         );
     }
     if matches!(a.frame, Some(FrameArg::Seam)) && a.weld.is_none() {

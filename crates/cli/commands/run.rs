@@ -52,6 +52,14 @@ pub(crate) fn run(
 ) -> Result<Outcome, CliError> {
     // Everything is checked before the port is touched: an invalid program sends nothing.
     let program = Program::read(&a.program, arm)?;
+    // A program planned for another description moves this arm elsewhere.
+    if let Some(other) = program.written_for_other(arm) {
+        let what = format!("{} was {other}", a.program.display());
+        if !a.allow_other_arm {
+            return Err(CliError::OtherArm(what));
+        }
+        eprintln!("warning: {what}; running it as it is (--allow-other-arm)");
+    }
     let from = match &a.resume_from {
         Some(spec) => program
             .keyframe_index(spec)
@@ -74,12 +82,34 @@ pub(crate) fn run(
         ..RunOptions::default()
     };
     opts.validate().map_err(CliError::Arm)?;
-    let schedule = match a.protocol {
-        ProtocolArg::Arcos => schedule::arcos(&program, a.baud),
-        ProtocolArg::Ssc => schedule::ssc(&program, a.baud, opts.ssc_rate_hz),
+    // ARCOS at a slow line: the program slowed to what the line and the servos carry
+    // (said before anything is sent), or refused. SSC's stream already fits the line.
+    let (schedule, slowing, running) = match a.protocol {
+        ProtocolArg::Arcos => {
+            let fitted = schedule::arcos_fitted(&program, arm, a.baud).map_err(|e| {
+                CliError::BadArgument {
+                    flag: "--baud",
+                    reason: e.to_string(),
+                }
+            })?;
+            let slowing = fitted.describe(a.baud);
+            (fitted.schedule, slowing, fitted.program)
+        }
+        ProtocolArg::Ssc => (
+            schedule::ssc(&program, a.baud, opts.ssc_rate_hz),
+            None,
+            program.clone(),
+        ),
     };
+    if let Some(words) = &slowing {
+        if json {
+            eprintln!("{words}");
+        } else {
+            writeln!(out, "{words}")?;
+        }
+    }
     if a.dry_run {
-        write!(out, "{}", schedule.listing(&program, from))?;
+        write!(out, "{}", schedule.listing(&running, from))?;
         return Ok(Outcome::Success);
     }
     let port_path = a.port.clone().unwrap_or_default();
@@ -112,7 +142,7 @@ pub(crate) fn run(
     let bar = crate::progress::keyframes(program.keyframes.len() as u64);
     bar.set_message(crate::progress::keyframe_message(
         0.0,
-        program.duration_s(),
+        running.duration_s(),
         program.keyframes.first().map_or("", |k| k.label.as_str()),
     ));
     let mut progress = |p: Progress| {
@@ -153,6 +183,9 @@ pub(crate) fn run(
             report.max_timing_error_s() * 1e3,
             report.bytes_sent
         )?;
+        if let Some(h) = report.holds_summary() {
+            writeln!(out, "{h}")?;
+        }
         if let Some(f) = &report.fault {
             writeln!(out, "stopped: {f}")?;
             if let Some(s) = &report.stop {

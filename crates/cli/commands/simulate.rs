@@ -24,11 +24,10 @@ pub(crate) fn run(
     })?;
     crate::outputs::note_input(&a.program);
     let program = Program::read(&a.program, arm)?;
-    if let Some(other) = program.other_arm(arm) {
+    if let Some(other) = program.written_for_other(arm) {
         eprintln!(
-            "warning: {} was written for another arm description ({other}), simulating it on {:?}",
-            a.program.display(),
-            arm.name
+            "warning: {} was {other}; simulating it as it is",
+            a.program.display()
         );
     }
     let sim = Simulation::run(&program, arm, a.rate);

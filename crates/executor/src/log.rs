@@ -14,7 +14,7 @@ pub struct Row {
     pub wall_s: f64,
     /// Program time \[s\] (negative before the program starts).
     pub program_s: f64,
-    /// `status`, `sent`, `reached`, `fault`, `stop`, `connect`, `done`…
+    /// `status`, `sent`, `reached`, `hold`, `fault`, `stop`, `connect`, `done`…
     pub event: String,
     /// The keyframe concerned.
     pub keyframe: Option<usize>,

@@ -192,6 +192,9 @@ pub enum Fault {
     /// A run option is out of range (nothing was sent).
     #[error("invalid run options: {0}")]
     InvalidOptions(String),
+    /// The line is too slow for the program even slowed (nothing was sent).
+    #[error("{0}")]
+    LineTooSlow(Box<schedule::TooSlowALine>),
     /// No ARMINFO came back.
     #[error("the arm sent no ARMINFO")]
     NoArmInfo,
@@ -228,10 +231,53 @@ pub enum Fault {
         /// How long after the end the run waited \[s\].
         settle_s: f64,
     },
+    /// The runner itself did not run for longer than the status timeout (the process was
+    /// paused, by SIGSTOP or Ctrl-Z, or starved of the processor): the schedule slipped
+    /// and the arm went unwatched. Catching up would send the late moves at once, so the
+    /// run stops instead.
+    #[error(
+        "the run was held up for {gap_s:.2} s (paused or starved of the processor; at most {limit_s:.2} s, the status timeout): the schedule slipped, so the run stopped rather than catch up"
+    )]
+    HeldUp {
+        /// How long the runner did not run \[s\].
+        gap_s: f64,
+        /// The longest gap allowed \[s\].
+        limit_s: f64,
+    },
     /// The user interrupted the run (Ctrl-C, SIGTERM or SIGHUP raise the stop flag).
     #[error("interrupted")]
     Interrupted,
 }
+
+/// A hold of an SSC run's program clock: the stream was held up (the process paused or
+/// starved) and, rather than send the late positions at once, the program resumed where
+/// it was, so every servo kept the program's speed.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Hold {
+    /// When the stream went on \[s since the run started\].
+    pub wall_s: f64,
+    /// The program time it went on from \[s\].
+    pub program_s: f64,
+    /// The keyframe the next position moves toward.
+    pub keyframe: usize,
+    /// How long the program clock was held \[s\].
+    pub held_s: f64,
+}
+
+impl std::fmt::Display for Hold {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "the stream was held up {:.3} s at program time {:.3} s (toward keyframe {}): the program clock was held, so every servo kept its speed",
+            self.held_s, self.program_s, self.keyframe
+        )
+    }
+}
+
+/// An SSC position may go this late before the program clock is held \[s\]: beyond the
+/// sleep's own jitter, below one six-servo update at the fastest line (1.6 ms at 115 200
+/// baud would be too fine for a sleeping thread; 10 ms at 100 ticks/s is one tick).
+pub const SSC_HOLD_AFTER_S: f64 = 0.010;
 
 /// What a run did.
 #[derive(Debug)]
@@ -249,6 +295,12 @@ pub struct RunReport {
     /// What the stop after a fault wrote; `None` when the run completed or was refused
     /// before a byte was sent.
     pub stop: Option<StopOutcome>,
+    /// The holds of an SSC run's program clock, in order (none over ARCOS, which stops
+    /// with [`Fault::HeldUp`] instead).
+    pub holds: Vec<Hold>,
+    /// The factor an ARCOS run slowed the program by to fit the line and the servos
+    /// ([`schedule::arcos_fitted`]); the keyframe times reached are the slowed program's.
+    pub slowed_by: f64,
 }
 
 impl RunReport {
@@ -260,12 +312,34 @@ impl RunReport {
             .fold(0.0, f64::max)
     }
 
+    /// The total time the program clock was held \[s\].
+    pub fn held_s(&self) -> f64 {
+        self.holds.iter().map(|h| h.held_s).sum()
+    }
+
+    /// The holds in one sentence, `None` when there were none.
+    pub fn holds_summary(&self) -> Option<String> {
+        let longest = self.holds.iter().map(|h| h.held_s).fold(0.0, f64::max);
+        (!self.holds.is_empty()).then(|| {
+            format!(
+                "the stream was held up {} time(s), {:.3} s in all (longest {:.3} s): the program clock was held each time, so no servo was sent farther than the program moves it",
+                self.holds.len(),
+                self.held_s(),
+                longest
+            )
+        })
+    }
+
     /// The run as JSON (`run --json`, beside the program, the log and the protocol):
-    /// every keyframe reached with when it was due and when it was reached \[s\], the
-    /// largest timing error, the bytes sent, the fault and the stop in words (`null`
-    /// after a run that completed), and the last keyframe reached.
+    /// every keyframe reached with when it was due and when it was reached \[s\] (program
+    /// time, the holds not counted), the largest timing error, the bytes sent, the fault
+    /// and the stop in words (`null` after a run that completed), the last keyframe
+    /// reached, and the holds of an SSC run's program clock.
     pub fn to_json(&self) -> serde_json::Value {
         serde_json::json!({
+            "slowed_by": self.slowed_by,
+            "holds": self.holds.iter().map(|h| serde_json::json!({"wall_s": h.wall_s, "program_s": h.program_s, "keyframe": h.keyframe, "held_s": h.held_s})).collect::<Vec<_>>(),
+            "held_s": self.held_s(),
             "reached": self.reached.iter().map(|(i, due, at)| serde_json::json!({"keyframe": i, "due_s": due, "at_s": at})).collect::<Vec<_>>(),
             "max_timing_error_s": self.max_timing_error_s(),
             "bytes_sent": self.bytes_sent,
@@ -290,14 +364,37 @@ struct Session<'a> {
     bytes_sent: usize,
     /// Raised by Ctrl-C, SIGTERM or SIGHUP: every wait ends with [`Fault::Interrupted`].
     stop: Option<&'a AtomicBool>,
+    /// When the runner last ran its loop, and the longest gap allowed \[s\].
+    awake_at: Instant,
+    held_up_limit_s: f64,
 }
 
 impl Session<'_> {
+    /// Called at every turn of every loop: a gap since the last turn longer than the limit
+    /// (the process was stopped or starved) is [`Fault::HeldUp`], found before anything
+    /// late is sent.
+    fn awake(&mut self) -> Result<(), Fault> {
+        let now = Instant::now();
+        let gap_s = now.duration_since(self.awake_at).as_secs_f64();
+        self.awake_at = now;
+        if gap_s > self.held_up_limit_s {
+            return Err(Fault::HeldUp {
+                gap_s,
+                limit_s: self.held_up_limit_s,
+            });
+        }
+        Ok(())
+    }
+
     fn send(&mut self, bytes: &[u8]) -> Result<(), Fault> {
         let (n, result) = crate::link::write_counted(&mut *self.port, bytes);
         self.bytes_sent += n;
         result.map_err(|e| Fault::Link(e.to_string()))?;
         self.last_write = Instant::now();
+        // A write waits for the line to drain (seconds at a low baud): time the runner
+        // spent sending, not time it was held up. A pause inside it still shows as the
+        // next burst's lateness.
+        self.awake_at = self.last_write;
         Ok(())
     }
 
@@ -320,6 +417,8 @@ impl Session<'_> {
                 ) => {}
             Err(e) => return Err(Fault::Link(e.to_string())),
         }
+        // Statuses that piled up in a pause are old: the pause is the fault, not them.
+        self.awake()?;
         let mut out = Vec::new();
         while let Some(p) = self.decoder.next_packet() {
             let r = Reply::decode(&p, self.layout);
@@ -342,6 +441,7 @@ impl Session<'_> {
             if self.stop.is_some_and(|f| f.load(Ordering::SeqCst)) {
                 return Err(Fault::Interrupted);
             }
+            self.awake()?;
             for r in self.poll()? {
                 if let Some(t) = want(&r) {
                     return Ok(Some(t));
@@ -456,6 +556,7 @@ fn connect(s: &mut Session) -> Result<f64, Fault> {
                     // An old connection is open: close it and start again.
                     s.command(Command::Close)?;
                     std::thread::sleep(Duration::from_millis(100));
+                    s.awake_at = Instant::now();
                     ok = false;
                     break;
                 }
@@ -491,6 +592,8 @@ pub fn read_arm_info(port: &mut dyn Port, opts: &RunOptions) -> Result<ArmInfo, 
         last_status: None,
         bytes_sent: 0,
         stop: None,
+        awake_at: Instant::now(),
+        held_up_limit_s: opts.status_timeout_s,
     };
     connect(&mut s)?;
     s.command(Command::ArmInfo)?;
@@ -505,8 +608,10 @@ pub fn read_arm_info(port: &mut dyn Port, opts: &RunOptions) -> Result<ArmInfo, 
 
 /// Runs `program` (already validated against `arm`) over ARCOS on `port`.
 ///
-/// Nothing of the program is sent unless it also fits the arm's own ARMINFO limits.
-/// Faults stop the arm: no POS is sent once a fault is seen, and ARM_STOP for every joint
+/// Nothing of the program is sent unless it also fits the arm's own ARMINFO limits, and
+/// the line and the servos can carry it: at a slow line the program runs slowed as little
+/// as that needs ([`schedule::arcos_fitted`], [`RunReport::slowed_by`]), and one that no
+/// slowing fits is [`Fault::LineTooSlow`]. Faults stop the arm: no POS is sent once a fault is seen, and ARM_STOP for every joint
 /// follows where the link still carries it; `stop` (Ctrl-C) stops and powers down.
 pub fn run_arcos(
     port: &mut dyn Port,
@@ -526,20 +631,32 @@ pub fn run_arcos(
         last_status: None,
         bytes_sent: 0,
         stop: Some(stop),
+        awake_at: Instant::now(),
+        held_up_limit_s: opts.status_timeout_s,
     };
-    let schedule = schedule::arcos(program, opts.baud);
     let mut reached = Vec::new();
-    let result = execute(
-        &mut s,
-        program,
-        arm,
-        opts,
-        &schedule,
-        &mut log,
-        &mut reached,
-        stop,
-        progress,
-    );
+    // Refused before connecting: options out of range, a program the description
+    // forbids, or one the line and the servos cannot carry even slowed.
+    let fitted = opts
+        .validate()
+        .map_err(Fault::InvalidOptions)
+        .and_then(|()| refuse_invalid(program, arm))
+        .and_then(|()| schedule::arcos_fitted(program, arm, opts.baud).map_err(Fault::LineTooSlow));
+    let slowed_by = fitted.as_ref().map_or(1.0, |f| f.factor);
+    let result = match &fitted {
+        Ok(f) => execute(
+            &mut s,
+            &f.program,
+            arm,
+            opts,
+            &f.schedule,
+            &mut log,
+            &mut reached,
+            stop,
+            progress,
+        ),
+        Err(e) => Err(e.clone()),
+    };
     let fault = result.err();
     let wall = s.wall();
     let mut stopped = None;
@@ -586,12 +703,17 @@ pub fn run_arcos(
         last_reached,
         bytes_sent: s.bytes_sent,
         stop: stopped,
+        holds: Vec::new(),
+        slowed_by,
     }
 }
 
 /// Faults found before the first byte: nothing needs stopping.
 fn refused_before_sending(f: &Fault) -> bool {
-    matches!(f, Fault::InvalidProgram(_) | Fault::InvalidOptions(_))
+    matches!(
+        f,
+        Fault::InvalidProgram(_) | Fault::InvalidOptions(_) | Fault::LineTooSlow(_)
+    )
 }
 
 #[allow(clippy::too_many_arguments)] // the run's state, threaded through once
@@ -729,7 +851,19 @@ fn execute(
         if stop.load(Ordering::SeqCst) {
             return Err(Fault::Interrupted);
         }
+        // Before anything due is sent: after a pause every late burst would go at once.
+        s.awake()?;
         let t = program_time(Instant::now());
+        // A burst later than the limit: the runner was held up (inside a write, which the
+        // gap check does not count) and would send it, and every burst due since, at once.
+        if let Some(st) = steps.get(next_step)
+            && t - st.at_s > s.held_up_limit_s
+        {
+            return Err(Fault::HeldUp {
+                gap_s: t - st.at_s,
+                limit_s: s.held_up_limit_s,
+            });
+        }
         // Bursts leave a millisecond early (the loop wakes every few ms).
         while next_step < steps.len() && steps[next_step].at_s <= t + 0.001 {
             s.send(&steps[next_step].bytes)?;
@@ -852,6 +986,7 @@ fn idle(
         if stop.load(Ordering::SeqCst) {
             return Err(Fault::Interrupted);
         }
+        s.awake()?;
         if s.last_write.elapsed() > Duration::from_millis(500) {
             s.command(Command::Pulse)?;
         }
@@ -876,6 +1011,11 @@ fn idle(
 /// interrupts. After either, no further position is sent and servo power off
 /// (`255 12 0`) follows (see [`crate::stop`]); at the end of the program the servos hold
 /// the last keyframe, powered.
+///
+/// A position that would go more than [`SSC_HOLD_AFTER_S`] late (the process was paused
+/// or starved) holds the program clock: it is sent at once and the rest keep their
+/// spacing, so no servo is ever sent farther than the program moves it in the time since
+/// its last position. Each hold is a [`Hold`] in the report and a `hold` row in the log.
 pub fn run_ssc(
     port: &mut dyn Port,
     program: &Program,
@@ -897,6 +1037,8 @@ pub fn run_ssc(
         result.map_err(|e| Fault::Link(e.to_string()))
     };
     let mut next_key = first;
+    let mut held = Duration::ZERO;
+    let mut holds = Vec::new();
     let result = (|| -> Result<(), Fault> {
         opts.validate().map_err(Fault::InvalidOptions)?;
         refuse_invalid(program, arm)?;
@@ -905,8 +1047,17 @@ pub fn run_ssc(
             return Err(Fault::Interrupted);
         }
         send(port, &ssc::power(true))?;
-        for step in schedule.steps.iter().filter(|st| st.at_s >= t_first) {
-            let due = start + duration_s(step.at_s - t_first);
+        // Every burst, then the program's end (no bytes: the keyframes whose positions
+        // went before it are reached once their time has come).
+        let end = (program.duration_s(), k.len().saturating_sub(1), &[][..]);
+        let bursts = schedule
+            .steps
+            .iter()
+            .filter(|st| st.at_s >= t_first)
+            .map(|st| (st.at_s, st.keyframe, &st.bytes[..]))
+            .chain(std::iter::once(end));
+        for (at_s, keyframe, bytes) in bursts {
+            let due = start + held + duration_s(at_s - t_first);
             while Instant::now() < due {
                 if stop.load(Ordering::SeqCst) {
                     return Err(Fault::Interrupted);
@@ -916,9 +1067,33 @@ pub fn run_ssc(
             if stop.load(Ordering::SeqCst) {
                 return Err(Fault::Interrupted);
             }
-            send(port, &step.bytes)?;
-            let t = t_first + start.elapsed().as_secs_f64();
-            while next_key < k.len() && k[next_key].time_s <= step.at_s + 1e-9 {
+            // SSC has no speed control: the stream is the speed limit. Positions sent late
+            // all at once would jump the servos (after SIGSTOP and SIGCONT, keyframe 3
+            // straight to 9), so a late position holds the program clock instead: it goes
+            // now, and the ones after it keep their spacing.
+            let late = Instant::now().saturating_duration_since(due);
+            if late.as_secs_f64() > SSC_HOLD_AFTER_S {
+                held += late;
+                let hold = Hold {
+                    wall_s: start.elapsed().as_secs_f64(),
+                    program_s: at_s,
+                    keyframe,
+                    held_s: late.as_secs_f64(),
+                };
+                log.push(Row::new(
+                    hold.wall_s,
+                    hold.program_s,
+                    "hold",
+                    Some(hold.keyframe),
+                    hold.to_string(),
+                ));
+                holds.push(hold);
+            }
+            if !bytes.is_empty() {
+                send(port, bytes)?;
+            }
+            let t = t_first + start.elapsed().saturating_sub(held).as_secs_f64();
+            while next_key < k.len() && k[next_key].time_s <= at_s + 1e-9 {
                 reached.push((next_key, k[next_key].time_s, t));
                 log.push(
                     Row::new(
@@ -984,5 +1159,7 @@ pub fn run_ssc(
         last_reached,
         bytes_sent,
         stop: stopped,
+        holds,
+        slowed_by: 1.0,
     }
 }

@@ -48,6 +48,21 @@ pub struct Schedule {
     pub baud: u32,
     /// The program's duration \[s\].
     pub duration_s: f64,
+    /// Every ARCOS move of a joint at a SPEED (empty for SSC), for [`Schedule::strain`].
+    pub moves: Vec<Move>,
+}
+
+/// One joint's move toward a keyframe at a SPEED, as the schedule plans it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Move {
+    /// The keyframe it moves toward.
+    pub keyframe: usize,
+    /// The servo index 0–5.
+    pub joint: usize,
+    /// Ticks to go.
+    pub delta: u32,
+    /// The time it has once its POS has arrived over the line \[ms\].
+    pub available_ms: f64,
 }
 
 impl Schedule {
@@ -162,6 +177,7 @@ pub fn arcos(program: &Program, baud: u32) -> Schedule {
     let k = &program.keyframes;
     let mut steps: Vec<Step> = Vec::new();
     let mut speed_sent = [0u8; SERVO_COUNT];
+    let mut moves = Vec::new();
     for i in 1..k.len() {
         let (a, b) = (&k[i - 1], &k[i]);
         let t0 = a.time_s;
@@ -221,6 +237,12 @@ pub fn arcos(program: &Program, baud: u32) -> Schedule {
                 }
                 continue;
             }
+            moves.push(Move {
+                keyframe: i,
+                joint: j,
+                delta,
+                available_ms: t_ms - latency_ms,
+            });
             let r = rates(delta, available_ms);
             let split = r.k > 0 && r.k < delta && r.d < 127;
             if *sent != r.d {
@@ -308,6 +330,7 @@ pub fn arcos(program: &Program, baud: u32) -> Schedule {
         steps,
         baud,
         duration_s: program.duration_s(),
+        moves,
     }
 }
 
@@ -369,5 +392,258 @@ pub fn ssc(program: &Program, baud: u32, rate_hz: f64) -> Schedule {
         steps,
         baud,
         duration_s: end,
+        moves: Vec::new(),
     }
+}
+
+/// How far a schedule strains the line and the servos.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Strain {
+    /// The latest any burst with a POS leaves after its time because the line is still
+    /// busy with the bursts before it \[s\].
+    pub line_late_s: f64,
+    /// Where it is: the keyframe the burst moves toward, and its time \[s\].
+    pub line_late_at: Option<(usize, f64)>,
+    /// The latest a joint reaches a keyframe because its servo cannot make the move in
+    /// the time the line leaves it (ticks to go at the servo's maximum speed, less the
+    /// time after its POS arrives) \[s\]; the schedule asks the arm servers for the
+    /// quicker speed, and the servo lags behind.
+    pub servo_late_s: f64,
+    /// Where it is: (keyframe, servo index, ticks to go, ms the line leaves).
+    pub servo_late_at: Option<(usize, usize, u32, f64)>,
+    /// The fraction of the line's capacity used over the program.
+    pub utilisation: f64,
+}
+
+/// A burst with a POS may leave this late because the line is still busy \[s\]: the
+/// keyframe timing target of the schedule.
+pub const LINE_LATE_LIMIT_S: f64 = 0.020;
+
+/// A joint may reach its keyframe this late because its servo cannot make the move in
+/// the time the line leaves it \[s\]: the line time of a full six-joint burst (a SPEED and a
+/// POS each, 108 bytes) at the default 9600 baud, which a program moving every joint at
+/// its servo's maximum meets on the default line.
+pub fn servo_late_limit_s() -> f64 {
+    transmit_time_s(
+        2 * SERVO_COUNT * ARCOS_COMMAND_BYTES,
+        crate::link::DEFAULT_BAUD,
+    )
+}
+
+impl Strain {
+    /// Whether the schedule keeps the line on time and every joint within its servo.
+    pub fn fits(&self) -> bool {
+        // (A nanosecond of slack: the default line's full burst is the limit itself.)
+        self.line_late_s <= LINE_LATE_LIMIT_S && self.servo_late_s <= servo_late_limit_s() + 1e-9
+    }
+}
+
+impl std::fmt::Display for Strain {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "the line {:.0} % used", 100.0 * self.utilisation)?;
+        if let Some((k, t)) = self.line_late_at
+            && self.line_late_s > LINE_LATE_LIMIT_S
+        {
+            write!(
+                f,
+                ", the burst toward keyframe {k} (due at {t:.3} s) leaving {:.0} ms late (at most {:.0} ms)",
+                self.line_late_s * 1e3,
+                LINE_LATE_LIMIT_S * 1e3
+            )?;
+        }
+        if let Some((k, j, delta, ms)) = self.servo_late_at
+            && self.servo_late_s > servo_late_limit_s() + 1e-9
+        {
+            write!(
+                f,
+                ", {} reaching keyframe {k} {:.0} ms late: {delta} ticks in the {:.0} ms the line leaves are beyond its servo (at most {:.0} ms late)",
+                arm::Servo::ALL[j].name(),
+                self.servo_late_s * 1e3,
+                ms.max(0.0),
+                servo_late_limit_s() * 1e3
+            )?;
+        }
+        Ok(())
+    }
+}
+
+impl Schedule {
+    /// How far this schedule strains the line (each burst sent when the line is free,
+    /// in order) and `arm`'s servos (each move against its servo's maximum speed).
+    pub fn strain(&self, arm: &arm::Arm) -> Strain {
+        let mut free_at = f64::NEG_INFINITY;
+        let (mut line_late_s, mut line_late_at) = (0.0f64, None);
+        for st in &self.steps {
+            let start = st.at_s.max(free_at);
+            // A late POS delays its joint; a late mid-segment SPEED costs a fraction of a
+            // ms per tick it is late (it only takes the line from the POS after it).
+            let moves = st
+                .commands
+                .iter()
+                .any(|c| matches!(c, Command::ArmPos { .. }));
+            if moves && start - st.at_s > line_late_s {
+                line_late_s = start - st.at_s;
+                line_late_at = Some((st.keyframe, st.at_s));
+            }
+            free_at = start + transmit_time_s(st.bytes.len(), self.baud);
+        }
+        let servos = arm.servos();
+        let (mut servo_late_s, mut servo_late_at) = (0.0f64, None);
+        for m in &self.moves {
+            let need_s = f64::from(m.delta) / servos[m.joint].max_speed_ticks_per_s;
+            let late = need_s - m.available_ms / 1000.0;
+            if late > servo_late_s {
+                servo_late_s = late;
+                servo_late_at = Some((m.keyframe, m.joint, m.delta, m.available_ms));
+            }
+        }
+        Strain {
+            line_late_s,
+            line_late_at,
+            servo_late_s,
+            servo_late_at,
+            utilisation: self.line_utilisation(),
+        }
+    }
+}
+
+/// `program` with every keyframe time multiplied by `factor` (the same moves, slower).
+pub fn slowed(program: &Program, factor: f64) -> Program {
+    let mut p = program.clone();
+    for k in &mut p.keyframes {
+        k.time_s *= factor;
+    }
+    p
+}
+
+/// The slowest a program is run to fit a slow line: ten times its own duration.
+pub const MAX_SLOWING: f64 = 10.0;
+
+/// An ARCOS schedule that fits the line and the servos, and how much the program was
+/// slowed for it.
+#[derive(Debug, Clone)]
+pub struct Fitted {
+    /// The factor the keyframe times were multiplied by (1 when the program fits as
+    /// written).
+    pub factor: f64,
+    /// The program as it runs (`program` itself when the factor is 1).
+    pub program: Program,
+    /// Its schedule.
+    pub schedule: Schedule,
+    /// The strain of the program as written, at this baud.
+    pub as_written: Strain,
+}
+
+impl Fitted {
+    /// What the slowing means, for the terminal; `None` when the program runs as written.
+    pub fn describe(&self, baud: u32) -> Option<String> {
+        (self.factor > 1.0).then(|| {
+            format!(
+                "at {baud} baud the program runs {:.2}× slower than written, {:.3} s instead of {:.3} s: as written, {} (a faster --baud runs it as written)",
+                self.factor,
+                self.program.duration_s(),
+                self.program.duration_s() / self.factor,
+                self.as_written
+            )
+        })
+    }
+}
+
+/// The line speeds the robot's HOSTBAUD offers \[baud\], slowest first.
+pub const STANDARD_BAUDS: [u32; 7] = [1200, 2400, 4800, 9600, 19_200, 38_400, 115_200];
+
+/// Why a program cannot run over ARCOS at a baud.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "at {baud} baud the program cannot run within the servos' speeds and the line's capacity: as written, {as_written}; slowed {slowest:.0}× (the most allowed), {at_slowest}{}",
+    faster_words(*faster)
+)]
+pub struct TooSlowALine {
+    /// The line speed \[baud\].
+    pub baud: u32,
+    /// The strain as written.
+    pub as_written: Strain,
+    /// The most the program is slowed.
+    pub slowest: f64,
+    /// The strain slowed that much.
+    pub at_slowest: Strain,
+    /// The slowest of [`STANDARD_BAUDS`] above `baud` that runs the program, and the
+    /// factor it slows it by (1: as written).
+    pub faster: Option<(u32, f64)>,
+}
+
+fn faster_words(faster: Option<(u32, f64)>) -> String {
+    match faster {
+        Some((baud, f)) if f > 1.0 => {
+            format!("; --baud {baud} runs it {f:.2}× slower than written")
+        }
+        Some((baud, _)) => format!("; --baud {baud} runs it as written"),
+        None => String::new(),
+    }
+}
+
+/// The ARCOS schedule of `program` at `baud`, slowed as little as it must be to keep
+/// every burst on time on the line and every joint within its servo's speed: the
+/// program as written when it fits, else the first of the factors 1.05, 1.05², … up to
+/// [`MAX_SLOWING`] that fits (slowing is not always monotone: slower moves under 127 ms per
+/// tick go one POS per tick, which loads the line).
+///
+/// # Errors
+/// No factor up to [`MAX_SLOWING`] fits: the strain as written and at the slowest.
+pub fn arcos_fitted(
+    program: &Program,
+    arm: &arm::Arm,
+    baud: u32,
+) -> Result<Fitted, Box<TooSlowALine>> {
+    fit_at(program, arm, baud).map_err(|failed| {
+        let (as_written, slowest, at_slowest) = *failed;
+        let faster = STANDARD_BAUDS
+            .iter()
+            .filter(|&&b| b > baud)
+            .find_map(|&b| fit_at(program, arm, b).ok().map(|f| (b, f.factor)));
+        Box::new(TooSlowALine {
+            baud,
+            as_written,
+            slowest,
+            at_slowest,
+            faster,
+        })
+    })
+}
+
+/// [`arcos_fitted`] at one baud; on failure the strain as written, the slowest factor
+/// tried and the strain there.
+#[allow(clippy::type_complexity)] // a private result, read once by its one caller
+fn fit_at(
+    program: &Program,
+    arm: &arm::Arm,
+    baud: u32,
+) -> Result<Fitted, Box<(Strain, f64, Strain)>> {
+    let schedule = arcos(program, baud);
+    let as_written = schedule.strain(arm);
+    if as_written.fits() {
+        return Ok(Fitted {
+            factor: 1.0,
+            program: program.clone(),
+            schedule,
+            as_written,
+        });
+    }
+    let mut factor = 1.0f64;
+    let mut last = as_written;
+    while factor * 1.05 <= MAX_SLOWING + 1e-9 {
+        factor *= 1.05;
+        let p = slowed(program, factor);
+        let schedule = arcos(&p, baud);
+        last = schedule.strain(arm);
+        if last.fits() {
+            return Ok(Fitted {
+                factor,
+                program: p,
+                schedule,
+                as_written,
+            });
+        }
+    }
+    Err(Box::new((as_written, factor, last)))
 }

@@ -863,3 +863,207 @@ fn an_interrupt_while_connecting_ends_the_handshake() {
     assert_eq!(stop.sent, ["ARM_STOP all", "ARM_POWER 0", "CLOSE"]);
     drop(emu);
 }
+
+/// A port that, once `armed`, stops the runner for `pause` inside its next read (or write,
+/// for SSC, which never reads), as SIGSTOP and SIGCONT do, and notes when it went on.
+struct Pausing<P> {
+    inner: P,
+    armed: Arc<AtomicBool>,
+    pause: std::time::Duration,
+    on_read: bool,
+    resumed: Arc<std::sync::Mutex<Option<std::time::Instant>>>,
+}
+
+impl<P> Pausing<P> {
+    fn hold(&mut self) {
+        if self.armed.swap(false, Ordering::SeqCst) {
+            std::thread::sleep(self.pause);
+            *self.resumed.lock().unwrap() = Some(std::time::Instant::now());
+        }
+    }
+}
+
+impl<P: std::io::Read> std::io::Read for Pausing<P> {
+    fn read(&mut self, buf: &mut [u8]) -> std::io::Result<usize> {
+        if self.on_read {
+            self.hold();
+        }
+        self.inner.read(buf)
+    }
+}
+
+impl<P: std::io::Write> std::io::Write for Pausing<P> {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        let n = self.inner.write(buf)?;
+        if !self.on_read {
+            self.hold();
+        }
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.inner.flush()
+    }
+}
+
+/// Arms `flag` once the emulator has received `n` commands that `count` accepts.
+fn arm_after(
+    emu: &Emulator,
+    flag: &AtomicBool,
+    n: usize,
+    done: &AtomicBool,
+    count: impl Fn(&ReceivedCommand) -> bool,
+) {
+    let until = std::time::Instant::now() + std::time::Duration::from_secs(60);
+    while !done.load(Ordering::SeqCst) && std::time::Instant::now() < until {
+        if emu
+            .record()
+            .commands
+            .iter()
+            .filter(|c| count(&c.command))
+            .count()
+            >= n
+        {
+            flag.store(true, Ordering::SeqCst);
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+}
+
+/// What broke: an SSC run paused (SIGSTOP) and resumed (SIGCONT) sent every position due
+/// in the pause at once: the servos jumped from keyframe 3 to 9. Now the program clock is
+/// held: measured at the controller, no servo is ever sent farther from its last position
+/// than its speed covers in the time between them, and the program still completes.
+#[test]
+fn a_paused_ssc_run_holds_its_clock_and_never_jumps_a_servo() {
+    let _shared = shared();
+    let arm = Arm::nominal();
+    let program = short_program();
+    let emu = Emulator::start(EmulatorConfig::new(Protocol::Ssc, arm.clone())).unwrap();
+    let armed = Arc::new(AtomicBool::new(false));
+    let resumed = Arc::new(std::sync::Mutex::new(None));
+    let mut port = Pausing {
+        inner: executor::link::open(emu.path(), 9600).unwrap(),
+        armed: Arc::clone(&armed),
+        pause: std::time::Duration::from_millis(1500),
+        on_read: false,
+        resumed: Arc::clone(&resumed),
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    let done = AtomicBool::new(false);
+    let report = std::thread::scope(|scope| {
+        scope.spawn(|| {
+            arm_after(&emu, &armed, 40, &done, |c| {
+                matches!(c, ReceivedCommand::Ssc(SscCommand::Position { .. }))
+            });
+        });
+        let r = run_ssc(
+            &mut port,
+            &program,
+            &arm,
+            &options(),
+            Log::memory(),
+            &stop,
+            &mut |_| {},
+        );
+        done.store(true, Ordering::SeqCst);
+        r
+    });
+    std::thread::sleep(std::time::Duration::from_millis(150));
+    assert!(resumed.lock().unwrap().is_some(), "the pause never came");
+    assert!(report.fault.is_none(), "{:?}", report.fault);
+    assert_eq!(report.last_reached, Some(program.keyframes.len() - 1));
+    let longest = report.holds.iter().map(|h| h.held_s).fold(0.0, f64::max);
+    assert!(longest >= 1.4, "{:?}", report.holds);
+    assert!(
+        report.log.rows().iter().any(|r| r.event == "hold"),
+        "no hold row in the log"
+    );
+    let record = emu.stop();
+    // Per servo, consecutive positions as the controller received them: the step is
+    // within the servo's speed over the time between them (50 ms of line and scheduling
+    // jitter, a tick of rounding).
+    for j in 0..6u8 {
+        let speed = if j < 5 {
+            arm.joints[usize::from(j)].servo.max_speed_ticks_per_s
+        } else {
+            arm.gripper.servo.max_speed_ticks_per_s
+        };
+        let mut last: Option<(f64, u8)> = None;
+        for c in &record.commands {
+            let ReceivedCommand::Ssc(SscCommand::Position { servo, position }) = c.command else {
+                continue;
+            };
+            if servo != j {
+                continue;
+            }
+            if let Some((t, p)) = last {
+                let step = f64::from(position.abs_diff(p));
+                let allowed = speed * (c.time_s - t + 0.05) + 1.0;
+                assert!(
+                    step <= allowed,
+                    "servo {j}: {p} → {position} in {:.3} s (at most {allowed:.1} ticks)",
+                    c.time_s - t
+                );
+            }
+            last = Some((c.time_s, position));
+        }
+    }
+}
+
+/// A paused ARCOS run does not catch up: the first turn of its loop after the pause stops
+/// the arm (ARM_STOP all) before any late burst is sent, and says why.
+#[test]
+fn a_paused_arcos_run_stops_before_sending_a_late_burst() {
+    let _shared = shared();
+    let arm = Arm::nominal();
+    let program = short_program();
+    let before = std::time::Instant::now();
+    let emu = Emulator::start(EmulatorConfig::new(Protocol::Arcos, arm.clone())).unwrap();
+    let armed = Arc::new(AtomicBool::new(false));
+    let resumed = Arc::new(std::sync::Mutex::new(None));
+    let mut port = Pausing {
+        inner: executor::link::open(emu.path(), 9600).unwrap(),
+        armed: Arc::clone(&armed),
+        pause: std::time::Duration::from_millis(1500),
+        on_read: true,
+        resumed: Arc::clone(&resumed),
+    };
+    let stop = Arc::new(AtomicBool::new(false));
+    let done = AtomicBool::new(false);
+    let report = std::thread::scope(|scope| {
+        scope.spawn(|| {
+            // The first burst of the program is out: the next is due within 1.2 s.
+            arm_after(&emu, &armed, 1, &done, |c| {
+                matches!(c, ReceivedCommand::Arcos(Command::ArmPos { .. }))
+            });
+        });
+        let r = run_arcos(
+            &mut port,
+            &program,
+            &arm,
+            &options(),
+            Log::memory(),
+            &stop,
+            &mut |_| {},
+        );
+        done.store(true, Ordering::SeqCst);
+        r
+    });
+    std::thread::sleep(std::time::Duration::from_millis(150));
+    let resumed = resumed.lock().unwrap().expect("the pause never came");
+    assert!(
+        matches!(report.fault, Some(Fault::HeldUp { gap_s, .. }) if gap_s >= 1.4),
+        "{:?}",
+        report.fault
+    );
+    assert_eq!(report.stop.clone().unwrap().sent, ["ARM_STOP all", "CLOSE"]);
+    let record = emu.stop();
+    // Nothing of the program arrived after the pause (the emulator's clock started after
+    // `before`, so this bound is late by a hair, never early).
+    let resumed_s = resumed.duration_since(before).as_secs_f64();
+    let late: Vec<_> = program_commands(&record, resumed_s).into_iter().collect();
+    assert!(late.is_empty(), "sent after the pause: {late:?}");
+    assert!(no_pos_after_stop(&record).is_some(), "no ARM_STOP all");
+}

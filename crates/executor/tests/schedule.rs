@@ -211,3 +211,131 @@ fn the_dry_run_lists_every_burst_from_the_resumed_keyframe_with_its_bytes() {
             .all(|st| st.describe().starts_with("servo "))
     );
 }
+
+/// On the servers' model with the line's delivery, each servo following the servers'
+/// steps no faster than its maximum speed (a step is made at the later of the servers'
+/// step and the servo's previous step plus its tick time): the worst keyframe error \[s\].
+fn followed_error(program: &Program, sched: &schedule::Schedule, arm: &Arm) -> f64 {
+    let servos = arm.servos();
+    let mut steps = servers::servers(program.keyframes[0].ticks, &servers::deliver(sched));
+    let mut last = [f64::NEG_INFINITY; 6];
+    for st in &mut steps {
+        let tick_s = 1.0 / servos[st.joint].max_speed_ticks_per_s;
+        st.time_s = st.time_s.max(last[st.joint] + tick_s);
+        last[st.joint] = st.time_s;
+    }
+    servers::arrivals(program, &steps)
+        .iter()
+        .map(|a| a.error_s(program).abs())
+        .fold(0.0, f64::max)
+}
+
+/// What broke: at a low `--baud` the schedule asked for 1 ms per tick (1000 ticks/s,
+/// against the servos' 100) and more than the line carries. Now a schedule is checked:
+/// at every baud it either is refused or, slowed as it says, every servo, following the
+/// servers' model fed by the line (a model the check does not use) no faster than its
+/// maximum speed, reaches every keyframe of the slowed program within the 20 ms timing
+/// target plus the lag the check allows.
+#[test]
+fn at_every_baud_the_program_runs_within_the_servos_and_the_line_or_is_refused() {
+    let p = stacking();
+    let arm = Arm::nominal();
+    // The defect, seen on the model: as written at 1200 baud the keyframes are missed by
+    // far more than 20 ms and joints step at 1 ms.
+    let bound = 0.020 + schedule::servo_late_limit_s();
+    let as_written = schedule::arcos(&p, 1200);
+    let worst = followed_error(&p, &as_written, &arm);
+    assert!(worst > 5.0 * bound, "{worst} s");
+    assert!(!as_written.strain(&arm).fits());
+    let mut ran = Vec::new();
+    for baud in [300, 600, 1200, 2400, 4800, 9600, 19_200, 115_200] {
+        match schedule::arcos_fitted(&p, &arm, baud) {
+            Ok(f) => {
+                let worst = followed_error(&f.program, &f.schedule, &arm);
+                assert!(worst <= bound, "{baud} baud ×{}: {worst} s", f.factor);
+                assert_eq!(f.program.keyframes.len(), p.keyframes.len());
+                assert!(
+                    (f.program.duration_s() - f.factor * p.duration_s()).abs() < 1e-9,
+                    "{baud}"
+                );
+                ran.push((baud, f.factor));
+            }
+            Err(e) => {
+                assert!(!e.as_written.fits() && !e.at_slowest.fits(), "{baud}");
+                // The faster baud it names does run the program.
+                let (b, factor) = e.faster.expect("a faster baud runs it");
+                let f = schedule::arcos_fitted(&p, &arm, b).expect("the named baud runs it");
+                assert_eq!(f.factor, factor);
+            }
+        }
+    }
+    // As written from 4800 baud up; below, refused (slowing only adds one-tick POS of
+    // the slow moves to the line), naming 4800.
+    assert_eq!(
+        ran,
+        [(4800, 1.0), (9600, 1.0), (19_200, 1.0), (115_200, 1.0)]
+    );
+    let e = schedule::arcos_fitted(&p, &arm, 1200).unwrap_err();
+    assert_eq!(e.faster, Some((4800, 1.0)));
+    assert!(
+        e.to_string().ends_with("; --baud 4800 runs it as written"),
+        "{e}"
+    );
+}
+
+/// Every joint moving 100 ticks in a second, at its servos' maximum: at 2400 baud the
+/// burst's line time (0.45 s) leaves the last joints too little, so the program runs
+/// slowed, as little as it must be, and then every servo makes every keyframe.
+#[test]
+fn a_fast_program_on_a_slow_line_runs_slowed_just_enough() {
+    let arm = Arm::nominal();
+    let p = Program {
+        keyframes: vec![
+            Keyframe {
+                time_s: 0.0,
+                ticks: [77; 6],
+                label: "start".into(),
+            },
+            Keyframe {
+                time_s: 1.0,
+                ticks: [177; 6],
+                label: "there".into(),
+            },
+        ],
+        ..Program::default()
+    };
+    let bound = 0.020 + schedule::servo_late_limit_s();
+    assert!(followed_error(&p, &schedule::arcos(&p, 2400), &arm) > bound);
+    let f = schedule::arcos_fitted(&p, &arm, 2400).unwrap();
+    assert!(f.factor > 1.0 && f.factor < 2.0, "{}", f.factor);
+    assert!(followed_error(&f.program, &f.schedule, &arm) <= bound);
+    // One step of 1.05 less does not fit: the slowing is the least of its steps.
+    let less = schedule::slowed(&p, f.factor / 1.05);
+    assert!(!schedule::arcos(&less, 2400).strain(&arm).fits());
+    let words = f.describe(2400).unwrap();
+    assert!(
+        words.starts_with("at 2400 baud the program runs"),
+        "{words}"
+    );
+    assert_eq!(schedule::arcos_fitted(&p, &arm, 9600).unwrap().factor, 1.0);
+}
+
+/// Random valid programs at the default line run as written, and at 4800 baud each is
+/// either slowed into the servers' model's 20 ms or refused.
+#[test]
+fn random_programs_run_as_written_at_9600_and_fit_when_slowed() {
+    let arm = Arm::nominal();
+    let mut rng = StdRng::seed_from_u64(5);
+    for case in 0..40 {
+        let p = random_program(&mut rng);
+        let f = schedule::arcos_fitted(&p, &arm, 9600).unwrap();
+        assert_eq!(f.factor, 1.0, "case {case}: {}", f.as_written);
+        let bound = 0.020 + schedule::servo_late_limit_s();
+        for baud in [9600, 4800] {
+            if let Ok(f) = schedule::arcos_fitted(&p, &arm, baud) {
+                let worst = followed_error(&f.program, &f.schedule, &arm);
+                assert!(worst <= bound, "case {case} at {baud}: {worst} s");
+            }
+        }
+    }
+}

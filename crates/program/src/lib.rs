@@ -37,6 +37,7 @@ mod file;
 mod hash;
 mod simulation;
 mod trace;
+mod written_for;
 
 pub use check::{AboveCheck, Checks, LineCheck, distance_to_segment};
 pub use commanded::commanded_states;
@@ -46,6 +47,7 @@ pub use file::{COUNT_KEY, END, HEADER, LINE_TOLERANCE_KEY, MAGIC, MAX_DURATION_S
 pub use hash::arm_hash;
 pub use simulation::{RATE_RANGE_HZ, RateError, Simulation, check_rate};
 pub use trace::{MAX_GRID_SAMPLES, Sample, Trace};
+pub use written_for::{ARM_VALUES_KEY, Changed, OtherArm, arm_values, record_arm};
 
 use arm::{SERVO_COUNT, Ticks};
 
@@ -109,14 +111,6 @@ impl Program {
     /// ([`LINE_TOLERANCE_KEY`]).
     pub fn line_tolerance_m(&self) -> Option<f64> {
         self.meta(LINE_TOLERANCE_KEY).and_then(|v| v.parse().ok())
-    }
-
-    /// The name of the arm description the program was written for (its `arm`
-    /// metadata, `unnamed` without), when its `arm-hash` is not `arm`'s; `None` when it
-    /// is `arm`'s or the program does not say.
-    pub fn other_arm(&self, arm: &arm::Arm) -> Option<&str> {
-        let hash = self.meta("arm-hash")?;
-        (hash != arm_hash(arm)).then(|| self.meta("arm").unwrap_or("unnamed"))
     }
 
     /// Sets (or adds) a `key: value` preamble line.
@@ -199,13 +193,14 @@ mod tests {
     fn a_program_for_another_arm_names_it() {
         let arm = arm::Arm::nominal();
         let mut p = program(&["start"]);
-        assert_eq!(p.other_arm(&arm), None);
+        assert_eq!(p.written_for_other(&arm), None);
         p.set_meta("arm-hash", &arm_hash(&arm));
-        assert_eq!(p.other_arm(&arm), None);
+        assert_eq!(p.written_for_other(&arm), None);
         p.set_meta("arm-hash", "0123456789abcdef");
-        assert_eq!(p.other_arm(&arm), Some("unnamed"));
+        let name = |p: &Program| p.written_for_other(&arm).map(|o| o.recorded_name);
+        assert_eq!(name(&p).as_deref(), Some("unnamed"));
         p.set_meta("arm", "my arm");
-        assert_eq!(p.other_arm(&arm), Some("my arm"));
+        assert_eq!(name(&p).as_deref(), Some("my arm"));
     }
 
     #[test]

@@ -115,6 +115,32 @@ impl Arm {
         render::render(self)
     }
 
+    /// Every value of the description but its name, as `(dotted.key, value)` sorted by
+    /// key (`geometry.l_cl1`, `servo.base.sign`, …), the values as TOML writes them. Two descriptions differ exactly where these do (and
+    /// in the name).
+    pub fn fields(&self) -> Vec<(String, String)> {
+        fn walk(prefix: &str, table: &toml::Table, out: &mut Vec<(String, String)>) {
+            for (key, value) in table {
+                let path = if prefix.is_empty() {
+                    key.clone()
+                } else {
+                    format!("{prefix}.{key}")
+                };
+                match value {
+                    toml::Value::Table(t) => walk(&path, t, out),
+                    v => out.push((path, v.to_string())),
+                }
+            }
+        }
+        let mut out = Vec::new();
+        // The rendered text is the crate's own and reads back (its tests check it).
+        if let Ok(table) = self.to_toml().parse::<toml::Table>() {
+            walk("", &table, &mut out);
+        }
+        out.retain(|(k, _)| k != "name");
+        out
+    }
+
     /// Joint limits `(lowest, highest)` \[rad\] of one joint.
     pub fn limits(&self, joint: Joint) -> (f64, f64) {
         self.limits[joint.index()]

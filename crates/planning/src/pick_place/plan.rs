@@ -1070,8 +1070,7 @@ impl<'a> Planner<'a> {
             ..Program::default()
         };
         program.set_meta("task", &task.name);
-        program.set_meta("arm", &arm.name);
-        program.set_meta("arm-hash", &program::arm_hash(arm));
+        program::record_arm(&mut program, arm);
         program.set_meta("generator", &format!("pioneer-arm pick-place {source}"));
         program.set_meta(
             "line-tolerance-m",

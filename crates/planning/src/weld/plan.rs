@@ -726,8 +726,7 @@ fn build(
         ..Program::default()
     };
     program.set_meta("task", &job.name);
-    program.set_meta("arm", &arm.name);
-    program.set_meta("arm-hash", &program::arm_hash(arm));
+    program::record_arm(&mut program, arm);
     program.set_meta("generator", &format!("pioneer-arm weld {source}"));
     program.set_meta("stick-out-m", &format!("{}", job.stick_out_m));
     let faults = program.validate(arm);
