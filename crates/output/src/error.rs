@@ -26,11 +26,36 @@ pub enum OutputError {
         /// The destination.
         path: PathBuf,
     },
-    /// The destination is a file this run reads (a task written over by its program).
-    #[error("cannot write {path}: it is an input of this run")]
+    /// The destination exists and is neither a regular file nor a directory (a terminal,
+    /// a serial port, a pipe): an output is a regular file or a new one.
+    #[error("cannot write {path}: it is {kind}, not a regular file")]
+    NotARegularFile {
+        /// The destination.
+        path: PathBuf,
+        /// What it is ("a character device", "a named pipe", ...).
+        kind: &'static str,
+    },
+    /// The destination is a file this run reads (a task written over by its program), by
+    /// its path or through any link to it.
+    #[error("cannot write {path}: {label} would overwrite {input}, an input of this run")]
     IsAnInput {
         /// The destination.
         path: PathBuf,
+        /// The output, as its writer described it.
+        label: String,
+        /// The input, as it was named.
+        input: PathBuf,
+    },
+    /// Two outputs of one run are one file (or one lies below the other): one would
+    /// replace the other.
+    #[error("cannot write {path}: it is both {first} and {second}")]
+    Clash {
+        /// The destination.
+        path: PathBuf,
+        /// The output staged first, as its writer described it.
+        first: String,
+        /// The output staged second.
+        second: String,
     },
     /// An I/O operation failed.
     #[error("cannot write {path}: {source}")]
@@ -49,7 +74,9 @@ impl OutputError {
             OutputError::NotADirectory { path, .. }
             | OutputError::IsADirectory { path }
             | OutputError::NotAFile { path }
-            | OutputError::IsAnInput { path }
+            | OutputError::NotARegularFile { path, .. }
+            | OutputError::IsAnInput { path, .. }
+            | OutputError::Clash { path, .. }
             | OutputError::Io { path, .. } => path,
         }
     }
@@ -69,7 +96,20 @@ mod tests {
             },
             OutputError::IsADirectory { path: p.clone() },
             OutputError::NotAFile { path: p.clone() },
-            OutputError::IsAnInput { path: p.clone() },
+            OutputError::NotARegularFile {
+                path: p.clone(),
+                kind: "a character device",
+            },
+            OutputError::IsAnInput {
+                path: p.clone(),
+                label: "the program (-o out/a.csv)".to_string(),
+                input: PathBuf::from("task.toml"),
+            },
+            OutputError::Clash {
+                path: p.clone(),
+                first: "the program (-o out/a.csv)".to_string(),
+                second: "a.csv of the charts (--out out)".to_string(),
+            },
             OutputError::Io {
                 path: p.clone(),
                 source: std::io::Error::other("full"),

@@ -3,140 +3,21 @@
 use std::ffi::OsString;
 use std::fs;
 use std::io::Write;
-use std::path::{Component, Path, PathBuf};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::path::{Path, PathBuf};
 
+use crate::clash::{self, Output};
+use crate::land::{self, Landing, create_dirs, io, remove_created, sibling_temp};
+use crate::path::{check, nearest_existing_dir, resolve, same_file, shown};
 use crate::{OutputError, registry};
-
-/// A counter that makes the names of staging directories and temporary files unique
-/// within the process (the process id makes them unique across processes).
-static NEXT: AtomicUsize = AtomicUsize::new(0);
-
-fn io(path: &Path) -> impl FnOnce(std::io::Error) -> OutputError + '_ {
-    move |source| OutputError::Io {
-        path: path.to_path_buf(),
-        source,
-    }
-}
-
-/// Checks that `dest` can be a file: it has a file name, it is not a directory, and its
-/// nearest existing ancestor is a directory. Nothing is created.
-pub fn check_destination(dest: &Path) -> Result<(), OutputError> {
-    if dest.file_name().is_none() {
-        return Err(OutputError::NotAFile {
-            path: dest.to_path_buf(),
-        });
-    }
-    if dest.is_dir() {
-        return Err(OutputError::IsADirectory {
-            path: dest.to_path_buf(),
-        });
-    }
-    nearest_existing_dir(dest).map(|_| ())
-}
-
-/// The nearest ancestor of `dest` (not `dest` itself) that exists; an error when that
-/// ancestor is not a directory.
-fn nearest_existing_dir(dest: &Path) -> Result<PathBuf, OutputError> {
-    let abs = absolute(dest)?;
-    let mut at = abs.parent();
-    while let Some(dir) = at {
-        match fs::metadata(dir) {
-            Ok(m) if m.is_dir() => return Ok(dir.to_path_buf()),
-            Ok(_) => {
-                return Err(OutputError::NotADirectory {
-                    path: dest.to_path_buf(),
-                    ancestor: dir.to_path_buf(),
-                });
-            }
-            Err(e) if e.kind() == std::io::ErrorKind::NotFound => at = dir.parent(),
-            // "Not a directory" from the OS: a component further up is a file; keep
-            // climbing to name it.
-            Err(e) if e.raw_os_error() == Some(20) => at = dir.parent(),
-            Err(source) => {
-                return Err(OutputError::Io {
-                    path: dest.to_path_buf(),
-                    source,
-                });
-            }
-        }
-    }
-    Err(OutputError::NotAFile {
-        path: dest.to_path_buf(),
-    })
-}
-
-/// `path` made absolute against the current directory, with `.` and `..` folded
-/// lexically (never above the root).
-fn absolute(path: &Path) -> Result<PathBuf, OutputError> {
-    let abs = std::path::absolute(path).map_err(io(path))?;
-    let mut out = PathBuf::new();
-    for c in abs.components() {
-        match c {
-            Component::CurDir => {}
-            Component::ParentDir => {
-                out.pop();
-            }
-            other => out.push(other),
-        }
-    }
-    Ok(out)
-}
-
-/// The missing ancestors of `dir`, outermost first.
-fn missing_dirs(dir: &Path) -> Vec<PathBuf> {
-    let mut missing: Vec<PathBuf> = dir
-        .ancestors()
-        .take_while(|d| !d.as_os_str().is_empty() && fs::metadata(d).is_err())
-        .map(Path::to_path_buf)
-        .collect();
-    missing.reverse();
-    missing
-}
-
-/// Creates `dir` and its missing ancestors, appending the ones it made to `created`
-/// (outermost first), so that a failure can take them away again.
-fn create_dirs(dir: &Path, created: &mut Vec<PathBuf>, dest: &Path) -> Result<(), OutputError> {
-    for d in missing_dirs(dir) {
-        match registry::create_dir(&d) {
-            Ok(()) => created.push(d),
-            Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists && d.is_dir() => {}
-            Err(source) => {
-                return Err(OutputError::Io {
-                    path: dest.to_path_buf(),
-                    source,
-                });
-            }
-        }
-    }
-    Ok(())
-}
-
-/// Removes directories this process created, innermost first, as long as they are empty.
-fn remove_created(created: &[PathBuf]) {
-    for d in created.iter().rev() {
-        let _ = fs::remove_dir(d);
-    }
-}
-
-/// A temporary name beside `dest`, in the same directory (so a rename replaces `dest`
-/// atomically). Short, so that it fits wherever `dest` does.
-fn sibling_temp(dest: &Path) -> PathBuf {
-    let n = NEXT.fetch_add(1, Ordering::Relaxed);
-    let name = format!(".pioneer-arm-{}-{n}.tmp", std::process::id());
-    match dest.parent() {
-        Some(dir) => dir.join(name),
-        None => PathBuf::from(name),
-    }
-}
 
 /// Writes `bytes` to `dest` atomically: into a temporary file in the same directory,
 /// flushed to disk, then renamed over `dest`. On any failure `dest` is as it was and
 /// nothing is left behind (directories this call created are removed again).
 pub fn write_atomic(dest: &Path, bytes: &[u8]) -> Result<(), OutputError> {
-    check_destination(dest)?;
-    let abs = absolute(dest)?;
+    let abs = resolve(dest)?;
+    check(dest, &abs)?;
     let dir = abs.parent().unwrap_or(Path::new("/"));
+    crate::sweep::sweep(dir);
     let mut created = Vec::new();
     let result = create_dirs(dir, &mut created, dest).and_then(|()| {
         let temp = sibling_temp(&abs);
@@ -160,15 +41,32 @@ pub fn write_atomic(dest: &Path, bytes: &[u8]) -> Result<(), OutputError> {
     result
 }
 
-/// One staged file.
+/// One staged file or directory.
 #[derive(Debug)]
 struct Entry {
-    /// The destination as the caller named it (for messages and the returned list).
+    /// The destination as it is named in messages and the returned list: as the caller
+    /// named it, or resolved where it holds `..`.
     dest: PathBuf,
-    /// The destination made absolute.
+    /// The destination, resolved as the operating system resolves it.
     abs: PathBuf,
     /// Where the writer writes it.
     staged: PathBuf,
+    /// What it is, for messages.
+    label: String,
+    /// The hash of the bytes this staging wrote to it ([`Staging::write_as`]), to tell at
+    /// the commit whether a writer of a staged directory wrote over it.
+    written: Option<u64>,
+}
+
+impl Entry {
+    fn output(&self, is_dir: bool) -> Output<'_> {
+        Output {
+            dest: &self.dest,
+            abs: &self.abs,
+            label: &self.label,
+            is_dir,
+        }
+    }
 }
 
 /// A set of output files that land together at [`commit`](Staging::commit), or not at all.
@@ -189,11 +87,14 @@ struct Entry {
 /// ```
 #[derive(Debug, Default)]
 pub struct Staging {
-    /// The staging directory, made with the first staged file.
+    /// The staging directory, made with the first staged file. Files are staged in
+    /// `files/`, which mirrors their absolute paths; each directory in a mirror of its
+    /// own, `dN/`, so that a file staged below a staged directory and a file its writer
+    /// writes at the same place stay apart until the commit finds the clash.
     root: Option<PathBuf>,
     entries: Vec<Entry>,
-    /// Staged directories (destination, destination made absolute, staged): every file
-    /// written below the staged one lands below the destination.
+    /// Staged directories: every file written below the staged one lands below the
+    /// destination.
     dirs: Vec<Entry>,
     /// Files no destination may be (the run's inputs).
     protected: Vec<PathBuf>,
@@ -206,59 +107,130 @@ impl Staging {
     }
 
     /// Stages `dest`: checks that it can be written and returns the path a writer should
-    /// write it to now (its parent directory exists). Staging one destination twice gives
-    /// the same path.
+    /// write it to now (its parent directory exists). Named by its path in messages.
     pub fn path(&mut self, dest: &Path) -> Result<PathBuf, OutputError> {
-        check_destination(dest)?;
-        let abs = absolute(dest)?;
-        if self.protected.iter().any(|p| same_file(p, &abs)) {
-            return Err(OutputError::IsAnInput {
-                path: dest.to_path_buf(),
-            });
-        }
-        if let Some(e) = self.entries.iter().find(|e| e.abs == abs) {
-            return Ok(e.staged.clone());
-        }
-        let staged = self.mirror(dest, &abs)?;
+        self.path_as(dest, &dest.display().to_string())
+    }
+
+    /// [`path`](Staging::path), the output described as `label` in messages ("the
+    /// program (-o prog.csv)"). A destination that another output of this staging is
+    /// (by path once resolved, or as an existing file through another link), or that lies
+    /// below or above another, is refused, naming both.
+    pub fn path_as(&mut self, dest: &Path, label: &str) -> Result<PathBuf, OutputError> {
+        let abs = self.check_as(dest, label)?;
+        // Below a staged directory: staged inside it, where that directory's pages find
+        // it (their links are checked as they are written).
+        let inside = self.dirs.iter().find_map(|d| {
+            let rel = abs.strip_prefix(&d.abs).ok()?;
+            Some((
+                d.staged.join(rel),
+                format!("{} of {}", rel.display(), d.label),
+            ))
+        });
+        let staged = match inside {
+            Some((staged, first)) if staged.exists() => {
+                return Err(OutputError::Clash {
+                    path: dest.to_path_buf(),
+                    first,
+                    second: label.to_string(),
+                });
+            }
+            Some((staged, _)) => staged,
+            None => self.mirror(dest, Path::new("files"), &abs)?,
+        };
         if let Some(dir) = staged.parent() {
             registry::create_dir_all(dir).map_err(io(dest))?;
         }
         self.entries.push(Entry {
-            dest: dest.to_path_buf(),
+            dest: shown(dest, &abs),
             abs,
             staged: staged.clone(),
+            label: label.to_string(),
+            written: None,
         });
         Ok(staged)
+    }
+
+    /// Checks, as [`path_as`](Staging::path_as) does, that `dest` could be staged, without
+    /// staging it or making anything: for an output written otherwise (a log written as
+    /// a run goes). Returns the path to write it at, resolved as the operating system
+    /// resolves it.
+    pub fn check_as(&self, dest: &Path, label: &str) -> Result<PathBuf, OutputError> {
+        let abs = resolve(dest)?;
+        check(dest, &abs)?;
+        if let Some(input) = self.protected.iter().find(|p| same_file(p, &abs)) {
+            return Err(OutputError::IsAnInput {
+                path: dest.to_path_buf(),
+                label: label.to_string(),
+                input: input.clone(),
+            });
+        }
+        let new = Output {
+            dest,
+            abs: &abs,
+            label,
+            is_dir: false,
+        };
+        self.check_clash(&new)?;
+        Ok(abs)
+    }
+
+    fn check_clash(&self, new: &Output) -> Result<(), OutputError> {
+        let staged: Vec<Output> = self
+            .entries
+            .iter()
+            .map(|e| e.output(false))
+            .chain(self.dirs.iter().map(|d| d.output(true)))
+            .collect();
+        clash::check_new(&staged, new)
     }
 
     /// Stages the directory `dest`: returns a directory (it exists) below which writers
     /// may write any files; at the commit each of them lands at the same relative path
     /// below `dest`. Files already below `dest` that are not written stay as they are.
     pub fn dir(&mut self, dest: &Path) -> Result<PathBuf, OutputError> {
+        self.dir_as(dest, &dest.display().to_string())
+    }
+
+    /// [`dir`](Staging::dir), the directory described as `label` in messages ("the
+    /// charts (--out r)"); each file below it is described as `NAME of LABEL`.
+    pub fn dir_as(&mut self, dest: &Path, label: &str) -> Result<PathBuf, OutputError> {
         if dest.exists() && !dest.is_dir() {
             return Err(OutputError::NotADirectory {
                 path: dest.to_path_buf(),
                 ancestor: dest.to_path_buf(),
             });
         }
-        // The check of the nearest existing ancestor, as for a file inside it.
-        nearest_existing_dir(&dest.join("x"))?;
-        let abs = absolute(dest)?;
+        // Resolved as the parent of a file inside it, and the check of the nearest
+        // existing ancestor as for that file.
+        let inside = resolve(&dest.join("x"))?;
+        nearest_existing_dir(dest, &inside)?;
+        let abs = inside.parent().unwrap_or(Path::new("/")).to_path_buf();
         if let Some(e) = self.dirs.iter().find(|e| e.abs == abs) {
             return Ok(e.staged.clone());
         }
-        let staged = self.mirror(dest, &abs)?;
+        self.check_clash(&Output {
+            dest,
+            abs: &abs,
+            label,
+            is_dir: true,
+        })?;
+        let sub = PathBuf::from(format!("d{}", self.dirs.len()));
+        let staged = self.mirror(dest, &sub, &abs)?;
         registry::create_dir_all(&staged).map_err(io(dest))?;
         self.dirs.push(Entry {
-            dest: dest.to_path_buf(),
+            dest: shown(dest, &abs),
             abs,
             staged: staged.clone(),
+            label: label.to_string(),
+            written: None,
         });
         Ok(staged)
     }
 
-    /// Where `abs` is staged (the staging directory is made with the first call).
-    fn mirror(&mut self, dest: &Path, abs: &Path) -> Result<PathBuf, OutputError> {
+    /// Where `abs` is staged in the mirror `sub` (the staging directory is made with the
+    /// first call).
+    fn mirror(&mut self, dest: &Path, sub: &Path, abs: &Path) -> Result<PathBuf, OutputError> {
         let root = match &self.root {
             Some(r) => r.clone(),
             None => {
@@ -267,7 +239,7 @@ impl Staging {
                 r
             }
         };
-        Ok(root.join(abs.strip_prefix("/").unwrap_or(abs)))
+        Ok(root.join(sub).join(abs.strip_prefix("/").unwrap_or(abs)))
     }
 
     /// The destination of a staged path (a staged file, or a path below a staged
@@ -289,99 +261,118 @@ impl Staging {
     /// `text` (an error message of a writer) with every staged path replaced by its
     /// absolute destination, so that messages never name the staging directory.
     pub fn unstage_message(&self, text: &str) -> String {
-        match &self.root {
-            Some(root) => text.replace(&root.display().to_string(), ""),
-            None => text.to_string(),
-        }
+        let Some(root) = &self.root else {
+            return text.to_string();
+        };
+        let mut mirrors: Vec<String> = (0..self.dirs.len())
+            .map(|i| root.join(format!("d{i}")).display().to_string())
+            .collect();
+        mirrors.push(root.join("files").display().to_string());
+        // The longest first: `d1` is a prefix of `d10`.
+        mirrors.sort_by_key(|m| std::cmp::Reverse(m.len()));
+        mirrors
+            .iter()
+            .fold(text.to_string(), |t, m| t.replace(m.as_str(), ""))
     }
 
-    /// Refuses, at the commit, any destination that is the file `input` (the same file,
-    /// through any path or link): a run never writes over what it reads.
+    /// Refuses any destination that is the file `input` (the same file, through any path
+    /// or link), when it is staged and again at the commit: a run never writes over what
+    /// it reads.
     pub fn protect(&mut self, input: &Path) {
         self.protected.push(input.to_path_buf());
     }
 
     /// Stages `dest` with these bytes.
     pub fn write(&mut self, dest: &Path, bytes: &[u8]) -> Result<(), OutputError> {
-        let staged = self.path(dest)?;
-        fs::write(&staged, bytes).map_err(io(dest))
+        self.write_as(dest, &dest.display().to_string(), bytes)
+    }
+
+    /// [`write`](Staging::write), the file described as `label` in messages.
+    pub fn write_as(&mut self, dest: &Path, label: &str, bytes: &[u8]) -> Result<(), OutputError> {
+        let staged = self.path_as(dest, label)?;
+        fs::write(&staged, bytes).map_err(io(dest))?;
+        if let Some(e) = self.entries.last_mut() {
+            e.written = Some(hash(bytes));
+        }
+        Ok(())
     }
 
     /// Puts every staged file in place and returns the destinations, in the order they
-    /// were staged. First every file is flushed to disk, the destination directories are
-    /// made and files bound for another file system are copied beside their destination;
-    /// only when all of that succeeded are the files renamed into place (renames within a
-    /// directory that exists do not fail for want of space). On an error before the
-    /// renames, nothing outside the staging directory has changed.
+    /// were staged (the files of a staged directory in the order of their paths). First
+    /// the files are checked: no two at one place, none an input. Then each is flushed,
+    /// its directory made and the file put beside its destination, and every file it
+    /// replaces kept aside; only when all of that succeeded are the files renamed into
+    /// place, and a rename that fails puts back every file replaced before it. On an
+    /// error, every destination is as it was.
     pub fn commit(mut self) -> Result<Vec<PathBuf>, OutputError> {
         let _commit = registry::COMMIT.lock();
-        let mut entries = std::mem::take(&mut self.entries);
+        let mut files = std::mem::take(&mut self.entries);
         for d in std::mem::take(&mut self.dirs) {
-            let mut files = Vec::new();
-            walk(&d.staged, &mut files).map_err(io(&d.dest))?;
-            files.sort();
-            for staged in files {
+            let mut found = Vec::new();
+            walk(&d.staged, &mut found).map_err(io(&d.dest))?;
+            found.sort();
+            for staged in found {
                 let rel = staged.strip_prefix(&d.staged).unwrap_or(&staged);
-                if entries.iter().any(|e| e.staged == staged) {
+                let label = format!("{} of {}", rel.display(), d.label);
+                // A file staged below the directory: its own, unless the directory's
+                // writer wrote over it.
+                if let Some(e) = files.iter().find(|e| e.staged == staged) {
+                    let over = e
+                        .written
+                        .is_some_and(|h| fs::read(&staged).map_or(true, |b| hash(&b) != h));
+                    if over {
+                        return Err(OutputError::Clash {
+                            path: e.dest.clone(),
+                            first: e.label.clone(),
+                            second: label,
+                        });
+                    }
                     continue;
                 }
-                entries.push(Entry {
+                files.push(Entry {
                     dest: d.dest.join(rel),
                     abs: d.abs.join(rel),
+                    label,
                     staged,
+                    written: None,
                 });
             }
         }
-        if let Some(e) = entries
-            .iter()
-            .find(|e| self.protected.iter().any(|p| same_file(p, &e.abs)))
-        {
-            return Err(OutputError::IsAnInput {
-                path: e.dest.clone(),
-            });
-        }
-        let mut created = Vec::new();
-        let mut moves: Vec<(PathBuf, &Entry)> = Vec::with_capacity(entries.len());
-        let prepared = (|| {
-            for e in &entries {
-                let f = fs::File::open(&e.staged).map_err(io(&e.dest))?;
-                f.sync_all().map_err(io(&e.dest))?;
-                drop(f);
-                let dir = e.abs.parent().unwrap_or(Path::new("/"));
-                create_dirs(dir, &mut created, &e.dest)?;
-                if e.abs.is_dir() {
-                    return Err(OutputError::IsADirectory {
-                        path: e.dest.clone(),
-                    });
-                }
-                if same_file_system(&e.staged, dir) {
-                    moves.push((e.staged.clone(), e));
-                } else {
-                    let temp = sibling_temp(&e.abs);
-                    moves.push((temp.clone(), e));
-                    copy_synced(&e.staged, &temp).map_err(io(&e.dest))?;
-                }
+        let outputs: Vec<Output> = files.iter().map(|e| e.output(false)).collect();
+        clash::check_all(&outputs)?;
+        for e in &files {
+            if let Some(input) = self.protected.iter().find(|p| same_file(p, &e.abs)) {
+                return Err(OutputError::IsAnInput {
+                    path: e.dest.clone(),
+                    label: e.label.clone(),
+                    input: input.clone(),
+                });
             }
-            Ok(())
-        })();
-        if let Err(err) = prepared {
-            for (from, e) in &moves {
-                if *from != e.staged {
-                    let _ = fs::remove_file(from);
-                }
+        }
+        let landings: Vec<Landing> = files
+            .into_iter()
+            .map(|e| Landing {
+                dest: e.dest,
+                abs: e.abs,
+                staged: e.staged,
+            })
+            .collect();
+        let mut swept = Vec::new();
+        for l in &landings {
+            if let Some(dir) = l.abs.parent()
+                && !swept.contains(&dir)
+            {
+                crate::sweep::sweep(dir);
+                swept.push(dir);
             }
-            remove_created(&created);
-            return Err(err);
         }
-        for (from, e) in &moves {
-            fs::rename(from, &e.abs).map_err(io(&e.dest))?;
-        }
+        land::land(&landings)?;
         // Landed: nothing of this staging is left for a signal handler to abandon.
         if let Some(root) = self.root.take() {
             let _ = fs::remove_dir_all(&root);
             registry::remove(&root);
         }
-        Ok(entries.into_iter().map(|e| e.dest).collect())
+        Ok(landings.into_iter().map(|l| l.dest).collect())
     }
 }
 
@@ -394,13 +385,14 @@ impl Drop for Staging {
     }
 }
 
-/// Makes the staging directory in the nearest existing ancestor directory of `dest`.
+/// Makes the staging directory in the nearest existing ancestor directory of `dest`,
+/// after removing there what runs that were killed left.
 fn make_root(dest: &Path) -> Result<PathBuf, OutputError> {
-    let base = nearest_existing_dir(dest)?;
+    let base = nearest_existing_dir(dest, &resolve(dest)?)?;
+    crate::sweep::sweep(&base);
     loop {
-        let n = NEXT.fetch_add(1, Ordering::Relaxed);
         let mut name = OsString::from(".pioneer-arm-staging-");
-        name.push(format!("{}-{n}", std::process::id()));
+        name.push(format!("{}-{}", std::process::id(), land::next()));
         let root = base.join(name);
         // Registered before it exists, so that a signal that comes between the two still
         // finds it.
@@ -422,33 +414,12 @@ fn make_root(dest: &Path) -> Result<PathBuf, OutputError> {
     }
 }
 
-/// Whether `a` and `b` are one existing file.
-#[cfg(unix)]
-fn same_file(a: &Path, b: &Path) -> bool {
-    use std::os::unix::fs::MetadataExt;
-    match (fs::metadata(a), fs::metadata(b)) {
-        (Ok(x), Ok(y)) => x.dev() == y.dev() && x.ino() == y.ino(),
-        _ => false,
-    }
-}
-
-#[cfg(not(unix))]
-fn same_file(a: &Path, b: &Path) -> bool {
-    matches!((fs::canonicalize(a), fs::canonicalize(b)), (Ok(x), Ok(y)) if x == y)
-}
-
-#[cfg(unix)]
-fn same_file_system(a: &Path, b: &Path) -> bool {
-    use std::os::unix::fs::MetadataExt;
-    match (fs::metadata(a), fs::metadata(b)) {
-        (Ok(x), Ok(y)) => x.dev() == y.dev(),
-        _ => false,
-    }
-}
-
-#[cfg(not(unix))]
-fn same_file_system(_: &Path, _: &Path) -> bool {
-    false
+/// A hash of bytes written, to tell whether they were written over.
+fn hash(bytes: &[u8]) -> u64 {
+    use std::hash::Hasher;
+    let mut h = std::hash::DefaultHasher::new();
+    h.write(bytes);
+    h.finish()
 }
 
 /// Every file below `dir`.
@@ -463,9 +434,4 @@ fn walk(dir: &Path, files: &mut Vec<PathBuf>) -> std::io::Result<()> {
         }
     }
     Ok(())
-}
-
-fn copy_synced(from: &Path, to: &Path) -> std::io::Result<()> {
-    fs::copy(from, to)?;
-    fs::File::open(to)?.sync_all()
 }

@@ -13,13 +13,13 @@ fn abandon_all_removes_live_staging_directories() {
     let _ = fs::remove_dir_all(&dir);
     fs::create_dir_all(&dir).unwrap();
     let mut out = Staging::new();
-    out.write(&dir.join("a.csv"), b"a").unwrap();
+    let staged = out.path(&dir.join("a.csv")).unwrap();
+    fs::write(&staged, b"a").unwrap();
     assert_eq!(fs::read_dir(&dir).unwrap().count(), 1);
     assert!(output::abandon_all() >= 1);
     assert_eq!(fs::read_dir(&dir).unwrap().count(), 0);
     // A writer still running cannot bring the staging directory back: making a directory
     // below a staged path, staging a new file, or a new staging all fail and make nothing.
-    let staged = out.path(&dir.join("a.csv")).unwrap();
     let err = output::create_dir_all(&staged.join("charts")).unwrap_err();
     assert_eq!(err.kind(), std::io::ErrorKind::Interrupted);
     assert!(out.path(&dir.join("sub/b.csv")).is_err());

@@ -141,8 +141,14 @@ fn relative_paths_between_staged_files_are_those_of_their_destinations() {
         page.parent().unwrap().parent().unwrap().join("prog.csv"),
         program
     );
-    // Staging the same destination again gives the same path.
-    assert_eq!(out.path(&dir.join("a/./index.html")).unwrap(), page);
+    // Staging the same destination again is refused, naming both.
+    match out.path_as(&dir.join("a/./index.html"), "the page again") {
+        Err(OutputError::Clash { first, second, .. }) => {
+            assert_eq!(first, dir.join("a/index.html").display().to_string());
+            assert_eq!(second, "the page again");
+        }
+        other => panic!("{other:?}"),
+    }
     drop(out);
     fs::remove_dir_all(&dir).unwrap();
 }
@@ -304,7 +310,7 @@ fn a_protected_input_is_never_a_destination() {
         out.protect(&dir.join("task.toml"));
         out.write(&dir.join("other.csv"), b"fine").unwrap();
         match out.write(&dir.join(dest), b"program") {
-            Err(OutputError::IsAnInput { path }) => assert_eq!(path, dir.join(dest)),
+            Err(OutputError::IsAnInput { path, .. }) => assert_eq!(path, dir.join(dest)),
             other => panic!("{dest}: {other:?}"),
         }
         drop(out);
@@ -315,10 +321,110 @@ fn a_protected_input_is_never_a_destination() {
         out.write(&dir.join(dest), b"program").unwrap();
         out.protect(&dir.join("task.toml"));
         match out.commit() {
-            Err(OutputError::IsAnInput { path }) => assert_eq!(path, dir.join(dest)),
+            Err(OutputError::IsAnInput { path, .. }) => assert_eq!(path, dir.join(dest)),
             other => panic!("{dest}: {other:?}"),
         }
         assert_eq!(snapshot(&dir), before, "{dest}");
     }
+    fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn two_outputs_at_one_place_are_refused_naming_both_before_anything_lands() {
+    let dir = scratch("clash");
+    fs::write(dir.join("old.csv"), b"old").unwrap();
+    fs::hard_link(dir.join("old.csv"), dir.join("link.csv")).unwrap();
+    let before = snapshot(&dir);
+    // A file staged twice, through `..` or `.`: refused when staged.
+    let mut out = Staging::new();
+    out.path_as(&dir.join("a.gif"), "the animation (-o)")
+        .unwrap();
+    let err = out
+        .path_as(&dir.join("./x/../a.gif"), "the strip (--strip)")
+        .unwrap_err();
+    assert!(
+        err.to_string()
+            .ends_with("it is both the animation (-o) and the strip (--strip)"),
+        "{err}"
+    );
+    // Two names of one existing file.
+    out.path_as(&dir.join("old.csv"), "the program (-o)")
+        .unwrap();
+    assert!(matches!(
+        out.path_as(&dir.join("link.csv"), "the log"),
+        Err(OutputError::Clash { .. })
+    ));
+    // A file below another, and a file at a staged directory's place.
+    assert!(matches!(
+        out.path_as(&dir.join("a.gif/b.png"), "below"),
+        Err(OutputError::Clash { .. })
+    ));
+    assert!(matches!(
+        out.dir_as(&dir.join("old.csv"), "the charts"),
+        Err(OutputError::NotADirectory { .. })
+    ));
+    drop(out);
+    // A file staged below a staged directory whose writer writes the same file: both
+    // are kept apart while staged, and the commit refuses them before any rename.
+    let mut out = Staging::new();
+    let program = out
+        .path_as(&dir.join("r/points.csv"), "the program (-o)")
+        .unwrap();
+    fs::write(&program, b"program").unwrap();
+    let charts = out.dir_as(&dir.join("r"), "the charts (--out)").unwrap();
+    fs::write(charts.join("points.csv"), b"points").unwrap();
+    fs::write(charts.join("other.png"), b"png").unwrap();
+    assert_eq!(fs::read(&program).unwrap(), b"program");
+    match out.commit() {
+        Err(OutputError::Clash {
+            path,
+            first,
+            second,
+        }) => {
+            assert_eq!(path, dir.join("r/points.csv"));
+            assert_eq!(first, "the program (-o)");
+            assert_eq!(second, "points.csv of the charts (--out)");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(snapshot(&dir), before);
+    // The directory first, then a file below it that its writer then writes over; and
+    // one it wrote before.
+    let mut out = Staging::new();
+    let report = out.dir_as(&dir.join("w"), "the report (-o w)").unwrap();
+    out.write_as(&dir.join("w/map.txt"), "the map", b"map")
+        .unwrap();
+    fs::write(report.join("index.html"), b"page").unwrap();
+    assert!(matches!(
+        out.write_as(&dir.join("w/index.html"), "the page", b"x"),
+        Err(OutputError::Clash { .. })
+    ));
+    // The file is where the directory's pages find it.
+    assert_eq!(fs::read(report.join("map.txt")).unwrap(), b"map");
+    fs::write(report.join("map.txt"), b"other").unwrap();
+    match out.commit() {
+        Err(e @ OutputError::Clash { .. }) => assert!(
+            e.to_string()
+                .ends_with("it is both the map and map.txt of the report (-o w)"),
+            "{e}"
+        ),
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(snapshot(&dir), before);
+    fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn dot_dot_after_a_link_lands_where_the_os_goes_and_is_named_so() {
+    let dir = fs::canonicalize(scratch("link-dotdot")).unwrap();
+    fs::create_dir_all(dir.join("elsewhere/d")).unwrap();
+    fs::create_dir_all(dir.join("here")).unwrap();
+    std::os::unix::fs::symlink(dir.join("elsewhere/d"), dir.join("here/la")).unwrap();
+    let mut out = Staging::new();
+    out.write(&dir.join("here/la/../y.csv"), b"y").unwrap();
+    let written = out.commit().unwrap();
+    assert_eq!(written, vec![dir.join("elsewhere/y.csv")]);
+    assert_eq!(fs::read(dir.join("elsewhere/y.csv")).unwrap(), b"y");
+    assert!(!dir.join("here/y.csv").exists());
     fs::remove_dir_all(&dir).unwrap();
 }
