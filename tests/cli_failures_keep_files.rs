@@ -511,3 +511,240 @@ fn report_of_a_task_the_arm_cannot_do_exits_1_and_writes_nothing() {
         "could never be gripped",
     );
 }
+
+/// A directory that this process cannot write to, even as root (a read-only bind mount
+/// of itself), or `None` where none can be made here.
+struct ReadOnlyDir(PathBuf);
+
+impl ReadOnlyDir {
+    fn make(dir: PathBuf) -> Option<ReadOnlyDir> {
+        fs::create_dir_all(&dir).unwrap();
+        let root = Command::new("id")
+            .arg("-u")
+            .output()
+            .is_ok_and(|o| String::from_utf8_lossy(&o.stdout).trim() == "0");
+        if !root {
+            use std::os::unix::fs::PermissionsExt;
+            fs::set_permissions(&dir, fs::Permissions::from_mode(0o555)).unwrap();
+            return Some(ReadOnlyDir(dir));
+        }
+        let bind = Command::new("mount")
+            .args(["--bind"])
+            .arg(&dir)
+            .arg(&dir)
+            .status()
+            .is_ok_and(|s| s.success());
+        let ro = bind
+            && Command::new("mount")
+                .args(["-o", "remount,ro,bind"])
+                .arg(&dir)
+                .status()
+                .is_ok_and(|s| s.success());
+        if ro {
+            return Some(ReadOnlyDir(dir));
+        }
+        if bind {
+            let _ = Command::new("umount").arg(&dir).status();
+        }
+        eprintln!("cannot make a read-only directory here: case not exercised");
+        None
+    }
+}
+
+impl Drop for ReadOnlyDir {
+    fn drop(&mut self) {
+        use std::os::unix::fs::PermissionsExt;
+        let _ = Command::new("umount").arg(&self.0).status();
+        let _ = fs::set_permissions(&self.0, fs::Permissions::from_mode(0o755));
+    }
+}
+
+#[test]
+fn weld_with_charts_into_a_directory_it_cannot_write_keeps_the_old_program() {
+    // The program was renamed into place, then the first chart's rename failed: exit 2
+    // with the program already replaced.
+    let dir = workdir("weld-read-only", &["prog.csv"]);
+    let Some(_ro) = ReadOnlyDir::make(dir.join("ro")) else {
+        return;
+    };
+    fails_and_keeps(
+        &dir,
+        &[
+            "weld",
+            "programs/weld-line.toml",
+            "-o",
+            "{d}/prog.csv",
+            "--out",
+            "{d}/ro",
+        ],
+        2,
+        "ro",
+    );
+}
+
+#[test]
+fn two_outputs_at_one_path_are_refused_naming_both() {
+    // `weld J -o r/points.csv --out r` replaced the program by the points table, exit 0.
+    let dir = workdir("clash", &["r/points.csv", "a.gif"]);
+    let o = run(&[
+        "weld",
+        "programs/weld-line.toml",
+        "-o",
+        &format!("{}/r/points.csv", dir.display()),
+        "--out",
+        &format!("{}/r", dir.display()),
+    ]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains("points.csv") && err.contains("-o") && err.contains("--out"),
+        "{err}"
+    );
+    fails_and_keeps(
+        &dir,
+        &[
+            "weld",
+            "programs/weld-line.toml",
+            "-o",
+            "{d}/r/points.csv",
+            "--out",
+            "{d}/r",
+        ],
+        2,
+        "the program (-o",
+    );
+    fails_and_keeps(
+        &dir,
+        &[
+            "calibrate",
+            "--fit",
+            "programs/calibration-measurements.csv",
+            "--geometry",
+            "--frame",
+            "-o",
+            "{d}/r/index.html",
+            "--out",
+            "{d}/r",
+        ],
+        2,
+        "index.html of the calibration report (--out",
+    );
+    fails_and_keeps(
+        &dir,
+        &[
+            "animate",
+            "programs/stacking.csv",
+            "--speed",
+            "20",
+            "-o",
+            "{d}/a.gif",
+            "--strip",
+            "{d}/./a.gif",
+        ],
+        2,
+        "the key-frame strip (--strip",
+    );
+}
+
+#[test]
+fn a_program_named_dot_dot_csv_is_refused_as_a_report_name() {
+    // `simulate ...csv` wrote its charts to `reports/../` (the current directory), and
+    // `..csv` straight into `reports/`.
+    let dir = workdir("dot-names", &[]);
+    // Without a `# task` line, `report --program` names its directory by the file stem.
+    let program = fs::read_to_string(root().join("programs/stacking.csv")).unwrap();
+    let untitled: String = program
+        .lines()
+        .filter(|l| !l.starts_with("# task:"))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    assert_ne!(untitled.len(), program.len());
+    for name in ["...csv", "..csv"] {
+        fs::write(dir.join(name), &untitled).unwrap();
+    }
+    for args in [
+        vec!["simulate", "{d}/...csv"],
+        vec!["simulate", "{d}/..csv"],
+        vec!["report", "--program", "{d}/...csv"],
+        vec!["animate", "{d}/..csv", "--speed", "20"],
+    ] {
+        let before = snapshot(&dir);
+        let d = dir.to_str().unwrap();
+        let args: Vec<String> = args.iter().map(|a| a.replace("{d}", d)).collect();
+        let o = Command::new(env!("CARGO_BIN_EXE_pioneer-arm"))
+            .args(&args)
+            .current_dir(&dir)
+            .output()
+            .unwrap();
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {err}");
+        assert!(
+            err.contains("it names the reports directory"),
+            "{args:?}: {err}"
+        );
+        assert_eq!(snapshot(&dir), before, "{args:?}");
+    }
+}
+
+#[test]
+fn the_log_of_run_is_never_one_of_its_inputs() {
+    // `--arm arm.toml run p.csv -o arm.toml` made the arm description the log, and a log
+    // that was a hard link to the program destroyed the program.
+    let dir = workdir("run-log", &[]);
+    fs::copy(root().join("programs/stacking.csv"), dir.join("p.csv")).unwrap();
+    let arm = run(&["describe"]);
+    assert!(arm.status.success(), "{}", stderr(&arm));
+    fs::write(dir.join("arm.toml"), arm.stdout).unwrap();
+    fs::hard_link(dir.join("p.csv"), dir.join("hard.csv")).unwrap();
+    for (args, named) in [
+        (
+            vec![
+                "--arm",
+                "{d}/arm.toml",
+                "run",
+                "{d}/p.csv",
+                "--port",
+                "{d}/no-port",
+                "-o",
+                "{d}/arm.toml",
+            ],
+            "arm.toml",
+        ),
+        (
+            vec![
+                "run",
+                "{d}/p.csv",
+                "--port",
+                "{d}/no-port",
+                "-o",
+                "{d}/hard.csv",
+            ],
+            "p.csv",
+        ),
+        (
+            vec!["run", "{d}/p.csv", "--port", "{d}/p.csv", "-o", "{d}/p.csv"],
+            "p.csv",
+        ),
+    ] {
+        fails_and_keeps(&dir, &args, 2, "an input of this run");
+        let d = dir.to_str().unwrap();
+        let args: Vec<String> = args.iter().map(|a| a.replace("{d}", d)).collect();
+        let refs: Vec<&str> = args.iter().map(String::as_str).collect();
+        let err = stderr(&run(&refs));
+        assert!(err.contains(named), "{args:?}: {err}");
+    }
+    // A device is no log: refused before the port is opened.
+    fails_and_keeps(
+        &dir,
+        &[
+            "run",
+            "{d}/p.csv",
+            "--port",
+            "{d}/no-port",
+            "-o",
+            "/dev/null",
+        ],
+        2,
+        "a character device",
+    );
+}

@@ -456,3 +456,64 @@ fn progress_bars_are_hidden_when_stderr_is_not_a_terminal() {
         );
     }
 }
+
+#[test]
+fn dot_dot_after_a_link_writes_where_the_system_goes_and_prints_that_path() {
+    // `-o la/../y.urdf`, `la` a link to a directory elsewhere, wrote ./y.urdf and printed
+    // a path that did not exist.
+    let dir = common::scratch("cli-outputs", "link-dot-dot");
+    let dir = std::fs::canonicalize(&dir).unwrap();
+    std::fs::create_dir_all(dir.join("elsewhere/d")).unwrap();
+    std::fs::create_dir_all(dir.join("here")).unwrap();
+    std::os::unix::fs::symlink(dir.join("elsewhere/d"), dir.join("here/la")).unwrap();
+    let o = run_in(&dir.join("here"), &["urdf", "-o", "la/../y.urdf"]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(dir.join("elsewhere/y.urdf").is_file());
+    assert!(!dir.join("here/y.urdf").exists());
+    let printed = wrote(&o);
+    assert_eq!(printed.len(), 1, "{printed:?}");
+    assert!(
+        printed.iter().all(|p| dir.join("here").join(p).is_file()),
+        "{printed:?}"
+    );
+}
+
+#[test]
+fn what_a_killed_run_left_is_removed_by_the_next_run_there() {
+    // A SIGKILL left `.pioneer-arm-staging-PID-N/` behind for good.
+    let dir = common::scratch("cli-outputs", "stale-staging");
+    // A process that has been reaped, and an id above the kernel's largest (2^22).
+    let mut child = Command::new("true").spawn().unwrap();
+    let reaped = child.id();
+    child.wait().unwrap();
+    let stale = [
+        format!(".pioneer-arm-staging-{reaped}-0"),
+        ".pioneer-arm-staging-4194305-3".to_string(),
+        ".pioneer-arm-4194305-4.tmp".to_string(),
+    ];
+    for s in &stale[..2] {
+        std::fs::create_dir_all(dir.join(s).join("x")).unwrap();
+        std::fs::write(dir.join(s).join("x/prog.csv"), "half").unwrap();
+    }
+    std::fs::write(dir.join(&stale[2]), "half").unwrap();
+    // This test's own process is alive: its staging directory stays.
+    let live = format!(".pioneer-arm-staging-{}-7", std::process::id());
+    std::fs::create_dir(dir.join(&live)).unwrap();
+    let o = run_in(&dir, &["urdf", "-o", "arm.urdf"]);
+    assert_eq!(
+        o.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    for s in &stale {
+        assert!(!dir.join(s).exists(), "{s} was left");
+    }
+    assert!(dir.join(&live).is_dir());
+    assert!(dir.join("arm.urdf").is_file());
+}

@@ -390,3 +390,28 @@ fn every_number_flag_survives_extreme_values() {
         }
     }
 }
+
+/// What broke: `run --port /dev/pts/N -o /dev/pts/N` took the serial port for its log.
+/// Now a log that is the port, or any existing file that is not a regular file, is
+/// refused before a byte is sent.
+#[test]
+fn the_log_is_never_the_serial_port_nor_a_device() {
+    let emu = Emulator::start(EmulatorConfig::new(Protocol::Arcos, Arm::nominal())).unwrap();
+    let o = run(&[
+        "run",
+        "programs/stacking.csv",
+        "--port",
+        emu.path(),
+        "-o",
+        emu.path(),
+    ]);
+    let err = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(
+        err.contains(emu.path()) && err.contains("not a regular file"),
+        "{err}"
+    );
+    std::thread::sleep(Duration::from_millis(100));
+    let record = emu.stop();
+    assert!(record.commands.is_empty(), "{:?}", record.commands);
+}

@@ -55,6 +55,15 @@ pub(crate) enum CliError {
     /// A command-line value is malformed or out of range.
     #[error("{flag}: {reason}")]
     BadArgument { flag: &'static str, reason: String },
+    /// A name taken from an input (a program's file stem) cannot name its reports
+    /// directory.
+    #[error("cannot name the reports of {}: {name:?} {reason}; give {flag}", input.display())]
+    ReportName {
+        input: PathBuf,
+        name: String,
+        reason: &'static str,
+        flag: &'static str,
+    },
     /// An output file could not be written.
     #[error("cannot write {path}: {source}")]
     WriteOutput {
@@ -126,6 +135,7 @@ impl CliError {
         match self {
             CliError::ReadArm { path, .. }
             | CliError::ReadInput { path, .. }
+            | CliError::ReportName { input: path, .. }
             | CliError::WriteOutput { path, .. } => Location {
                 file: file(&path.display()),
                 ..Location::default()

@@ -31,20 +31,55 @@ Output paths (one rule for every command):
 Without --out, charts and pages go to reports/<name>/ beside the main file (the
 one -o names, or its default), or under the current directory for a command
 without one. Missing directories are made; the files of a run land together or
-not at all, and no output may be one of the run's inputs. Every path written is
-printed on standard output, one `wrote PATH` line each, after the summary; with
---json they are listed under \"written\" instead.";
+not at all. No output may be one of the run's inputs (by any path or link), nor
+another output of the run, nor a device; `..` is followed as the system follows
+it. Every path written is printed on standard output, one `wrote PATH` line
+each, after the summary; with --json they are listed under \"written\"
+instead.";
 
 /// The directory of a command's charts and pages: `--out DIR` when given, else
 /// `reports/<name>` in the directory of the main file (as `-o` names it or by its
 /// default), else, for a command without a main file, `reports/<name>` under the
-/// current directory.
-pub(crate) fn side_dir(out: Option<&Path>, main: Option<&Path>, name: &str) -> PathBuf {
+/// current directory. `name` comes from the input `source` (its file stem, or a name it
+/// holds); where it names the directory it is checked as task and job names are.
+pub(crate) fn side_dir(
+    out: Option<&Path>,
+    main: Option<&Path>,
+    name: &str,
+    source: &Path,
+) -> Result<PathBuf, CliError> {
     if let Some(dir) = out {
-        return dir.to_path_buf();
+        return Ok(dir.to_path_buf());
     }
     let beside = main.and_then(Path::parent).unwrap_or(Path::new(""));
-    beside.join("reports").join(name)
+    reports_dir(beside, name, source, "--out")
+}
+
+/// `reports/<name>` below `beside`: `name` (taken from the input `source`) must be a
+/// name as task and job names are ([`toml_input::bad_name`]), or the reports would land
+/// elsewhere (a program file `...csv` has the stem `..`); `flag` is the flag that names
+/// the place instead.
+pub(crate) fn reports_dir(
+    beside: &Path,
+    name: &str,
+    source: &Path,
+    flag: &'static str,
+) -> Result<PathBuf, CliError> {
+    if let Some(reason) = toml_input::bad_name(name) {
+        return Err(CliError::ReportName {
+            input: source.to_path_buf(),
+            name: name.to_string(),
+            reason,
+            flag,
+        });
+    }
+    Ok(beside.join("reports").join(name))
+}
+
+/// An output as messages describe it: what it is, the flag that names it and its path
+/// ("the program (-o jobs/line.csv)").
+pub(crate) fn label(what: &str, flag: &str, path: &Path) -> String {
+    format!("{what} ({flag} {})", path.display())
 }
 
 /// Prints each path written, `wrote PATH` on a line of its own.
@@ -96,19 +131,20 @@ impl Outputs {
         }
     }
 
-    /// The path to write the file `dest` to now.
-    pub(crate) fn file(&mut self, dest: &Path) -> Result<PathBuf, CliError> {
-        Ok(self.staging.path(dest)?)
+    /// The path to write the file `dest` to now; `label` describes it in messages
+    /// ([`label`]).
+    pub(crate) fn file(&mut self, dest: &Path, label: &str) -> Result<PathBuf, CliError> {
+        Ok(self.staging.path_as(dest, label)?)
     }
 
     /// The directory to write the contents of the directory `dest` into now.
-    pub(crate) fn dir(&mut self, dest: &Path) -> Result<PathBuf, CliError> {
-        Ok(self.staging.dir(dest)?)
+    pub(crate) fn dir(&mut self, dest: &Path, label: &str) -> Result<PathBuf, CliError> {
+        Ok(self.staging.dir_as(dest, label)?)
     }
 
     /// Stages `text` as the file `dest`.
-    pub(crate) fn text(&mut self, dest: &Path, text: &str) -> Result<(), CliError> {
-        Ok(self.staging.write(dest, text.as_bytes())?)
+    pub(crate) fn text(&mut self, dest: &Path, label: &str, text: &str) -> Result<(), CliError> {
+        Ok(self.staging.write_as(dest, label, text.as_bytes())?)
     }
 
     /// Stages `program` as the file `dest`, after validating it against `arm`.
@@ -116,10 +152,19 @@ impl Outputs {
         &mut self,
         program: &Program,
         dest: &Path,
+        label: &str,
         arm: &Arm,
     ) -> Result<(), CliError> {
         let text = program.checked_csv(arm, &dest.display().to_string())?;
-        self.text(dest, &text)
+        self.text(dest, label, &text)
+    }
+
+    /// Checks that `dest` could be one of these outputs (not an input, not another
+    /// output, a regular file or a new one) without staging it, for a file written as a
+    /// run goes (`run`'s log); returns the path to write, resolved as the system
+    /// resolves it.
+    pub(crate) fn check_file(&self, dest: &Path, label: &str) -> Result<PathBuf, CliError> {
+        Ok(self.staging.check_as(dest, label)?)
     }
 
     /// The destination of a staged path (or the path itself when it is not staged).
@@ -165,16 +210,26 @@ mod tests {
     fn charts_go_to_out_else_beside_the_main_file_else_under_the_current_directory() {
         let out = Path::new("/tmp/charts");
         let main = Path::new("/data/jobs/line.csv");
-        assert_eq!(side_dir(Some(out), Some(main), "line"), out);
+        let src = Path::new("line.toml");
+        let dir = |out, main, name| side_dir(out, main, name, src).ok();
+        assert_eq!(dir(Some(out), Some(main), "line").as_deref(), Some(out));
         assert_eq!(
-            side_dir(None, Some(main), "line"),
-            Path::new("/data/jobs/reports/line")
+            dir(None, Some(main), "line").as_deref(),
+            Some(Path::new("/data/jobs/reports/line"))
         );
         assert_eq!(
-            side_dir(None, Some(Path::new("line.csv")), "line"),
-            Path::new("reports/line")
+            dir(None, Some(Path::new("line.csv")), "line").as_deref(),
+            Some(Path::new("reports/line"))
         );
-        assert_eq!(side_dir(None, None, "line"), Path::new("reports/line"));
+        assert_eq!(
+            dir(None, None, "line").as_deref(),
+            Some(Path::new("reports/line"))
+        );
+        // A name that would put the reports elsewhere is refused where it names them.
+        for bad in ["..", ".", "a/b"] {
+            assert!(dir(None, None, bad).is_none(), "{bad}");
+        }
+        assert_eq!(dir(Some(out), None, "..").as_deref(), Some(out));
     }
 
     #[test]

@@ -6,21 +6,23 @@ use std::path::{Path, PathBuf};
 
 use arm::Arm;
 use planning::pick_place::Task;
-use program::Program;
 use report::{AnimationOptions, Framing, Overlay, View};
 
 use crate::Outcome;
 use crate::args::{AnimateArgs, FrameArg, ViewArg};
 use crate::error::CliError;
-use crate::outputs::Outputs;
+use crate::outputs::{Outputs, label};
 
 /// The GIF: `-o`, or reports/<program name>/animation.gif.
-fn gif_path(a: &AnimateArgs) -> PathBuf {
-    a.output.clone().unwrap_or_else(|| {
-        PathBuf::from("reports")
-            .join(super::stem(&a.program, "program"))
-            .join("animation.gif")
-    })
+fn gif_path(a: &AnimateArgs) -> Result<PathBuf, CliError> {
+    match &a.output {
+        Some(p) => Ok(p.clone()),
+        None => {
+            let name = super::stem(&a.program, "program");
+            let dir = crate::outputs::reports_dir(Path::new(""), &name, &a.program, "-o")?;
+            Ok(dir.join("animation.gif"))
+        }
+    }
 }
 
 /// The strip: `--strip`, or <GIF name>-keyframes.png next to the GIF.
@@ -81,8 +83,7 @@ pub(crate) fn run(
     out: &mut dyn Write,
 ) -> Result<Outcome, CliError> {
     let opts = options(a)?;
-    crate::outputs::note_input(&a.program);
-    let program = Program::read(&a.program, arm)?;
+    let program = super::read_program(&a.program, arm)?;
     if let Some(other) = program.other_arm(arm) {
         eprintln!(
             "warning: {} was written for another arm description ({other}), animating it on {:?}",
@@ -121,12 +122,12 @@ pub(crate) fn run(
             flag: "--speed",
             reason,
         })?;
-    let gif = gif_path(a);
+    let gif = gif_path(a)?;
     let strip = strip_path(a, &gif);
     // The GIF and the strip land together, or not at all.
     let mut outputs = Outputs::new();
-    let staged_gif = outputs.file(&gif)?;
-    let staged_strip = outputs.file(&strip)?;
+    let staged_gif = outputs.file(&gif, &label("the animation", "-o", &gif))?;
+    let staged_strip = outputs.file(&strip, &label("the key-frame strip", "--strip", &strip))?;
 
     let bar = crate::progress::frames(
         "rendering",

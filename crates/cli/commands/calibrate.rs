@@ -29,8 +29,11 @@ pub(crate) fn run(
             reason: "give --port, --fit or --plan".to_string(),
         });
     };
+    // The port is read and written: the description may not be it, nor any input.
+    crate::outputs::note_input(std::path::Path::new(port_name));
     if let Some(path) = &a.output {
-        output::check_destination(path)?;
+        let label = crate::outputs::label("the description", "-o", path);
+        crate::outputs::Outputs::new().check_file(path, &label)?;
     }
     let mut port = executor::link::open(port_name, a.baud).map_err(|e| CliError::Port {
         port: port_name.clone(),
@@ -47,7 +50,11 @@ pub(crate) fn run(
     match &a.output {
         Some(path) => {
             let mut outputs = crate::outputs::Outputs::new();
-            outputs.text(path, &text)?;
+            outputs.text(
+                path,
+                &crate::outputs::label("the description", "-o", path),
+                &text,
+            )?;
             let written = outputs.commit()?;
             if json {
                 let doc = serde_json::json!({

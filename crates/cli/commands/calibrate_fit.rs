@@ -124,13 +124,20 @@ pub(crate) fn run(
     Arm::from_toml_str(&toml, &output.display().to_string())?;
     let rows = summary(&f, groups);
     let stem = super::stem(path, "calibration");
-    let report_dir = crate::outputs::side_dir(c.report.as_deref(), Some(output), &stem);
+    let report_dir = crate::outputs::side_dir(c.report.as_deref(), Some(output), &stem, path)?;
     let verdict = Verdict::new(&fitted, &data, &f, cv.as_ref(), c.max_rms * 1e-3);
     let numbers = FitReport::new(&data, &f, cv.as_ref(), loss, &rows, fit_time_s, verdict);
     // The description, the charts and the page land together, or not at all.
     let mut outputs = Outputs::new();
-    outputs.text(output, &toml)?;
-    let staged = outputs.dir(&report_dir)?;
+    outputs.text(
+        output,
+        &crate::outputs::label("the fitted description", "-o", output),
+        &toml,
+    )?;
+    let staged = outputs.dir(
+        &report_dir,
+        &crate::outputs::label("the calibration report", "--out", &report_dir),
+    )?;
     let index = outputs.check(report::calibration::page(
         &report::calibration::Calibration {
             start,

@@ -88,8 +88,17 @@ pub(crate) fn run(
     let prog = program(arm, &planned, c.dwell, &source);
     // The program and its template land together, or not at all.
     let mut outputs = Outputs::new();
-    outputs.program(&prog, output, arm)?;
-    outputs.text(&template_path, &template(&planned, &source))?;
+    outputs.program(
+        &prog,
+        output,
+        &crate::outputs::label("the program", "-o", output),
+        arm,
+    )?;
+    outputs.text(
+        &template_path,
+        &crate::outputs::label("the measurements template", "--template", &template_path),
+        &template(&planned, &source),
+    )?;
     let written = outputs.commit()?;
     if json {
         let doc = PlanJson {

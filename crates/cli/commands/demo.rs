@@ -31,7 +31,7 @@ pub(crate) fn run(
     let bar = crate::progress::steps(STEPS as u64);
     // Every page, chart and animation lands together, or not at all.
     let mut outputs = Outputs::new();
-    let out_dir = outputs.dir(&a.out)?;
+    let out_dir = outputs.dir(&a.out, &crate::outputs::label("the demo", "-o", &a.out))?;
     let mut pages: Vec<Page> = Vec::new();
     for (k, job) in report::demo::jobs()?.into_iter().enumerate() {
         bar.set_position(k as u64);

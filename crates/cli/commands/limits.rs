@@ -80,7 +80,7 @@ pub(crate) fn run(
     let cells = cell_changes(&before, &after);
     // The overlay and the page land together, or not at all.
     let mut outputs = Outputs::new();
-    let dir = outputs.dir(&a.out)?;
+    let dir = outputs.dir(&a.out, &crate::outputs::label("the report", "-o", &a.out))?;
     let checked: Vec<String> = a.check.iter().map(|p| p.display().to_string()).collect();
     let limits = report::limits::Limits {
         arm,

@@ -68,7 +68,12 @@ pub(crate) fn run(a: &ManArgs, json: bool, out: &mut dyn Write) -> Result<Outcom
     // The pages land together, or not at all.
     let mut outputs = Outputs::new();
     for (file, text) in &pages {
-        outputs.text(&dir.join(file), text)?;
+        let page = dir.join(file);
+        outputs.text(
+            &page,
+            &crate::outputs::label("a page", "--out", &page),
+            text,
+        )?;
     }
     let written: Vec<PathBuf> = outputs.commit()?;
     if json {

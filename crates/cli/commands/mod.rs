@@ -57,6 +57,13 @@ pub(crate) fn read_input_capped(path: &Path, limit: u64) -> Result<String, CliEr
     })
 }
 
+/// The program file `path`, read and checked against `arm`, and noted as an input (no
+/// output of the run may be it).
+pub(crate) fn read_program(path: &Path, arm: &Arm) -> Result<program::Program, CliError> {
+    crate::outputs::note_input(path);
+    Ok(program::Program::read(path, arm)?)
+}
+
 /// The file name of a path, for metadata that must not depend on where it was run.
 pub(crate) fn file_name(p: &Path) -> String {
     p.file_name().map_or_else(

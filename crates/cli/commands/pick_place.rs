@@ -62,7 +62,12 @@ pub(crate) fn run(
     }
     let path = output_path(a);
     let mut outputs = Outputs::new();
-    outputs.program(&plan.program, &path, arm)?;
+    outputs.program(
+        &plan.program,
+        &path,
+        &crate::outputs::label("the program", "-o", &path),
+        arm,
+    )?;
     let written = outputs.commit()?;
     let s = &plan.summary;
     if json {

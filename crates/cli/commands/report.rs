@@ -2,9 +2,9 @@
 //! numbers, the charts of the planning and simulation commands, and the animation.
 
 use std::io::Write;
+use std::path::PathBuf;
 
 use arm::Arm;
-use program::Program;
 use report::AnimationOptions;
 use report::job::{Job, page_in};
 
@@ -36,10 +36,7 @@ pub(crate) fn run(
     let job = match (&a.task, &a.weld, &a.program) {
         (Some(t), None, None) => Job::Task(animate::load_task(t)?, super::file_name(t)),
         (None, Some(w), None) => Job::Weld(weld::load_job(w)?, super::file_name(w)),
-        (None, None, Some(p)) => {
-            crate::outputs::note_input(p);
-            Job::program(Program::read(p, arm)?, p)
-        }
+        (None, None, Some(p)) => Job::program(super::read_program(p, arm)?, p),
         _ => {
             return Err(CliError::BadArgument {
                 flag: "--task/--weld/--program",
@@ -48,11 +45,16 @@ pub(crate) fn run(
         }
     };
     let name = job.name();
-    let dir = crate::outputs::side_dir(a.out.as_deref(), None, &name);
+    let source = [&a.task, &a.weld, &a.program]
+        .into_iter()
+        .flatten()
+        .next()
+        .map_or_else(PathBuf::new, Clone::clone);
+    let dir = crate::outputs::side_dir(a.out.as_deref(), None, &name, &source)?;
     let opts = animation_options(a.speed)?;
     // The program, the charts, the animation and the page land together, or not at all.
     let mut outputs = Outputs::new();
-    let staged = outputs.dir(&dir)?;
+    let staged = outputs.dir(&dir, &crate::outputs::label("the report", "--out", &dir))?;
     let bar = crate::progress::steps(job.steps());
     let step = std::sync::Mutex::new(String::new());
     let env = crate::commands::pick_place::environment(a.scene.as_deref(), a.deck.as_deref())?;

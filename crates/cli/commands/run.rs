@@ -8,40 +8,25 @@ use executor::arcos::StatusLayout;
 use executor::log::Log;
 use executor::run::{Progress, RunOptions, run_arcos, run_ssc};
 use executor::schedule;
-use program::Program;
 
 use crate::Outcome;
 use crate::args::{LayoutArg, ProtocolArg, RunArgs};
 use crate::error::CliError;
 
-fn default_log(program: &Path) -> PathBuf {
-    PathBuf::from("reports")
-        .join(super::stem(program, "program"))
-        .join("execution-log.csv")
+/// The log without `-o`: `reports/<program stem>/execution-log.csv`.
+fn default_log(program: &Path) -> Result<PathBuf, CliError> {
+    let name = super::stem(program, "program");
+    let dir = crate::outputs::reports_dir(Path::new(""), &name, program, "-o")?;
+    Ok(dir.join("execution-log.csv"))
 }
 
-/// Refuses a log that would overwrite the program, that is a directory, or that lies under
-/// a regular file: checked before the port is opened.
-fn refuse_log_path(log: &Path, program: &Path) -> Result<(), CliError> {
-    let same = match (std::fs::canonicalize(log), std::fs::canonicalize(program)) {
-        (Ok(l), Ok(p)) => l == p,
-        _ => false,
-    };
-    if same {
-        return Err(CliError::BadArgument {
-            flag: "--log",
-            reason: format!("{} is the program itself", log.display()),
-        });
-    }
-    if log.is_dir() {
-        return Err(CliError::BadArgument {
-            flag: "--log",
-            reason: format!("{} is a directory", log.display()),
-        });
-    }
-    // A log under a regular file can never be made: refused before any byte is sent.
-    output::check_destination(log)?;
-    Ok(())
+/// The path to write the log at, checked before the port is opened: not one of the
+/// run's inputs (the program, the arm description, the port itself, through any path or
+/// link), a regular file or a new one (not a directory, a terminal or a device), and not
+/// under a regular file. Resolved as the system resolves it.
+fn log_destination(log: &Path) -> Result<PathBuf, CliError> {
+    let label = crate::outputs::label("the execution log", "-o/--log", log);
+    crate::outputs::Outputs::new().check_file(log, &label)
 }
 
 pub(crate) fn run(
@@ -51,7 +36,7 @@ pub(crate) fn run(
     out: &mut dyn Write,
 ) -> Result<Outcome, CliError> {
     // Everything is checked before the port is touched: an invalid program sends nothing.
-    let program = Program::read(&a.program, arm)?;
+    let program = super::read_program(&a.program, arm)?;
     let from = match &a.resume_from {
         Some(spec) => program
             .keyframe_index(spec)
@@ -83,8 +68,14 @@ pub(crate) fn run(
         return Ok(Outcome::Success);
     }
     let port_path = a.port.clone().unwrap_or_default();
-    let log_path = a.log.clone().unwrap_or_else(|| default_log(&a.program));
-    refuse_log_path(&log_path, &a.program)?;
+    // The port is read and written: no log may be it.
+    crate::outputs::note_input(Path::new(&port_path));
+    let log_path = match &a.log {
+        Some(p) => p.clone(),
+        None => default_log(&a.program)?,
+    };
+    let resolved = log_destination(&log_path)?;
+    let log_path = output::shown(&log_path, &resolved);
     // From here Ctrl-C, SIGTERM and SIGHUP raise this flag: the arm is stopped in order.
     let stop = crate::interrupt::stop_flag();
     // The port first: a run that cannot start leaves an existing log as it was and creates
@@ -96,7 +87,7 @@ pub(crate) fn run(
     // The one place `run` writes a file: its log, created (with its directory) once the
     // port is open, and flushed row by row as the run goes (a record of what the arm did,
     // so it is not staged).
-    let log = Log::create(&log_path).map_err(|source| CliError::WriteOutput {
+    let log = Log::create(&resolved).map_err(|source| CliError::WriteOutput {
         path: log_path.clone(),
         source,
     })?;

@@ -3,7 +3,7 @@
 use std::io::Write;
 
 use arm::Arm;
-use program::{Program, Simulation};
+use program::Simulation;
 
 use crate::Outcome;
 use crate::args::SimulateArgs;
@@ -22,8 +22,7 @@ pub(crate) fn run(
         flag: "--rate",
         reason: e.to_string(),
     })?;
-    crate::outputs::note_input(&a.program);
-    let program = Program::read(&a.program, arm)?;
+    let program = super::read_program(&a.program, arm)?;
     if let Some(other) = program.other_arm(arm) {
         eprintln!(
             "warning: {} was written for another arm description ({other}), simulating it on {:?}",
@@ -34,11 +33,11 @@ pub(crate) fn run(
     let sim = Simulation::run(&program, arm, a.rate);
     let (rate_hz, trace) = (sim.rate_hz, &sim.trace);
     let name = super::stem(&a.program, "program");
-    let dir = crate::outputs::side_dir(a.out.as_deref(), None, &name);
+    let dir = crate::outputs::side_dir(a.out.as_deref(), None, &name, &a.program)?;
     let title = program.meta("task").unwrap_or(&name).to_string();
     // The charts land together, or not at all.
     let mut outputs = Outputs::new();
-    let staged = outputs.dir(&dir)?;
+    let staged = outputs.dir(&dir, &crate::outputs::label("the charts", "--out", &dir))?;
     let mut files = Vec::new();
     for (file, chart) in report::simulation_charts(&program, trace, &title) {
         let drawn = outputs.check(report::render(&chart, &staged.join(file), SIZE))?;

@@ -19,7 +19,7 @@ pub(crate) fn run(
     match &a.output {
         Some(path) => {
             let mut outputs = crate::outputs::Outputs::new();
-            outputs.text(path, &text)?;
+            outputs.text(path, &crate::outputs::label("the URDF", "-o", path), &text)?;
             let written = outputs.commit()?;
             if json {
                 let doc = serde_json::json!({

@@ -46,14 +46,19 @@ pub(crate) fn run(
         .output
         .clone()
         .unwrap_or_else(|| a.job.with_extension("csv"));
-    let dir = crate::outputs::side_dir(a.out.as_deref(), Some(&path), &job.name);
+    let dir = crate::outputs::side_dir(a.out.as_deref(), Some(&path), &job.name, &a.job)?;
     // The program and the charts land together, or not at all.
     let mut outputs = Outputs::new();
-    outputs.program(&plan.program, &path, arm)?;
+    outputs.program(
+        &plan.program,
+        &path,
+        &crate::outputs::label("the program", "-o", &path),
+        arm,
+    )?;
     let files = if a.no_charts {
         Vec::new()
     } else {
-        let staged = outputs.dir(&dir)?;
+        let staged = outputs.dir(&dir, &crate::outputs::label("the charts", "--out", &dir))?;
         let files = outputs.check(report::weld::write(
             arm,
             &job,

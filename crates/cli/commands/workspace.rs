@@ -205,10 +205,14 @@ pub(crate) fn make_counted(
     let analysis =
         Analysis::of_map(arm, map, &heights, a.pitch_tolerance.to_radians()).map_err(map_error)?;
     let mut outputs = Outputs::new();
-    let dir = outputs.dir(&a.out)?;
+    let dir = outputs.dir(&a.out, &crate::outputs::label("the report", "-o", &a.out))?;
     let map_path = a.out.join("reach-map.txt");
     let map = &analysis.map;
-    outputs.text(&map_path, &map.to_text(&arm.name, &program::arm_hash(arm)))?;
+    outputs.text(
+        &map_path,
+        &crate::outputs::label("the map", "-o", &a.out),
+        &map.to_text(&arm.name, &program::arm_hash(arm)),
+    )?;
     let files = outputs.check(report::workspace::page(
         &report::workspace::Workspace {
             arm,
