@@ -481,6 +481,13 @@ fn dot_dot_after_a_link_writes_where_the_system_goes_and_prints_that_path() {
         printed.iter().all(|p| dir.join("here").join(p).is_file()),
         "{printed:?}"
     );
+    // The main file's path in the JSON document is the one written too.
+    let o = run_in(&dir.join("here"), &["--json", "urdf", "-o", "la/../z.urdf"]);
+    let v: Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(
+        v["urdf"],
+        dir.join("elsewhere/z.urdf").display().to_string()
+    );
 }
 
 #[test]

@@ -76,6 +76,13 @@ pub(crate) fn reports_dir(
     Ok(beside.join("reports").join(name))
 }
 
+/// The path an output named `path` is written at, to print: `path` itself, unless it
+/// holds `..` (followed after a symbolic link as the system follows it): then the
+/// resolved path.
+pub(crate) fn as_written(path: &Path) -> PathBuf {
+    output::resolve(path).map_or_else(|_| path.to_path_buf(), |r| output::shown(path, &r))
+}
+
 /// An output as messages describe it: what it is, the flag that names it and its path
 /// ("the program (-o jobs/line.csv)").
 pub(crate) fn label(what: &str, flag: &str, path: &Path) -> String {

@@ -122,8 +122,8 @@ pub(crate) fn run(
             flag: "--speed",
             reason,
         })?;
-    let gif = gif_path(a)?;
-    let strip = strip_path(a, &gif);
+    let gif = crate::outputs::as_written(&gif_path(a)?);
+    let strip = crate::outputs::as_written(&strip_path(a, &gif));
     // The GIF and the strip land together, or not at all.
     let mut outputs = Outputs::new();
     let staged_gif = outputs.file(&gif, &label("the animation", "-o", &gif))?;

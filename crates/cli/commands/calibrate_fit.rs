@@ -59,7 +59,8 @@ pub(crate) fn run(
     out: &mut dyn Write,
 ) -> Result<Outcome, CliError> {
     let c = &a.calibration;
-    let Some(output) = &a.output else {
+    let written = a.output.as_deref().map(crate::outputs::as_written);
+    let Some(output) = &written else {
         return Err(CliError::BadArgument {
             flag: "-o",
             reason: "--fit needs -o FITTED.toml".to_string(),

@@ -45,7 +45,8 @@ pub(crate) fn run(
     out: &mut dyn Write,
 ) -> Result<Outcome, CliError> {
     let c = &a.calibration;
-    let Some(output) = &a.output else {
+    let written = a.output.as_deref().map(crate::outputs::as_written);
+    let Some(output) = &written else {
         return Err(bad("-o", "--plan needs -o PROGRAM.csv".to_string()));
     };
     let mut opts = PlanOptions {
@@ -73,10 +74,10 @@ pub(crate) fn run(
     })?;
     opts.obstacles =
         super::workspace::scene(c.scene.as_deref(), c.deck.as_deref(), false)?.obstacles;
-    let template_path = c
-        .template
-        .clone()
-        .unwrap_or_else(|| default_template(output));
+    let template_path = c.template.clone().map_or_else(
+        || default_template(output),
+        |t| crate::outputs::as_written(&t),
+    );
     if template_path == *output {
         return Err(bad(
             "--template",

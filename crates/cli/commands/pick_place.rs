@@ -60,7 +60,7 @@ pub(crate) fn run(
     if let Some(deck) = &a.deck {
         plan.program.set_meta("deck", deck);
     }
-    let path = output_path(a);
+    let path = crate::outputs::as_written(&output_path(a));
     let mut outputs = Outputs::new();
     outputs.program(
         &plan.program,

@@ -18,6 +18,7 @@ pub(crate) fn run(
     let text = arm.to_urdf();
     match &a.output {
         Some(path) => {
+            let path = &crate::outputs::as_written(path);
             let mut outputs = crate::outputs::Outputs::new();
             outputs.text(path, &crate::outputs::label("the URDF", "-o", path), &text)?;
             let written = outputs.commit()?;

@@ -42,10 +42,8 @@ pub(crate) fn run(
             ),
         });
     }
-    let path = a
-        .output
-        .clone()
-        .unwrap_or_else(|| a.job.with_extension("csv"));
+    let path =
+        crate::outputs::as_written(a.output.as_deref().unwrap_or(&a.job.with_extension("csv")));
     let dir = crate::outputs::side_dir(a.out.as_deref(), Some(&path), &job.name, &a.job)?;
     // The program and the charts land together, or not at all.
     let mut outputs = Outputs::new();
