@@ -586,33 +586,25 @@ fn weld_with_charts_into_a_directory_it_cannot_write_keeps_the_old_program() {
 fn two_outputs_at_one_path_are_refused_naming_both() {
     // `weld J -o r/points.csv --out r` replaced the program by the points table, exit 0.
     let dir = workdir("clash", &["r/points.csv", "a.gif"]);
+    let before = snapshot(&dir);
+    let d = dir.display();
     let o = run(&[
         "weld",
         "programs/weld-line.toml",
         "-o",
-        &format!("{}/r/points.csv", dir.display()),
+        &format!("{d}/r/points.csv"),
         "--out",
-        &format!("{}/r", dir.display()),
+        &format!("{d}/r"),
     ]);
     let err = stderr(&o);
     assert_eq!(o.status.code(), Some(2), "{err}");
     assert!(
-        err.contains("points.csv") && err.contains("-o") && err.contains("--out"),
+        err.contains(&format!(
+            "it is both the program (-o {d}/r/points.csv) and points.csv of the charts (--out {d}/r)"
+        )),
         "{err}"
     );
-    fails_and_keeps(
-        &dir,
-        &[
-            "weld",
-            "programs/weld-line.toml",
-            "-o",
-            "{d}/r/points.csv",
-            "--out",
-            "{d}/r",
-        ],
-        2,
-        "the program (-o",
-    );
+    assert_eq!(snapshot(&dir), before);
     fails_and_keeps(
         &dir,
         &[
