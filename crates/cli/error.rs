@@ -60,6 +60,15 @@ pub(crate) enum CliError {
         "{0}. The same ticks put this arm elsewhere: plan the program again for it (pick-place or weld with the same --arm; a calibrated arm should), or pass --allow-other-arm to run it as it is"
     )]
     OtherArm(String),
+    /// A name taken from an input (a program's file stem) cannot name its reports
+    /// directory.
+    #[error("cannot name the reports of {}: {name:?} {reason}; give {flag}", input.display())]
+    ReportName {
+        input: PathBuf,
+        name: String,
+        reason: &'static str,
+        flag: &'static str,
+    },
     /// An output file could not be written.
     #[error("cannot write {path}: {source}")]
     WriteOutput {
@@ -131,6 +140,7 @@ impl CliError {
         match self {
             CliError::ReadArm { path, .. }
             | CliError::ReadInput { path, .. }
+            | CliError::ReportName { input: path, .. }
             | CliError::WriteOutput { path, .. } => Location {
                 file: file(&path.display()),
                 ..Location::default()

@@ -45,7 +45,8 @@ pub(crate) fn run(
     out: &mut dyn Write,
 ) -> Result<Outcome, CliError> {
     let c = &a.calibration;
-    let Some(output) = &a.output else {
+    let written = a.output.as_deref().map(crate::outputs::as_written);
+    let Some(output) = &written else {
         return Err(bad("-o", "--plan needs -o PROGRAM.csv".to_string()));
     };
     let mut opts = PlanOptions {
@@ -73,10 +74,10 @@ pub(crate) fn run(
     })?;
     opts.obstacles =
         super::workspace::scene(c.scene.as_deref(), c.deck.as_deref(), false)?.obstacles;
-    let template_path = c
-        .template
-        .clone()
-        .unwrap_or_else(|| default_template(output));
+    let template_path = c.template.clone().map_or_else(
+        || default_template(output),
+        |t| crate::outputs::as_written(&t),
+    );
     if template_path == *output {
         return Err(bad(
             "--template",
@@ -88,8 +89,17 @@ pub(crate) fn run(
     let prog = program(arm, &planned, c.dwell, &source);
     // The program and its template land together, or not at all.
     let mut outputs = Outputs::new();
-    outputs.program(&prog, output, arm)?;
-    outputs.text(&template_path, &template(&planned, &source))?;
+    outputs.program(
+        &prog,
+        output,
+        &crate::outputs::label("the program", "-o", output),
+        arm,
+    )?;
+    outputs.text(
+        &template_path,
+        &crate::outputs::label("the measurements template", "--template", &template_path),
+        &template(&planned, &source),
+    )?;
     let written = outputs.commit()?;
     if json {
         let doc = PlanJson {

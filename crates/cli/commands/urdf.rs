@@ -18,8 +18,9 @@ pub(crate) fn run(
     let text = arm.to_urdf();
     match &a.output {
         Some(path) => {
+            let path = &crate::outputs::as_written(path);
             let mut outputs = crate::outputs::Outputs::new();
-            outputs.text(path, &text)?;
+            outputs.text(path, &crate::outputs::label("the URDF", "-o", path), &text)?;
             let written = outputs.commit()?;
             if json {
                 let doc = serde_json::json!({
