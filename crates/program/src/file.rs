@@ -304,10 +304,25 @@ fn parse_syntax(text: &str) -> (Program, Vec<usize>, Vec<Fault>) {
     let header_line = 2 + program.preamble.len();
     // The framing of files written since the keyframe count was added: the count is the
     // last preamble line and the end marker the last line (checked below).
-    let declared = program.preamble.last().and_then(|l| declared_count(l));
-    if declared.is_some() {
+    let framing = program.preamble.last().and_then(|l| declared_count(l));
+    if framing.is_some() {
         program.preamble.pop();
     }
+    let declared = match framing {
+        Some(Ok(count)) => Some(count),
+        Some(Err(value)) => {
+            faults.push(fault(
+                header_line - 1,
+                Some(COUNT_KEY),
+                format!(
+                    "the keyframe count must be a whole number from 0 to {}, got {value:?}",
+                    usize::MAX
+                ),
+            ));
+            None
+        }
+        None => None,
+    };
     // The metadata the tools act on must hold what it says.
     for (i, l) in program.preamble.iter().enumerate() {
         if let Some((k, v)) = l.strip_prefix('#').and_then(|m| m.split_once(':'))
@@ -506,11 +521,19 @@ fn parse_syntax(text: &str) -> (Program, Vec<usize>, Vec<Fault>) {
     (program, lines_of, faults)
 }
 
-/// The keyframe count of a framing line `# keyframes: N`.
-fn declared_count(line: &str) -> Option<usize> {
+/// The keyframe count of a framing line `# keyframes: N`: `None` when the line is not
+/// one, `Err` with the value as written when its value is not a count (`-1`, a number
+/// beyond `usize`, text).
+fn declared_count(line: &str) -> Option<Result<usize, String>> {
     let (k, v) = line.strip_prefix('#')?.split_once(':')?;
     if k.trim() != COUNT_KEY {
         return None;
     }
-    v.trim().parse().ok()
+    let v = v.trim();
+    Some(
+        v.parse()
+            .ok()
+            .filter(|_| v.bytes().all(|b| b.is_ascii_digit()))
+            .ok_or_else(|| v.to_string()),
+    )
 }

@@ -111,3 +111,27 @@ fn an_end_marker_written_as_a_comment_by_hand_is_framing_too() {
     assert_eq!(p.body_comments.last().unwrap().1, "# a note");
     assert_eq!(p.to_csv(), text);
 }
+
+#[test]
+fn a_keyframe_count_that_is_not_a_count_is_refused() {
+    let arm = Arm::nominal();
+    let text = stacking();
+    let line = 1 + text.lines().position(|l| l == "# keyframes: 34").unwrap();
+    for bad in ["18446744073709551650", "-1", "34.0", "", "many"] {
+        let framed = text.replace("# keyframes: 34\n", &format!("# keyframes: {bad}\n"));
+        let err = Program::parse(&framed, "cut.csv", &arm)
+            .unwrap_err()
+            .to_string();
+        assert!(
+            err.contains(&format!("cut.csv:{line}: `keyframes`:")),
+            "{err}"
+        );
+        assert!(err.contains(&format!("{bad:?}")), "{err}");
+        // Without the end marker too.
+        let cut = framed.replace(&format!("{END}\n"), "");
+        let err = Program::parse(&cut, "cut.csv", &arm)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains(&format!("{bad:?}")), "{err}");
+    }
+}
