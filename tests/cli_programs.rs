@@ -509,3 +509,37 @@ fn a_deck_that_blocks_every_pick_is_refused_with_exit_1() {
     assert!(stderr(&o).contains("scene box `deck`"), "{}", stderr(&o));
     assert!(!out.exists());
 }
+
+#[test]
+fn a_deck_under_the_base_is_a_support_and_one_into_it_is_struck() {
+    let dir = scratch("pick-place-deck-under-base");
+    let out = dir.join("d.csv");
+    // The README's deck: its top is the mounting plane the base stands on.
+    let o = run(&[
+        "pick-place",
+        "programs/stacking.toml",
+        "--deck",
+        "-0.2,-0.15,-0.1,0.05,0.15,0",
+        "-o",
+        s(&out),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(out.exists());
+    // 5 mm higher it is inside the base.
+    let out = dir.join("e.csv");
+    let o = run(&[
+        "pick-place",
+        "programs/stacking.toml",
+        "--deck",
+        "-0.2,-0.15,-0.1,0.05,0.15,0.005",
+        "-o",
+        s(&out),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("the base") && stderr(&o).contains("scene box `deck`"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out.exists());
+}

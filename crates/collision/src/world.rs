@@ -13,7 +13,9 @@
 //!   checked shape is that much smaller on every side), which covers the quantisation error
 //!   of the written ticks;
 //! - **not checked**: the fingers against the block they grip or hold (while only the
-//!   gripper moves, and while it is carried), and the base against the plane it stands on.
+//!   gripper moves, and while it is carried), and the base against the plane it stands on
+//!   and against a scene box whose top is that plane or below it (a deck under the base
+//!   supports it; a box reaching above the plane is checked as any other).
 //!
 //! Nothing checks link against link: the joint limits keep the chain apart.
 //!
@@ -60,6 +62,15 @@ pub struct Fixed {
     pub name: String,
     /// Its shape.
     pub shape: Shape,
+}
+
+impl Fixed {
+    /// Whether the box lies at or below the mounting plane z = 0 (its top within
+    /// [`COLLISION_DISTANCE_M`] of it or lower): the base, which stands on that plane,
+    /// can only touch it from above.
+    pub fn below_plane(&self) -> bool {
+        self.shape.support(&Vector3::z()).z <= COLLISION_DISTANCE_M
+    }
 }
 
 /// The fixed surroundings.
@@ -297,7 +308,11 @@ impl<'a> World<'a> {
                 }
             }
             Other::Fixed(i) => {
-                if resting(Other::Fixed(i)) {
+                if matches!(body, Body::Link(Link::Base)) && self.env.fixed[i].below_plane() {
+                    // The base stands on the mounting plane: a box whose top is that plane
+                    // (a deck) or below it supports it, touching from below.
+                    Rule::Skip
+                } else if resting(Other::Fixed(i)) {
                     Rule::Contact { shrunk: true }
                 } else {
                     Rule::Margin

@@ -188,3 +188,34 @@ fn the_check_as_the_program_grows_equals_the_check_of_the_whole_program() {
     }
     assert!(contacts > 0);
 }
+
+#[test]
+fn a_deck_whose_top_is_the_mounting_plane_supports_the_base_and_one_above_it_is_struck() {
+    // The README's deck: its top, z = 0, is the plane the base stands on.
+    let arm = Arm::nominal();
+    let program = stacking(&arm);
+    let deck = |top: f64| Environment {
+        mounting_plane: true,
+        fixed: vec![Fixed {
+            name: "deck".to_string(),
+            shape: Shape::aabb([-0.2, -0.15, -0.1], [0.05, 0.15, top]),
+        }],
+    };
+    for top in [0.0, -0.001, -0.05] {
+        let check = check_program(&arm, &program, &deck(top), &blocks(), 0.005);
+        assert!(check.contacts.is_empty(), "top {top}: {:?}", check.contacts);
+    }
+    // A deck 1 mm into the base is a collision, with or without the plane.
+    for plane in [true, false] {
+        let mut env = deck(0.001);
+        env.mounting_plane = plane;
+        let check = check_program(&arm, &program, &env, &blocks(), 0.005);
+        let first = check.contacts.first().unwrap();
+        assert_eq!(
+            (first.body.as_str(), first.other.as_str()),
+            ("the base", "scene box `deck`"),
+            "{first:?}"
+        );
+        assert!(first.distance_m <= 0.0, "{first:?}");
+    }
+}
