@@ -100,6 +100,17 @@ pub enum MeasurementErrorKind {
         /// The limit \[m\].
         max_m: f64,
     },
+    /// A coordinate beyond the distance any measurement of this arm can have, as written.
+    #[error(
+        "{value} m is outside ±{max_m} m: a measured point lies within {max_m} m of the \
+         measurement frame's origin (coordinates are in metres)"
+    )]
+    CoordinateOutOfRange {
+        /// The coordinate as written in the file.
+        value: String,
+        /// The limit \[m\].
+        max_m: f64,
+    },
     /// An approach direction of (near) zero length.
     #[error("the approach direction has length {0:e}; it must be a direction")]
     ZeroApproach(f64),
@@ -172,6 +183,8 @@ impl Measurements {
             column,
             kind,
         };
+        // A byte order mark is no part of the first line, be it a comment or the header.
+        let text = text.strip_prefix('\u{feff}').unwrap_or(text);
         // Lines are counted here, not by the CSV reader (which does not count comment
         // lines): one record per line, comments and blank lines skipped.
         let mut lines = text
@@ -318,6 +331,18 @@ impl Columns {
             number(self.point[1])?,
             number(self.point[2])?,
         );
+        // Each coordinate first, as written: the norm of 1e308 overflows to inf.
+        for &i in &self.point {
+            if number(i)?.abs() > MAX_DISTANCE_M {
+                return Err(at(
+                    i,
+                    MeasurementErrorKind::CoordinateOutOfRange {
+                        value: field(i)?.to_string(),
+                        max_m: MAX_DISTANCE_M,
+                    },
+                ));
+            }
+        }
         if p.norm().is_nan() || p.norm() > MAX_DISTANCE_M {
             // Located at the coordinate with the largest magnitude.
             let worst = (0..3)
@@ -336,10 +361,13 @@ impl Columns {
             Some(c) => {
                 let a = Vector3::new(number(c[0])?, number(c[1])?, number(c[2])?);
                 let n = a.norm();
-                if !(n > 1e-6 && n.is_finite()) {
+                // Scaled by its largest component before it is normalised: the squares of
+                // 1e308 overflow; a length below 1e-6 is no direction.
+                let scale = a.amax();
+                if !(scale > 0.0 && n > 1e-6) {
                     return Err(at(c[0], MeasurementErrorKind::ZeroApproach(n)));
                 }
-                Some(a / n)
+                Some((a / scale).normalize())
             }
         };
         Ok(Pose {
@@ -397,7 +425,7 @@ mod tests {
     #[test]
     fn every_bad_field_is_located_by_line_and_column() {
         let h = "label,base,shoulder,elbow,wrist_roll,wrist_pitch,x,y,z\n";
-        let cases: [(&str, usize, usize, &str); 9] = [
+        let cases: [(&str, usize, usize, &str); 10] = [
             ("a,127,160,,127,80,0.2,0.0,0.1", 2, 4, "empty"),
             ("a,127,160,1x0,127,80,0.2,0.0,0.1", 2, 4, "integer"),
             ("a,127,160,190,256,80,0.2,0.0,0.1", 2, 5, "outside 0..255"),
@@ -405,18 +433,14 @@ mod tests {
             ("a,127,160,190,127,80,0.2,abc,0.1", 2, 8, "not a number"),
             ("a,127,160,190,127,80,0.2,NaN,0.1", 2, 8, "finite"),
             ("a,127,160,190,127,80,0.2,inf,0.1", 2, 8, "finite"),
+            ("a,127,160,190,127,80,0.2,0.0,10.0", 2, 9, "outside ±3 m"),
             (
-                "a,127,160,190,127,80,0.2,0.0,10.0",
+                "a,127,160,190,127,80,2.0,2.0,2.5",
                 2,
                 9,
                 "from the measurement frame",
             ),
-            (
-                "a,127,160,190,127,80,1e308,0.0,0.1",
-                2,
-                7,
-                "from the measurement frame",
-            ),
+            ("a,127,160,190,127,80,1e308,0.0,0.1", 2, 7, "outside ±3 m"),
         ];
         for (row, line, col, words) in cases {
             let e = fault(&format!("{h}{row}\n"));
@@ -433,6 +457,37 @@ mod tests {
         let m =
             Measurements::parse(&format!("{h}a,1,2,3,4,5,1e-320,0,0\n"), "m.csv").expect("valid");
         assert_eq!(m.poses[0].meas_p_tool.x, 1e-320);
+    }
+
+    #[test]
+    fn a_byte_order_mark_before_a_comment_line_is_not_part_of_the_file() {
+        let m = Measurements::parse(&format!("\u{feff}{GOOD}"), "m.csv").expect("valid");
+        assert_eq!(m.poses.len(), 2);
+        assert_eq!(m.poses[0].line, 3);
+        // Before the header itself too.
+        let header = GOOD.trim_start_matches("# a comment\n");
+        let m = Measurements::parse(&format!("\u{feff}{header}"), "m.csv").expect("valid");
+        assert_eq!(m.poses[1].line, 4);
+    }
+
+    #[test]
+    fn a_huge_coordinate_is_reported_as_given_with_the_range() {
+        let h = "label,base,shoulder,elbow,wrist_roll,wrist_pitch,x,y,z,ax,ay,az\n";
+        for (row, col) in [
+            ("a,1,2,3,4,5,1e308,0.0,0.1,0,0,1", 7),
+            ("a,1,2,3,4,5,0.1,-1.7976931348623157e308,0.1,0,0,1", 8),
+            ("a,1,2,3,4,5,1e200,1e200,1e200,0,0,1", 7),
+        ] {
+            let e = fault(&format!("{h}{row}\n")).to_string();
+            assert!(!e.contains("inf"), "{e}");
+            assert!(e.starts_with(&format!("m.csv:2:{col}: column `")), "{e}");
+            assert!(e.contains("outside ±3 m"), "{e}");
+            assert!(e.contains("e308") || e.contains("e200"), "{e}");
+        }
+        // An approach of huge components is a direction, scaled before it is normalised.
+        let m = Measurements::parse(&format!("{h}a,1,2,3,4,5,0.1,0.1,0.1,0,0,-1e308\n"), "m.csv")
+            .expect("valid");
+        assert_eq!(m.poses[0].meas_approach, Some(Vector3::new(0.0, 0.0, -1.0)));
     }
 
     #[test]
