@@ -390,3 +390,31 @@ fn every_number_flag_survives_extreme_values() {
         }
     }
 }
+
+#[test]
+fn a_resume_label_of_several_keyframes_is_refused_listing_them() {
+    // Both lifts of the red block share their label: the port is never opened.
+    let dir = scratch("cli_run", "resume-shared-label");
+    let log = dir.join("log.csv");
+    let port = dir.join("no-such-port");
+    let o = run(&[
+        "run",
+        "programs/stacking.csv",
+        "--port",
+        port.to_str().unwrap(),
+        "--resume-from",
+        "red: lift [line]",
+        "-o",
+        log.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("--resume-from"), "{e}");
+    assert!(
+        e.contains("keyframes are labelled \"red: lift [line]\""),
+        "{e}"
+    );
+    assert!(e.contains(" s), "), "{e}");
+    assert!(e.contains("give the keyframe number"), "{e}");
+    assert!(!log.exists());
+}

@@ -304,8 +304,9 @@ pub(crate) struct RunArgs {
     #[arg(short = 'o', long, value_name = "FILE")]
     pub log: Option<PathBuf>,
 
-    /// Continue an interrupted run at this keyframe (its label, or its number as the log
-    /// shows it, 0 = the first row), after a slow, safe move to it.
+    /// Continue an interrupted run at this keyframe (its label, when no other keyframe
+    /// has it, or its number as the log shows it, 0 = the first row), after a slow, safe
+    /// move to it.
     #[arg(long, value_name = "LABEL|ROW")]
     pub resume_from: Option<String>,
 

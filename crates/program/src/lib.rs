@@ -68,7 +68,7 @@ impl Keyframe {
 }
 
 /// Why no keyframe of a program is the one asked for.
-#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum KeyframeError {
     /// A number past the last keyframe.
     #[error("keyframe {number} does not exist (the program has {keyframes})")]
@@ -81,6 +81,31 @@ pub enum KeyframeError {
     /// Neither a label of the program nor a number.
     #[error("no keyframe is labelled {0:?}, and it is not a keyframe number")]
     NoSuchLabel(String),
+    /// A label that several keyframes share: which one is meant is not said.
+    #[error(
+        "{} keyframes are labelled {label:?}: {}; give the keyframe number instead",
+        keyframes.len(),
+        list_keyframes(keyframes)
+    )]
+    Ambiguous {
+        /// The label.
+        label: String,
+        /// Each keyframe of that label: its number (0 = the first row) and time \[s\].
+        keyframes: Vec<(usize, f64)>,
+    },
+}
+
+/// "1 (at 1.000 s), 3 (at 3.000 s)", the first 20 and how many more.
+fn list_keyframes(keyframes: &[(usize, f64)]) -> String {
+    let shown: Vec<String> = keyframes
+        .iter()
+        .take(20)
+        .map(|(i, t)| format!("{i} (at {t:.3} s)"))
+        .collect();
+    match keyframes.len().saturating_sub(shown.len()) {
+        0 => shown.join(", "),
+        more => format!("{} and {more} more", shown.join(", ")),
+    }
 }
 
 /// A servo program: metadata comments and keyframes.
@@ -132,11 +157,26 @@ impl Program {
         }
     }
 
-    /// The keyframe `spec` names: the first whose label it is, else the keyframe of that
+    /// The keyframe `spec` names: the one whose label it is, else the keyframe of that
     /// number (0 = the first row), as `run --resume-from` and the execution log name them.
+    /// A label several keyframes share is refused with their numbers and times.
     pub fn keyframe_index(&self, spec: &str) -> Result<usize, KeyframeError> {
-        if let Some(i) = self.keyframes.iter().position(|k| k.label == spec) {
-            return Ok(i);
+        let labelled: Vec<(usize, f64)> = self
+            .keyframes
+            .iter()
+            .enumerate()
+            .filter(|(_, k)| k.label == spec)
+            .map(|(i, k)| (i, k.time_s))
+            .collect();
+        match labelled.as_slice() {
+            [] => {}
+            [(i, _)] => return Ok(*i),
+            _ => {
+                return Err(KeyframeError::Ambiguous {
+                    label: spec.to_string(),
+                    keyframes: labelled,
+                });
+            }
         }
         match spec.parse::<usize>() {
             Ok(i) if i < self.keyframes.len() => Ok(i),
@@ -210,8 +250,7 @@ mod tests {
 
     #[test]
     fn a_keyframe_is_named_by_its_label_first_then_its_number() {
-        let p = program(&["start", "red: above pick", "2", "red: above pick"]);
-        // The first keyframe of a label.
+        let p = program(&["start", "red: above pick", "2", "red: lift"]);
         assert_eq!(p.keyframe_index("red: above pick"), Ok(1));
         assert_eq!(p.keyframe_index("0"), Ok(0));
         assert_eq!(p.keyframe_index("3"), Ok(3));
@@ -233,5 +272,31 @@ mod tests {
             p.keyframe_index("-1").map_err(|e| e.to_string()),
             Err("no keyframe is labelled \"-1\", and it is not a keyframe number".to_string())
         );
+    }
+
+    #[test]
+    fn a_label_of_several_keyframes_is_refused_with_their_numbers_and_times() {
+        let p = program(&["start", "red: lift [line]", "x", "red: lift [line]"]);
+        let err = p.keyframe_index("red: lift [line]");
+        assert_eq!(
+            err,
+            Err(KeyframeError::Ambiguous {
+                label: "red: lift [line]".to_string(),
+                keyframes: vec![(1, 1.0), (3, 3.0)],
+            })
+        );
+        let Err(e) = err else {
+            panic!("a shared label is refused")
+        };
+        let text = e.to_string();
+        assert!(text.contains("2 keyframes"), "{text}");
+        assert!(text.contains("1 (at 1.000 s), 3 (at 3.000 s)"), "{text}");
+        assert!(text.contains("give the keyframe number"), "{text}");
+        // A shared label that reads as a number is a label too.
+        let p = program(&["0", "0", "x"]);
+        assert!(matches!(
+            p.keyframe_index("0"),
+            Err(KeyframeError::Ambiguous { .. })
+        ));
     }
 }
