@@ -543,3 +543,75 @@ fn a_deck_under_the_base_is_a_support_and_one_into_it_is_struck() {
     );
     assert!(!out.exists());
 }
+
+#[test]
+fn too_many_objects_or_boxes_and_two_objects_in_one_place_are_refused_at_once() {
+    let dir = scratch("pick-place-counts");
+    let out = dir.join("p.csv");
+    let head = "name = \"many\"\nclearance_height_m = 0.06\n";
+    let object = |i: usize, x: f64, y: f64| {
+        format!(
+            "[[object]]\nname = \"o{i}\"\npick = [{x}, {y}, 0.01]\nplace = [{x}, {}, 0.01]\nwidth_m = 0.02\n",
+            y + 0.3
+        )
+    };
+    // 101 objects, a grid 5 mm apart.
+    let many: String = (0..101)
+        .map(|i| {
+            object(
+                i,
+                0.2 + 0.025 * (i % 10) as f64,
+                -0.15 + 0.025 * (i / 10) as f64,
+            )
+        })
+        .collect();
+    let task = dir.join("many.toml");
+    std::fs::write(&task, format!("{head}{many}")).unwrap();
+    let o = run(&["pick-place", s(&task), "-o", s(&out)]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("many.toml:3:"), "{e}");
+    assert!(e.contains("101 objects, at most 100"), "{e}");
+    // Two copies of one object.
+    let task = dir.join("twice.toml");
+    std::fs::write(
+        &task,
+        format!("{head}{}{}", object(0, 0.27, 0.0), object(1, 0.27, 0.0)),
+    )
+    .unwrap();
+    let o = run(&["pick-place", s(&task), "-o", s(&out)]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("twice.toml:10: `object[1].pick`"), "{e}");
+    assert!(
+        e.contains("`o1`") && e.contains("`o0` (") && e.contains("twice.toml:5)"),
+        "{e}"
+    );
+    // A scene of 1001 boxes.
+    let boxes: String = (0..1001)
+        .map(|i| {
+            format!(
+                "[[box]]\nmin = [{}, 1, 0]\nmax = [{}, 1.001, 0.001]\n",
+                i as f64 * 0.002,
+                i as f64 * 0.002 + 0.001
+            )
+        })
+        .collect();
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, boxes).unwrap();
+    let o = run(&[
+        "pick-place",
+        "programs/stacking.toml",
+        "--scene",
+        s(&scene),
+        "-o",
+        s(&out),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("scene.toml:") && e.contains("1001 boxes, at most 1000"),
+        "{e}"
+    );
+    assert!(!out.exists());
+}

@@ -256,6 +256,19 @@ fn block_shape(b: &Block, pose: &Isometry3<f64>, shrink_m: f64) -> Shape {
     }
 }
 
+/// Whether two blocks, cubes of edge `size_a` and `size_b` \[m\] centred at `a` and `b`
+/// (axis-aligned, as a task's blocks stand), cannot both stand there: they overlap by more
+/// than [`COLLISION_DISTANCE_M`] across on both horizontal axes and, up the z axis, by
+/// more than a carried block may press into what it is set on or lifted from (the
+/// allowance by which the check shrinks it, [`CONTACT_ALLOWANCE_M`] or a quarter of its
+/// edge). Blocks that touch, side by side or one on another, can.
+pub fn blocks_overlap(size_a: f64, a: &Vector3<f64>, size_b: f64, b: &Vector3<f64>) -> bool {
+    let reach = (size_a + size_b) / 2.0;
+    let pressed = CONTACT_ALLOWANCE_M.min(size_a.max(size_b) / 4.0);
+    let depth = |k: usize| reach - (a[k] - b[k]).abs();
+    depth(0) > COLLISION_DISTANCE_M && depth(1) > COLLISION_DISTANCE_M && depth(2) > pressed
+}
+
 impl<'a> World<'a> {
     /// Every block at its start, nothing carried.
     pub fn new(env: &'a Environment, blocks: &'a [Block]) -> World<'a> {

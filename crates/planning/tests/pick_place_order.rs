@@ -165,9 +165,11 @@ fn beyond_eight_objects_the_order_is_a_heuristic_and_says_so() {
 #[test]
 fn more_objects_than_the_search_takes_are_refused_naming_the_count() {
     let mut text = "name = \"many\"\nclearance_height_m = 0.06\n".to_string();
+    // An 8 × 8 grid of cubes 5 mm apart (two cannot stand in one place).
     for i in 0..64 {
+        let (x, y) = (0.2 + 0.025 * (i % 8) as f64, -0.1 + 0.025 * (i / 8) as f64);
         text += &format!(
-            "[[object]]\nname = \"o{i}\"\npick = [0.27, 0.0, 0.01]\nplace = [0.27, 0.0, 0.01]\nwidth_m = 0.02\n"
+            "[[object]]\nname = \"o{i}\"\npick = [{x}, {y}, 0.01]\nplace = [{x}, {y}, 0.01]\nwidth_m = 0.02\n"
         );
     }
     let t = Task::from_toml_str(&text, "many.toml").unwrap();

@@ -69,14 +69,25 @@ fn bare(key: &str) -> String {
         .join(".")
 }
 
-/// Why `name` cannot name a job (its reports directory is named after it), or `None`:
-/// it must not be empty, nor hold control characters or path separators, nor be `.` or
-/// `..`.
-pub fn bad_name(name: &str) -> Option<&'static str> {
+/// Why `name` cannot name a thing in messages, tables and program labels (an object, a
+/// box), or `None`: it must not be empty (or blank), nor hold control characters (a
+/// newline would split the line it is written on).
+pub fn bad_label(name: &str) -> Option<&'static str> {
     if name.trim().is_empty() {
         Some("must not be empty")
     } else if name.chars().any(char::is_control) {
         Some("must not hold control characters (a newline, a tab)")
+    } else {
+        None
+    }
+}
+
+/// Why `name` cannot name a job (its reports directory is named after it), or `None`:
+/// it must not be empty, nor hold control characters or path separators, nor be `.` or
+/// `..`.
+pub fn bad_name(name: &str) -> Option<&'static str> {
+    if let Some(why) = bad_label(name) {
+        Some(why)
     } else if name.contains(['/', '\\']) || name == "." || name == ".." {
         Some("must not hold `/` or `\\` or be `.` or `..` (it names the reports directory)")
     } else {

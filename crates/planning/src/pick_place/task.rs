@@ -1,5 +1,6 @@
 //! The pick-and-place task file (TOML).
 
+use nalgebra::Vector3;
 use serde::Deserialize;
 use toml::Spanned;
 use toml_input::{InputError, Source, Vec3};
@@ -106,6 +107,10 @@ struct RawObject {
     width_m: Spanned<f64>,
 }
 
+/// The most objects a task may list: 100. The planner's effort grows with the objects
+/// (every transfer is checked against every block), and 100 copies of one object at one
+/// spot ran 4 s before failing, 1000 copies over 200 s.
+pub const MAX_OBJECTS: usize = 100;
 /// Default finger squeeze \[m\].
 pub const DEFAULT_SQUEEZE_M: f64 = 0.004;
 /// Task coordinates lie within this distance of the base \[m\].
@@ -224,11 +229,19 @@ impl Task {
         if raw.objects.get_ref().is_empty() {
             return Err(src.error_at("object", &raw.objects, "the task lists no objects"));
         }
+        let count = raw.objects.get_ref().len();
+        if count > MAX_OBJECTS {
+            return Err(src.error_at(
+                "object",
+                &raw.objects,
+                format!("the task lists {count} objects, at most {MAX_OBJECTS} are planned"),
+            ));
+        }
         let mut objects = Vec::new();
         for (i, o) in raw.objects.get_ref().iter().enumerate() {
             let key = |k: &str| format!("object[{i}].{k}");
-            if o.name.get_ref().trim().is_empty() {
-                return Err(src.error_at(&key("name"), &o.name, "must not be empty"));
+            if let Some(why) = toml_input::bad_label(o.name.get_ref()) {
+                return Err(src.error_at(&key("name"), &o.name, why));
             }
             if objects.iter().any(|p: &Object| &p.name == o.name.get_ref()) {
                 return Err(src.error_at(&key("name"), &o.name, "names must be unique"));
@@ -291,6 +304,34 @@ impl Task {
                 width_m: width,
             });
         }
+        // Two objects in one place, at the start or at the goal: no plan moves them.
+        let points: [(&str, fn(&RawObject) -> &Spanned<Vec3>); 2] =
+            [("pick", |o| &o.pick), ("place", |o| &o.place)];
+        for (k, point) in points {
+            let cubes: Vec<(Vector3<f64>, f64)> = objects
+                .iter()
+                .zip(raw.objects.get_ref())
+                .map(|(o, r)| (Vector3::from(point(r).get_ref().0), o.width_m))
+                .collect();
+            if let Some((first, second)) = first_overlap(&cubes) {
+                let (a, b) = (
+                    &raw.objects.get_ref()[first],
+                    &raw.objects.get_ref()[second],
+                );
+                return Err(src.error_at(
+                    &format!("object[{second}].{k}"),
+                    point(b),
+                    format!(
+                        "object `{}` at its {k} point overlaps object `{}` ({}:{}) at its \
+                         {k} point: two objects cannot stand in one place (they may touch)",
+                        b.name.get_ref(),
+                        a.name.get_ref(),
+                        file,
+                        src.line_of(point(a).span().start),
+                    ),
+                ));
+            }
+        }
         Ok(Task {
             name: raw.name.into_inner(),
             clearance_height_m: clearance,
@@ -298,5 +339,156 @@ impl Task {
             motion,
             objects,
         })
+    }
+}
+
+/// The first pair (by the later object's index, then the earlier's) of cubes — centre,
+/// edge \[m\] — that overlap ([`collision::blocks_overlap`]), found with a spatial hash
+/// of cells as wide as the widest cube: two that overlap are in the same or adjacent
+/// cells, so each is compared with the cubes of its 27 cells only (linear in the number
+/// of cubes for cubes that do not pile up in one place).
+fn first_overlap(cubes: &[(Vector3<f64>, f64)]) -> Option<(usize, usize)> {
+    let cell_m = cubes.iter().map(|c| c.1).fold(0.0, f64::max);
+    if !(cell_m > 0.0) {
+        return None;
+    }
+    // Coordinates are within ±10 m and edges above 0: the cast saturates for absurdly
+    // small edges, which only puts more cubes in one cell.
+    #[allow(clippy::cast_possible_truncation)] // floor of a bounded quotient, saturating
+    let cell = |p: &Vector3<f64>| p.map(|v| (v / cell_m).floor() as i64);
+    let mut grid: std::collections::HashMap<Vector3<i64>, Vec<usize>> =
+        std::collections::HashMap::with_capacity(cubes.len());
+    for (i, (p, w)) in cubes.iter().enumerate() {
+        let c = cell(p);
+        let mut hit: Option<usize> = None;
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let Some(near) = grid.get(&(c + Vector3::new(dx, dy, dz))) else {
+                        continue;
+                    };
+                    for &j in near {
+                        let (q, v) = &cubes[j];
+                        if collision::blocks_overlap(*v, q, *w, p) {
+                            hit = Some(hit.map_or(j, |h| h.min(j)));
+                        }
+                    }
+                }
+            }
+        }
+        if let Some(j) = hit {
+            return Some((j, i));
+        }
+        grid.entry(c).or_default().push(i);
+    }
+    None
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const HEAD: &str = "name = \"t\"\nclearance_height_m = 0.065\n";
+
+    /// An object's table: name, pick, place, width.
+    fn object(name: &str, pick: [f64; 3], place: [f64; 3], width: f64) -> String {
+        format!(
+            "[[object]]\nname = {name:?}\npick = {pick:?}\nplace = {place:?}\nwidth_m = {width}\n"
+        )
+    }
+
+    fn refused(text: &str) -> InputError {
+        match Task::from_toml_str(text, "t.toml") {
+            Ok(_) => panic!("accepted:\n{text}"),
+            Err(e) => e,
+        }
+    }
+
+    #[test]
+    fn an_object_name_with_a_control_character_is_refused_where_it_is_written() {
+        // As TOML writes them: a newline, a tab, a bell.
+        for bad in [r"re\nd", r"tab\there", r"bell\u0007"] {
+            let text = format!(
+                "{HEAD}{}{}",
+                object("ok", [0.22, -0.14, 0.01], [0.26, 0.05, 0.01], 0.02),
+                object("X", [0.22, 0.14, 0.01], [0.26, -0.05, 0.01], 0.02)
+                    .replace("\"X\"", &format!("\"{bad}\""))
+            );
+            let e = refused(&text);
+            assert_eq!(e.line, Some(9), "{e}");
+            assert_eq!(e.key.as_deref(), Some("object[1].name"), "{e}");
+            assert!(e.message.contains("control characters"), "{e}");
+        }
+    }
+
+    #[test]
+    fn more_objects_than_the_limit_are_refused_with_the_count() {
+        let many = |n: usize| {
+            let objects: String = (0..n)
+                .map(|i| {
+                    // A grid 10 mm apart of 5 mm cubes, up to 20 a row.
+                    let x = 0.2 + 0.01 * (i % 20) as f64;
+                    let y = -0.1 + 0.01 * (i / 20) as f64;
+                    object(
+                        &format!("o{i}"),
+                        [x, y, 0.0025],
+                        [x, y + 0.1, 0.0025],
+                        0.005,
+                    )
+                })
+                .collect();
+            format!("{HEAD}{objects}")
+        };
+        assert!(Task::from_toml_str(&many(MAX_OBJECTS), "t.toml").is_ok());
+        let e = refused(&many(MAX_OBJECTS + 1));
+        assert_eq!(e.line, Some(3), "{e}");
+        assert!(
+            e.message.contains(&format!("{} objects", MAX_OBJECTS + 1)),
+            "{e}"
+        );
+        assert!(e.message.contains(&format!("at most {MAX_OBJECTS}")), "{e}");
+    }
+
+    #[test]
+    fn two_objects_in_one_place_are_refused_naming_both() {
+        // The same start: lines 3 and 8 begin the two objects' tables.
+        let text = format!(
+            "{HEAD}{}{}",
+            object("red", [0.22, -0.14, 0.01], [0.26, 0.05, 0.01], 0.02),
+            object("green", [0.225, -0.135, 0.015], [0.26, 0.05, 0.03], 0.02)
+        );
+        let e = refused(&text);
+        assert_eq!(
+            (e.line, e.key.as_deref()),
+            (Some(10), Some("object[1].pick"))
+        );
+        assert!(e.message.contains("`green`"), "{e}");
+        assert!(e.message.contains("`red` (t.toml:5)"), "{e}");
+        // The same goal.
+        let text = format!(
+            "{HEAD}{}{}{}",
+            object("red", [0.22, -0.14, 0.01], [0.26, 0.05, 0.01], 0.02),
+            object("green", [0.275, -0.03, 0.01], [0.26, 0.05, 0.03], 0.02),
+            object("blue", [0.23, 0.14, 0.01], [0.261, 0.05, 0.015], 0.02)
+        );
+        let e = refused(&text);
+        assert_eq!(
+            (e.line, e.key.as_deref()),
+            (Some(16), Some("object[2].place"))
+        );
+        assert!(e.message.contains("`red` (t.toml:6)"), "{e}");
+    }
+
+    #[test]
+    fn stacked_and_side_by_side_objects_that_touch_are_accepted() {
+        // The stacking task: the places touch, one on another (and pressing by less
+        // than the contact allowance); starts side by side, touching.
+        let text = format!(
+            "{HEAD}{}{}{}",
+            object("red", [0.22, -0.02, 0.01], [0.26, 0.05, 0.01], 0.02),
+            object("green", [0.22, 0.0, 0.01], [0.26, 0.05, 0.03], 0.02),
+            object("blue", [0.24, 0.0, 0.01], [0.26, 0.05, 0.048], 0.02)
+        );
+        assert!(Task::from_toml_str(&text, "t.toml").is_ok(), "{text}");
     }
 }

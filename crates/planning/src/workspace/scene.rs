@@ -11,6 +11,11 @@ use toml_input::{InputError, Vec3};
 
 use super::obstacles::{BoxObstacle, Obstacles};
 
+/// The most boxes a scene file may hold: 1000. Every box is checked against every link
+/// at every configuration the planners and the workspace map try (a 1000-box scene made
+/// the workspace map 250 times slower).
+pub const MAX_BOXES: usize = 1000;
+
 /// The obstacles of a scene and each box's name: its `name`, or `box N` (N from 1 in
 /// file order) where it has none. Names are unique.
 #[derive(Debug, Clone, PartialEq)]
@@ -98,6 +103,16 @@ impl Scene {
     pub fn from_toml_str(text: &str, file: &str) -> Result<Scene, InputError> {
         let src = toml_input::Source::new(text, file);
         let raw: RawScene = src.deserialize()?;
+        if let Some(b) = raw.boxes.get(MAX_BOXES) {
+            return Err(src.error_at(
+                &format!("box[{MAX_BOXES}]"),
+                &b.min,
+                format!(
+                    "the scene holds {} boxes, at most {MAX_BOXES} are checked",
+                    raw.boxes.len()
+                ),
+            ));
+        }
         let mut scene = Scene::default();
         scene.obstacles.mounting_plane = raw.mounting_plane;
         for (i, b) in raw.boxes.iter().enumerate() {
@@ -227,6 +242,32 @@ mod tests {
             panic!("unknown keys are refused");
         };
         assert_eq!(e.line, Some(4));
+    }
+
+    #[test]
+    fn a_scene_of_more_boxes_than_the_limit_is_refused_with_the_count() {
+        let many = |n: usize| {
+            (0..n)
+                .map(|i| {
+                    let x = i as f64 * 0.01;
+                    format!(
+                        "[[box]]\nmin = [{x}, 1, 0]\nmax = [{}, 1.01, 0.01]\n",
+                        x + 0.005
+                    )
+                })
+                .collect::<String>()
+        };
+        let Ok(scene) = Scene::from_toml_str(&many(MAX_BOXES), "s.toml") else {
+            panic!("{MAX_BOXES} boxes are accepted");
+        };
+        assert_eq!(scene.names.len(), MAX_BOXES);
+        let Err(e) = Scene::from_toml_str(&many(MAX_BOXES + 5), "s.toml") else {
+            panic!("more than {MAX_BOXES} boxes are refused");
+        };
+        let text = e.to_string();
+        assert!(text.starts_with("s.toml:"), "{text}");
+        assert!(text.contains(&format!("{} boxes", MAX_BOXES + 5)), "{text}");
+        assert!(text.contains(&format!("at most {MAX_BOXES}")), "{text}");
     }
 
     #[test]
