@@ -471,3 +471,55 @@ fn the_verdict_names_the_outlier_by_its_line_and_flips_with_max_rms() {
         assert!(page.contains(&named));
     }
 }
+
+#[test]
+fn a_plan_or_a_fit_estimated_beyond_ten_minutes_is_refused_at_once() {
+    let dir = scratch("work-limit");
+    let program = dir.join("plan.csv");
+    let o = run(&[
+        "calibrate",
+        "--plan",
+        "1000",
+        "--candidates",
+        "1000000",
+        "-o",
+        s(&program),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("--candidates: the plan of 1000 poses from 1000000 candidates"),
+        "{e}"
+    );
+    assert!(e.contains("--no-work-limit"), "{e}");
+    assert!(!program.exists());
+    // The README's plan is far inside the limit.
+    let opts = calibration::plan::PlanOptions {
+        poses: 40,
+        candidates: 3000,
+        ..calibration::plan::PlanOptions::default()
+    };
+    assert!(opts.work_estimate_s() < 1.0);
+    // 100 000 measured rows with five folds.
+    let text =
+        std::fs::read_to_string(root().join("programs/calibration-measurements.csv")).unwrap();
+    let rows: Vec<&str> = text.lines().filter(|l| !l.starts_with('#')).collect();
+    let mut many = format!("{}\n", rows[0]);
+    for i in 0..100_000 {
+        many += rows[1 + i % (rows.len() - 1)];
+        many.push('\n');
+    }
+    let measurements = dir.join("many.csv");
+    std::fs::write(&measurements, many).unwrap();
+    let fitted = dir.join("fitted.toml");
+    let o = run(&["calibrate", "--fit", s(&measurements), "-o", s(&fitted)]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("--fit: the fit of 100000 measured rows with 5 folds"),
+        "{e}"
+    );
+    assert!(!fitted.exists());
+    // The worked example's 40 rows are far inside it.
+    assert!(calibration::fit::work_estimate_s(40, 5) < 1.0);
+}

@@ -543,3 +543,48 @@ fn with_a_wall_the_page_gives_the_volume_over_the_azimuths_reached_and_the_conse
         String::from_utf8_lossy(&o.stdout).starts_with("(0.2500, 0.0000, 0.0200) m: reachable")
     );
 }
+
+#[test]
+fn work_estimated_beyond_ten_minutes_is_refused_at_once_naming_the_flag_that_accepts_it() {
+    let out = dir("work-limit");
+    let o = run(&[
+        "workspace",
+        "--resolution",
+        "0.5mm",
+        "--directions",
+        "100000",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("--directions: the map would take about"), "{e}");
+    assert!(
+        e.contains("minutes") && e.contains("--no-work-limit"),
+        "{e}"
+    );
+    assert!(!out.join("reach-map.txt").exists());
+    // A scene of 1000 boxes in reach.
+    let boxes: String = (0..1000)
+        .map(|i| {
+            let x = -0.3 + 0.0006 * i as f64;
+            format!(
+                "[[box]]\nmin = [{x}, 0.2, 0.1]\nmax = [{}, 0.21, 0.11]\n",
+                x + 0.0005
+            )
+        })
+        .collect();
+    let scene = out.join("scene.toml");
+    std::fs::write(&scene, boxes).unwrap();
+    let o = run(&[
+        "workspace",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = String::from_utf8_lossy(&o.stderr);
+    assert!(e.contains("--no-work-limit"), "{e}");
+    assert!(!out.join("reach-map.txt").exists());
+}

@@ -129,6 +129,11 @@ pub(crate) struct MapArgs {
     /// Let links go below the mounting plane (it is an obstacle by default).
     #[arg(long)]
     pub no_mounting_plane: bool,
+
+    /// Run a map estimated (from its cells, directions and boxes) to take more than ten
+    /// minutes; without it such a map is refused before it starts, with the estimate.
+    #[arg(long)]
+    pub no_work_limit: bool,
 }
 
 #[derive(Debug, Args)]
@@ -378,6 +383,12 @@ pub(crate) struct CalibrationArgs {
         allow_hyphen_values = true
     )]
     pub max_rms: f64,
+
+    /// Run a plan (candidates × poses) or a fit (measured rows × folds) estimated to take
+    /// more than ten minutes; without it such work is refused before it starts, with the
+    /// estimate.
+    #[arg(long)]
+    pub no_work_limit: bool,
 
     /// Folds of the held-out (cross-validation) error of the fit; 0 for none.
     #[arg(long, default_value_t = 5)]

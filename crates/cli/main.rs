@@ -12,6 +12,7 @@ mod outputs;
 mod parse;
 mod progress;
 mod table;
+mod work;
 
 use std::io::Write;
 use std::process::ExitCode;

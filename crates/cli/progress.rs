@@ -5,8 +5,9 @@
 
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-/// Cells of a map: `what` (cut to 14 columns), the bar, `pos/len cells`, elapsed.
-const CELLS: &str = "{msg:14!} {bar:28} {pos:>7}/{len} cells {elapsed:>4}";
+/// Cells of a map: `what` (cut to 14 columns), the bar, `pos/len cells`, elapsed, and the
+/// estimate of the whole run (the prefix, [`crate::work::short`]: `~12 min`).
+const CELLS: &str = "{msg:14!} {bar:20} {pos:>7}/{len} cells {elapsed:>4} of ~{prefix:7!}";
 /// Frames of an animation.
 const FRAMES: &str = "{msg:24!} {bar:24} {pos:>5}/{len} frames {elapsed:>4}";
 /// Keyframes of a run: the bar, `pos/len`, then program time and the label heading to.
@@ -186,6 +187,7 @@ mod tests {
     fn the_widest_bars_fit_80_columns_and_end_full() {
         let (s, target) = screen();
         let b = cells_to("a description far longer than the room", 4_000_000, target);
+        b.set_prefix(crate::work::short(35_999.0));
         b.set_position(1_234_567);
         b.tick();
         finish(&b);
@@ -215,6 +217,21 @@ mod tests {
         b.tick();
         finish(&b);
         check(&s, "[5/5]");
+    }
+
+    #[test]
+    fn a_map_shows_its_estimate() {
+        let (s, target) = screen();
+        let b = cells_to("workspace", 16_005, target);
+        b.set_prefix(crate::work::short(754.0));
+        b.set_position(8_000);
+        b.tick();
+        let drawn = s.drawn();
+        let last = drawn.last().map(String::as_str).unwrap_or_default();
+        assert!(
+            last.contains(" 8000/16005 cells ") && last.contains(" of ~13 min"),
+            "{last:?}"
+        );
     }
 
     #[test]

@@ -544,6 +544,21 @@ fn hold_weak(
     Ok((free, undetermined, solved))
 }
 
+/// The time of a fit and its held-out error per measured row \[s\]. Measured on this
+/// machine in the dev build (calibration at opt-level 2, load about 7 on its 2 cores):
+/// 400 rows in 4.8 s, 2000 rows in 25.2 s with the report, 12 ms a row; the dev build
+/// there ran about 6 times slower than the release build (the workspace map's
+/// evaluations per second), so about 2 ms a row.
+pub const FIT_S_PER_ROW: f64 = 2e-3;
+
+/// The estimated time of `calibrate --fit` of `rows` measured rows with `folds` folds of
+/// held-out error on this project's 2-core machine \[s\]: each fold refits four fifths of
+/// the rows or more.
+pub fn work_estimate_s(rows: usize, folds: usize) -> f64 {
+    let refits = if folds >= 2 { 0.8 * folds as f64 } else { 0.0 };
+    rows as f64 * FIT_S_PER_ROW * (1.0 + refits)
+}
+
 /// Fits `start` to `data`: identifies what the data determine, holds the rest at the
 /// start values, solves, flags outliers and computes standard errors.
 pub fn fit(start: &Arm, data: &Measurements, opts: &FitOptions) -> Result<Fit, FitError> {

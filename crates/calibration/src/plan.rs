@@ -65,6 +65,14 @@ pub const MAX_POSES: usize = 1000;
 pub const MAX_CANDIDATES: usize = 1_000_000;
 /// The longest dwell at a pose \[s\].
 pub const MAX_DWELL_S: f64 = 600.0;
+/// The time of a plan per candidate and pose \[s\]: the greedy choice and the exchange
+/// evaluate every candidate for every pose. The criterion benchmark on this project's
+/// 2-core machine plans 40 poses from 3000 candidates in 95.3 ms, release build
+/// (docs/calibration.md, "Speed"): 0.79 µs each. (The dev build, calibration at
+/// opt-level 2, at a load of about 7: 40 × 3000 in 1.84 s, 100 × 3000 in 5.07 s, 40 ×
+/// 30 000 in 17.5 s, linear in candidates × poses.)
+pub const PLAN_S_PER_POSE_CANDIDATE: f64 = 0.8e-6;
+
 /// The highest clearance above the mounting plane a plan may ask for \[m\].
 pub const MAX_CLEARANCE_M: f64 = 0.4;
 
@@ -91,6 +99,12 @@ pub enum OptionsError {
 }
 
 impl PlanOptions {
+    /// The estimated time of the plan on this project's 2-core machine \[s\]: candidates ×
+    /// poses × [`PLAN_S_PER_POSE_CANDIDATE`].
+    pub fn work_estimate_s(&self) -> f64 {
+        self.candidates as f64 * self.poses as f64 * PLAN_S_PER_POSE_CANDIDATE
+    }
+
     /// Checks the poses, the candidates, the dwell and the clearance against their
     /// bounds, in that order.
     pub fn check(&self) -> Result<(), OptionsError> {

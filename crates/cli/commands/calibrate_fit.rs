@@ -84,6 +84,17 @@ pub(crate) fn run(
     let text = super::read_input(path)?;
     let file = path.display().to_string();
     let data = Measurements::parse(&text, &file)?;
+    crate::work::check(
+        "--fit",
+        &format!(
+            "the fit of {} measured rows with {} folds",
+            data.poses.len(),
+            c.folds
+        ),
+        calibration::fit::work_estimate_s(data.poses.len(), c.folds),
+        c.no_work_limit,
+        "measure fewer poses, or give --folds 0",
+    )?;
     let groups = Groups {
         geometry: c.geometry,
         frame: c.frame,

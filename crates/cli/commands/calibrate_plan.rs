@@ -71,6 +71,13 @@ pub(crate) fn run(
         };
         bad(flag, e.to_string())
     })?;
+    crate::work::check(
+        "--candidates",
+        &format!("the plan of {poses} poses from {} candidates", c.candidates),
+        opts.work_estimate_s(),
+        c.no_work_limit,
+        "give fewer --candidates or fewer poses",
+    )?;
     opts.obstacles =
         super::workspace::scene(c.scene.as_deref(), c.deck.as_deref(), false)?.obstacles;
     let template_path = c

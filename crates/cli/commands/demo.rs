@@ -27,7 +27,7 @@ pub(crate) fn run(
     let started = Instant::now();
     let opts = animation_options(a.speed)?;
     // The workspace settings are checked before anything is written.
-    workspace::map_spec(&a.map, workspace::DEFAULT_RESOLUTION)?;
+    workspace::map_spec(arm, &a.map, workspace::DEFAULT_RESOLUTION)?;
     let bar = crate::progress::steps(STEPS as u64);
     // Every page, chart and animation lands together, or not at all.
     let mut outputs = Outputs::new();

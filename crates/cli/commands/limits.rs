@@ -54,7 +54,7 @@ pub(crate) fn run(
     out: &mut dyn Write,
 ) -> Result<Outcome, CliError> {
     // The what-if maps are many: unless asked, a coarser grid than the report's.
-    let spec = map_spec(&a.map, DEFAULT_RESOLUTION)?;
+    let spec = map_spec(arm, &a.map, DEFAULT_RESOLUTION)?;
     let changes: Vec<LimitChange> = a
         .set
         .iter()

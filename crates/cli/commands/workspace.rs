@@ -51,7 +51,11 @@ pub(crate) const DEFAULT_RESOLUTION: &str = "5mm";
 
 /// The map specification of the common map flags, with cells of `default_resolution`
 /// unless `--resolution` is given.
-pub(crate) fn map_spec(a: &MapArgs, default_resolution: &str) -> Result<MapSpec, CliError> {
+pub(crate) fn map_spec(
+    arm: &Arm,
+    a: &MapArgs,
+    default_resolution: &str,
+) -> Result<MapSpec, CliError> {
     let resolution = a.resolution.as_deref().unwrap_or(default_resolution);
     let resolution_m = parse::length("--resolution", resolution)?;
     if resolution_m < 0.0005 {
@@ -80,12 +84,20 @@ pub(crate) fn map_spec(a: &MapArgs, default_resolution: &str) -> Result<MapSpec,
         obstacles,
     };
     spec.check().map_err(map_error)?;
+    crate::work::check(
+        "--directions",
+        "the map",
+        spec.work_estimate(arm).seconds,
+        a.no_work_limit,
+        "give fewer --directions, a coarser --resolution or fewer boxes",
+    )?;
     Ok(spec)
 }
 
 /// Computes a map with a progress bar on standard error.
 pub(crate) fn compute(arm: &Arm, spec: &MapSpec, what: &str) -> Result<Map, CliError> {
     let bar = crate::progress::cells(what, spec.cell_count(arm));
+    bar.set_prefix(crate::work::short(spec.work_estimate(arm).seconds));
     let map = Map::compute_with_progress(arm, spec, &|| bar.inc(1));
     match &map {
         Ok(_) => crate::progress::finish(&bar),
@@ -163,7 +175,7 @@ pub(crate) fn make_counted(
     a: &WorkspaceArgs,
     cells: Option<&(dyn Fn(u64, u64) + Sync)>,
 ) -> Result<Made, CliError> {
-    let spec = map_spec(&a.map, DEFAULT_RESOLUTION)?;
+    let spec = map_spec(arm, &a.map, DEFAULT_RESOLUTION)?;
     let heights = parse::number_list("--heights", &a.heights)?;
     // Each height names its charts in whole millimetres: two that round alike would
     // write one file.

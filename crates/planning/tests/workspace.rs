@@ -1334,3 +1334,30 @@ fn an_analysis_holds_the_map_its_voxels_layer_and_levels_and_says_them_in_json()
     assert!(free.levels.is_empty());
     assert!(free.to_json()["voxels"].is_null());
 }
+
+#[test]
+fn the_work_estimate_counts_the_evaluations_a_map_makes() {
+    // The estimate's formula against the evaluations counted (small maps).
+    let arm = Arm::nominal();
+    for (res, directions) in [(0.02, 1), (0.02, 60), (0.04, 300)] {
+        let s = spec(res, directions, plane());
+        let estimate = s.work_estimate(&arm);
+        let map = Map::compute(&arm, &s).unwrap();
+        let counted = map.summary().evaluations as f64;
+        let ratio = estimate.evaluations / counted;
+        assert!(
+            (0.67..=1.5).contains(&ratio),
+            "{res} m, {directions} directions: estimated {} evaluations, counted {counted}",
+            estimate.evaluations
+        );
+        assert_eq!(estimate.cells, s.cell_count(&arm) as f64);
+    }
+    // Boxes make every evaluation dearer, and add the voxel map.
+    let plain = spec(0.005, 500, plane()).work_estimate(&arm);
+    let boxed = spec(0.005, 500, deck()).work_estimate(&arm);
+    assert!(boxed.seconds > 1.25 * plain.seconds, "{plain:?} {boxed:?}");
+    // The default map is seconds; 0.5 mm with 100 000 directions is hours.
+    assert!(plain.seconds < 60.0, "{plain:?}");
+    let huge = spec(0.0005, 100_000, plane()).work_estimate(&arm);
+    assert!(huge.seconds > 3600.0, "{huge:?}");
+}

@@ -121,6 +121,44 @@ impl MapSpec {
         (g.nr as u64).saturating_mul(g.nz as u64)
     }
 
+    /// The work of a `workspace` run on this spec, estimated before it starts: the map's
+    /// kinematic evaluations, and with boxes the voxel map's, each box adding a check to
+    /// every evaluation; then the per-cell work of the views, the accuracy layer, the file
+    /// and the charts ([`WorkEstimate`]).
+    pub fn work_estimate(&self, arm: &Arm) -> WorkEstimate {
+        let cells = self.cell_count(arm) as f64;
+        let boxes = self.obstacles.boxes.len() as f64;
+        let per_evaluation = 1.0 + WORK_PER_BOX * boxes;
+        let evaluations = self.estimated_evaluations(cells, self.directions);
+        let voxel_evaluations = if self.obstacles.boxes.is_empty() {
+            0.0
+        } else {
+            let res = self.resolution_m.max(super::voxel::VOXEL_RESOLUTION_M);
+            let g = &arm.geometry;
+            let arm_reach = g.l_cl1 + g.forearm() + g.hand();
+            let reach = g.r_sk1 + arm_reach;
+            let voxels = (2.0 * reach / res + 2.0).powi(2) * (2.0 * arm_reach / res + 3.0);
+            self.estimated_evaluations(voxels, self.directions.min(super::voxel::VOXEL_DIRECTIONS))
+        };
+        let seconds = (evaluations + voxel_evaluations) * per_evaluation / EVALUATIONS_PER_S
+            + cells * VIEW_S_PER_CELL;
+        WorkEstimate {
+            cells,
+            evaluations,
+            seconds,
+        }
+    }
+
+    /// The kinematic evaluations of `cells` cells of `directions` directions each at this
+    /// spec's pitch step.
+    fn estimated_evaluations(&self, cells: f64, directions: usize) -> f64 {
+        let steps = std::f64::consts::TAU / self.pitch_step_rad;
+        cells
+            * (EVALUATIONS_PER_CELL
+                + EVALUATIONS_PER_PITCH_STEP * steps
+                + EVALUATIONS_PER_CELL_DIRECTION * directions as f64)
+    }
+
     /// Refuses a grid of more than [`MAX_CELLS`] cells.
     pub(crate) fn check_cells(&self, cells: f64, reach_m: f64) -> Result<(), MapError> {
         if cells.is_finite() && cells <= MAX_CELLS {
@@ -134,6 +172,42 @@ impl MapSpec {
             })
         }
     }
+}
+
+/// Kinematic evaluations (IK branches, FK and Jacobian calls, as
+/// [`Summary::evaluations`] counts them) a cell takes whatever its directions and pitch
+/// step: at the edge, the position-only decision. Counted on the nominal arm (mounting
+/// plane only) with 20 mm cells and 1 direction: 347 per cell at a 2° pitch step, 189 at
+/// 5°; with 10 mm cells at 2°, 326 with 1 direction, 614 with 100, 1783 with 500.
+pub const EVALUATIONS_PER_CELL: f64 = 84.0;
+/// Kinematic evaluations per cell for each step of the pitch sweep over a full turn
+/// (2π / the pitch step: 180 at 2°; the same counts).
+pub const EVALUATIONS_PER_PITCH_STEP: f64 = 1.46;
+/// Kinematic evaluations each direction adds to a cell (the same counts: 2.9 per cell
+/// and direction between 100 and 500 directions).
+pub const EVALUATIONS_PER_CELL_DIRECTION: f64 = 2.92;
+/// Kinematic evaluations per second of [`Map::compute`] on this project's 2-core machine,
+/// two threads, release build: 30.5 to 34 M (ARCHITECTURE.md, "Workspace map scaling").
+pub const EVALUATIONS_PER_S: f64 = 33.0e6;
+/// What each scene box adds to an evaluation, relative to one without boxes: a
+/// 1000-box scene made the map 250 times slower.
+pub const WORK_PER_BOX: f64 = 0.25;
+/// The rest of a `workspace` run per map cell \[s\]: the top and gripper-down views of the
+/// three default heights and the accuracy layer ([`crate::workspace::Analysis::of_map`]).
+/// Measured on this machine in the dev build (planning at opt-level 2, load about 3.5 on
+/// its 2 cores): 541 µs per cell at 10 mm, 609 µs at 5 mm, while the map there made 5.2 M
+/// evaluations/s against the release build's 33 M; scaled by that ratio, about 100 µs.
+pub const VIEW_S_PER_CELL: f64 = 100e-6;
+
+/// A map's estimated work ([`MapSpec::work_estimate`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct WorkEstimate {
+    /// The map's cells.
+    pub cells: f64,
+    /// The map's kinematic evaluations (as [`Summary::evaluations`] counts them).
+    pub evaluations: f64,
+    /// The whole run's time on this project's 2-core machine (release build) \[s\].
+    pub seconds: f64,
 }
 
 /// What a map holds for a point in space ([`Map::at_point`]). Lengths \[m\], angles

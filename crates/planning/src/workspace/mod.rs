@@ -74,8 +74,10 @@ pub use limits::{
     with_limits,
 };
 pub use map::{
-    Behind, Cell, MAX_CELLS, MAX_DIRECTIONS, MAX_RESOLUTION_M, MIN_PITCH_STEP_RAD,
-    MIN_RESOLUTION_M, Map, MapError, MapPoint, MapSpec, Summary,
+    Behind, Cell, EVALUATIONS_PER_CELL, EVALUATIONS_PER_CELL_DIRECTION, EVALUATIONS_PER_PITCH_STEP,
+    EVALUATIONS_PER_S, MAX_CELLS, MAX_DIRECTIONS, MAX_RESOLUTION_M, MIN_PITCH_STEP_RAD,
+    MIN_RESOLUTION_M, Map, MapError, MapPoint, MapSpec, Summary, VIEW_S_PER_CELL, WORK_PER_BOX,
+    WorkEstimate,
 };
 pub use nearest::{AZIMUTH_STEP_DEG, BISECTION_M, Nearest, nearest_reachable};
 pub use obstacles::{BoxObstacle, Obstacles};
