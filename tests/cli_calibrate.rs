@@ -475,6 +475,7 @@ fn the_verdict_names_the_outlier_by_its_line_and_flips_with_max_rms() {
 #[test]
 fn a_plan_or_a_fit_estimated_beyond_ten_minutes_is_refused_at_once() {
     let dir = scratch("work-limit");
+    std::fs::create_dir_all(&dir).unwrap();
     let program = dir.join("plan.csv");
     let o = run(&[
         "calibrate",
@@ -500,23 +501,32 @@ fn a_plan_or_a_fit_estimated_beyond_ten_minutes_is_refused_at_once() {
         ..calibration::plan::PlanOptions::default()
     };
     assert!(opts.work_estimate_s() < 1.0);
-    // 100 000 measured rows with five folds.
+    // 12 000 measured rows with twenty folds (the reading, not the estimate, takes the
+    // time of this test: a few rows).
     let text =
         std::fs::read_to_string(root().join("programs/calibration-measurements.csv")).unwrap();
     let rows: Vec<&str> = text.lines().filter(|l| !l.starts_with('#')).collect();
     let mut many = format!("{}\n", rows[0]);
-    for i in 0..100_000 {
+    for i in 0..12_000 {
         many += rows[1 + i % (rows.len() - 1)];
         many.push('\n');
     }
     let measurements = dir.join("many.csv");
     std::fs::write(&measurements, many).unwrap();
     let fitted = dir.join("fitted.toml");
-    let o = run(&["calibrate", "--fit", s(&measurements), "-o", s(&fitted)]);
+    let o = run(&[
+        "calibrate",
+        "--fit",
+        s(&measurements),
+        "--folds",
+        "20",
+        "-o",
+        s(&fitted),
+    ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     let e = stderr(&o);
     assert!(
-        e.contains("--fit: the fit of 100000 measured rows with 5 folds"),
+        e.contains("--fit: the fit of 12000 measured rows with 20 folds"),
         "{e}"
     );
     assert!(!fitted.exists());

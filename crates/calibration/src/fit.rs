@@ -544,12 +544,12 @@ fn hold_weak(
     Ok((free, undetermined, solved))
 }
 
-/// The time of a fit and its held-out error per measured row \[s\]. Measured on this
-/// machine in the dev build (calibration at opt-level 2, load about 7 on its 2 cores):
-/// 400 rows in 4.8 s, 2000 rows in 25.2 s with the report, 12 ms a row; the dev build
-/// there ran about 6 times slower than the release build (the workspace map's
-/// evaluations per second), so about 2 ms a row.
-pub const FIT_S_PER_ROW: f64 = 2e-3;
+/// The time of `calibrate --fit` per measured row \[s\]: reading, the fit and the report.
+/// Measured on this project's 2-core machine with 2000 rows (the worked example's 40
+/// repeated with 0.3 mm of noise), release build, load about 3.5: 7.5 s, 3.75 ms a row
+/// (the dev build, calibration at opt-level 2, load about 7: 400 rows in 4.8 s, 2000 in
+/// 25.2 s, linear in the rows).
+pub const FIT_S_PER_ROW: f64 = 3.75e-3;
 
 /// The estimated time of `calibrate --fit` of `rows` measured rows with `folds` folds of
 /// held-out error on this project's 2-core machine \[s\]: each fold refits four fifths of

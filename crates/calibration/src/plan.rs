@@ -66,12 +66,13 @@ pub const MAX_CANDIDATES: usize = 1_000_000;
 /// The longest dwell at a pose \[s\].
 pub const MAX_DWELL_S: f64 = 600.0;
 /// The time of a plan per candidate and pose \[s\]: the greedy choice and the exchange
-/// evaluate every candidate for every pose. The criterion benchmark on this project's
-/// 2-core machine plans 40 poses from 3000 candidates in 95.3 ms, release build
-/// (docs/calibration.md, "Speed"): 0.79 µs each. (The dev build, calibration at
-/// opt-level 2, at a load of about 7: 40 × 3000 in 1.84 s, 100 × 3000 in 5.07 s, 40 ×
-/// 30 000 in 17.5 s, linear in candidates × poses.)
-pub const PLAN_S_PER_POSE_CANDIDATE: f64 = 0.8e-6;
+/// evaluate every candidate for every pose. Measured with `calibrate --plan 40
+/// --candidates 30000` on this project's 2-core machine, release build, at a load of
+/// about 3.5: 5.42 s, 4.5 µs each (the criterion benchmark, quiet, plans 40 poses from
+/// 3000 candidates in 95.3 ms, 0.79 µs each; the dev build, calibration at opt-level 2,
+/// at a load of about 7: 40 × 3000 in 1.84 s, 100 × 3000 in 5.07 s, 40 × 30 000 in
+/// 17.5 s, linear in candidates × poses).
+pub const PLAN_S_PER_POSE_CANDIDATE: f64 = 4.5e-6;
 
 /// The highest clearance above the mounting plane a plan may ask for \[m\].
 pub const MAX_CLEARANCE_M: f64 = 0.4;

@@ -98,6 +98,9 @@ struct RawMotion {
     target_tolerance_m: Option<Spanned<f64>>,
 }
 
+/// One of an object's points in the file (its pick or its place).
+type PointOf = fn(&RawObject) -> &Spanned<Vec3>;
+
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawObject {
@@ -305,8 +308,7 @@ impl Task {
             });
         }
         // Two objects in one place, at the start or at the goal: no plan moves them.
-        let points: [(&str, fn(&RawObject) -> &Spanned<Vec3>); 2] =
-            [("pick", |o| &o.pick), ("place", |o| &o.place)];
+        let points: [(&str, PointOf); 2] = [("pick", |o| &o.pick), ("place", |o| &o.place)];
         for (k, point) in points {
             let cubes: Vec<(Vector3<f64>, f64)> = objects
                 .iter()
@@ -349,12 +351,11 @@ impl Task {
 /// of cubes for cubes that do not pile up in one place).
 fn first_overlap(cubes: &[(Vector3<f64>, f64)]) -> Option<(usize, usize)> {
     let cell_m = cubes.iter().map(|c| c.1).fold(0.0, f64::max);
-    if !(cell_m > 0.0) {
+    if cell_m.is_nan() || cell_m <= 0.0 {
         return None;
     }
     // Coordinates are within ±10 m and edges above 0: the cast saturates for absurdly
     // small edges, which only puts more cubes in one cell.
-    #[allow(clippy::cast_possible_truncation)] // floor of a bounded quotient, saturating
     let cell = |p: &Vector3<f64>| p.map(|v| (v / cell_m).floor() as i64);
     let mut grid: std::collections::HashMap<Vector3<i64>, Vec<usize>> =
         std::collections::HashMap::with_capacity(cubes.len());

@@ -186,18 +186,23 @@ pub const EVALUATIONS_PER_PITCH_STEP: f64 = 1.46;
 /// Kinematic evaluations each direction adds to a cell (the same counts: 2.9 per cell
 /// and direction between 100 and 500 directions).
 pub const EVALUATIONS_PER_CELL_DIRECTION: f64 = 2.92;
-/// Kinematic evaluations per second of [`Map::compute`] on this project's 2-core machine,
-/// two threads, release build: 30.5 to 34 M (ARCHITECTURE.md, "Workspace map scaling").
-pub const EVALUATIONS_PER_S: f64 = 33.0e6;
+/// Kinematic evaluations per second of a `workspace` run's map on this project's 2-core
+/// machine, release build: measured 3.4 M (5 mm cells, 500 directions: 28.7 M
+/// evaluations in 8.4 s, at a load of about 3.5 from other builds); the criterion
+/// benchmark of [`Map::compute`] alone, quiet, gives 30.5 to 34 M (ARCHITECTURE.md,
+/// "Workspace map scaling"). The estimate takes 4 M: a run on a busy machine stays inside
+/// it, one on a quiet machine is faster.
+pub const EVALUATIONS_PER_S: f64 = 4.0e6;
 /// What each scene box adds to an evaluation, relative to one without boxes: a
 /// 1000-box scene made the map 250 times slower.
 pub const WORK_PER_BOX: f64 = 0.25;
 /// The rest of a `workspace` run per map cell \[s\]: the top and gripper-down views of the
-/// three default heights and the accuracy layer ([`crate::workspace::Analysis::of_map`]).
-/// Measured on this machine in the dev build (planning at opt-level 2, load about 3.5 on
-/// its 2 cores): 541 µs per cell at 10 mm, 609 µs at 5 mm, while the map there made 5.2 M
-/// evaluations/s against the release build's 33 M; scaled by that ratio, about 100 µs.
-pub const VIEW_S_PER_CELL: f64 = 100e-6;
+/// three default heights, the accuracy layer, the map file and the charts. Measured on
+/// this machine, release build, load about 3.5: 2.5 mm cells with 1 direction, 39.8 s
+/// besides the map for 63 690 cells (625 µs each); 5 mm cells with 500 directions ran
+/// 16.4 s in all, where the estimate gives 16.8 s. In the dev build (planning at
+/// opt-level 2) the views alone took 541 µs a cell at 10 mm and 609 µs at 5 mm.
+pub const VIEW_S_PER_CELL: f64 = 600e-6;
 
 /// A map's estimated work ([`MapSpec::work_estimate`]).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -206,7 +211,8 @@ pub struct WorkEstimate {
     pub cells: f64,
     /// The map's kinematic evaluations (as [`Summary::evaluations`] counts them).
     pub evaluations: f64,
-    /// The whole run's time on this project's 2-core machine (release build) \[s\].
+    /// The whole run's time on this project's 2-core machine (release build; see
+    /// [`EVALUATIONS_PER_S`] and [`VIEW_S_PER_CELL`]) \[s\].
     pub seconds: f64,
 }
 
