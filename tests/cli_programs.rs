@@ -509,3 +509,109 @@ fn a_deck_that_blocks_every_pick_is_refused_with_exit_1() {
     assert!(stderr(&o).contains("scene box `deck`"), "{}", stderr(&o));
     assert!(!out.exists());
 }
+
+#[test]
+fn a_deck_under_the_base_is_a_support_and_one_into_it_is_struck() {
+    let dir = scratch("pick-place-deck-under-base");
+    let out = dir.join("d.csv");
+    // The README's deck: its top is the mounting plane the base stands on.
+    let o = run(&[
+        "pick-place",
+        "programs/stacking.toml",
+        "--deck",
+        "-0.2,-0.15,-0.1,0.05,0.15,0",
+        "-o",
+        s(&out),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    assert!(out.exists());
+    // 5 mm higher it is inside the base.
+    let out = dir.join("e.csv");
+    let o = run(&[
+        "pick-place",
+        "programs/stacking.toml",
+        "--deck",
+        "-0.2,-0.15,-0.1,0.05,0.15,0.005",
+        "-o",
+        s(&out),
+    ]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("the base") && stderr(&o).contains("scene box `deck`"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!out.exists());
+}
+
+#[test]
+fn too_many_objects_or_boxes_and_two_objects_in_one_place_are_refused_at_once() {
+    let dir = scratch("pick-place-counts");
+    let out = dir.join("p.csv");
+    let head = "name = \"many\"\nclearance_height_m = 0.06\n";
+    let object = |i: usize, x: f64, y: f64| {
+        format!(
+            "[[object]]\nname = \"o{i}\"\npick = [{x}, {y}, 0.01]\nplace = [{x}, {}, 0.01]\nwidth_m = 0.02\n",
+            y + 0.3
+        )
+    };
+    // 101 objects, a grid 5 mm apart.
+    let many: String = (0..101)
+        .map(|i| {
+            object(
+                i,
+                0.2 + 0.025 * (i % 10) as f64,
+                -0.15 + 0.025 * (i / 10) as f64,
+            )
+        })
+        .collect();
+    let task = dir.join("many.toml");
+    std::fs::write(&task, format!("{head}{many}")).unwrap();
+    let o = run(&["pick-place", s(&task), "-o", s(&out)]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("many.toml:3:"), "{e}");
+    assert!(e.contains("101 objects, at most 100"), "{e}");
+    // Two copies of one object.
+    let task = dir.join("twice.toml");
+    std::fs::write(
+        &task,
+        format!("{head}{}{}", object(0, 0.27, 0.0), object(1, 0.27, 0.0)),
+    )
+    .unwrap();
+    let o = run(&["pick-place", s(&task), "-o", s(&out)]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("twice.toml:10: `object[1].pick`"), "{e}");
+    assert!(
+        e.contains("`o1`") && e.contains("`o0` (") && e.contains("twice.toml:5)"),
+        "{e}"
+    );
+    // A scene of 1001 boxes.
+    let boxes: String = (0..1001)
+        .map(|i| {
+            format!(
+                "[[box]]\nmin = [{}, 1, 0]\nmax = [{}, 1.001, 0.001]\n",
+                i as f64 * 0.002,
+                i as f64 * 0.002 + 0.001
+            )
+        })
+        .collect();
+    let scene = dir.join("scene.toml");
+    std::fs::write(&scene, boxes).unwrap();
+    let o = run(&[
+        "pick-place",
+        "programs/stacking.toml",
+        "--scene",
+        s(&scene),
+        "-o",
+        s(&out),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(
+        e.contains("scene.toml:") && e.contains("1001 boxes, at most 1000"),
+        "{e}"
+    );
+    assert!(!out.exists());
+}

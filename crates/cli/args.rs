@@ -129,6 +129,11 @@ pub(crate) struct MapArgs {
     /// Let links go below the mounting plane (it is an obstacle by default).
     #[arg(long)]
     pub no_mounting_plane: bool,
+
+    /// Run a map estimated (from its cells, directions and boxes) to take more than ten
+    /// minutes; without it such a map is refused before it starts, with the estimate.
+    #[arg(long)]
+    pub no_work_limit: bool,
 }
 
 #[derive(Debug, Args)]
@@ -304,8 +309,9 @@ pub(crate) struct RunArgs {
     #[arg(short = 'o', long, value_name = "FILE")]
     pub log: Option<PathBuf>,
 
-    /// Continue an interrupted run at this keyframe (its label, or its number as the log
-    /// shows it, 0 = the first row), after a slow, safe move to it.
+    /// Continue an interrupted run at this keyframe (its label, when no other keyframe
+    /// has it, or its number as the log shows it, 0 = the first row), after a slow, safe
+    /// move to it.
     #[arg(long, value_name = "LABEL|ROW")]
     pub resume_from: Option<String>,
 
@@ -383,6 +389,12 @@ pub(crate) struct CalibrationArgs {
         allow_hyphen_values = true
     )]
     pub max_rms: f64,
+
+    /// Run a plan (candidates × poses) or a fit (measured rows × folds) estimated to take
+    /// more than ten minutes; without it such work is refused before it starts, with the
+    /// estimate.
+    #[arg(long)]
+    pub no_work_limit: bool,
 
     /// Folds of the held-out (cross-validation) error of the fit; 0 for none.
     #[arg(long, default_value_t = 5)]

@@ -544,6 +544,21 @@ fn hold_weak(
     Ok((free, undetermined, solved))
 }
 
+/// The time of `calibrate --fit` per measured row \[s\]: reading, the fit and the report.
+/// Measured on this project's 2-core machine with 2000 rows (the worked example's 40
+/// repeated with 0.3 mm of noise), release build, load about 3.5: 7.5 s, 3.75 ms a row
+/// (the dev build, calibration at opt-level 2, load about 7: 400 rows in 4.8 s, 2000 in
+/// 25.2 s, linear in the rows).
+pub const FIT_S_PER_ROW: f64 = 3.75e-3;
+
+/// The estimated time of `calibrate --fit` of `rows` measured rows with `folds` folds of
+/// held-out error on this project's 2-core machine \[s\]: each fold refits four fifths of
+/// the rows or more.
+pub fn work_estimate_s(rows: usize, folds: usize) -> f64 {
+    let refits = if folds >= 2 { 0.8 * folds as f64 } else { 0.0 };
+    rows as f64 * FIT_S_PER_ROW * (1.0 + refits)
+}
+
 /// Fits `start` to `data`: identifies what the data determine, holds the rest at the
 /// start values, solves, flags outliers and computes standard errors.
 pub fn fit(start: &Arm, data: &Measurements, opts: &FitOptions) -> Result<Fit, FitError> {

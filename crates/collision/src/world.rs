@@ -13,7 +13,9 @@
 //!   checked shape is that much smaller on every side), which covers the quantisation error
 //!   of the written ticks;
 //! - **not checked**: the fingers against the block they grip or hold (while only the
-//!   gripper moves, and while it is carried), and the base against the plane it stands on.
+//!   gripper moves, and while it is carried), and the base against the plane it stands on
+//!   and against a scene box whose top is that plane or below it (a deck under the base
+//!   supports it; a box reaching above the plane is checked as any other).
 //!
 //! Nothing checks link against link: the joint limits keep the chain apart.
 //!
@@ -60,6 +62,15 @@ pub struct Fixed {
     pub name: String,
     /// Its shape.
     pub shape: Shape,
+}
+
+impl Fixed {
+    /// Whether the box lies at or below the mounting plane z = 0 (its top within
+    /// [`COLLISION_DISTANCE_M`] of it or lower): the base, which stands on that plane,
+    /// can only touch it from above.
+    pub fn below_plane(&self) -> bool {
+        self.shape.support(&Vector3::z()).z <= COLLISION_DISTANCE_M
+    }
 }
 
 /// The fixed surroundings.
@@ -245,6 +256,19 @@ fn block_shape(b: &Block, pose: &Isometry3<f64>, shrink_m: f64) -> Shape {
     }
 }
 
+/// Whether two blocks, cubes of edge `size_a` and `size_b` \[m\] centred at `a` and `b`
+/// (axis-aligned, as a task's blocks stand), cannot both stand there: they overlap by more
+/// than [`COLLISION_DISTANCE_M`] across on both horizontal axes and, up the z axis, by
+/// more than a carried block may press into what it is set on or lifted from (the
+/// allowance by which the check shrinks it, [`CONTACT_ALLOWANCE_M`] or a quarter of its
+/// edge). Blocks that touch, side by side or one on another, can.
+pub fn blocks_overlap(size_a: f64, a: &Vector3<f64>, size_b: f64, b: &Vector3<f64>) -> bool {
+    let reach = (size_a + size_b) / 2.0;
+    let pressed = CONTACT_ALLOWANCE_M.min(size_a.max(size_b) / 4.0);
+    let depth = |k: usize| reach - (a[k] - b[k]).abs();
+    depth(0) > COLLISION_DISTANCE_M && depth(1) > COLLISION_DISTANCE_M && depth(2) > pressed
+}
+
 impl<'a> World<'a> {
     /// Every block at its start, nothing carried.
     pub fn new(env: &'a Environment, blocks: &'a [Block]) -> World<'a> {
@@ -297,7 +321,11 @@ impl<'a> World<'a> {
                 }
             }
             Other::Fixed(i) => {
-                if resting(Other::Fixed(i)) {
+                if matches!(body, Body::Link(Link::Base)) && self.env.fixed[i].below_plane() {
+                    // The base stands on the mounting plane: a box whose top is that plane
+                    // (a deck) or below it supports it, touching from below.
+                    Rule::Skip
+                } else if resting(Other::Fixed(i)) {
                     Rule::Contact { shrunk: true }
                 } else {
                     Rule::Margin
