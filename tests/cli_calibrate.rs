@@ -223,7 +223,7 @@ fn bad_measurement_files_exit_2_with_file_line_and_column_and_write_nothing() {
         ),
         (
             with_row(&replace(6, "10.0")),
-            format!(":{line}:7: column `x`: the point is 10."),
+            format!(":{line}:7: column `x`: 10.0 m is outside ±3 m"),
         ),
         (
             with_row(&replace(8, "NaN")),
@@ -235,7 +235,7 @@ fn bad_measurement_files_exit_2_with_file_line_and_column_and_write_nothing() {
         ),
         (
             with_row(&replace(8, "1e308")),
-            format!(":{line}:9: column `z`: the point is"),
+            format!(":{line}:9: column `z`: 1e308 m is outside ±3 m"),
         ),
         (
             lines[..header + 11].join("\n") + "\n",

@@ -501,9 +501,11 @@ fn report_of_a_task_the_arm_cannot_do_exits_1_and_writes_nothing() {
         "could never be gripped",
     );
     // Wider than this arm's gripper opens (50 mm): a task this arm cannot do, exit 1.
-    let text = fs::read_to_string(root().join("programs/stacking.toml"))
-        .unwrap()
-        .replacen("width_m = 0.020", "width_m = 0.060", 1);
+    // (Red alone: 60 mm wide, it would stand where green is stacked on it.)
+    let text = fs::read_to_string(root().join("programs/stacking.toml")).unwrap();
+    let red_only = &text[..text.find("name = \"green\"").unwrap()];
+    let red_only = red_only.trim_end().trim_end_matches("[[object]]");
+    let text = red_only.replacen("width_m = 0.020", "width_m = 0.060", 1);
     fs::write(dir.join("wider.toml"), text).unwrap();
     fails_and_keeps(
         &dir,

@@ -309,14 +309,14 @@ fn simulate_exits_2_on_an_invalid_program_naming_file_and_line() {
     let path = dir.join("bad.csv");
     let text = std::fs::read_to_string(root().join("programs/stacking.csv")).unwrap();
     let mut lines: Vec<String> = text.lines().map(str::to_string).collect();
-    assert!(lines[10].starts_with("2.705,163,152,220,"), "{}", lines[10]);
-    lines[10] = lines[10].replacen("2.705,163,152,220,", "2.705,163,152,240,", 1); // elbow above max
+    assert!(lines[11].starts_with("2.705,163,152,220,"), "{}", lines[11]);
+    lines[11] = lines[11].replacen("2.705,163,152,220,", "2.705,163,152,240,", 1); // elbow above max
     std::fs::write(&path, lines.join("\n") + "\n").unwrap();
     let charts = dir.join("charts");
     let o = run(&["simulate", s(&path), "--out", s(&charts)]);
     assert_eq!(o.status.code(), Some(2), "{}", stdout(&o));
     let err = stderr(&o);
-    assert!(err.contains(&format!("{}:11:", path.display())), "{err}");
+    assert!(err.contains(&format!("{}:12:", path.display())), "{err}");
     assert!(err.contains("`elbow`"), "{err}");
     assert!(!charts.exists(), "charts drawn for an invalid program");
 }
