@@ -27,6 +27,9 @@ pub fn record_arm(program: &mut Program, arm: &Arm) {
     program.set_meta(ARM_VALUES_KEY, &arm_values(arm));
 }
 
+/// The differing values a message names; the rest are counted.
+const SHOWN: usize = 12;
+
 /// One value that differs between the recorded description and another.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Changed {
@@ -77,9 +80,14 @@ impl std::fmt::Display for OtherArm {
                 let show = |v: &Option<String>| v.clone().unwrap_or_else(|| "(none)".into());
                 let list: Vec<String> = c
                     .iter()
+                    .take(SHOWN)
                     .map(|x| format!("{} {} → {}", x.key, show(&x.recorded), show(&x.now)))
                     .collect();
-                write!(f, "{} value(s) differ: {}", c.len(), list.join(", "))
+                write!(f, "{} value(s) differ: {}", c.len(), list.join(", "))?;
+                if c.len() > SHOWN {
+                    write!(f, " and {} more", c.len() - SHOWN)?;
+                }
+                Ok(())
             }
         }
     }
@@ -180,6 +188,27 @@ mod tests {
         assert_eq!(
             values.split_whitespace().count(),
             Arm::nominal().fields().len()
+        );
+    }
+
+    #[test]
+    fn a_garbled_record_names_a_dozen_values_and_counts_the_rest() {
+        let arm = Arm::nominal();
+        let mut p = Program::default();
+        record_arm(&mut p, &arm);
+        p.set_meta("arm-hash", "fnv1a64:0000000000000000");
+        p.set_meta(ARM_VALUES_KEY, "garbage");
+        let other = p.written_for_other(&arm).expect("another arm");
+        let n = arm.fields().len();
+        assert_eq!(other.changed.as_ref().map(Vec::len), Some(n));
+        let words = other.to_string();
+        assert!(
+            words.contains("→ 127") && words.contains("(none) →"),
+            "{words}"
+        );
+        assert!(
+            words.ends_with(&format!(" and {} more", n - SHOWN)),
+            "{words}"
         );
     }
 
