@@ -588,3 +588,42 @@ fn work_estimated_beyond_ten_minutes_is_refused_at_once_naming_the_flag_that_acc
     assert!(e.contains("--no-work-limit"), "{e}");
     assert!(!out.join("reach-map.txt").exists());
 }
+
+/// What broke: the example of `limits --help`, `--deg --set elbow.max=45`, exited 2 ("center
+/// 127 is outside [min, max] = [25, 77]"): with --deg the bound was taken as the servo's,
+/// and the elbow's servo runs against its model angle. Now it is the model's maximum,
+/// and the terminal, the page and the JSON give it both ways.
+#[test]
+fn limits_in_degrees_set_the_models_bound_and_say_it_both_ways() {
+    let d = dir("limits-deg");
+    let o = run(&[
+        "limits",
+        "--deg",
+        "--set",
+        "elbow.max=45",
+        "--resolution",
+        "20mm",
+        "--directions",
+        "10",
+        "--sensitivity-step",
+        "0",
+        "--out",
+        d.to_str().unwrap(),
+        "--json",
+    ]);
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert_eq!(o.status.code(), Some(0), "{err}");
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let c = &v["changes"][0];
+    assert_eq!(c["joint"], "elbow");
+    assert_eq!(c["bound"], "max");
+    assert_eq!(c["servo_bound"], "min");
+    assert_eq!(c["asked_deg"], 45.0);
+    let deg = c["deg"].as_f64().unwrap();
+    assert!(deg <= 45.0 && deg > 45.0 - 0.9, "{deg}");
+    let page = std::fs::read_to_string(d.join("index.html")).unwrap();
+    assert!(
+        page.contains("elbow model max ") && page.contains("(asked 45°): servo min tick "),
+        "the page does not give the change both ways"
+    );
+}

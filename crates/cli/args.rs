@@ -193,7 +193,8 @@ pub(crate) struct LimitsArgs {
     pub map: MapArgs,
 
     /// A changed limit, `JOINT.min=VALUE` or `JOINT.max=VALUE` (joints: base, shoulder,
-    /// elbow, wrist_roll, wrist_pitch); ticks, or degrees with --deg. Repeatable.
+    /// elbow, wrist_roll, wrist_pitch): the servo's bound in ticks, or with --deg the
+    /// model's bound in degrees (rounded inward to a tick). Repeatable.
     #[arg(
         long = "set",
         value_name = "JOINT.BOUND=VALUE",
@@ -201,7 +202,8 @@ pub(crate) struct LimitsArgs {
     )]
     pub set: Vec<String>,
 
-    /// The --set values are model angles in degrees.
+    /// The --set values are model angles in degrees, and min/max the model's (for a
+    /// servo of sign −1, the model's min is the servo's max tick).
     #[arg(long)]
     pub deg: bool,
 

@@ -84,7 +84,7 @@ pub(crate) fn run(
     let checked: Vec<String> = a.check.iter().map(|p| p.display().to_string()).collect();
     let limits = report::limits::Limits {
         arm,
-        changes: &a.set,
+        changes: &changes,
         before: &before,
         summaries: (sb, sa),
         comparison: &cmp,
@@ -110,6 +110,9 @@ pub(crate) fn run(
         doc["written"] = crate::outputs::written_json(&written);
         super::print_json(out, &doc)?;
         return Ok(Outcome::Success);
+    }
+    for c in &changes {
+        writeln!(out, "changed: {}", c.describe(arm))?;
     }
     for line in limits.summary_lines() {
         writeln!(out, "{line}")?;

@@ -5,7 +5,7 @@
 use std::path::{Path, PathBuf};
 
 use arm::Arm;
-use planning::workspace::{CellChange, Comparison, Map, Sensitivity, Summary};
+use planning::workspace::{CellChange, Comparison, LimitChange, Map, Sensitivity, Summary};
 
 use crate::error::ReportError;
 use crate::heatmap::{Category, Heatmap, render_heatmap};
@@ -72,8 +72,9 @@ pub fn grid_line(map: &Map) -> String {
 pub struct Limits<'a> {
     /// The arm before the change.
     pub arm: &'a Arm,
-    /// The changes as given (for the intro).
-    pub changes: &'a [String],
+    /// The changes (the intro and the JSON give each both ways, the model's bound in
+    /// degrees and the servo's in ticks).
+    pub changes: &'a [LimitChange],
     /// The map before the change.
     pub before: &'a Map,
     /// The summaries before and after.
@@ -126,7 +127,7 @@ impl Limits<'_> {
         let cmp = self.comparison;
         let spec = &self.before.spec;
         serde_json::json!({
-            "changes": self.changes,
+            "changes": self.changes.iter().map(|c| c.to_json(self.arm)).collect::<Vec<_>>(),
             "before": {"volume_m3": sb.volume_m3, "mean_index": sb.mean_index, "max_reach_m": sb.max_reach_m},
             "after": {"volume_m3": sa.volume_m3, "mean_index": sa.mean_index, "max_reach_m": sa.max_reach_m},
             "resolution_m": spec.resolution_m,
@@ -160,7 +161,11 @@ pub fn page(l: &Limits<'_>, dir: &Path) -> Result<PathBuf, ReportError> {
             if l.changes.is_empty() {
                 "nothing".to_string()
             } else {
-                l.changes.join(", ")
+                l.changes
+                    .iter()
+                    .map(|c| c.describe(l.arm))
+                    .collect::<Vec<_>>()
+                    .join(", ")
             }
         ),
         headline: vec![

@@ -69,6 +69,7 @@ fn every_cell_drawn_agrees_with_the_two_maps() {
             joint: Joint::Elbow,
             bound: Bound::Min,
             tick: s.min + (s.max - s.min) / 4,
+            asked_deg: None,
         }],
     )
     .unwrap();
@@ -116,7 +117,7 @@ fn the_json_holds_the_changes_the_comparison_the_sensitivity_and_the_task_points
     let after = map(&[true, false, true, true, false]);
     let cmp = compare(&before, &after);
     let cells = cell_changes(&before, &after);
-    let changes = ["elbow.min=40".to_string()];
+    let changes = [LimitChange::parse(&Arm::nominal(), "elbow.min=40", false).unwrap()];
     let sens = [planning::workspace::Sensitivity {
         joint: Joint::Elbow,
         bound: Bound::Min,
@@ -136,7 +137,22 @@ fn the_json_holds_the_changes_the_comparison_the_sensitivity_and_the_task_points
         task_lines: &lines,
     };
     let j = l.to_json();
-    assert_eq!(j["changes"], serde_json::json!(changes));
+    // Both ways: the elbow's servo min (tick 40) is its model max (sign −1).
+    let c = &j["changes"][0];
+    assert_eq!(
+        (&c["joint"], &c["bound"], &c["servo_bound"], &c["tick"]),
+        (
+            &serde_json::json!("elbow"),
+            &serde_json::json!("max"),
+            &serde_json::json!("min"),
+            &serde_json::json!(40)
+        )
+    );
+    let deg = Arm::nominal().joints[Joint::Elbow.index()]
+        .angle(40.0)
+        .to_degrees();
+    assert_eq!(c["deg"], deg);
+    assert!(c["asked_deg"].is_null());
     assert_eq!(
         (j["cells_lost"].as_u64(), j["cells_gained"].as_u64()),
         (Some(1), Some(1))

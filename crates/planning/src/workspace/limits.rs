@@ -21,17 +21,80 @@ impl Bound {
             Bound::Max => "max",
         }
     }
+
+    /// The other end.
+    pub fn other(self) -> Bound {
+        match self {
+            Bound::Min => Bound::Max,
+            Bound::Max => Bound::Min,
+        }
+    }
 }
 
-/// One changed limit \[ticks\].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+/// One changed limit: the servo's bound and its new tick, and the model's bound it is,
+/// with the angle asked for when it was given in degrees.
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct LimitChange {
     /// The joint.
     pub joint: Joint,
-    /// Which end.
+    /// Which end of the servo's tick range.
     pub bound: Bound,
     /// The new tick.
     pub tick: u8,
+    /// The model angle asked for \[deg\] (`--deg`), `None` when the tick was given.
+    pub asked_deg: Option<f64>,
+}
+
+/// The model's bound that a servo bound of `joint` is: the same for a servo whose ticks
+/// increase with the model angle (sign +1), the other for one whose ticks decrease (−1).
+fn model_bound(arm: &Arm, joint: Joint, servo: Bound) -> Bound {
+    if arm.joints[joint.index()].sign >= 0 {
+        servo
+    } else {
+        servo.other()
+    }
+}
+
+impl LimitChange {
+    /// The model's bound this change moves (`min` is the lowest model angle).
+    pub fn model_bound(&self, arm: &Arm) -> Bound {
+        model_bound(arm, self.joint, self.bound)
+    }
+
+    /// The model angle of the new tick \[deg\].
+    pub fn tick_deg(&self, arm: &Arm) -> f64 {
+        arm.joints[self.joint.index()]
+            .angle(f64::from(self.tick))
+            .to_degrees()
+    }
+
+    /// The change both ways, in words: `elbow max 45.0° (asked 45°): servo min tick 77`.
+    pub fn describe(&self, arm: &Arm) -> String {
+        let asked = self
+            .asked_deg
+            .map_or(String::new(), |d| format!(" (asked {d}°)"));
+        format!(
+            "{} model {} {:.1}°{asked}: servo {} tick {}",
+            self.joint.servo().name(),
+            self.model_bound(arm).name(),
+            self.tick_deg(arm),
+            self.bound.name(),
+            self.tick
+        )
+    }
+
+    /// The change both ways, as JSON: `{"joint", "bound" (the model's), "deg" (the new
+    /// tick's model angle), "asked_deg" (with `--deg`, else null), "servo_bound", "tick"}`.
+    pub fn to_json(&self, arm: &Arm) -> serde_json::Value {
+        serde_json::json!({
+            "joint": self.joint.servo().name(),
+            "bound": self.model_bound(arm).name(),
+            "deg": self.tick_deg(arm),
+            "asked_deg": self.asked_deg,
+            "servo_bound": self.bound.name(),
+            "tick": self.tick,
+        })
+    }
 }
 
 /// Why a text is not a limit change (`JOINT.min=VALUE` or `JOINT.max=VALUE`).
@@ -71,8 +134,11 @@ pub enum LimitParseError {
 impl LimitChange {
     /// Reads `JOINT.min=VALUE` or `JOINT.max=VALUE` (joints by their servo's name:
     /// `base`, `shoulder`, `elbow`, `wrist_roll`, `wrist_pitch`; blanks around each part
-    /// are ignored). VALUE is a tick, or with `deg` a model angle in degrees, taken to
-    /// the nearest tick of `arm`'s calibration.
+    /// are ignored). VALUE is a tick, and `min`/`max` the servo's; or, with `deg`, a model
+    /// angle in degrees and `min`/`max` the model's, whatever the servo's sign and
+    /// centre angle (a servo of sign −1 has the model's minimum at its maximum tick),
+    /// rounded inward to the tick that keeps the model bound (a tick whose own angle is
+    /// asked for is that tick).
     pub fn parse(arm: &Arm, text: &str, deg: bool) -> Result<LimitChange, LimitParseError> {
         let (lhs, value) = text
             .split_once('=')
@@ -97,8 +163,24 @@ impl LimitChange {
         if !v.is_finite() {
             return Err(LimitParseError::NotFinite(value.to_string()));
         }
+        // With degrees the bound is the model's: the servo's is the other one for a
+        // servo whose ticks run against the model angle.
+        let bound = if deg {
+            model_bound(arm, joint, bound)
+        } else {
+            bound
+        };
         let tick = if deg {
-            arm.joints[joint.index()].tick_exact(v.to_radians()).round()
+            let exact = arm.joints[joint.index()].tick_exact(v.to_radians());
+            // Inward: a servo minimum rounds up and a maximum down, so the range of
+            // ticks stays within the angle asked for.
+            if (exact - exact.round()).abs() < 1e-6 {
+                exact.round()
+            } else if bound == Bound::Min {
+                exact.ceil()
+            } else {
+                exact.floor()
+            }
         } else {
             if v.fract() != 0.0 {
                 return Err(LimitParseError::NotWholeTick(value.to_string()));
@@ -115,6 +197,7 @@ impl LimitChange {
             joint,
             bound,
             tick: tick as u8,
+            asked_deg: deg.then_some(v),
         })
     }
 }
@@ -247,7 +330,15 @@ pub fn sensitivity(
                 });
                 continue;
             }
-            let relaxed = match with_limits(arm, &[LimitChange { joint, bound, tick }]) {
+            let relaxed = match with_limits(
+                arm,
+                &[LimitChange {
+                    joint,
+                    bound,
+                    tick,
+                    asked_deg: None,
+                }],
+            ) {
                 Ok(a) => a,
                 Err(_) => {
                     out.push(Sensitivity {
@@ -282,14 +373,26 @@ mod tests {
             for (bound, name) in [(Bound::Min, "min"), (Bound::Max, "max")] {
                 for tick in [0u8, 17, 200, 255] {
                     let text = format!(" {} . {name} = {tick} ", joint.servo().name());
-                    let want = LimitChange { joint, bound, tick };
+                    let want = LimitChange {
+                        joint,
+                        bound,
+                        tick,
+                        asked_deg: None,
+                    };
                     assert_eq!(LimitChange::parse(&arm, &text, false), Ok(want));
-                    // The tick's own angle, in degrees, is that tick.
+                    // The tick's own angle, in degrees, is that tick; with degrees the
+                    // bound is the model's, the servo's other one when its sign is −1.
                     let deg = arm.joints[joint.index()]
                         .angle(f64::from(tick))
                         .to_degrees();
-                    let text = format!("{}.{name}={deg}", joint.servo().name());
-                    assert_eq!(LimitChange::parse(&arm, &text, true), Ok(want), "{text}");
+                    let model = want.model_bound(&arm);
+                    let text = format!("{}.{}={deg}", joint.servo().name(), model.name());
+                    let got = LimitChange::parse(&arm, &text, true);
+                    let want = LimitChange {
+                        asked_deg: Some(deg),
+                        ..want
+                    };
+                    assert_eq!(got, Ok(want), "{text}");
                 }
             }
         }
@@ -335,5 +438,70 @@ mod tests {
             err("elbow.max=900", true),
             Some(E::OutsideTicks { .. })
         ));
+    }
+
+    /// What broke: `--deg --set elbow.max=45` set the elbow's *servo* max (its model
+    /// minimum, sign −1) and was refused, and `--deg --set shoulder.min=-60` likewise.
+    /// Now the bound is the model's: applied, the arm's own model limits put the bound
+    /// inside the angle asked for and within one tick of it, for every joint, both
+    /// bounds and angles across the range, on the nominal arm and on one with every sign
+    /// flipped and the centre angles moved.
+    #[test]
+    fn a_bound_in_degrees_is_the_models_rounded_inward() {
+        let nominal = Arm::nominal();
+        let mut text = nominal.to_toml();
+        for (from, to) in [("sign = -1", "sign = X"), ("sign = 1", "sign = -1")] {
+            text = text.replace(from, to);
+        }
+        let text = text
+            .replace("sign = X", "sign = 1")
+            .replace("angle_at_center_deg = 0.0", "angle_at_center_deg = 7.5");
+        let flipped = Arm::from_toml_str(&text, "flipped.toml").expect("a valid arm");
+        for arm in [&nominal, &flipped] {
+            for joint in Joint::ALL {
+                let (lo, hi) = arm.limits(joint);
+                let j = &arm.joints[joint.index()];
+                let tick_rad = (j.angle(1.0) - j.angle(0.0)).abs();
+                for k in 1..20 {
+                    let deg = (lo + (hi - lo) * f64::from(k) / 20.0).to_degrees() + 0.37;
+                    for (name, model) in [("min", Bound::Min), ("max", Bound::Max)] {
+                        let text = format!("{}.{name}={deg}", joint.servo().name());
+                        let Ok(c) = LimitChange::parse(arm, &text, true) else {
+                            continue;
+                        };
+                        assert_eq!(c.model_bound(arm), model, "{text}");
+                        let Ok(changed) = with_limits(arm, &[c]) else {
+                            continue; // past the other bound or the centre
+                        };
+                        let (lo2, hi2) = changed.limits(joint);
+                        let want = deg.to_radians();
+                        let (got, inside) = match model {
+                            Bound::Min => (lo2, lo2 - want),
+                            Bound::Max => (hi2, want - hi2),
+                        };
+                        assert!(
+                            (-1e-9..tick_rad + 1e-9).contains(&inside),
+                            "{text}: model {name} {:.4}° for {deg:.4}°",
+                            got.to_degrees()
+                        );
+                        assert!(
+                            c.describe(arm).contains(&format!("model {name} ")),
+                            "{}",
+                            c.describe(arm)
+                        );
+                    }
+                }
+            }
+        }
+        // The example of `limits --help`, and a real tightening of the shoulder.
+        let elbow = LimitChange::parse(&nominal, "elbow.max=45", true).expect("parses");
+        assert_eq!(elbow.bound, Bound::Min);
+        assert!(with_limits(&nominal, &[elbow]).is_ok());
+        let json = elbow.to_json(&nominal);
+        assert_eq!(json["bound"], "max");
+        assert_eq!(json["servo_bound"], "min");
+        assert_eq!(json["asked_deg"], 45.0);
+        let shoulder = LimitChange::parse(&nominal, "shoulder.min=-60", true).expect("parses");
+        assert!(with_limits(&nominal, &[shoulder]).is_ok());
     }
 }
