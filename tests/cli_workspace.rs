@@ -627,3 +627,122 @@ fn limits_in_degrees_set_the_models_bound_and_say_it_both_ways() {
         "the page does not give the change both ways"
     );
 }
+
+/// The examples of `limits --help` run as written (from a scratch directory holding the
+/// committed programs, so that the default output lands there), and exit 0.
+#[test]
+fn the_limits_help_examples_run() {
+    let help = String::from_utf8_lossy(&run(&["limits", "--help"]).stdout).to_string();
+    let examples: Vec<&str> = help
+        .lines()
+        .map(str::trim)
+        .filter(|l| l.starts_with("pioneer-arm limits "))
+        .collect();
+    assert_eq!(examples.len(), 2, "{help}");
+    let d = dir("limits-help");
+    std::fs::create_dir_all(d.join("programs")).unwrap();
+    std::fs::copy(
+        common::root().join("programs/stacking.toml"),
+        d.join("programs/stacking.toml"),
+    )
+    .unwrap();
+    for example in examples {
+        let args: Vec<String> = example
+            .split_whitespace()
+            .skip(1)
+            .map(|a| {
+                // Into the scratch directory rather than /tmp.
+                if a == "/tmp/limits" {
+                    d.join("tmp-limits").display().to_string()
+                } else {
+                    a.to_string()
+                }
+            })
+            .collect();
+        let o = std::process::Command::new(env!("CARGO_BIN_EXE_pioneer-arm"))
+            .args(&args)
+            .current_dir(&d)
+            .output()
+            .unwrap();
+        assert_eq!(
+            o.status.code(),
+            Some(0),
+            "{example}: {}",
+            common::stderr(&o)
+        );
+    }
+    assert!(d.join("reports/limits/index.html").exists());
+    assert!(d.join("tmp-limits/index.html").exists());
+}
+
+/// `limits --curves`: ten curves in the JSON and one chart per joint; each curve equals a
+/// direct `limits --set` of its bound at the ticks tried (to 1e-9 m³), and never falls as
+/// its bound loosens.
+#[test]
+fn limits_curves_equal_direct_what_ifs_end_to_end() {
+    let grid = [
+        "--resolution",
+        "40mm",
+        "--directions",
+        "12",
+        "--pitch-step",
+        "10",
+    ];
+    let d = dir("limits-curves");
+    let mut args = vec!["limits", "--curves", "--json", "--out", d.to_str().unwrap()];
+    args.extend(grid);
+    let o = run(&args);
+    assert_eq!(o.status.code(), Some(0), "{}", common::stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let curves = v["curves"].as_array().unwrap();
+    assert_eq!(curves.len(), 10);
+    for joint in ["base", "shoulder", "elbow", "wrist_roll", "wrist_pitch"] {
+        assert!(
+            d.join(format!("limits-curve-{joint}.png")).exists(),
+            "{joint}"
+        );
+    }
+    let page = std::fs::read_to_string(d.join("index.html")).unwrap();
+    assert!(page.contains("limits-curve-elbow.png"));
+    for (c, k) in curves
+        .iter()
+        .zip([3usize, 40, 17, 60, 9, 33, 50, 2, 25, 70])
+    {
+        let ticks = c["ticks"].as_array().unwrap();
+        let volumes = c["volume_m3"].as_array().unwrap();
+        let servo_bound = c["servo_bound"].as_str().unwrap();
+        let loosening: Vec<f64> = volumes.iter().map(|x| x.as_f64().unwrap()).collect();
+        for pair in loosening.windows(2) {
+            match servo_bound {
+                "min" => assert!(pair[0] >= pair[1] - 1e-12, "{c}"),
+                _ => assert!(pair[1] >= pair[0] - 1e-12, "{c}"),
+            }
+        }
+        let k = k.min(ticks.len() - 1);
+        let set = format!(
+            "{}.{servo_bound}={}",
+            c["joint"].as_str().unwrap(),
+            ticks[k]
+        );
+        let out = d.join(format!("direct-{set}"));
+        let mut direct = vec![
+            "limits",
+            "--set",
+            &set,
+            "--sensitivity-step",
+            "0",
+            "--json",
+            "--out",
+            out.to_str().unwrap(),
+        ];
+        direct.extend(grid);
+        let o = run(&direct);
+        assert_eq!(o.status.code(), Some(0), "{set}: {}", common::stderr(&o));
+        let w: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        let (curve, direct) = (
+            volumes[k].as_f64().unwrap(),
+            w["after"]["volume_m3"].as_f64().unwrap(),
+        );
+        assert!((curve - direct).abs() < 1e-9, "{set}: {curve} vs {direct}");
+    }
+}

@@ -207,9 +207,15 @@ pub(crate) struct LimitsArgs {
     #[arg(long)]
     pub deg: bool,
 
-    /// Relax each limit by this many ticks to measure the volume it costs (0 skips).
+    /// Relax each limit by this many ticks from the changed limits to measure the volume
+    /// it costs, read off the limit curves (0 skips, unless --curves).
     #[arg(long, default_value_t = 5)]
     pub sensitivity_step: u8,
+
+    /// Draw each joint's limit curves (volume against each bound over the servo's whole
+    /// range, the other bounds at their changed values) and give them in --json.
+    #[arg(long)]
+    pub curves: bool,
 
     /// Pick-and-place tasks or weld jobs to check against the new limits. Repeatable.
     #[arg(long, value_name = "TASK_OR_JOB.toml")]

@@ -3,17 +3,17 @@
 use std::io::Write;
 
 use arm::Arm;
-use planning::workspace::{
-    LimitChange, LimitParseError, cell_changes, compare, job_changes, sensitivity, with_limits,
-};
+use planning::limits::{LimitChange, LimitParseError, Tuning, TuningError, with_limits};
+use planning::workspace::job_changes;
 
 use crate::Outcome;
 use crate::args::LimitsArgs;
-use crate::commands::workspace::{compute, map_spec};
+use crate::commands::workspace::{map_error, map_spec};
 use crate::error::CliError;
 
-/// The cell size of the what-if maps when `--resolution` is not given: `limits` computes
-/// two maps and one per relaxed limit end, so a coarser grid than the report's.
+/// The cell size of the what-if maps when `--resolution` is not given: `limits` makes up
+/// to three passes over the grid (before, after, the curves), so a coarser grid than
+/// the report's.
 pub(crate) const DEFAULT_RESOLUTION: &str = "10mm";
 use crate::outputs::Outputs;
 use crate::table::{Table, f};
@@ -53,51 +53,67 @@ pub(crate) fn run(
     json: bool,
     out: &mut dyn Write,
 ) -> Result<Outcome, CliError> {
-    // The what-if maps are many: unless asked, a coarser grid than the report's.
+    // Up to three passes over the grid: unless asked, a coarser grid than the report's.
     let spec = map_spec(arm, &a.map, DEFAULT_RESOLUTION)?;
     let changes: Vec<LimitChange> = a
         .set
         .iter()
         .map(|t| parse_change(arm, t, a.deg))
         .collect::<Result<_, _>>()?;
+    let with_curves = a.curves || a.sensitivity_step > 0;
+    // The changes are refused before any work.
     let after_arm = with_limits(arm, &changes).map_err(|e| CliError::BadArgument {
         flag: "--set",
         reason: e.to_string(),
     })?;
-    let before = compute(arm, &spec, "current limits")?;
-    let after = compute(&after_arm, &spec, "changed limits")?;
-    let cmp = compare(&before, &after);
-    let (sb, sa) = (before.summary(), after.summary());
-    let sens = if a.sensitivity_step > 0 {
-        sensitivity(arm, &spec, a.sensitivity_step, &before).map_err(|e| CliError::BadArgument {
-            flag: "--sensitivity-step",
+    if !json {
+        for c in &changes {
+            writeln!(out, "changed: {}", c.describe(arm))?;
+        }
+    }
+    let passes = 1 + usize::from(!changes.is_empty()) + usize::from(with_curves);
+    let bar = crate::progress::cells(
+        &format!("limits ×{passes}"),
+        Tuning::cell_count(arm, &spec, !changes.is_empty(), with_curves),
+    );
+    bar.set_prefix(crate::work::short(
+        spec.work_estimate(arm).seconds * passes as f64,
+    ));
+    let tuning = Tuning::run(arm, &spec, &changes, with_curves, &|| bar.inc(1));
+    match &tuning {
+        Ok(_) => crate::progress::finish(&bar),
+        Err(_) => bar.finish_and_clear(),
+    }
+    let tuning = tuning.map_err(|e| match e {
+        TuningError::Map(e) => map_error(e),
+        TuningError::Limits(e) => CliError::BadArgument {
+            flag: "--set",
             reason: e.to_string(),
-        })?
-    } else {
-        Vec::new()
-    };
+        },
+    })?;
     let job_lines = check_tasks(arm, &after_arm, a, &spec.obstacles)?;
-    let cells = cell_changes(&before, &after);
-    // The overlay and the page land together, or not at all.
+    // The figures and the page land together, or not at all.
     let mut outputs = Outputs::new();
     let dir = outputs.dir(&a.out, &crate::outputs::label("the report", "-o", &a.out))?;
     let checked: Vec<String> = a.check.iter().map(|p| p.display().to_string()).collect();
     let limits = report::limits::Limits {
         arm,
-        changes: &changes,
-        before: &before,
-        summaries: (sb, sa),
-        comparison: &cmp,
-        cells: &cells,
-        sensitivity: &sens,
+        tuning: &tuning,
+        sensitivity_step: a.sensitivity_step,
+        show_curves: a.curves,
         checked: &checked,
         task_lines: &job_lines,
     };
     let index = outputs.check(report::limits::page(&limits, &dir))?;
-    let mut rows = Table::new(["limit", "relaxed by [ticks]", "volume gained [cm³/tick]"]);
+    let sens = limits.sensitivity();
+    let mut rows = Table::new([
+        "limit (changed)",
+        "relaxed by [ticks]",
+        "volume gained [cm³/tick]",
+    ]);
     for s in &sens {
         rows.row([
-            format!("{}.{}", s.joint, s.bound.name()),
+            limits.row_words(s),
             s.ticks.to_string(),
             f(s.volume_per_tick_m3 * 1e6, 2),
         ]);
@@ -111,14 +127,14 @@ pub(crate) fn run(
         super::print_json(out, &doc)?;
         return Ok(Outcome::Success);
     }
-    for c in &changes {
-        writeln!(out, "changed: {}", c.describe(arm))?;
-    }
     for line in limits.summary_lines() {
         writeln!(out, "{line}")?;
     }
     if !sens.is_empty() {
-        writeln!(out, "\nsensitivity (each limit relaxed alone):")?;
+        writeln!(
+            out,
+            "\nsensitivity (each limit relaxed alone from the changed limits, read off its curve):"
+        )?;
         write!(out, "{}", rows.render())?;
     }
     if !a.check.is_empty() {

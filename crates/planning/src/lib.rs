@@ -5,11 +5,13 @@
 //!   lifts from per-object approach heights and collision-free transfers between them.
 //! - [`ticks`]: the choice of tick vectors along a path (dynamic programming).
 //! - [`timing`]: how long a move takes at a fraction of each servo's maximum speed.
+//! - [`limits`]: joint-limit tuning — what-ifs, every limit's curve in one pass.
 //! - [`workspace`]: reachability and orientation maps over the arm's plane, in parallel.
 //! - [`weld`]: the paper's section 7, the gripper-direction sweep and its roots.
 //! - [`path`]: checks of the joint-interpolated motion between keyframes against the
 //!   straight lines and heights a task asks for.
 
+pub mod limits;
 pub mod path;
 pub mod pick_place;
 pub mod ticks;

@@ -80,7 +80,15 @@ const KNOWN: &[(&str, &str)] = &[
     ),
     (
         "limits-overlay",
-        "The arm's plane before and after the joint-limit change: the cells it keeps, loses and gains",
+        "The base's x–z plane before and after the joint-limit change (r < 0 behind the yaw axis): each point lost, gained or kept at its own azimuth, a kept point marked where its ring reaches over fewer or more azimuths",
+    ),
+    (
+        "limits-rings",
+        "Per ring about the yaw axis, the azimuths the joint-limit change takes away (red) or adds (blue), in degrees",
+    ),
+    (
+        "limits-azimuths",
+        "The reachable volume per degree of azimuth around the yaw axis, before and after the joint-limit change: where around the arm reach is lost or gained",
     ),
     (
         "residuals",
@@ -117,6 +125,13 @@ pub fn caption(file: &Path) -> String {
     {
         return format!(
             "Top view at {mm} mm height: where the gripper can point straight down (within the pitch tolerance), where the point is reached only with the gripper tilted, and where not at all"
+        );
+    }
+    // A joint's limit curves: `limits-curve-elbow`.
+    if let Some(joint) = stem.strip_prefix("limits-curve-") {
+        let joint = joint.replace('_', " ");
+        return format!(
+            "The reachable volume against each of the {joint}'s two limits in model degrees, the other limits at their current values, the current limits marked"
         );
     }
     // An animation's own key-frame strip: `<GIF name>-keyframes`.

@@ -1,46 +1,17 @@
-//! What a limit change does to each cell of the arm's plane, and to the points of a task
-//! or a weld job: the data of the limits overlay and of the task checks.
+//! What a limit change does to the points of a task or a weld job: the task checks of
+//! `limits`.
 
 use arm::Arm;
 use nalgebra::Vector3;
 
 use toml_input::InputError;
 
-use super::map::Map;
 use super::obstacles::Obstacles;
 use super::reachable::{Orientation, reachable};
 use crate::pick_place::Task;
 use crate::weld::WeldJob;
 use crate::weld::plan::{WeldOptions, seam_points};
 use crate::weld::solve::{SolveSettings, solve};
-
-/// What a change does to one cell reachable before or after it.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum CellChange {
-    /// Reachable before, not after.
-    Lost,
-    /// Reachable before and after.
-    Kept,
-    /// Reachable after, not before.
-    Gained,
-}
-
-/// Per cell of `before`'s grid (`iz * nr + ir`), what `after` (a map of the same grid)
-/// does to it by [`super::Cell::reachable`], the answer [`super::compare`] counts;
-/// `None` where neither map reaches the cell.
-pub fn cell_changes(before: &Map, after: &Map) -> Vec<Option<CellChange>> {
-    before
-        .cells
-        .iter()
-        .zip(&after.cells)
-        .map(|(b, a)| match (b.reachable(), a.reachable()) {
-            (true, true) => Some(CellChange::Kept),
-            (true, false) => Some(CellChange::Lost),
-            (false, true) => Some(CellChange::Gained),
-            (false, false) => None,
-        })
-        .collect()
-}
 
 /// A point of a job whose reachability a change flips.
 #[derive(Debug, Clone, PartialEq)]

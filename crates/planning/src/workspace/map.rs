@@ -98,7 +98,7 @@ impl MapSpec {
 
     /// The grid [`Map::compute`] visits for `arm`: cell centres from (r0, z0), `nr` × `nz`
     /// cells of `resolution_m`, covering the arm's reach in r and its height range in z.
-    fn grid(&self, arm: &Arm) -> Grid {
+    pub(crate) fn grid(&self, arm: &Arm) -> Grid {
         let g = &arm.geometry;
         let reach = g.r_sk1 + g.l_cl1 + g.forearm() + g.hand();
         let res = self.resolution_m;
@@ -157,6 +157,18 @@ impl MapSpec {
             * (EVALUATIONS_PER_CELL
                 + EVALUATIONS_PER_PITCH_STEP * steps
                 + EVALUATIONS_PER_CELL_DIRECTION * directions as f64)
+    }
+
+    /// [`MapSpec::check`], then the grid for `arm`, refused when it holds more than
+    /// [`MAX_CELLS`] cells.
+    pub(crate) fn checked_grid(&self, arm: &Arm) -> Result<Grid, MapError> {
+        self.check()?;
+        let g = &arm.geometry;
+        let reach = g.r_sk1 + g.l_cl1 + g.forearm() + g.hand();
+        let cells = (reach / self.resolution_m + 2.0)
+            * (2.0 * (g.l_cl1 + g.forearm() + g.hand()) / self.resolution_m + 3.0);
+        self.check_cells(cells, reach)?;
+        Ok(self.grid(arm))
     }
 
     /// Refuses a grid of more than [`MAX_CELLS`] cells.
@@ -233,11 +245,11 @@ pub struct MapPoint {
 }
 
 /// A map's grid over (r, z): the first cell centre and the number of cells each way.
-struct Grid {
-    r0: f64,
-    z0: f64,
-    nr: usize,
-    nz: usize,
+pub(crate) struct Grid {
+    pub(crate) r0: f64,
+    pub(crate) z0: f64,
+    pub(crate) nr: usize,
+    pub(crate) nz: usize,
 }
 
 /// What the half-plane behind the yaw axis holds at a cell's mirror image: the point
@@ -444,7 +456,7 @@ pub(super) fn inside_but_base(arm: &Arm, q: &JointAngles) -> bool {
     })
 }
 
-pub(super) fn wrap(a: f64) -> f64 {
+pub(crate) fn wrap(a: f64) -> f64 {
     (a + PI).rem_euclid(TAU) - PI
 }
 
@@ -663,14 +675,8 @@ impl Map {
         spec: &MapSpec,
         tick: &(dyn Fn() + Sync),
     ) -> Result<Map, MapError> {
-        spec.check()?;
-        let g = &arm.geometry;
-        let reach = g.r_sk1 + g.l_cl1 + g.forearm() + g.hand();
-        let cells = (reach / spec.resolution_m + 2.0)
-            * (2.0 * (g.l_cl1 + g.forearm() + g.hand()) / spec.resolution_m + 3.0);
-        spec.check_cells(cells, reach)?;
+        let Grid { r0, z0, nr, nz } = spec.checked_grid(arm)?;
         let res = spec.resolution_m;
-        let Grid { r0, z0, nr, nz } = spec.grid(arm);
         let dirs = fibonacci_sphere(spec.directions);
         let results: Vec<(Cell, u64)> = (0..nr * nz)
             .into_par_iter()

@@ -47,8 +47,7 @@ mod directions;
 mod file;
 mod half;
 mod level;
-mod limits;
-mod map;
+pub(crate) mod map;
 mod nearest;
 mod obstacles;
 mod point;
@@ -62,17 +61,11 @@ pub use accuracy::{
 pub use analysis::Analysis;
 pub use answer::ReachAnswer;
 pub use azimuth::{AZIMUTH_SAMPLES, AzimuthReach, CANDIDATE_DIRECTIONS, azimuth};
-pub use change::{
-    CellChange, PointChange, PointKind, cell_changes, job_changes, task_changes, weld_changes,
-};
+pub use change::{PointChange, PointKind, job_changes, task_changes, weld_changes};
 pub use directions::fibonacci_sphere;
 pub use file::{MAGIC as MAP_MAGIC, MapFileError};
 pub use half::Half;
 pub use level::{Level, LevelReach, reach_level};
-pub use limits::{
-    Bound, Comparison, LimitChange, LimitError, LimitParseError, Sensitivity, compare, sensitivity,
-    with_limits,
-};
 pub use map::{
     Behind, Cell, EVALUATIONS_PER_CELL, EVALUATIONS_PER_CELL_DIRECTION, EVALUATIONS_PER_PITCH_STEP,
     EVALUATIONS_PER_S, MAX_CELLS, MAX_DIRECTIONS, MAX_RESOLUTION_M, MIN_PITCH_STEP_RAD,
