@@ -231,6 +231,26 @@ fn the_json_holds_the_changes_both_ways_the_sensitivity_and_the_curves() {
         assert_eq!(jc["current_tick"], c.current);
     }
     assert!(page(false).to_json()["curves"].is_null());
+    // The reach over azimuth, as the chart draws it.
+    let chart = report::limits::azimuths(&t.before, &t.after, cmp);
+    let r = &j["reach_over_azimuth"];
+    for (k, key) in ["before_cm3_per_deg", "after_cm3_per_deg"]
+        .into_iter()
+        .enumerate()
+    {
+        let got: Vec<f64> = r[key]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|x| x.as_f64().unwrap())
+            .collect();
+        let want: Vec<f64> = chart.series[k].points.iter().map(|p| p.1).collect();
+        assert_eq!(got, want, "{key}");
+    }
+    assert_eq!(
+        r["deg"].as_array().unwrap().len(),
+        report::limits::AZIMUTH_BINS
+    );
     // In words: the grid first, then the volumes and the cells.
     let words = l.summary_lines();
     assert_eq!(

@@ -121,13 +121,22 @@ pub enum LimitParseError {
     #[error("{0:?} is not a whole tick")]
     NotWholeTick(String),
     /// The value, as a tick, is outside the servo's range.
-    #[error("{text:?} gives tick {tick}, outside 0..255")]
+    #[error("{text:?} gives tick {}, outside 0..255", shown_tick(*tick))]
     OutsideTicks {
         /// The whole change as written.
         text: String,
         /// The tick it gives.
         tick: f64,
     },
+}
+
+/// A tick as an error shows it: whole, or in scientific notation past a million.
+fn shown_tick(tick: f64) -> String {
+    if tick.abs() < 1e6 {
+        format!("{tick}")
+    } else {
+        format!("{tick:.3e}")
+    }
 }
 
 impl LimitChange {
@@ -295,11 +304,15 @@ mod tests {
             err("elbow.max=256", false).map(|e| e.to_string()),
             Some("\"elbow.max=256\" gives tick 256, outside 0..255".to_string())
         );
-        // Degrees far past the servo's range.
+        // Degrees far past the servo's range, and a message of readable length.
         assert!(matches!(
             err("elbow.max=900", true),
             Some(E::OutsideTicks { .. })
         ));
+        assert_eq!(
+            err("elbow.max=1e308", true).map(|e| e.to_string()),
+            Some("\"elbow.max=1e308\" gives tick -1.111e308, outside 0..255".to_string())
+        );
     }
 
     /// What broke: `--deg --set elbow.max=45` set the elbow's *servo* max (its model

@@ -55,8 +55,11 @@ pub fn compare(before: &LimitMap, after: &LimitMap) -> Comparison {
             (true, true) if vy > vx * (1.0 + SAME) => cmp.cells_widened += 1,
             _ => {}
         }
-        cmp.volume_lost_m3 += (vx - vy).max(0.0);
-        cmp.volume_gained_m3 += (vy - vx).max(0.0);
+        // The same coverage summed over other samples can differ in its last bits.
+        if (vy - vx).abs() > vx.max(vy) * SAME {
+            cmp.volume_lost_m3 += (vx - vy).max(0.0);
+            cmp.volume_gained_m3 += (vy - vx).max(0.0);
+        }
     }
     cmp
 }

@@ -2,7 +2,7 @@
 //!
 //! The answers rest on one definition: a cell of the arm's plane is reachable at an
 //! azimuth under a set of limits when some configuration of the map's sampling inside
-//! those limits reaches it there. The sampling ([`samples`]) is the closed-form IK of the
+//! those limits reaches it there. The sampling is the closed-form IK of the
 //! map's approach directions and of its roll-0 pitch sweep, solved for the arm with every
 //! servo over its whole range 0..255, so it does not depend on the limits; a set of limits
 //! only keeps the configurations inside it. Hence:

@@ -138,7 +138,8 @@ impl Limits<'_> {
 
     /// The numbers as JSON (`limits --json`, beside the page's path): the changes both
     /// ways, the volumes and indices before and after, the grid, the cells and volume
-    /// lost and gained, the sensitivity, the curves (with `--curves`) and the task points.
+    /// lost and gained, the sensitivity, the curves (with `--curves`), the reach over
+    /// azimuth (the chart's, per 1° bin) and the task points.
     pub fn to_json(&self) -> serde_json::Value {
         let t = self.tuning;
         let (sb, sa) = (t.before.summary(), t.after.summary());
@@ -188,6 +189,19 @@ impl Limits<'_> {
                     })
                     .collect()
             });
+        let chart = azimuths(&t.before, &t.after, cmp);
+        let column = |k: usize| {
+            chart.series[k]
+                .points
+                .iter()
+                .map(|p| p.1)
+                .collect::<Vec<_>>()
+        };
+        let reach_over_azimuth = serde_json::json!({
+            "deg": chart.series[0].points.iter().map(|p| p.0).collect::<Vec<_>>(),
+            "before_cm3_per_deg": column(0),
+            "after_cm3_per_deg": column(1),
+        });
         serde_json::json!({
             "changes": t.changes.iter().map(|c| c.to_json(self.arm)).collect::<Vec<_>>(),
             "before": {"volume_m3": sb.volume_m3, "mean_index": sb.mean_index, "max_reach_m": sb.max_reach_m, "reachable_cells": sb.reachable_cells},
@@ -202,6 +216,7 @@ impl Limits<'_> {
             "volume_gained_m3": cmp.volume_gained_m3,
             "sensitivity": sensitivity,
             "curves": curves,
+            "reach_over_azimuth": reach_over_azimuth,
             "task_points": self.task_lines,
         })
     }
