@@ -638,16 +638,18 @@ fn the_limits_help_examples_run() {
         .map(str::trim)
         .filter(|l| l.starts_with("pioneer-arm limits "))
         .collect();
-    assert_eq!(examples.len(), 2, "{help}");
+    assert_eq!(examples.len(), 3, "{help}");
     let d = dir("limits-help");
     std::fs::create_dir_all(d.join("programs")).unwrap();
-    std::fs::copy(
-        common::root().join("programs/stacking.toml"),
-        d.join("programs/stacking.toml"),
-    )
-    .unwrap();
+    for file in ["stacking.toml", "pack-scene.toml"] {
+        std::fs::copy(
+            common::root().join("programs").join(file),
+            d.join("programs").join(file),
+        )
+        .unwrap();
+    }
     for example in examples {
-        let args: Vec<String> = example
+        let mut args: Vec<String> = example
             .split_whitespace()
             .skip(1)
             .map(|a| {
@@ -659,6 +661,20 @@ fn the_limits_help_examples_run() {
                 }
             })
             .collect();
+        if example.contains("--safe") {
+            // A smaller proof and grid: the debug build is slow.
+            args.extend(
+                [
+                    "--proof-budget",
+                    "50000",
+                    "--resolution",
+                    "50mm",
+                    "--directions",
+                    "10",
+                ]
+                .map(String::from),
+            );
+        }
         let o = std::process::Command::new(env!("CARGO_BIN_EXE_pioneer-arm"))
             .args(&args)
             .current_dir(&d)
@@ -673,6 +689,7 @@ fn the_limits_help_examples_run() {
     }
     assert!(d.join("reports/limits/index.html").exists());
     assert!(d.join("tmp-limits/index.html").exists());
+    assert!(d.join("safe.toml").exists() && d.join("reports/limits-safe/index.html").exists());
 }
 
 /// `limits --curves`: ten curves in the JSON and one chart per joint; each curve equals a
@@ -745,4 +762,94 @@ fn limits_curves_equal_direct_what_ifs_end_to_end() {
         );
         assert!((curve - direct).abs() < 1e-9, "{set}: {curve} vs {direct}");
     }
+}
+
+/// `limits --safe`: the description it writes reads back (as `--arm`) and plans the kept
+/// task, and it names what binds each moved bound. (The proof itself is checked against
+/// an independent sampler and by brute force in the planning crate's tests.)
+#[test]
+fn limits_safe_writes_a_description_that_keeps_the_task_and_clears_the_pack() {
+    let d = dir("limits-safe");
+    let safe = d.join("safe.toml");
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/programs/pack-scene.toml");
+    let task = concat!(env!("CARGO_MANIFEST_DIR"), "/programs/stacking.toml");
+    let o = run(&[
+        "limits",
+        "--safe",
+        "--scene",
+        scene,
+        "--keep",
+        task,
+        "--proof-budget",
+        "50000",
+        "--resolution",
+        "50mm",
+        "--directions",
+        "10",
+        "-o",
+        safe.to_str().unwrap(),
+        "--report",
+        d.join("report").to_str().unwrap(),
+        "--json",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", common::stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let (before, after) = (
+        v["before"]["volume_m3"].as_f64().unwrap(),
+        v["after"]["volume_m3"].as_f64().unwrap(),
+    );
+    assert!(after < before && after > 0.3 * before, "{before} → {after}");
+    let bounds = v["bounds"].as_array().unwrap();
+    assert_eq!(bounds.len(), 10);
+    assert!(bounds.iter().any(|b| b["binding"]["kind"] == "scene"
+        && b["binding"]["scene_box"] == "battery pack"));
+    let text = std::fs::read_to_string(&safe).unwrap();
+    assert!(text.contains("scene box `battery pack`"), "{text}");
+    assert!(d.join("report/index.html").exists());
+    // The description reads back and the kept task still plans with it.
+    let planned = d.join("stacking.csv");
+    let o = run(&[
+        "--arm",
+        safe.to_str().unwrap(),
+        "pick-place",
+        task,
+        "-o",
+        planned.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", common::stderr(&o));
+}
+
+/// A kept program with a keyframe in the scene exits 1 naming the program, the keyframe
+/// and the box, and writes nothing.
+#[test]
+fn limits_safe_names_a_kept_keyframe_that_strikes_the_scene() {
+    let d = dir("limits-safe-conflict");
+    // The wall scene stands in the stacking task's transfers: its straight-line program
+    // (not planned around the wall) passes through it.
+    let scene = d.join("scene.toml");
+    std::fs::write(
+        &scene,
+        "mounting_plane = true\n[[box]]\nname = \"post\"\nmin = [0.05, -0.3, 0.0]\nmax = [0.45, 0.3, 0.05]\n",
+    )
+    .unwrap();
+    let safe = d.join("safe.toml");
+    let o = run(&[
+        "limits",
+        "--safe",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--keep",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/programs/stacking.csv"),
+        "-o",
+        safe.to_str().unwrap(),
+        "--report",
+        d.join("report").to_str().unwrap(),
+    ]);
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert_eq!(o.status.code(), Some(1), "{text} {}", common::stderr(&o));
+    assert!(
+        text.contains("programs/stacking.csv: keyframe ") && text.contains("into scene box `post`"),
+        "{text}"
+    );
+    assert!(!safe.exists() && !d.join("report").exists());
 }

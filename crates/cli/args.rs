@@ -88,6 +88,15 @@ pub(crate) enum Command {
     Man(ManArgs),
 }
 
+/// What `limits --safe` keeps the most of.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub(crate) enum SafeObjective {
+    /// The reachable volume.
+    Volume,
+    /// The volume weighted by the reachability index.
+    Weighted,
+}
+
 #[derive(Debug, Args)]
 pub(crate) struct CompletionsArgs {
     /// The shell to complete for.
@@ -221,9 +230,46 @@ pub(crate) struct LimitsArgs {
     #[arg(long, value_name = "TASK_OR_JOB.toml")]
     pub check: Vec<PathBuf>,
 
-    /// Where the charts and index.html go.
-    #[arg(short, long, value_name = "DIR", default_value = "reports/limits")]
-    pub out: PathBuf,
+    /// Where the charts and index.html go; with --safe, the description to write
+    /// (SAFE.toml) [default: reports/limits].
+    #[arg(short, long, value_name = "DIR|SAFE.toml")]
+    pub out: Option<PathBuf>,
+
+    /// Find safe limits among the --scene's boxes: the box of limits, inside the current
+    /// ones, that keeps the most volume with no configuration in it putting a link, the
+    /// gripper or a carried block into a box (proved, not sampled); -o names the
+    /// description to write.
+    #[arg(long, requires = "scene")]
+    pub safe: bool,
+
+    /// With --safe: a program (CSV), pick-and-place task or weld job (TOML) whose
+    /// keyframes the safe limits must keep. Repeatable.
+    #[arg(long, value_name = "PROGRAM|TASK|JOB", requires = "safe")]
+    pub keep: Vec<PathBuf>,
+
+    /// With --safe: how far every solid keeps from the scene's boxes [mm] (0: no contact).
+    #[arg(long, default_value_t = 0.0, requires = "safe")]
+    pub margin: f64,
+
+    /// With --safe: what each cut keeps the most of: `volume`, or `weighted` (volume ×
+    /// mean reachability index: a cut that pins a wrist costs the directions it loses).
+    #[arg(long, value_enum, default_value = "volume", requires = "safe")]
+    pub objective: SafeObjective,
+
+    /// With --safe: the most configurations one proof measures before it counts the part
+    /// of the box it has not cleared as a strike (smaller: faster, more conservative
+    /// limits; never an unproved "safe").
+    #[arg(long, default_value_t = planning::limits::PROOF_BUDGET, requires = "safe")]
+    pub proof_budget: usize,
+
+    /// With --safe: where the page goes.
+    #[arg(
+        long,
+        value_name = "DIR",
+        default_value = "reports/limits-safe",
+        requires = "safe"
+    )]
+    pub report: PathBuf,
 }
 
 #[derive(Debug, Args)]

@@ -88,7 +88,8 @@ pub(crate) const EXAMPLES: &[(&str, &str, bool)] = &[
     (
         "limits",
         "pioneer-arm limits --set shoulder.min=60 --check programs/stacking.toml\n\
-         pioneer-arm limits --deg --set elbow.max=45 --resolution 10mm -o /tmp/limits",
+         pioneer-arm limits --deg --set elbow.max=45 --curves -o /tmp/limits\n\
+         pioneer-arm limits --safe --scene programs/pack-scene.toml -o safe.toml",
         true,
     ),
     (

@@ -12,6 +12,8 @@ const CELLS: &str = "{msg:14!} {bar:20} {pos:>7}/{len} cells {elapsed:>4} of ~{p
 const FRAMES: &str = "{msg:24!} {bar:24} {pos:>5}/{len} frames {elapsed:>4}";
 /// Keyframes of a run: the bar, `pos/len`, then program time and the label heading to.
 const KEYFRAMES: &str = "{bar:16} {pos:>6}/{len} {msg:44!}";
+/// Work whose total is not known before it ends: what, a spinner, the count and its unit.
+const COUNTER: &str = "{msg:24!} {spinner} {pos:>10} {prefix:8!} {elapsed:>4}";
 /// Steps of a job made of steps (`demo`, `report`): `[k/n]`, what is being done.
 const STEPS: &str = "[{pos}/{len}] {bar:16} {msg:48!} {elapsed:>4}";
 
@@ -56,6 +58,17 @@ pub(crate) fn keyframes(keyframes: u64) -> ProgressBar {
 /// heading to (or the last one, at the end).
 pub(crate) fn keyframe_message(program_s: f64, duration_s: f64, label: &str) -> String {
     format!("{program_s:.1}/{duration_s:.1} s -> {label}")
+}
+
+/// A counter of `unit`s of work whose total is not known in advance (a search).
+pub(crate) fn counter(what: &str, unit: &str) -> ProgressBar {
+    let b = ProgressBar::with_draw_target(None, ProgressDrawTarget::stderr());
+    b.set_style(
+        ProgressStyle::with_template(COUNTER).unwrap_or_else(|_| ProgressStyle::default_bar()),
+    );
+    b.set_message(what.to_string());
+    b.set_prefix(unit.to_string());
+    b
 }
 
 /// A bar over `steps` steps.

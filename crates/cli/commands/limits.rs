@@ -1,6 +1,7 @@
 //! `pioneer-arm limits --set JOINT.BOUND=VALUE …`: what changed limits would do.
 
 use std::io::Write;
+use std::path::PathBuf;
 
 use arm::Arm;
 use planning::limits::{LimitChange, LimitParseError, Tuning, TuningError, with_limits};
@@ -15,6 +16,8 @@ use crate::error::CliError;
 /// to three passes over the grid (before, after, the curves), so a coarser grid than
 /// the report's.
 pub(crate) const DEFAULT_RESOLUTION: &str = "10mm";
+/// Where the page goes when `-o` is not given.
+const DEFAULT_OUT: &str = "reports/limits";
 use crate::outputs::Outputs;
 use crate::table::{Table, f};
 
@@ -53,6 +56,9 @@ pub(crate) fn run(
     json: bool,
     out: &mut dyn Write,
 ) -> Result<Outcome, CliError> {
+    if a.safe {
+        return super::limits_safe::run(arm, a, json, out);
+    }
     // Up to three passes over the grid: unless asked, a coarser grid than the report's.
     let spec = map_spec(arm, &a.map, DEFAULT_RESOLUTION)?;
     let changes: Vec<LimitChange> = a
@@ -94,7 +100,11 @@ pub(crate) fn run(
     let job_lines = check_tasks(arm, &after_arm, a, &spec.obstacles)?;
     // The figures and the page land together, or not at all.
     let mut outputs = Outputs::new();
-    let dir = outputs.dir(&a.out, &crate::outputs::label("the report", "-o", &a.out))?;
+    let out_dir = a.out.clone().unwrap_or_else(|| PathBuf::from(DEFAULT_OUT));
+    let dir = outputs.dir(
+        &out_dir,
+        &crate::outputs::label("the report", "-o", &out_dir),
+    )?;
     let checked: Vec<String> = a.check.iter().map(|p| p.display().to_string()).collect();
     let limits = report::limits::Limits {
         arm,

@@ -11,6 +11,7 @@ pub(crate) mod emulate;
 pub(crate) mod fk;
 pub(crate) mod ik;
 pub(crate) mod limits;
+pub(crate) mod limits_safe;
 pub(crate) mod man;
 pub(crate) mod pick_place;
 pub(crate) mod reach;

@@ -31,7 +31,9 @@ pub use links::{
     arm_solids,
 };
 pub use shape::Shape;
-pub use sweep::{SWEEP_RESOLUTION_M, Swept, lever_arms, sweep, sweep_violation};
+pub use sweep::{
+    BoxProof, SWEEP_RESOLUTION_M, Swept, box_violation, lever_arms, sweep, sweep_violation,
+};
 pub use world::{
     Block, Body, COLLISION_DISTANCE_M, CONTACT_ALLOWANCE_M, Clearances, DEFAULT_CLEARANCE_M,
     Environment, Fixed, MAX_CLEARANCE_M, Other, Rule, Violation, World, blocks_overlap,

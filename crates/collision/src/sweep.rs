@@ -25,11 +25,12 @@
 use arm::{Arm, JOINT_COUNT, JointAngles, SERVO_COUNT, Ticks};
 use nalgebra::{Isometry3, Vector3};
 
+use crate::links::Link;
 use crate::links::{
     FINGER_THICKNESS_M, FINGER_WIDTH_M, FOREARM_SECTION_M, HAND_SECTION_M, PALM_SECTION_M,
     SHOULDER_OFFSET_WIDTH_M, UPPER_ARM_SECTION_M, WRIST_SECTION_M, arm_solids,
 };
-use crate::world::{COLLISION_DISTANCE_M, Clearances, Violation, World};
+use crate::world::{Body, COLLISION_DISTANCE_M, Clearances, Violation, World};
 
 /// Boxes whose slack is this small are not split again \[m\]: a pair whose bound is then
 /// still below what its rule needs is a violation, even if no configuration was found to
@@ -99,6 +100,86 @@ pub fn lever_arms(
         .chain(sections)
         .fold(0.0, f64::max);
     std::array::from_fn(|i| seg[i..].iter().sum::<f64>() + beyond)
+}
+
+/// Per solid of [`arm_solids`] (in its order) and per joint, the lever arm \[m\]: the
+/// farthest any point of that solid can be from the joint's pivot, 0 for a joint that does
+/// not move it (the base turret is a solid of revolution about the yaw axis: none moves
+/// it); and the same for the carried block. Each is at most [`lever_arms`]'s.
+struct SolidLevers {
+    solids: [[f64; JOINT_COUNT]; 9],
+    carried: [f64; JOINT_COUNT],
+}
+
+fn solid_levers(
+    arm: &Arm,
+    q: &JointAngles,
+    carried: Option<(f64, &Isometry3<f64>)>,
+) -> SolidLevers {
+    let f = arm.frames(q);
+    let p = |iso: &Isometry3<f64>| iso.translation.vector;
+    let (s, e, w, wp, t) = (
+        p(&f.base_t_shoulder),
+        p(&f.base_t_elbow),
+        p(&f.base_t_wrist_roll),
+        p(&f.base_t_wrist_pitch),
+        p(&f.base_t_tool),
+    );
+    let z_t = f.base_t_tool.rotation * Vector3::z();
+    let g = wp + z_t * arm.geometry.l_cl4;
+    let yaw = Vector3::new(0.0, 0.0, s.z);
+    let seg = [
+        (s - yaw).norm(),
+        (e - s).norm(),
+        (w - e).norm(),
+        (wp - w).norm(),
+        (g - wp).norm(),
+    ];
+    let widest = arm.gripper.gap_open_m.max(arm.gripper.gap_closed_m);
+    let palm = Vector3::new(
+        PALM_SECTION_M.0 / 2.0,
+        widest / 2.0 + FINGER_THICKNESS_M,
+        PALM_SECTION_M.1 / 2.0,
+    )
+    .norm();
+    let finger = (t - g).norm()
+        + (widest + FINGER_THICKNESS_M) / 2.0
+        + half_diagonal((FINGER_WIDTH_M, FINGER_THICKNESS_M));
+    // A solid ending at segment `last` (its far end), `beyond` past that end.
+    let lever = |last: usize, beyond: f64| -> [f64; JOINT_COUNT] {
+        std::array::from_fn(|i| {
+            if i <= last {
+                seg[i..=last].iter().sum::<f64>() + beyond
+            } else {
+                0.0
+            }
+        })
+    };
+    let shoulder_offset = lever(0, SHOULDER_OFFSET_WIDTH_M * std::f64::consts::SQRT_2 / 2.0);
+    let upper = lever(1, half_diagonal(UPPER_ARM_SECTION_M));
+    let forearm = lever(2, half_diagonal(FOREARM_SECTION_M));
+    let wrist = lever(3, half_diagonal(WRIST_SECTION_M));
+    let hand = lever(4, half_diagonal(HAND_SECTION_M));
+    let palm = lever(4, palm);
+    let finger = lever(4, finger);
+    let block = carried.map_or(0.0, |(size, tool_t_block)| {
+        let centre = (f.base_t_tool * tool_t_block).translation.vector;
+        (centre - g).norm() + size * 3f64.sqrt() / 2.0
+    });
+    SolidLevers {
+        solids: [
+            [0.0; JOINT_COUNT],
+            shoulder_offset,
+            upper,
+            forearm,
+            wrist,
+            hand,
+            palm,
+            finger,
+            finger,
+        ],
+        carried: lever(4, block),
+    }
 }
 
 /// A box of servo positions \[fractional ticks of servos 1–6\].
@@ -193,13 +274,16 @@ fn measure(
 /// Bounds the boxes from below into `out`: each box whose bound might break a rule is split
 /// until it is shown to keep it, is found to break it at a configuration, or reaches the
 /// resolution (then its bound stands: a violation unless it keeps the rule). Stops at the
-/// first violation when `first_only`. Returns the configurations measured.
+/// first violation when `first_only`. After `budget` configurations measured a box is not
+/// split again: its bound stands as at the resolution (never a false "clear"). Returns the
+/// configurations measured.
 fn bound_boxes(
     arm: &Arm,
     world: &World<'_>,
     levers: &[f64; JOINT_COUNT],
     boxes: Vec<TickBox>,
     first_only: bool,
+    budget: usize,
     out: &mut Clearances,
 ) -> usize {
     let mut measured = 0;
@@ -212,7 +296,8 @@ fn bound_boxes(
             probe.violation = None;
             measure(arm, world, &bx.centre(), slack, &mut probe);
             measured += 1;
-            let at_resolution = slack <= SWEEP_RESOLUTION_M || bx.splits >= MAX_SPLITS;
+            let at_resolution =
+                slack <= SWEEP_RESOLUTION_M || bx.splits >= MAX_SPLITS || measured >= budget;
             // A rule broken at the centre is broken: no split can mend it.
             let broken_here = probe
                 .violation
@@ -249,8 +334,179 @@ pub fn sweep_violation(
     let (_, boxes) = boxes(a, b);
     let levers = move_levers(arm, world, a);
     let mut c = Clearances::new(world, world.margin_m.max(COLLISION_DISTANCE_M));
-    let n = bound_boxes(arm, world, &levers, boxes, true, &mut c);
+    let n = bound_boxes(arm, world, &levers, boxes, true, usize::MAX, &mut c);
     (c.violation, n)
+}
+
+/// The slack of each solid and of the carried block over `bx` \[m\], and what each servo
+/// adds to each (the fingers also move with the gap).
+fn solid_slacks(
+    arm: &Arm,
+    levers: &SolidLevers,
+    bx: &TickBox,
+) -> ([[f64; SERVO_COUNT]; 10], [f64; 9], f64) {
+    let half: [f64; JOINT_COUNT] =
+        std::array::from_fn(|i| (bx.hi[i] - bx.lo[i]) / 2.0 * arm.joints[i].rad_per_tick());
+    let gap =
+        (arm.gripper.gap(bx.hi[JOINT_COUNT]) - arm.gripper.gap(bx.lo[JOINT_COUNT])).abs() / 4.0;
+    let mut parts = [[0.0; SERVO_COUNT]; 10];
+    for (k, part) in parts.iter_mut().enumerate() {
+        let r = if k < 9 {
+            &levers.solids[k]
+        } else {
+            &levers.carried
+        };
+        for i in 0..JOINT_COUNT {
+            part[i] = half[i] * r[i];
+        }
+        if k == 7 || k == 8 {
+            part[JOINT_COUNT] = gap;
+        }
+    }
+    let total = |k: usize| parts[k].iter().sum::<f64>();
+    (parts, std::array::from_fn(total), total(9))
+}
+
+/// The index of a body in [`solid_slacks`]' parts.
+fn body_index(body: Body) -> usize {
+    match body {
+        Body::Link(l) => Link::ALL.iter().position(|&m| m == l).unwrap_or(0),
+        Body::Carried(_) => 9,
+    }
+}
+
+/// A box waiting in [`bound_box_per_solid`]'s queue, by its lower bound.
+struct Queued {
+    /// How far below its rule the box's bound may come \[m\] (the most urgent first).
+    urgency: f64,
+    bx: TickBox,
+}
+
+impl PartialEq for Queued {
+    fn eq(&self, other: &Queued) -> bool {
+        self.urgency == other.urgency
+    }
+}
+
+impl Eq for Queued {}
+
+impl PartialOrd for Queued {
+    fn partial_cmp(&self, other: &Queued) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for Queued {
+    fn cmp(&self, other: &Queued) -> std::cmp::Ordering {
+        self.urgency.total_cmp(&other.urgency)
+    }
+}
+
+/// [`bound_boxes`] for one box with a slack per solid, first violation only, best first:
+/// the box whose bound falls furthest below its rule is split first, so a configuration
+/// that breaks a rule is found early, and when the budget runs out the box left standing
+/// is the one most likely to hold one.
+fn bound_box_per_solid(
+    arm: &Arm,
+    world: &World<'_>,
+    levers: &SolidLevers,
+    first: TickBox,
+    budget: usize,
+    out: &mut Clearances,
+) -> usize {
+    let mut measured = 0;
+    let mut queue = std::collections::BinaryHeap::new();
+    queue.push(Queued {
+        urgency: f64::INFINITY,
+        bx: first,
+    });
+    while let Some(Queued { bx, .. }) = queue.pop() {
+        let (parts, slacks, carried) = solid_slacks(arm, levers, &bx);
+        let mut probe = out.clone();
+        probe.violation = None;
+        let t = bx.centre();
+        let (q, gap) = configuration(arm, &t);
+        let (solids, tool) = arm_solids(arm, &q, gap);
+        world.measure_solids_each(&solids, &tool, &slacks, carried, &mut probe);
+        measured += 1;
+        let Some(mut v) = probe.violation else {
+            continue;
+        };
+        v.ticks = Some(t);
+        let k = body_index(v.body);
+        let slack = if k < 9 { slacks[k] } else { carried };
+        let broken_here = v.distance_m + slack < v.required_m;
+        let at_resolution =
+            slack <= SWEEP_RESOLUTION_M || bx.splits >= MAX_SPLITS || measured >= budget;
+        if !broken_here && !at_resolution {
+            let widest = (0..SERVO_COUNT)
+                .max_by(|&i, &j| parts[k][i].total_cmp(&parts[k][j]))
+                .unwrap_or(0);
+            for half in bx.split(widest) {
+                queue.push(Queued {
+                    urgency: v.required_m - v.distance_m,
+                    bx: half,
+                });
+            }
+            continue;
+        }
+        if broken_here {
+            v.distance_m += slack;
+        }
+        probe.violation = Some(v);
+        out.merge(&probe);
+        return measured;
+    }
+    measured
+}
+
+/// What [`box_violation`] found over a box of servo positions.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BoxProof {
+    /// The first pair found closer than its rule allows, `None` when the whole box is
+    /// proved to keep every rule.
+    pub violation: Option<Violation>,
+    /// Whether the violation is one of a configuration in the box (its distance there
+    /// breaks the rule); otherwise it is a bound the budget or the resolution left
+    /// standing, at the centre of the box not split further (`violation.ticks`).
+    pub proven: bool,
+    /// Configurations measured.
+    pub measured: usize,
+}
+
+/// Every configuration in the box of servo positions `lo`..`hi` (fractional ticks of
+/// servos 1–6) through `world`, by the same branch and bound as the motion between
+/// commanded states: `None` in [`BoxProof::violation`] proves the whole box keeps every
+/// rule. After `budget` configurations measured, no box is split again (the answer is
+/// then a violation, never a false "clear").
+pub fn box_violation(
+    arm: &Arm,
+    world: &World<'_>,
+    lo: &[f64; SERVO_COUNT],
+    hi: &[f64; SERVO_COUNT],
+    budget: usize,
+) -> BoxProof {
+    let bx = TickBox {
+        lo: *lo,
+        hi: *hi,
+        splits: 0,
+    };
+    let (q, _) = configuration(arm, &bx.centre());
+    let carried = world.held.map(|(i, t)| (world.blocks[i].size_m, t));
+    let levers = solid_levers(arm, &q, carried.as_ref().map(|(s, t)| (*s, t)));
+    let mut c = Clearances::new(world, world.margin_m.max(COLLISION_DISTANCE_M));
+    let measured = bound_box_per_solid(arm, world, &levers, bx, budget, &mut c);
+    // Proven when the configuration it was found at breaks a rule itself.
+    let proven = c.violation.and_then(|v| v.ticks).is_some_and(|t| {
+        let mut at = Clearances::new(world, world.margin_m.max(COLLISION_DISTANCE_M));
+        measure(arm, world, &t, 0.0, &mut at);
+        at.violation.is_some()
+    });
+    BoxProof {
+        violation: c.violation,
+        proven,
+        measured,
+    }
 }
 
 /// What [`sweep`] measured over one move.
@@ -276,7 +532,7 @@ pub fn sweep(arm: &Arm, world: &World<'_>, a: &Ticks, b: &Ticks) -> Swept {
         measure(arm, world, &s.map(f64::from), 0.0, &mut at_states);
     }
     let mut bound = Clearances::new(world, f64::INFINITY);
-    let n = bound_boxes(arm, world, &levers, boxes, false, &mut bound);
+    let n = bound_boxes(arm, world, &levers, boxes, false, usize::MAX, &mut bound);
     Swept {
         at_states,
         bound,

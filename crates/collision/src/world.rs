@@ -446,6 +446,19 @@ impl<'a> World<'a> {
         slack_m: f64,
         out: &mut Clearances,
     ) {
+        self.measure_solids_each(solids, tool, &[slack_m; 9], slack_m, out);
+    }
+
+    /// [`World::measure_solids`] with a slack of its own for each solid (in the order of
+    /// `solids`) and for the carried block \[m\].
+    pub fn measure_solids_each(
+        &self,
+        solids: &[LinkSolid; 9],
+        tool: &Isometry3<f64>,
+        slacks: &[f64; 9],
+        carried_slack_m: f64,
+        out: &mut Clearances,
+    ) {
         let plane = self.others() - 1;
         let held = self.held.map(|(i, t)| (i, tool * t));
         // The obstacles' shapes and bounds.
@@ -490,7 +503,7 @@ impl<'a> World<'a> {
             }
         };
         // `checked`: the carried block's shape less the allowance, for what it rests on.
-        let mut visit = |body: Body, shape: &Shape, checked: Option<&Shape>| {
+        let mut visit = |body: Body, shape: &Shape, checked: Option<&Shape>, slack_m: f64| {
             let bb = bounds(shape);
             for (k, o) in obstacles.iter().enumerate() {
                 let Some((s, ob)) = o else { continue };
@@ -522,13 +535,13 @@ impl<'a> World<'a> {
                 record(out, body, plane, d, c);
             }
         };
-        for s in solids {
-            visit(Body::Link(s.link), &s.shape, None);
+        for (s, &slack_m) in solids.iter().zip(slacks) {
+            visit(Body::Link(s.link), &s.shape, None, slack_m);
         }
         if let Some((i, pose)) = held {
             let shape = block_shape(&self.blocks[i], &pose, 0.0);
             let checked = block_shape(&self.blocks[i], &pose, CONTACT_ALLOWANCE_M);
-            visit(Body::Carried(i), &shape, Some(&checked));
+            visit(Body::Carried(i), &shape, Some(&checked), carried_slack_m);
         }
     }
 

@@ -21,6 +21,7 @@ mod change;
 mod compare;
 mod curves;
 mod reach;
+mod safe;
 mod samples;
 mod tuning;
 mod window;
@@ -29,6 +30,9 @@ pub use change::{Bound, LimitChange, LimitError, LimitParseError, with_limits};
 pub use compare::{Comparison, PointChange, compare, ring_changes, section_changes};
 pub use curves::{Curve, Curves, curves};
 pub use reach::{LimitCell, LimitMap};
+pub use safe::{
+    Binding, Keep, Objective, PROOF_BUDGET, SafeBound, SafeError, SafeLimits, SafeSpec, safe_limits,
+};
 pub use tuning::{Tuning, TuningError};
 pub use window::BOUNDS;
 

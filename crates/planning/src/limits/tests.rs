@@ -244,3 +244,235 @@ fn the_azimuth_profile_integrates_to_the_volume() {
         }
     }
 }
+
+mod safe {
+    use arm::{Arm, JOINT_COUNT, Joint, SERVO_COUNT};
+    use collision::{Environment, Fixed, Shape, World};
+    use rand::{Rng, SeedableRng};
+
+    use super::super::*;
+    use super::coarse;
+    use crate::workspace::MapSpec;
+
+    /// A mast behind the arm, within its reach over the shoulder.
+    fn mast() -> Environment {
+        Environment {
+            mounting_plane: false,
+            fixed: vec![Fixed {
+                name: "mast".into(),
+                shape: Shape::aabb([-0.25, -0.05, 0.0], [-0.15, 0.05, 0.6]),
+            }],
+        }
+    }
+
+    fn spec(scene: Environment) -> SafeSpec {
+        SafeSpec {
+            scene,
+            carried_m: None,
+            margin_m: 0.0,
+            // A small budget: the debug build is slow, and a smaller budget only cuts more.
+            budget: 100_000,
+            objective: Objective::Volume,
+        }
+    }
+
+    /// The configuration at fractional servo positions `t`, checked exactly.
+    fn strikes(arm: &Arm, world: &World<'_>, t: &[f64; SERVO_COUNT]) -> bool {
+        let q: [f64; JOINT_COUNT] = std::array::from_fn(|i| arm.joints[i].angle(t[i]));
+        world
+            .violation(arm, &q, arm.gripper.gap(t[JOINT_COUNT]))
+            .is_some()
+    }
+
+    fn range(arm: &Arm, i: usize) -> (f64, f64) {
+        let s = if i < JOINT_COUNT {
+            arm.joints[i].servo
+        } else {
+            arm.gripper.servo
+        };
+        (f64::from(s.min), f64::from(s.max))
+    }
+
+    /// How many of `n` random servo positions in `arm`'s limits strike (an independent
+    /// sampler: the exact check at each configuration, no bound).
+    fn sampled_strikes(arm: &Arm, scene: &Environment, n: usize, seed: u64) -> usize {
+        let world = World::new(scene, &[]).with_margin(0.0);
+        let mut rng = rand::rngs::StdRng::seed_from_u64(seed);
+        (0..n)
+            .filter(|_| {
+                let t: [f64; SERVO_COUNT] = std::array::from_fn(|i| {
+                    let (lo, hi) = range(arm, i);
+                    rng.random_range(lo..=hi)
+                });
+                strikes(arm, &world, &t)
+            })
+            .count()
+    }
+
+    /// The safe limits among a mast: an independent sampler finds no strike in 20 000
+    /// configurations inside them (where it finds hundreds inside the current ones), the
+    /// volume falls but stays, and the description reads back with each limit's reason.
+    #[test]
+    fn safe_limits_keep_every_sampled_configuration_clear() {
+        let arm = Arm::nominal();
+        let safe = safe_limits(&arm, &coarse(), &spec(mast()), &[], &|| {}).expect("limits");
+        assert!(sampled_strikes(&arm, &mast(), 20_000, 1) > 100);
+        assert_eq!(sampled_strikes(&safe.arm, &mast(), 20_000, 2), 0);
+        let (b, a) = (safe.before.summary(), safe.after.summary());
+        assert!(
+            a.volume_m3 < b.volume_m3 && a.volume_m3 > 0.3 * b.volume_m3,
+            "{b:?} {a:?}"
+        );
+        assert!(safe.cuts > 0);
+        // Inside the current limits, each bound either unchanged or bound by the mast.
+        for bound in &safe.bounds {
+            let inward = match bound.bound {
+                Bound::Min => bound.tick >= bound.from,
+                Bound::Max => bound.tick <= bound.from,
+            };
+            assert!(inward, "{bound:?}");
+            match &bound.binding {
+                Binding::Scene { scene_box, .. } => assert_eq!(scene_box, "mast"),
+                Binding::Unchanged => assert_eq!(bound.tick, bound.from, "{bound:?}"),
+                Binding::Keep { .. } => panic!("nothing was kept: {bound:?}"),
+            }
+        }
+        let text = safe.to_toml();
+        let back = Arm::from_toml_str(&text, "safe.toml").expect("the description reads back");
+        assert_eq!(back.joints, safe.arm.joints);
+        assert!(text.contains("into scene box `mast`"), "{text}");
+    }
+
+    /// Brute force on a small box: the limits cut to 6 ticks a joint around a pose that
+    /// reaches into a small box; every integer servo position inside the safe limits (at
+    /// both ends of the gripper) is clear, where the small box held strikes.
+    #[test]
+    fn every_tick_vector_of_small_safe_limits_is_clear() {
+        let nominal = Arm::nominal();
+        // Limits must hold the centre tick: 124..130 on every joint, about the arm
+        // straight up, with a small box 16 mm from the tool point there, across the fingers' plane.
+        let centre = [127u8; JOINT_COUNT];
+        let mut arm = nominal.clone();
+        for j in Joint::ALL {
+            for (bound, tick) in [(Bound::Min, 124), (Bound::Max, 130)] {
+                let change = LimitChange {
+                    joint: j,
+                    bound,
+                    tick,
+                    asked_deg: None,
+                };
+                arm = with_limits(&arm, &[change]).expect("valid");
+            }
+        }
+        let world_env = |arm: &Arm| {
+            let q: [f64; JOINT_COUNT] =
+                std::array::from_fn(|i| arm.joints[i].angle(f64::from(centre[i])));
+            let tool = arm.frames(&q).base_t_tool;
+            let (p, x_t) = (
+                tool.translation.vector,
+                tool.rotation * nalgebra::Vector3::x(),
+            );
+            // Across the fingers' plane, 16 mm from the tool point to the box's face.
+            let c = p + x_t * 0.036;
+            Environment {
+                mounting_plane: false,
+                fixed: vec![Fixed {
+                    name: "block".into(),
+                    shape: Shape::aabb(
+                        [c.x - 0.02, c.y - 0.02, c.z - 0.02],
+                        [c.x + 0.02, c.y + 0.02, c.z + 0.02],
+                    ),
+                }],
+            }
+        };
+        let scene = world_env(&nominal);
+        let world = World::new(&scene, &[]).with_margin(0.0);
+        let every = |arm: &Arm| -> usize {
+            let r: Vec<(u8, u8)> = (0..JOINT_COUNT)
+                .map(|i| (arm.joints[i].servo.min, arm.joints[i].servo.max))
+                .collect();
+            let mut n = 0;
+            for a in r[0].0..=r[0].1 {
+                for b in r[1].0..=r[1].1 {
+                    for c in r[2].0..=r[2].1 {
+                        for d in r[3].0..=r[3].1 {
+                            for e in r[4].0..=r[4].1 {
+                                for g in [arm.gripper.servo.min, arm.gripper.servo.max] {
+                                    let t = [a, b, c, d, e, g].map(f64::from);
+                                    n += usize::from(strikes(arm, &world, &t));
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+            n
+        };
+        assert!(every(&arm) > 0, "the small box strikes somewhere");
+        let tiny = MapSpec {
+            resolution_m: 0.05,
+            directions: 4,
+            pitch_step_rad: 30f64.to_radians(),
+            ..coarse()
+        };
+        let safe = safe_limits(&arm, &tiny, &spec(scene.clone()), &[], &|| {}).expect("limits");
+        assert_eq!(every(&safe.arm), 0, "{:?}", safe.bounds);
+    }
+
+    /// A kept program with a keyframe in the mast exits with its name, the keyframe and
+    /// the box; one clear of it keeps every keyframe inside the safe limits.
+    #[test]
+    fn kept_keyframes_stay_inside_and_a_striking_one_is_named() {
+        let arm = Arm::nominal();
+        // The shoulder tilted back and the elbow folded: the gripper in the mast.
+        // A configuration in the mast: the first of a coarse grid of the shoulder, the
+        // elbow and the wrist pitch (the base facing +x, the mast behind).
+        let scene = mast();
+        let world = World::new(&scene, &[]).with_margin(0.0);
+        let into = (25u8..=235)
+            .step_by(6)
+            .flat_map(|s| (25u8..=235).step_by(10).map(move |e| (s, e)))
+            .flat_map(|(s, e)| {
+                (25u8..=235)
+                    .step_by(15)
+                    .map(move |p| [127u8, s, e, 127, p, 130])
+            })
+            .find(|t| strikes(&arm, &world, &t.map(f64::from)))
+            .expect("the arm reaches the mast");
+        let front = [127u8, 160, 150, 127, 140, 130];
+        let keep = |frames: Vec<(String, arm::Ticks)>| Keep {
+            name: "kept.csv".into(),
+            keyframes: frames,
+        };
+
+        let err = safe_limits(
+            &arm,
+            &coarse(),
+            &spec(mast()),
+            &[keep(vec![
+                ("home".into(), front),
+                ("reach back".into(), into),
+            ])],
+            &|| {},
+        )
+        .expect_err("a kept keyframe strikes");
+        let text = err.to_string();
+        assert!(
+            text.starts_with("kept.csv: keyframe reach back puts the ")
+                && text.ends_with("into scene box `mast`"),
+            "{text}"
+        );
+        let safe = safe_limits(
+            &arm,
+            &coarse(),
+            &spec(mast()),
+            &[keep(vec![("home".into(), front)])],
+            &|| {},
+        )
+        .expect("limits");
+        for (j, &t) in front.iter().take(JOINT_COUNT).enumerate() {
+            let s = safe.arm.joints[j].servo;
+            assert!(s.min <= t && t <= s.max);
+        }
+    }
+}

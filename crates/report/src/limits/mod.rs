@@ -5,6 +5,7 @@
 //! change flips.
 
 mod figures;
+mod safe;
 
 use std::path::{Path, PathBuf};
 
@@ -17,6 +18,7 @@ use crate::html::{HtmlReport, HtmlSection, write_index};
 use crate::render::render;
 
 pub use figures::{AZIMUTH_BINS, azimuths, curve_chart, rings, section, section_value};
+pub use safe::{safe_json, safe_lines, safe_page};
 
 /// "10 mm cells, 500 directions": the grid as computed, without needless decimals.
 pub fn grid_line(map: &LimitMap) -> String {
