@@ -539,3 +539,87 @@ pub fn sweep(arm: &Arm, world: &World<'_>, a: &Ticks, b: &Ticks) -> Swept {
         measured: states.len() + n,
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::shape::Shape;
+
+    /// A small deterministic generator (xorshift64*), uniform in [0, 1).
+    struct Rng(u64);
+
+    impl Rng {
+        fn next(&mut self) -> f64 {
+            self.0 ^= self.0 >> 12;
+            self.0 ^= self.0 << 25;
+            self.0 ^= self.0 >> 27;
+            (self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11) as f64 / (1u64 << 53) as f64
+        }
+    }
+
+    /// The corners of a box solid (the same material points in every configuration).
+    fn corners(shape: &Shape) -> Vec<Vector3<f64>> {
+        match *shape {
+            Shape::Box {
+                centre,
+                rotation,
+                half_extents: h,
+            } => (0..8)
+                .map(|k| {
+                    let s = |bit: usize| if k & bit == 0 { -1.0 } else { 1.0 };
+                    centre + rotation * Vector3::new(s(1) * h.x, s(2) * h.y, s(4) * h.z)
+                })
+                .collect(),
+            _ => Vec::new(),
+        }
+    }
+
+    /// The slack of each solid bounds how far any of its corners moves from where it is at
+    /// the box's centre, over random boxes of servo positions of every size and random
+    /// configurations inside them (the soundness of `box_violation`'s per-solid bound).
+    #[test]
+    fn each_solids_slack_bounds_its_motion_over_the_box() {
+        let arm = Arm::nominal();
+        let mut rng = Rng(0x9E37_79B9_7F4A_7C15);
+        let mut tight = 0.0f64;
+        for _ in 0..400 {
+            let width: f64 = [1.0, 5.0, 20.0, 80.0, 210.0][(rng.next() * 5.0) as usize];
+            let mut bx = TickBox {
+                lo: [0.0; SERVO_COUNT],
+                hi: [0.0; SERVO_COUNT],
+                splits: 0,
+            };
+            for i in 0..SERVO_COUNT {
+                let lo = 25.0 + rng.next() * (210.0 - width).max(0.0);
+                bx.lo[i] = lo;
+                bx.hi[i] = (lo + width).min(235.0);
+            }
+            let (qc, gc) = configuration(&arm, &bx.centre());
+            let levers = solid_levers(&arm, &qc, None);
+            let (_, slacks, _) = solid_slacks(&arm, &levers, &bx);
+            let (at_centre, _) = arm_solids(&arm, &qc, gc);
+            for _ in 0..20 {
+                let t: [f64; SERVO_COUNT] =
+                    std::array::from_fn(|i| bx.lo[i] + rng.next() * (bx.hi[i] - bx.lo[i]));
+                let (q, gap) = configuration(&arm, &t);
+                let (solids, _) = arm_solids(&arm, &q, gap);
+                for (k, (s, c)) in solids.iter().zip(&at_centre).enumerate() {
+                    for (p, p0) in corners(&s.shape).iter().zip(corners(&c.shape)) {
+                        let moved = (p - p0).norm();
+                        assert!(
+                            moved <= slacks[k] + 1e-12,
+                            "{:?} moved {moved} m, slack {} m over {bx:?}",
+                            s.link,
+                            slacks[k]
+                        );
+                        if slacks[k] > 0.0 {
+                            tight = tight.max(moved / slacks[k]);
+                        }
+                    }
+                }
+            }
+        }
+        // The bound is not vacuous: some motion comes within a factor of two of it.
+        assert!(tight > 0.5, "{tight}");
+    }
+}
