@@ -119,6 +119,8 @@ pub struct SafeLimits {
     pub after: LimitMap,
     /// The scene's box names, for the record.
     pub scene: Vec<String>,
+    /// Their axis-aligned extents `(min, max)` in the base frame \[m\].
+    pub scene_boxes: Vec<([f64; 3], [f64; 3])>,
     /// The kept programs' names.
     pub kept: Vec<String>,
     /// The edge of the carried block the proof covered \[m\].
@@ -490,7 +492,8 @@ pub fn safe_limits(
                 };
                 with_limits(&current, &[change]).ok().is_some_and(|a| {
                     let (lo, hi) = limits_box(&a);
-                    let p = box_violation(&a, &world, &lo, &hi, safe.budget);
+                    // A tenth of the budget: a probe that runs out only stops the loosening.
+                    let p = box_violation(&a, &world, &lo, &hi, (safe.budget / 10).max(1));
                     measured += p.measured;
                     p.violation.is_none()
                 })
@@ -535,8 +538,9 @@ pub fn safe_limits(
             Objective::Weighted => s.volume_m3 * s.mean_index,
         })
     };
-    let first = search(safe.objective)?;
-    let second = search(other(safe.objective))?;
+    // The two searches run side by side.
+    let (first, second) = rayon::join(|| search(safe.objective), || search(other(safe.objective)));
+    let (first, second) = (first?, second?);
     let measured = first.3 + second.3;
     let (current, bindings, cuts, _) = if score(&second.0)? > score(&first.0)? {
         second
@@ -572,6 +576,17 @@ pub fn safe_limits(
         before,
         after,
         scene: scene.fixed.iter().map(|f| f.name.clone()).collect(),
+        scene_boxes: scene
+            .fixed
+            .iter()
+            .map(|f| {
+                let (lo, hi) = (
+                    f.shape.support(&-nalgebra::Vector3::new(1.0, 1.0, 1.0)),
+                    f.shape.support(&nalgebra::Vector3::new(1.0, 1.0, 1.0)),
+                );
+                ([lo.x, lo.y, lo.z], [hi.x, hi.y, hi.z])
+            })
+            .collect(),
         kept: keeps.iter().map(|k| k.name.clone()).collect(),
         carried_m: safe.carried_m,
         cuts,
@@ -601,7 +616,7 @@ impl Binding {
                 tick,
                 strike,
             } => format!(
-                "not moved past a strike at tick {strike:.1}: {keep}, keyframe {keyframe}, lies beyond it at tick {tick}"
+                "not cut past a strike at tick {strike:.1}: {keep}, keyframe {keyframe}, needs tick {tick}"
             ),
             Binding::Unchanged => "unchanged: the description's own limit".to_string(),
         }

@@ -7,6 +7,7 @@ use planning::limits::{Binding, SafeLimits, compare};
 
 use super::figures::{rings, section};
 use super::grid_line;
+use crate::chart::{Series, SeriesStyle};
 use crate::error::ReportError;
 use crate::heatmap::render_heatmap;
 use crate::html::{HtmlReport, HtmlSection, write_index};
@@ -104,11 +105,23 @@ pub fn safe_json(arm: &Arm, safe: &SafeLimits) -> serde_json::Value {
 /// `index.html` into `dir`; returns the page's path.
 pub fn safe_page(arm: &Arm, safe: &SafeLimits, dir: &Path) -> Result<PathBuf, ReportError> {
     let name = |p: &Path| p.file_name().map(PathBuf::from).unwrap_or_default();
-    let [section_png, _] = render_heatmap(
-        &section(arm, &safe.before, &safe.after),
-        &dir.join("limits-overlay"),
-        (1000, 760),
-    )?;
+    let mut h = section(arm, &safe.before, &safe.after);
+    // The scene's boxes, projected on the x–z plane (r = x here).
+    for (name, (lo, hi)) in safe.scene.iter().zip(&safe.scene_boxes) {
+        h.overlays.push(Series {
+            name: format!("scene box `{name}` (projected on x–z)"),
+            points: vec![
+                (lo[0], lo[2]),
+                (hi[0], lo[2]),
+                (hi[0], hi[2]),
+                (lo[0], hi[2]),
+                (lo[0], lo[2]),
+            ],
+            style: SeriesStyle::Dashed,
+            color: 3,
+        });
+    }
+    let [section_png, _] = render_heatmap(&h, &dir.join("limits-overlay"), (1000, 760))?;
     let [rings_png, _] = render_heatmap(
         &rings(arm, &safe.before, &safe.after),
         &dir.join("limits-rings"),
