@@ -824,12 +824,11 @@ fn limits_safe_writes_a_description_that_keeps_the_task_and_clears_the_pack() {
 #[test]
 fn limits_safe_names_a_kept_keyframe_that_strikes_the_scene() {
     let d = dir("limits-safe-conflict");
-    // The wall scene stands in the stacking task's transfers: its straight-line program
-    // (not planned around the wall) passes through it.
+    // A post beside the red block's pick point: the program reaches into it.
     let scene = d.join("scene.toml");
     std::fs::write(
         &scene,
-        "mounting_plane = true\n[[box]]\nname = \"post\"\nmin = [0.05, -0.3, 0.0]\nmax = [0.45, 0.3, 0.05]\n",
+        "mounting_plane = true\n[[box]]\nname = \"post\"\nmin = [0.22, -0.13, 0.0]\nmax = [0.26, -0.09, 0.2]\n",
     )
     .unwrap();
     let safe = d.join("safe.toml");
@@ -848,8 +847,40 @@ fn limits_safe_names_a_kept_keyframe_that_strikes_the_scene() {
     let text = String::from_utf8_lossy(&o.stdout);
     assert_eq!(o.status.code(), Some(1), "{text} {}", common::stderr(&o));
     assert!(
-        text.contains("programs/stacking.csv: keyframe ") && text.contains("into scene box `post`"),
+        text.contains("programs/stacking.csv: keyframe 2 (red: to above pick (gripper open)) puts the wrist into scene box `post`"),
         "{text}"
     );
     assert!(!safe.exists() && !d.join("report").exists());
+}
+
+/// `--safe` checks where it will write before it searches: an output under a file exits 2
+/// at once (before the kept program's conflict with the scene, exit 1, is even found).
+#[test]
+fn limits_safe_checks_its_outputs_before_the_search() {
+    let d = dir("limits-safe-outputs");
+    let scene = d.join("scene.toml");
+    std::fs::write(
+        &scene,
+        "mounting_plane = true\n[[box]]\nname = \"post\"\nmin = [0.22, -0.13, 0.0]\nmax = [0.26, -0.09, 0.2]\n",
+    )
+    .unwrap();
+    let file = d.join("a-file");
+    std::fs::write(&file, "not a directory").unwrap();
+    let o = run(&[
+        "limits",
+        "--safe",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--keep",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/programs/stacking.csv"),
+        "-o",
+        file.join("safe.toml").to_str().unwrap(),
+        "--report",
+        d.join("report").to_str().unwrap(),
+    ]);
+    let err = common::stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{err}");
+    assert!(err.contains("a-file"), "{err}");
+    assert!(!d.join("report").exists());
+    assert_eq!(std::fs::read_to_string(&file).unwrap(), "not a directory");
 }

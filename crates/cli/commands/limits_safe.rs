@@ -110,6 +110,14 @@ pub(crate) fn run(
             crate::args::SafeObjective::Weighted => Objective::Weighted,
         },
     };
+    // The outputs are checked before the search: an unwritable path fails at once.
+    let mut outputs = Outputs::new();
+    let label = crate::outputs::label("the safe description", "-o", &dest);
+    outputs.check_file(&dest, &label)?;
+    let dir = outputs.dir(
+        &a.report,
+        &crate::outputs::label("the report", "--report", &a.report),
+    )?;
     let bar = crate::progress::counter("safe limits", "cells");
     let found = safe_limits(arm, &spec, &safe_spec, &keeps, &|| bar.inc(1));
     crate::progress::finish(&bar);
@@ -128,16 +136,7 @@ pub(crate) fn run(
             return Ok(Outcome::NoSolution);
         }
     };
-    let mut outputs = Outputs::new();
-    outputs.text(
-        &dest,
-        &crate::outputs::label("the safe description", "-o", &dest),
-        &safe.to_toml(),
-    )?;
-    let dir = outputs.dir(
-        &a.report,
-        &crate::outputs::label("the report", "--report", &a.report),
-    )?;
+    outputs.text(&dest, &label, &safe.to_toml())?;
     let index = outputs.check(report::limits::safe_page(arm, &safe, &dir))?;
     let index = outputs.dest(&index);
     let written = outputs.commit()?;
