@@ -117,8 +117,9 @@ pub fn safe_page(arm: &Arm, safe: &SafeLimits, dir: &Path) -> Result<PathBuf, Re
                 (lo[0], hi[2]),
                 (lo[0], lo[2]),
             ],
-            style: SeriesStyle::Dashed,
-            color: 3,
+            // Purple: apart from every category colour and the base's orange.
+            style: SeriesStyle::Line,
+            color: 4,
         });
     }
     let [section_png, _] = render_heatmap(&h, &dir.join("limits-overlay"), (1000, 760))?;
