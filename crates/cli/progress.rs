@@ -13,7 +13,7 @@ const FRAMES: &str = "{msg:24!} {bar:24} {pos:>5}/{len} frames {elapsed:>4}";
 /// Keyframes of a run: the bar, `pos/len`, then program time and the label heading to.
 const KEYFRAMES: &str = "{bar:16} {pos:>6}/{len} {msg:44!}";
 /// Work whose total is not known before it ends: what, a spinner, the count and its unit.
-const COUNTER: &str = "{msg:24!} {spinner} {pos:>10} {prefix:8!} {elapsed:>4}";
+const COUNTER: &str = "{msg:32!} {spinner} {pos:>9} {prefix:12!} {elapsed:>4}";
 /// Steps of a job made of steps (`demo`, `report`): `[k/n]`, what is being done.
 const STEPS: &str = "[{pos}/{len}] {bar:16} {msg:48!} {elapsed:>4}";
 
@@ -68,6 +68,8 @@ pub(crate) fn counter(what: &str, unit: &str) -> ProgressBar {
     );
     b.set_message(what.to_string());
     b.set_prefix(unit.to_string());
+    // The spinner and the clock move while a long step gives no count.
+    b.enable_steady_tick(std::time::Duration::from_millis(250));
     b
 }
 

@@ -118,8 +118,10 @@ pub(crate) fn run(
         &a.report,
         &crate::outputs::label("the report", "--report", &a.report),
     )?;
-    let bar = crate::progress::counter("safe limits", "cells");
-    let found = safe_limits(arm, &spec, &safe_spec, &keeps, &|| bar.inc(1));
+    let bar = crate::progress::counter("safe limits", "cells mapped");
+    let found = safe_limits(arm, &spec, &safe_spec, &keeps, &|| bar.inc(1), &|what| {
+        bar.set_message(what)
+    });
     crate::progress::finish(&bar);
     let safe = match found {
         Ok(s) => s,

@@ -194,6 +194,14 @@ pub enum SafeError {
     Map(#[from] MapError),
 }
 
+/// An objective's name in progress messages.
+fn name(o: Objective) -> &'static str {
+    match o {
+        Objective::Volume => "volume",
+        Objective::Weighted => "weighted",
+    }
+}
+
 /// The other objective.
 fn other(o: Objective) -> Objective {
     match o {
@@ -255,13 +263,15 @@ fn span(keeps: &[Keep]) -> Span {
 }
 
 /// Finds the safe limits of `arm` among `safe.scene` keeping `keeps`, their volume on
-/// `spec`'s grid; `tick` once per cell of every curves pass.
+/// `spec`'s grid; `tick` once per cell of every curves pass, `status` with what the
+/// search is doing (for a progress line).
 pub fn safe_limits(
     arm: &Arm,
     spec: &MapSpec,
     safe: &SafeSpec,
     keeps: &[Keep],
     tick: &(dyn Fn() + Sync),
+    status: &(dyn Fn(String) + Sync),
 ) -> Result<SafeLimits, SafeError> {
     spec.check()?;
     let scene = Environment {
@@ -320,6 +330,7 @@ pub fn safe_limits(
         let mut measured = 0;
         let mut cuts = 0;
         loop {
+            status(format!("{}: proof after {cuts} cut(s)", name(objective)));
             let (lo, hi) = limits_box(&current);
             let proof = box_violation(&current, &world, &lo, &hi, safe.budget);
             measured += proof.measured;
@@ -473,6 +484,12 @@ pub fn safe_limits(
             gain(b).total_cmp(&gain(a))
         });
         for k in order {
+            status(format!(
+                "{}: loosening {}.{}",
+                name(objective),
+                Joint::ALL[k / 2].servo().name(),
+                if k % 2 == 0 { "min" } else { "max" }
+            ));
             let j = Joint::ALL[k / 2];
             let bound = if k % 2 == 0 { Bound::Min } else { Bound::Max };
             let tick_of = |a: &Arm| {

@@ -315,7 +315,8 @@ mod safe {
     #[test]
     fn safe_limits_keep_every_sampled_configuration_clear() {
         let arm = Arm::nominal();
-        let safe = safe_limits(&arm, &coarse(), &spec(mast()), &[], &|| {}).expect("limits");
+        let safe =
+            safe_limits(&arm, &coarse(), &spec(mast()), &[], &|| {}, &|_| {}).expect("limits");
         assert!(sampled_strikes(&arm, &mast(), 20_000, 1) > 100);
         assert_eq!(sampled_strikes(&safe.arm, &mast(), 20_000, 2), 0);
         let (b, a) = (safe.before.summary(), safe.after.summary());
@@ -415,7 +416,8 @@ mod safe {
             pitch_step_rad: 30f64.to_radians(),
             ..coarse()
         };
-        let safe = safe_limits(&arm, &tiny, &spec(scene.clone()), &[], &|| {}).expect("limits");
+        let safe =
+            safe_limits(&arm, &tiny, &spec(scene.clone()), &[], &|| {}, &|_| {}).expect("limits");
         assert_eq!(every(&safe.arm), 0, "{:?}", safe.bounds);
     }
 
@@ -454,6 +456,7 @@ mod safe {
                 ("reach back".into(), into),
             ])],
             &|| {},
+            &|_| {},
         )
         .expect_err("a kept keyframe strikes");
         let text = err.to_string();
@@ -468,6 +471,7 @@ mod safe {
             &spec(mast()),
             &[keep(vec![("home".into(), front)])],
             &|| {},
+            &|_| {},
         )
         .expect("limits");
         for (j, &t) in front.iter().take(JOINT_COUNT).enumerate() {
