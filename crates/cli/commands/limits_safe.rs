@@ -27,10 +27,7 @@ fn keep_of(arm: &Arm, path: &Path) -> Result<(Keep, Option<f64>), CliError> {
         (super::read_program(path, arm)?, None)
     } else {
         let text = super::read_input(path)?;
-        let is_weld = text
-            .parse::<toml::Table>()
-            .is_ok_and(|t| t.contains_key("seam"));
-        if is_weld {
+        if planning::weld::is_weld_job(&text) {
             let job = planning::weld::WeldJob::from_toml_str(&text, &name)?;
             let plan = planning::weld::plan::plan(
                 arm,

@@ -44,6 +44,69 @@ fn half_diagonal(s: (f64, f64)) -> f64 {
     s.0.hypot(s.1) / 2.0
 }
 
+/// How far each arm segment's solid reaches from its axis: the shoulder offset, the
+/// upper arm, the forearm, the wrist and the hand \[m\].
+fn sections() -> [f64; JOINT_COUNT] {
+    [
+        SHOULDER_OFFSET_WIDTH_M * std::f64::consts::SQRT_2 / 2.0,
+        half_diagonal(UPPER_ARM_SECTION_M),
+        half_diagonal(FOREARM_SECTION_M),
+        half_diagonal(WRIST_SECTION_M),
+        half_diagonal(HAND_SECTION_M),
+    ]
+}
+
+/// The chain's lengths in a configuration (the same in all): the segments from the yaw
+/// axis to the gripper base, and how far the palm, a finger (at its widest) and the
+/// carried block reach beyond the gripper base \[m\].
+struct Chain {
+    seg: [f64; JOINT_COUNT],
+    palm: f64,
+    finger: f64,
+    block: f64,
+}
+
+impl Chain {
+    fn of(arm: &Arm, q: &JointAngles, carried: Option<(f64, &Isometry3<f64>)>) -> Chain {
+        let f = arm.frames(q);
+        let p = |iso: &Isometry3<f64>| iso.translation.vector;
+        let (s, e, w, wp, t) = (
+            p(&f.base_t_shoulder),
+            p(&f.base_t_elbow),
+            p(&f.base_t_wrist_roll),
+            p(&f.base_t_wrist_pitch),
+            p(&f.base_t_tool),
+        );
+        let z_t = f.base_t_tool.rotation * Vector3::z();
+        let g = wp + z_t * arm.geometry.l_cl4;
+        // The yaw axis is the base frame's z axis: its point at the shoulder's height.
+        let yaw = Vector3::new(0.0, 0.0, s.z);
+        let widest = arm.gripper.gap_open_m.max(arm.gripper.gap_closed_m);
+        Chain {
+            seg: [
+                (s - yaw).norm(),
+                (e - s).norm(),
+                (w - e).norm(),
+                (wp - w).norm(),
+                (g - wp).norm(),
+            ],
+            palm: Vector3::new(
+                PALM_SECTION_M.0 / 2.0,
+                widest / 2.0 + FINGER_THICKNESS_M,
+                PALM_SECTION_M.1 / 2.0,
+            )
+            .norm(),
+            finger: (t - g).norm()
+                + (widest + FINGER_THICKNESS_M) / 2.0
+                + half_diagonal((FINGER_WIDTH_M, FINGER_THICKNESS_M)),
+            block: carried.map_or(0.0, |(size, tool_t_block)| {
+                let centre = (f.base_t_tool * tool_t_block).translation.vector;
+                (centre - g).norm() + size * 3f64.sqrt() / 2.0
+            }),
+        }
+    }
+}
+
 /// The lever arm of each joint \[m\]: the farthest any point of the solids beyond it (and of
 /// the carried block, `carried`: its edge and its pose in the tool frame) can be from the
 /// joint's pivot, in any configuration. `q` is any configuration: the chain's lengths are
@@ -53,52 +116,12 @@ pub fn lever_arms(
     q: &JointAngles,
     carried: Option<(f64, &Isometry3<f64>)>,
 ) -> [f64; JOINT_COUNT] {
-    let f = arm.frames(q);
-    let p = |iso: &Isometry3<f64>| iso.translation.vector;
-    let (s, e, w, wp, t) = (
-        p(&f.base_t_shoulder),
-        p(&f.base_t_elbow),
-        p(&f.base_t_wrist_roll),
-        p(&f.base_t_wrist_pitch),
-        p(&f.base_t_tool),
-    );
-    let z_t = f.base_t_tool.rotation * Vector3::z();
-    let g = wp + z_t * arm.geometry.l_cl4;
-    // The yaw axis is the base frame's z axis: its point at the shoulder's height.
-    let yaw = Vector3::new(0.0, 0.0, s.z);
-    let seg = [
-        (s - yaw).norm(),
-        (e - s).norm(),
-        (w - e).norm(),
-        (wp - w).norm(),
-        (g - wp).norm(),
-    ];
-    // Beyond the gripper base: the palm, the fingers (at their widest), the carried block.
-    let widest = arm.gripper.gap_open_m.max(arm.gripper.gap_closed_m);
-    let palm = Vector3::new(
-        PALM_SECTION_M.0 / 2.0,
-        widest / 2.0 + FINGER_THICKNESS_M,
-        PALM_SECTION_M.1 / 2.0,
-    )
-    .norm();
-    let finger = (t - g).norm()
-        + (widest + FINGER_THICKNESS_M) / 2.0
-        + half_diagonal((FINGER_WIDTH_M, FINGER_THICKNESS_M));
-    let block = carried.map_or(0.0, |(size, tool_t_block)| {
-        let centre = (f.base_t_tool * tool_t_block).translation.vector;
-        (centre - g).norm() + size * 3f64.sqrt() / 2.0
-    });
-    let sections = [
-        SHOULDER_OFFSET_WIDTH_M * std::f64::consts::SQRT_2 / 2.0,
-        half_diagonal(UPPER_ARM_SECTION_M),
-        half_diagonal(FOREARM_SECTION_M),
-        half_diagonal(WRIST_SECTION_M),
-        half_diagonal(HAND_SECTION_M),
-    ];
-    let beyond = [palm, finger, block]
+    let c = Chain::of(arm, q, carried);
+    let beyond = [c.palm, c.finger, c.block]
         .into_iter()
-        .chain(sections)
+        .chain(sections())
         .fold(0.0, f64::max);
+    let seg = c.seg;
     std::array::from_fn(|i| seg[i..].iter().sum::<f64>() + beyond)
 }
 
@@ -116,35 +139,8 @@ fn solid_levers(
     q: &JointAngles,
     carried: Option<(f64, &Isometry3<f64>)>,
 ) -> SolidLevers {
-    let f = arm.frames(q);
-    let p = |iso: &Isometry3<f64>| iso.translation.vector;
-    let (s, e, w, wp, t) = (
-        p(&f.base_t_shoulder),
-        p(&f.base_t_elbow),
-        p(&f.base_t_wrist_roll),
-        p(&f.base_t_wrist_pitch),
-        p(&f.base_t_tool),
-    );
-    let z_t = f.base_t_tool.rotation * Vector3::z();
-    let g = wp + z_t * arm.geometry.l_cl4;
-    let yaw = Vector3::new(0.0, 0.0, s.z);
-    let seg = [
-        (s - yaw).norm(),
-        (e - s).norm(),
-        (w - e).norm(),
-        (wp - w).norm(),
-        (g - wp).norm(),
-    ];
-    let widest = arm.gripper.gap_open_m.max(arm.gripper.gap_closed_m);
-    let palm = Vector3::new(
-        PALM_SECTION_M.0 / 2.0,
-        widest / 2.0 + FINGER_THICKNESS_M,
-        PALM_SECTION_M.1 / 2.0,
-    )
-    .norm();
-    let finger = (t - g).norm()
-        + (widest + FINGER_THICKNESS_M) / 2.0
-        + half_diagonal((FINGER_WIDTH_M, FINGER_THICKNESS_M));
+    let c = Chain::of(arm, q, carried);
+    let seg = c.seg;
     // A solid ending at segment `last` (its far end), `beyond` past that end.
     let lever = |last: usize, beyond: f64| -> [f64; JOINT_COUNT] {
         std::array::from_fn(|i| {
@@ -155,17 +151,14 @@ fn solid_levers(
             }
         })
     };
-    let shoulder_offset = lever(0, SHOULDER_OFFSET_WIDTH_M * std::f64::consts::SQRT_2 / 2.0);
-    let upper = lever(1, half_diagonal(UPPER_ARM_SECTION_M));
-    let forearm = lever(2, half_diagonal(FOREARM_SECTION_M));
-    let wrist = lever(3, half_diagonal(WRIST_SECTION_M));
-    let hand = lever(4, half_diagonal(HAND_SECTION_M));
-    let palm = lever(4, palm);
-    let finger = lever(4, finger);
-    let block = carried.map_or(0.0, |(size, tool_t_block)| {
-        let centre = (f.base_t_tool * tool_t_block).translation.vector;
-        (centre - g).norm() + size * 3f64.sqrt() / 2.0
-    });
+    let sec = sections();
+    let shoulder_offset = lever(0, sec[0]);
+    let upper = lever(1, sec[1]);
+    let forearm = lever(2, sec[2]);
+    let wrist = lever(3, sec[3]);
+    let hand = lever(4, sec[4]);
+    let palm = lever(4, c.palm);
+    let finger = lever(4, c.finger);
     SolidLevers {
         solids: [
             [0.0; JOINT_COUNT],
@@ -178,7 +171,7 @@ fn solid_levers(
             finger,
             finger,
         ],
-        carried: lever(4, block),
+        carried: lever(4, c.block),
     }
 }
 

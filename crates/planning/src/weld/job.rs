@@ -467,6 +467,13 @@ impl WeldJob {
     }
 }
 
+/// Whether the TOML `text` is a weld job rather than a pick-and-place task: it has a
+/// `seam` table (what `limits --check` and `limits --keep` go by).
+pub fn is_weld_job(text: &str) -> bool {
+    text.parse::<toml::Table>()
+        .is_ok_and(|t| t.contains_key("seam"))
+}
+
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used)] // test code: a panic is a test failure

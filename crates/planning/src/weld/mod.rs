@@ -27,7 +27,7 @@ mod sweep;
 pub mod ticks;
 pub mod verdict;
 
-pub use job::{TorchSpec, WeldJob};
+pub use job::{TorchSpec, WeldJob, is_weld_job};
 pub use seam::Seam;
 pub use sweep::{
     BRANCHES, NEAR_PLANAR, Root, SweepBranch, closest_sample, l_star_curve, refine_root, sweep,

@@ -152,10 +152,7 @@ pub fn job_changes(
     file: &str,
     obstacles: &Obstacles,
 ) -> Result<Vec<PointChange>, InputError> {
-    let is_weld = text
-        .parse::<toml::Table>()
-        .is_ok_and(|t| t.contains_key("seam"));
-    Ok(if is_weld {
+    Ok(if crate::weld::is_weld_job(text) {
         weld_changes(before, after, &WeldJob::from_toml_str(text, file)?)
     } else {
         task_changes(before, after, &Task::from_toml_str(text, file)?, obstacles)
