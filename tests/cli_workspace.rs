@@ -884,3 +884,65 @@ fn limits_safe_checks_its_outputs_before_the_search() {
     assert!(!d.join("report").exists());
     assert_eq!(std::fs::read_to_string(&file).unwrap(), "not a directory");
 }
+
+/// `--safe` refuses the flags of a what-if that it would ignore, naming them, and starts
+/// from the limits `--set` gives.
+#[test]
+fn limits_safe_refuses_what_it_would_ignore_and_starts_from_set() {
+    let d = dir("limits-safe-flags");
+    let scene = concat!(env!("CARGO_MANIFEST_DIR"), "/programs/pack-scene.toml");
+    let out = d.join("safe.toml");
+    for (flag, extra) in [
+        ("--curves", vec!["--curves"]),
+        ("--check", vec!["--check", scene]),
+    ] {
+        let mut args = vec![
+            "limits",
+            "--safe",
+            "--scene",
+            scene,
+            "-o",
+            out.to_str().unwrap(),
+        ];
+        args.extend(extra);
+        let o = run(&args);
+        assert_eq!(o.status.code(), Some(2), "{flag}");
+        assert!(common::stderr(&o).contains(flag), "{}", common::stderr(&o));
+    }
+    let o = run(&[
+        "limits",
+        "--safe",
+        "--scene",
+        scene,
+        "--set",
+        "shoulder.min=110",
+        "--proof-budget",
+        "20000",
+        "--resolution",
+        "50mm",
+        "--directions",
+        "10",
+        "--json",
+        "-o",
+        out.to_str().unwrap(),
+        "--report",
+        d.join("report").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", common::stderr(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let shoulder_min = v["bounds"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|b| b["joint"] == "shoulder" && b["servo_bound"] == "min")
+        .unwrap()
+        .clone();
+    assert!(
+        shoulder_min["was_tick"].as_u64().unwrap() == 110,
+        "{shoulder_min}"
+    );
+    assert!(
+        shoulder_min["tick"].as_u64().unwrap() >= 110,
+        "{shoulder_min}"
+    );
+}

@@ -22,7 +22,7 @@ use crate::outputs::Outputs;
 use crate::table::{Table, f};
 
 /// The changed limit of one `--set`.
-fn parse_change(arm: &Arm, text: &str, deg: bool) -> Result<LimitChange, CliError> {
+pub(crate) fn parse_change(arm: &Arm, text: &str, deg: bool) -> Result<LimitChange, CliError> {
     LimitChange::parse(arm, text, deg).map_err(|e| CliError::BadArgument {
         flag: "--set",
         reason: match e {

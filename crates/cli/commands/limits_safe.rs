@@ -71,6 +71,25 @@ pub(crate) fn run(
             reason: "--safe writes a description: name it, e.g. -o safe.toml".to_string(),
         });
     };
+    if !a.check.is_empty() || a.curves {
+        return Err(CliError::BadArgument {
+            flag: if a.curves { "--curves" } else { "--check" },
+            reason: "does not apply to --safe (--keep names what the safe limits must keep)"
+                .to_string(),
+        });
+    }
+    // The search starts from the limits as changed by --set, if any.
+    let changes: Vec<planning::limits::LimitChange> = a
+        .set
+        .iter()
+        .map(|t| super::limits::parse_change(arm, t, a.deg))
+        .collect::<Result<_, _>>()?;
+    let start =
+        planning::limits::with_limits(arm, &changes).map_err(|e| CliError::BadArgument {
+            flag: "--set",
+            reason: e.to_string(),
+        })?;
+    let arm = &start;
     if !(a.margin.is_finite() && (0.0..=100.0).contains(&a.margin)) {
         return Err(CliError::BadArgument {
             flag: "--margin",
