@@ -819,18 +819,24 @@ fn limits_safe_writes_a_description_that_keeps_the_task_and_clears_the_pack() {
     assert_eq!(o.status.code(), Some(0), "{}", common::stderr(&o));
 }
 
-/// A kept program with a keyframe in the scene exits 1 naming the program, the keyframe
-/// and the box, and writes nothing.
-#[test]
-fn limits_safe_names_a_kept_keyframe_that_strikes_the_scene() {
-    let d = dir("limits-safe-conflict");
-    // A post beside the red block's pick point: the program reaches into it.
+/// A scene in `d` with a post beside the stacking task's red pick point, which the
+/// committed stacking program reaches into.
+fn post_scene(d: &Path) -> PathBuf {
     let scene = d.join("scene.toml");
     std::fs::write(
         &scene,
         "mounting_plane = true\n[[box]]\nname = \"post\"\nmin = [0.22, -0.13, 0.0]\nmax = [0.26, -0.09, 0.2]\n",
     )
     .unwrap();
+    scene
+}
+
+/// A kept program with a keyframe in the scene exits 1 naming the program, the keyframe
+/// and the box, and writes nothing.
+#[test]
+fn limits_safe_names_a_kept_keyframe_that_strikes_the_scene() {
+    let d = dir("limits-safe-conflict");
+    let scene = post_scene(&d);
     let safe = d.join("safe.toml");
     let o = run(&[
         "limits",
@@ -858,12 +864,7 @@ fn limits_safe_names_a_kept_keyframe_that_strikes_the_scene() {
 #[test]
 fn limits_safe_checks_its_outputs_before_the_search() {
     let d = dir("limits-safe-outputs");
-    let scene = d.join("scene.toml");
-    std::fs::write(
-        &scene,
-        "mounting_plane = true\n[[box]]\nname = \"post\"\nmin = [0.22, -0.13, 0.0]\nmax = [0.26, -0.09, 0.2]\n",
-    )
-    .unwrap();
+    let scene = post_scene(&d);
     let file = d.join("a-file");
     std::fs::write(&file, "not a directory").unwrap();
     let o = run(&[

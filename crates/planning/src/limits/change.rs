@@ -67,6 +67,18 @@ impl LimitChange {
             .to_degrees()
     }
 
+    /// The bound in words, the model's first: `elbow model max 135.0° (servo min tick 25)`.
+    pub fn bound_words(&self, arm: &Arm) -> String {
+        format!(
+            "{} model {} {:.1}° (servo {} tick {})",
+            self.joint.servo().name(),
+            self.model_bound(arm).name(),
+            self.tick_deg(arm),
+            self.bound.name(),
+            self.tick
+        )
+    }
+
     /// The change both ways, in words: `elbow max 45.0° (asked 45°): servo min tick 77`.
     pub fn describe(&self, arm: &Arm) -> String {
         let asked = self

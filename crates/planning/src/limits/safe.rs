@@ -233,26 +233,42 @@ fn limits_box(arm: &Arm) -> ([f64; SERVO_COUNT], [f64; SERVO_COUNT]) {
     (lo, hi)
 }
 
+/// A kept keyframe: its program and its label.
+#[derive(Debug, Clone, PartialEq)]
+struct KeptAt {
+    keep: String,
+    keyframe: String,
+}
+
+impl std::fmt::Display for KeptAt {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "{}: {}", self.keep, self.keyframe)
+    }
+}
+
 /// The kept keyframes' span per joint: `(lo, hi, keyframe at lo, keyframe at hi)`.
-type Span = [Option<(u8, u8, String, String)>; JOINT_COUNT];
+type Span = [Option<(u8, u8, KeptAt, KeptAt)>; JOINT_COUNT];
 
 fn span(keeps: &[Keep]) -> Span {
     let mut out: Span = Default::default();
     for k in keeps {
         for (label, t) in &k.keyframes {
-            let name = format!("{}: {label}", k.name);
+            let at = KeptAt {
+                keep: k.name.clone(),
+                keyframe: label.clone(),
+            };
             for (j, slot) in out.iter_mut().enumerate() {
                 let v = t[j];
                 match slot {
-                    None => *slot = Some((v, v, name.clone(), name.clone())),
+                    None => *slot = Some((v, v, at.clone(), at.clone())),
                     Some((lo, hi, a, b)) => {
                         if v < *lo {
                             *lo = v;
-                            *a = name.clone();
+                            *a = at.clone();
                         }
                         if v > *hi {
                             *hi = v;
-                            *b = name.clone();
+                            *b = at.clone();
                         }
                     }
                 }
@@ -393,13 +409,9 @@ pub fn safe_limits(
                     ),
                 ] {
                     let k = 2 * i + usize::from(bound == Bound::Max);
-                    if let Some(keyframe) = blocked {
+                    if let Some(at) = blocked {
                         if bindings[k] == Binding::Unchanged {
-                            let (keep, keyframe) = keyframe
-                                .split_once(": ")
-                                .map_or((keyframe.clone(), String::new()), |(a, b)| {
-                                    (a.to_string(), b.to_string())
-                                });
+                            let KeptAt { keep, keyframe } = at.clone();
                             let tick = span_j.map_or(
                                 0,
                                 |(a, b, ..)| {

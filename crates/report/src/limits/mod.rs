@@ -10,7 +10,7 @@ mod safe;
 use std::path::{Path, PathBuf};
 
 use arm::{Arm, Joint};
-use planning::limits::{Bound, Curve, LimitMap, Tuning};
+use planning::limits::{Bound, LimitMap, Tuning};
 
 use crate::error::ReportError;
 use crate::heatmap::render_heatmap;
@@ -59,18 +59,6 @@ pub struct Limits<'a> {
     pub task_lines: &'a [String],
 }
 
-/// A bound in words: `elbow model max 135.0° (servo min tick 25)`.
-fn bound_words(arm: &Arm, c: &Curve, tick: u8) -> String {
-    let change = c.change(tick);
-    format!(
-        "{} model {} {:.1}° (servo {} tick {tick})",
-        c.joint.servo().name(),
-        change.model_bound(arm).name(),
-        change.tick_deg(arm),
-        c.bound.name()
-    )
-}
-
 impl Limits<'_> {
     /// The sensitivity, read off the curves at the changed limits (empty when not
     /// asked).
@@ -99,15 +87,13 @@ impl Limits<'_> {
 
     /// A sensitivity row's bound in words, at the changed limits.
     pub fn row_words(&self, row: &SensitivityRow) -> String {
-        let c = Curve {
+        planning::limits::LimitChange {
             joint: row.joint,
             bound: row.bound,
-            current: row.tick,
-            ticks: Vec::new(),
-            volume_m3: Vec::new(),
-            mean_index: Vec::new(),
-        };
-        bound_words(&self.tuning.after_arm, &c, row.tick)
+            tick: row.tick,
+            asked_deg: None,
+        }
+        .bound_words(&self.tuning.after_arm)
     }
 
     /// The comparison in lines (`limits`' summary): the grid, the volume and the mean

@@ -12,22 +12,15 @@ use crate::error::ReportError;
 use crate::heatmap::render_heatmap;
 use crate::html::{HtmlReport, HtmlSection, write_index};
 
-/// A bound in words: `shoulder model max 30.6° (servo min tick 93, was 25)`.
+/// A bound in words, with its old tick where it moved:
+/// `shoulder model max 30.6° (servo min tick 93), was tick 25`.
 fn bound_words(arm: &Arm, b: &planning::limits::SafeBound) -> String {
-    let c = b.change();
-    format!(
-        "{} model {} {:.1}° (servo {} tick {}{})",
-        b.joint.servo().name(),
-        c.model_bound(arm).name(),
-        c.tick_deg(arm),
-        b.bound.name(),
-        b.tick,
-        if b.tick == b.from {
-            String::new()
-        } else {
-            format!(", was {}", b.from)
-        }
-    )
+    let words = b.change().bound_words(arm);
+    if b.tick == b.from {
+        words
+    } else {
+        format!("{words}, was tick {}", b.from)
+    }
 }
 
 /// The result in lines: the volumes kept, then each bound that moved or is held, with
