@@ -148,60 +148,107 @@ fn calibration_example_is_regenerated_byte_for_byte() {
     }
 }
 
-/// The seam keyframes of the committed weld programs, recomputed by FK from the CSV:
-/// the planner's programmed errors are what the ticks give, a cone holds the wire, and
-/// the shortfall count is honest.
+/// The committed weld programs measured independently of the planner, from the CSV: the
+/// wire tip at every commanded state along the seam (each servo linear in ticks between
+/// keyframes and rounded, sampled at 64 fractions of every motion, none a half tick) by FK,
+/// its distance from the seam sampled every 0.05 mm; the wire's angle from the torch
+/// direction; the travel speed over the seam. The cone jobs keep within 1.5 mm and inside
+/// the cone, every job within its tolerance and within 25 % of its travel speed, and the
+/// seam keyframes are one-tick steps (so the states are the keyframes).
 #[test]
-fn weld_programmed_errors_are_what_fk_of_the_written_ticks_gives() {
+fn weld_paths_keep_the_wire_tip_on_the_seam_at_every_commanded_state() {
     let arm = Arm::nominal();
     for name in ["weld-line", "weld-arc", "weld-line-cone", "weld-arc-cone"] {
         let text = std::fs::read_to_string(root().join(format!("programs/{name}.toml"))).unwrap();
         let job = planning::weld::WeldJob::from_toml_str(&text, name).unwrap();
-        let planned = planning::weld::plan::plan(&arm, &job, &Default::default(), "x").unwrap();
         let program = Program::read(&root().join(format!("programs/{name}.csv")), &arm).unwrap();
-        let mut over = 0;
-        for p in &planned.points {
-            let k = program
-                .keyframes
-                .iter()
-                .find(|k| k.label == format!("seam {}", p.index))
-                .unwrap();
-            let t = [k.ticks[0], k.ticks[1], k.ticks[2], k.ticks[3], k.ticks[4]];
-            let pose = arm.tool_pose(&arm.angles_from_ticks(&t));
+        let len = job.seam.length();
+        let n = (len / 5e-5).ceil() as usize;
+        let samples: Vec<(f64, nalgebra::Vector3<f64>)> = (0..=n)
+            .map(|k| {
+                let s = len * k as f64 / n as f64;
+                (s, job.seam.point(s))
+            })
+            .collect();
+        // Distance to the sampled seam (point to each chord) and the arc length there.
+        let nearest = |p: &nalgebra::Vector3<f64>| -> (f64, f64) {
+            let mut best = (0.0, f64::INFINITY);
+            for w in samples.windows(2) {
+                let (a, b) = (w[0].1, w[1].1);
+                let f = ((p - a).dot(&(b - a)) / (b - a).norm_squared()).clamp(0.0, 1.0);
+                let d = (p - (a + (b - a) * f)).norm();
+                if d < best.1 {
+                    best = (w[0].0 + (w[1].0 - w[0].0) * f, d);
+                }
+            }
+            best
+        };
+        let measure = |t: &[f64; 6]| {
+            let q: [f64; 5] = std::array::from_fn(|j| arm.joints[j].angle(t[j]));
+            let pose = arm.tool_pose(&q);
             let wire = pose.rotation * nalgebra::Vector3::x();
             let tip = pose.translation.vector + wire * job.stick_out_m;
-            let err = (tip - nalgebra::Vector3::from(p.tip)).norm();
-            assert!(
-                (err - p.programmed.programmed_tip_error_m).abs() < 1e-12,
-                "{name} point {}",
-                p.index
-            );
-            let torch = job.torch_at(p.s_m).into_inner();
-            let angle = wire.cross(&torch).norm().atan2(wire.dot(&torch));
-            assert!((angle - p.programmed.programmed_wire_angle_rad).abs() < 1e-12);
-            if job.cone_rad > 0.0 {
-                assert!(
-                    angle <= job.cone_rad,
-                    "{name} point {}: wire {angle} rad outside the cone",
-                    p.index
-                );
+            let (s, d) = nearest(&tip);
+            let torch = job.torch_at(s).into_inner();
+            (s, d, wire.cross(&torch).norm().atan2(wire.dot(&torch)))
+        };
+        let k = &program.keyframes;
+        let seam = |i: usize| k[i].label.starts_with("seam ");
+        let (mut worst, mut worst_wire, mut states) = (0.0f64, 0.0f64, 0usize);
+        let mut runs: Vec<Vec<(f64, f64)>> = Vec::new();
+        for i in 0..k.len() {
+            if !seam(i) {
+                continue;
             }
-            // The chosen ticks are members of the box: never better than its least error.
-            assert!(p.programmed.lattice_bound_m <= err + 1e-15);
-            // And never beyond the tolerance where the box holds ticks within it, nor
-            // beyond the box's least error where it does not.
-            assert!(
-                err <= job.tolerance_m.max(p.programmed.lattice_bound_m) + 1e-15,
-                "{name} point {}: {err} m programmed, bound {} m, tolerance {} m",
-                p.index,
-                p.programmed.lattice_bound_m,
-                job.tolerance_m
-            );
-            if err > job.tolerance_m {
-                over += 1;
+            let at = |t: &[u8; 6]| t.map(f64::from);
+            let (s, d, w) = measure(&at(&k[i].ticks));
+            worst = worst.max(d);
+            worst_wire = worst_wire.max(w);
+            states += 1;
+            if i > 0 && seam(i - 1) {
+                runs.last_mut().unwrap().push((k[i].time_s, s));
+                let (a, b) = (k[i - 1].ticks, k[i].ticks);
+                assert!(
+                    a.iter().zip(&b).all(|(x, y)| x.abs_diff(*y) <= 1),
+                    "{name}: {} → {} is not a one-tick step",
+                    k[i - 1].label,
+                    k[i].label
+                );
+                for m in 0..64 {
+                    let f = (f64::from(m) + 0.5) / 64.0;
+                    let t: [f64; 6] = std::array::from_fn(|j| {
+                        let (x, y) = (f64::from(a[j]), f64::from(b[j]));
+                        (x + (y - x) * f).round()
+                    });
+                    let (_, d, w) = measure(&t);
+                    worst = worst.max(d);
+                    worst_wire = worst_wire.max(w);
+                }
+            } else {
+                runs.push(vec![(k[i].time_s, s)]);
             }
         }
-        assert_eq!(over, planned.programmed.points_over_tolerance, "{name}");
+        assert!(states > 10, "{name}: {states} seam keyframes");
+        assert!(worst <= job.tolerance_m, "{name}: {worst} m off the seam");
+        if job.cone_rad > 0.0 {
+            assert!(worst <= 0.0015, "{name}: {worst} m off the seam");
+            assert!(worst_wire <= job.cone_rad + 1e-12, "{name}: wire {worst_wire} rad");
+        }
+        for r in &runs {
+            let (a, b) = (r[0], r[r.len() - 1]);
+            let v = (b.1 - a.1) / (b.0 - a.0);
+            assert!(
+                (v - job.travel_speed_m_s).abs() <= 0.25 * job.travel_speed_m_s,
+                "{name}: {v} m/s"
+            );
+        }
+        // The planner's own measure agrees with this one.
+        let planned = planning::weld::plan::plan(&arm, &job, &Default::default(), "x").unwrap();
+        assert!(
+            (planned.verdict.worst_between_m - worst).abs() < 1e-4,
+            "{name}: planner {} m, here {worst} m",
+            planned.verdict.worst_between_m
+        );
     }
 }
 

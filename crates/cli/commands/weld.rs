@@ -163,26 +163,27 @@ fn summary(
         t2 * 1e3,
         t3 * 1e3
     )?;
-    let g = &plan.programmed;
+    let v = &plan.verdict;
     writeln!(
         out,
-        "ticks at the seam keyframes: tip {:.3} mm max, {:.3} mm rms (continuous {:.1e} mm; best in the searched box {:.3} mm max); wire {:.2} deg max from the torch{}",
-        g.programmed_tip_error_m.max * 1e3,
-        g.programmed_tip_error_m.rms * 1e3,
-        g.continuous_tip_error_m.max * 1e3,
-        g.lattice_bound_m.max * 1e3,
-        g.programmed_wire_angle_rad.max.to_degrees(),
+        "path: {} seam states; the wire tip {:.3} mm max, {:.3} mm RMS off the seam at every commanded state; best tube the ticks allow {:.3} mm; the wire {:.2} deg max from the torch{}",
+        v.states,
+        v.worst_between_m * 1e3,
+        v.rms_m * 1e3,
+        plan.path.best_tube_m * 1e3,
+        v.worst_wire_rad.to_degrees(),
         if job.cone_rad > 0.0 {
             format!(" (cone {:.1} deg)", job.cone_rad.to_degrees())
         } else {
             String::new()
         }
     )?;
+    writeln!(out, "{}", v.travel_words())?;
     writeln!(
         out,
-        "ticks between seam keyframes, interpolated without rounding (8 samples a motion): tip {:.3} mm max, {:.3} mm rms off the seam (the whole ticks the servos are commanded through: the verdict)",
-        g.interpolated_tip_error_m.max * 1e3,
-        g.interpolated_tip_error_m.rms * 1e3
+        "search: {} tick vectors evaluated in {:.1} ms",
+        plan.path.passes.iter().map(|p| p.evaluated).sum::<usize>(),
+        plan.path.search_s * 1e3
     )?;
     for note in plan.notes(job) {
         writeln!(out, "{note}")?;
@@ -205,8 +206,6 @@ fn points_table(plan: &WeldPlan, out: &mut dyn Write) -> Result<(), CliError> {
         "res [m]",
         "tip [mm]",
         "tip ticks [mm]",
-        "box best [mm]",
-        "to next [mm]",
         "torch ticks [deg]",
         "motion [deg]",
     ]);
@@ -220,8 +219,6 @@ fn points_table(plan: &WeldPlan, out: &mut dyn Write) -> Result<(), CliError> {
             format!("{:.1e}", p.fitted.residual_m),
             format!("{:.1e}", p.fitted.tip_error_m * 1e3),
             f(p.fitted.tip_error_quantised_m * 1e3, 3),
-            f(p.programmed.lattice_bound_m * 1e3, 3),
-            f(p.programmed.interpolated_tip_error_m * 1e3, 3),
             f(p.fitted.torch_error_quantised_rad.to_degrees(), 3),
             f(p.joint_motion_rad.to_degrees(), 3),
         ]);

@@ -9,8 +9,9 @@
 //! Delays stay within 1..127 ms per tick; moves slower than 127 ms per tick are sent one
 //! POS per tick, each timed to land on the program's line.
 //!
-//! SSC: no speed control; positions are interpolated and streamed, each servo's command
-//! sent only when its integer position changes, at the rate the line carries.
+//! SSC: no speed control; the commanded positions ([`program::commanded_at`]) are streamed,
+//! each servo's command sent only when its integer position changes, at the rate the line
+//! carries and at the middle of every move (where a one-tick step switches).
 
 use arm::SERVO_COUNT;
 use program::Program;
@@ -345,26 +346,46 @@ fn arcos_step(at_s: f64, keyframe: usize, commands: Vec<Command>) -> Step {
     }
 }
 
-/// The SSC schedule of `program` at `baud`: positions interpolated every `1/rate_hz` s
-/// (at most what the line carries with all six servos moving), each servo sent only when
-/// its rounded position changes.
+/// The SSC schedule of `program` at `baud`: the commanded positions
+/// ([`program::commanded_at`]: linear, a half tick rounding toward the target) sampled
+/// every `1/rate_hz` s (at most what the line carries with all six servos moving) and at
+/// the middle of every move, where the servos of a one-tick step switch together; each
+/// servo sent only when its position changes, the servos of one instant in one burst.
 pub fn ssc(program: &Program, baud: u32, rate_hz: f64) -> Schedule {
     let k = &program.keyframes;
     let full_update_s = transmit_time_s(3 * SERVO_COUNT, baud);
     let dt = (1.0 / rate_hz.max(1e-3)).max(full_update_s);
-    let mut steps = Vec::new();
-    let mut last: [Option<u8>; SERVO_COUNT] = [None; SERVO_COUNT];
     let end = program.duration_s();
+    let mut times: Vec<f64> = Vec::new();
     let mut n = 0u64;
     loop {
         let t = (n as f64 * dt).min(end);
-        let ticks = program.ticks_at(t);
-        let keyframe = k
-            .partition_point(|f| f.time_s <= t)
-            .min(k.len().saturating_sub(1));
+        times.push(t);
+        if t >= end {
+            break;
+        }
+        n += 1;
+    }
+    times.extend(k.windows(2).map(|w| 0.5 * (w[0].time_s + w[1].time_s)));
+    times.sort_by(f64::total_cmp);
+    times.dedup();
+    let mut steps = Vec::new();
+    let mut last: [Option<u8>; SERVO_COUNT] = [None; SERVO_COUNT];
+    for t in times {
+        let i = k.partition_point(|f| f.time_s <= t);
+        let ticks = match k.len() {
+            0 => break,
+            _ if i == 0 => k[0].ticks,
+            len if i >= len => k[len - 1].ticks,
+            _ => {
+                let (a, b) = (&k[i - 1], &k[i]);
+                program::commanded_at(&a.ticks, &b.ticks, (t - a.time_s) / (b.time_s - a.time_s))
+            }
+        };
+        let keyframe = i.min(k.len().saturating_sub(1));
         let mut pairs = Vec::new();
         for (j, &v) in ticks.iter().enumerate() {
-            let p = v.round().clamp(0.0, 254.0) as u8;
+            let p = v.min(254);
             if last[j] != Some(p) {
                 pairs.push((j as u8, p));
                 last[j] = Some(p);
@@ -383,10 +404,6 @@ pub fn ssc(program: &Program, baud: u32, rate_hz: f64) -> Schedule {
                 bytes,
             });
         }
-        if t >= end {
-            break;
-        }
-        n += 1;
     }
     Schedule {
         steps,

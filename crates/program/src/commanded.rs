@@ -1,13 +1,46 @@
-//! The states the servos are commanded through between two keyframes.
+//! The states the servos are commanded through between two keyframes: the one model of
+//! intermediate commands that the planners check and the executors send.
 //!
 //! Every servo's command moves linearly from one keyframe's ticks to the next, all servos
-//! arriving together, rounded to the nearest tick: what SSC streaming sends. Sampled at
-//! every tick of the servo that moves most (n = max |Δticks|, states at s = k/n), no
-//! servo changes by more than one tick from one state to the next, and every rounded
-//! state the linear command passes through at any s lies between two consecutive states
-//! (each servo's rounding is monotone in s).
+//! arriving together, rounded to the nearest tick, a half tick rounding toward the
+//! target ([`commanded_tick`]); the SSC stream sends exactly these values. Sampled at every
+//! tick of the servo that moves most (n = max |Δticks|, states at s = k/n), no servo changes
+//! by more than one tick from one state to the next, and every rounded state the linear
+//! command passes through at any s lies between two consecutive states (each servo's
+//! rounding is monotone in s).
+//!
+//! A *step* is a move in which no servo changes by more than one tick: its commanded
+//! states are its two keyframes, every changed servo switching at the same instant (half
+//! way), so a program of steps is commanded through exactly its keyframes, in order.
 
 use arm::{SERVO_COUNT, Ticks};
+
+/// A servo's command at fraction `s` ∈ \[0, 1\] of the move from tick `from` to `to`:
+/// `from + sign(Δ)·⌊|Δ|·s + ½⌋`, the nearest tick with a half tick rounding toward `to`,
+/// so that the servos of a step switch together.
+///
+/// ```
+/// assert_eq!(program::commanded_tick(4, 5, 0.5), 5);
+/// assert_eq!(program::commanded_tick(5, 4, 0.5), 4); // toward the target, not up
+/// assert_eq!(program::commanded_tick(5, 4, 0.49), 5);
+/// assert_eq!(program::commanded_tick(10, 13, 1.0 / 3.0), 11);
+/// ```
+pub fn commanded_tick(from: u8, to: u8, s: f64) -> u8 {
+    let d = f64::from(from.abs_diff(to));
+    // ⌊d·s + ½⌋ lies in [0, d] for s in [0, 1]: the cast keeps the value.
+    let k = (d * s.clamp(0.0, 1.0) + 0.5).floor().min(d) as u8;
+    if to >= from { from + k } else { from - k }
+}
+
+/// Every servo's [`commanded_tick`] at fraction `s` of the move from `a` to `b`.
+pub fn commanded_at(a: &Ticks, b: &Ticks, s: f64) -> Ticks {
+    std::array::from_fn(|i| commanded_tick(a[i], b[i], s))
+}
+
+/// Whether the move from `a` to `b` is a step: no servo changes by more than one tick.
+pub fn is_step(a: &Ticks, b: &Ticks) -> bool {
+    a.iter().zip(b).all(|(x, y)| x.abs_diff(*y) <= 1)
+}
 
 /// The commanded states from `a` to `b`, both included: `max |b − a| + 1` states (one
 /// when they are equal).
@@ -28,12 +61,40 @@ pub fn commanded_states(a: &Ticks, b: &Ticks) -> Vec<Ticks> {
         return vec![*a];
     }
     (0..=u32::from(n))
-        .map(|k| {
-            std::array::from_fn(|i| {
-                let (x, y) = (f64::from(a[i]), f64::from(b[i]));
-                // Within [min(x, y), max(x, y)] ⊂ [0, 255]: the cast keeps the value.
-                (x + (y - x) * f64::from(k) / f64::from(n)).round() as u8
-            })
-        })
+        .map(|k| commanded_at(a, b, f64::from(k) / f64::from(n)))
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_step_is_commanded_through_its_two_ends_only() {
+        let a: Ticks = [10, 20, 30, 40, 50, 60];
+        let b: Ticks = [11, 19, 30, 41, 49, 60];
+        assert!(is_step(&a, &b));
+        assert_eq!(commanded_states(&a, &b), vec![a, b]);
+        // At any fraction the command is one end or the other, never a mix.
+        for k in 0..=1000 {
+            let c = commanded_at(&a, &b, f64::from(k) / 1000.0);
+            assert!(c == a || c == b, "{k}: {c:?}");
+            assert_eq!(c == b, k >= 500, "{k}");
+        }
+    }
+
+    #[test]
+    fn commands_stay_between_the_ends_and_are_monotone() {
+        for (from, to) in [(0u8, 255u8), (255, 0), (7, 7), (100, 97)] {
+            let mut last = from;
+            for k in 0..=997 {
+                let c = commanded_tick(from, to, f64::from(k) / 997.0);
+                assert!(c >= from.min(to) && c <= from.max(to));
+                assert!(c.abs_diff(last) <= 1);
+                assert!((to >= from && c >= last) || (to < from && c <= last));
+                last = c;
+            }
+            assert_eq!(last, to);
+        }
+    }
 }

@@ -40,7 +40,7 @@ mod trace;
 mod written_for;
 
 pub use check::{AboveCheck, Checks, LineCheck, distance_to_segment};
-pub use commanded::commanded_states;
+pub use commanded::{commanded_at, commanded_states, commanded_tick, is_step};
 pub use constraint::Constraint;
 pub use error::{Fault, ProgramError};
 pub use file::{COUNT_KEY, END, HEADER, LINE_TOLERANCE_KEY, MAGIC, MAX_DURATION_S};

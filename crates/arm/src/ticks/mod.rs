@@ -8,11 +8,14 @@
 //! - [`position`]: closed-form positional IK of the first three joints for fixed wrist
 //!   angles, the tip being a point fixed in the tool frame (the tool point, or a wire tip
 //!   along x_T);
-//! - [`search`]: the box around a continuous pose and the search over it.
+//! - [`search`]: the box around a continuous pose and the search over it;
+//! - [`fk`]: FK of tick vectors from a table of every tick's (sin, cos).
 
+pub mod fk;
 pub mod position;
 pub mod search;
 
+pub use fk::TickFk;
 pub use search::{
     DirectionTerm, TickBox, TickCandidate, TickObjective, TickSearch, TipLine, ToolAxis,
 };

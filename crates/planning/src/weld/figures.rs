@@ -241,13 +241,11 @@ pub struct SeamSeries {
     pub stage1_theta_rad: Vec<(f64, f64)>,
     /// The final θ \[rad\].
     pub final_theta_rad: Vec<(f64, f64)>,
-    /// The least tip error of the searched tick box (the lattice bound) \[m\].
-    pub lattice_bound_m: Vec<(f64, f64)>,
-    /// The tip error at the keyframes as programmed in ticks \[m\].
-    pub programmed_tip_m: Vec<(f64, f64)>,
-    /// The largest tip error tick by tick to the next keyframe \[m\], at every point of a
-    /// pass but its last.
-    pub interpolated_tip_m: Vec<(f64, f64)>,
+    /// The path error: the wire tip's distance from the seam at every commanded seam
+    /// state, by the arc length of its nearest seam point \[m\].
+    pub path_m: Vec<(f64, f64)>,
+    /// The best tube of the pass each state belongs to \[m\].
+    pub best_tube_m: Vec<(f64, f64)>,
 }
 
 impl SeamSeries {
@@ -260,13 +258,24 @@ impl SeamSeries {
             final_tip_ticks_m: along_seam(plan, |p| p.fitted.tip_error_quantised_m),
             stage1_theta_rad: along_seam(plan, |p| p.theta_rad[0]),
             final_theta_rad: along_seam(plan, |p| p.theta_rad[1]),
-            lattice_bound_m: along_seam(plan, |p| p.programmed.lattice_bound_m),
-            programmed_tip_m: along_seam(plan, |p| p.programmed.programmed_tip_error_m),
-            interpolated_tip_m: plan
-                .passes
+            path_m: plan
+                .path
+                .states
                 .iter()
-                .flat_map(|r| &plan.points[r.start..r.end.saturating_sub(1)])
-                .map(|p| (p.s_m, p.programmed.interpolated_tip_error_m))
+                .map(|s| (s.s_m, s.distance_m))
+                .collect(),
+            best_tube_m: plan
+                .path
+                .states
+                .iter()
+                .map(|s| {
+                    let tube = plan
+                        .path
+                        .passes
+                        .get(s.pass.saturating_sub(1))
+                        .map_or(0.0, |p| p.best_tube_m);
+                    (s.s_m, tube)
+                })
                 .collect(),
         }
     }

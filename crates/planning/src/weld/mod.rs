@@ -9,22 +9,24 @@
 //! - [`branch`] (stage 3): the branch choice along the seam by dynamic programming.
 //! - [`figures`]: the data behind the weld charts (Fig. 11, the strip, the wire tip, the
 //!   errors along the seam).
-//! - [`solve`]: the three stages over a list of points; [`plan`]: densification, tick
-//!   quantisation, the program and its summary; [`ticks`]: the exact tick search per seam
-//!   point and the choice of ticks along each pass; [`notes`]: what a plan does
-//!   otherwise than its job asks, in words.
+//! - [`solve`]: the three stages over a list of points; [`plan`]: densification, the
+//!   program and its summary; [`lattice`]: the model of the commanded path and the
+//!   search for the best chain of one-tick steps; [`path`]: a pass's seam, approach and
+//!   retreat as such chains; [`verdict`]: the program measured as the arm executes it;
+//!   [`notes`]: what a plan does otherwise than its job asks, in words.
 
 pub mod branch;
 pub mod figures;
 pub mod fit;
 pub mod job;
+pub mod lattice;
 pub mod notes;
+pub mod path;
 pub mod plan;
 pub mod pose;
 pub mod seam;
 pub mod solve;
 mod sweep;
-pub mod ticks;
 pub mod verdict;
 
 pub use job::{TorchSpec, WeldJob, is_weld_job};

@@ -1,5 +1,5 @@
 //! What a weld plan does otherwise than its job asks, in words: the travel speed the
-//! joints cannot keep, a tolerance densification could not hold, approaches and retreats
+//! joints cannot keep, a tolerance the ticks cannot hold, a cone they cannot keep, approaches and retreats
 //! shortened, branch flips and the points left out.
 
 use std::fmt;
@@ -10,22 +10,32 @@ use super::plan::{Shortened, Unreachable, WeldPlan};
 /// One thing a plan does otherwise than its job asks.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Note<'a> {
-    /// The joints' speed limits slow the wire tip below the travel speed asked.
+    /// Over some window the wire tip advances slower or faster than the travel speed
+    /// asked, by more than the verdict's margin.
     Slowed {
-        /// The slowest tip speed along the seam \[m/s\].
+        /// The slowest over a window \[m/s\].
         slowest_m_s: f64,
+        /// The fastest over a window \[m/s\].
+        fastest_m_s: f64,
         /// The travel speed asked \[m/s\].
         asked_m_s: f64,
     },
-    /// After every densification round the tip still leaves the seam between keyframes
-    /// by more than the tolerance.
+    /// The ticks allow no path within the tolerance: the best tube is wider.
     OffSeam {
-        /// Densification rounds made.
-        rounds: usize,
-        /// The largest distance from the seam between keyframes \[m\].
-        error_m: f64,
+        /// The best tube of the widest pass \[m\].
+        best_tube_m: f64,
         /// The job's tolerance \[m\].
         tolerance_m: f64,
+    },
+    /// No chain of ticks keeps the wire inside the cone on a pass: its wire angle was
+    /// weighed instead.
+    ConeLeft {
+        /// The pass (from 1).
+        pass: usize,
+        /// The largest wire angle from the torch direction \[rad\].
+        worst_rad: f64,
+        /// The job's cone \[rad\].
+        cone_rad: f64,
     },
     /// An approach or retreat shortened, with the length the job asks \[m\].
     Shortened(&'a Shortened, f64),
@@ -36,27 +46,37 @@ pub enum Note<'a> {
     Skipped(&'a Unreachable),
 }
 
-/// The tip is slowed when it falls this far below the travel speed asked (rounding of
-/// the keyframes' whole milliseconds aside).
-const SLOWED: f64 = 0.999;
-
 impl WeldPlan {
     /// Everything this plan does otherwise than `job` asks, in this order: the travel
     /// speed, the tolerance between keyframes, then each shortened approach or retreat,
     /// each flip and each point left out.
     pub fn notes<'a>(&'a self, job: &WeldJob) -> Vec<Note<'a>> {
         let mut notes = Vec::new();
-        if self.slowest_travel_m_s < job.travel_speed_m_s * SLOWED {
+        let t = &self.verdict.travel;
+        if !t.within_margin {
             notes.push(Note::Slowed {
-                slowest_m_s: self.slowest_travel_m_s,
+                slowest_m_s: t.min_m_s,
+                fastest_m_s: t.max_m_s,
                 asked_m_s: job.travel_speed_m_s,
             });
         }
-        if self.max_interpolation_error_m > job.tolerance_m {
+        if self.path.best_tube_m > job.tolerance_m {
             notes.push(Note::OffSeam {
-                rounds: self.rounds,
-                error_m: self.max_interpolation_error_m,
+                best_tube_m: self.path.best_tube_m,
                 tolerance_m: job.tolerance_m,
+            });
+        }
+        for p in self.path.passes.iter().filter(|p| !p.cone_kept) {
+            notes.push(Note::ConeLeft {
+                pass: p.pass,
+                worst_rad: self
+                    .path
+                    .states
+                    .iter()
+                    .filter(|s| s.pass == p.pass)
+                    .map(|s| s.wire_rad)
+                    .fold(0.0, f64::max),
+                cone_rad: job.cone_rad,
             });
         }
         notes.extend(
@@ -79,22 +99,35 @@ impl fmt::Display for Note<'_> {
         match self {
             Note::Slowed {
                 slowest_m_s,
+                fastest_m_s,
                 asked_m_s,
             } => write!(
                 f,
-                "travel speed: the joints' speed limits slow the tip to {:.2} mm/s in places (asked {:.2} mm/s)",
+                "warning: travel speed: over {:.0} s windows the tip advances at {:.2} to {:.2} mm/s (asked {:.2} mm/s, within {:.0} %)",
+                super::verdict::TRAVEL_WINDOW_S,
                 slowest_m_s * 1e3,
-                asked_m_s * 1e3
+                fastest_m_s * 1e3,
+                asked_m_s * 1e3,
+                super::verdict::TRAVEL_SPEED_MARGIN * 100.0
             ),
             Note::OffSeam {
-                rounds,
-                error_m,
+                best_tube_m,
                 tolerance_m,
             } => write!(
                 f,
-                "warning: after {rounds} densification rounds the wire tip still leaves the seam by {:.3} mm between keyframes (tolerance {:.3} mm)",
-                error_m * 1e3,
-                tolerance_m * 1e3
+                "warning: the ticks allow no path within the {:.3} mm tolerance: the best chain of one-tick steps keeps the wire tip within {:.3} mm of the seam",
+                tolerance_m * 1e3,
+                best_tube_m * 1e3
+            ),
+            Note::ConeLeft {
+                pass,
+                worst_rad,
+                cone_rad,
+            } => write!(
+                f,
+                "warning: no chain of one-tick steps keeps the wire inside the {:.1}° cone on pass {pass}: its angle was weighed instead (worst {:.2}°)",
+                cone_rad.to_degrees(),
+                worst_rad.to_degrees()
             ),
             Note::Shortened(s, asked_m) => write!(
                 f,

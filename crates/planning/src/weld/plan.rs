@@ -8,7 +8,8 @@
 
 use std::ops::Range;
 
-use arm::{Arm, JointAngles, SERVO_COUNT, Ticks};
+use arm::ticks::TickFk;
+use arm::{Arm, JointAngles, Ticks};
 use nalgebra::{Isometry3, UnitVector3, Vector3};
 use program::{Keyframe, Program, distance_to_segment};
 use thiserror::Error;
@@ -17,7 +18,7 @@ use super::fit::{Fit, FitNode, FitReport, FitSettings, SOLVED_TOL_M};
 use super::job::WeldJob;
 use super::pose::{WeldPoint, wire_of};
 use super::solve::{Solution, SolveSettings, solve, stage1};
-use super::ticks::{ProgrammedPoint, choose_pass};
+use super::path::{self, PassPathReport, PathReport};
 use super::verdict::{Verdict, verdict};
 use crate::timing::{ceil_ms, joint_move_time};
 
@@ -79,11 +80,9 @@ pub struct PointReport {
     pub planar: bool,
     /// The largest joint change from the previous point of the pass \[rad\].
     pub joint_motion_rad: f64,
-    /// The servo ticks of the point.
+    /// The fitted pose rounded to ticks (the best of its 3⁵ neighbourhood), servos 1–6:
+    /// what a keyframe at this point alone would be; the program follows the path.
     pub ticks: Ticks,
-    /// What the ticks achieve: continuous, programmed and best-in-box errors, and the
-    /// tick-interpolated error to the next point.
-    pub programmed: ProgrammedPoint,
 }
 
 /// A point that cannot be welded.
@@ -153,39 +152,6 @@ impl StageSummary {
     }
 }
 
-/// What the seam keyframes' ticks achieve, over the seam.
-#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
-pub struct ProgrammedSummary {
-    /// Wire tip to seam point, continuous angles \[m\].
-    pub continuous_tip_error_m: Spread,
-    /// Wire tip to seam point, as programmed in ticks \[m\].
-    pub programmed_tip_error_m: Spread,
-    /// Wire angle from the torch direction, as programmed \[rad\].
-    pub programmed_wire_angle_rad: Spread,
-    /// The best tip error in each point's searched box \[m\].
-    pub lattice_bound_m: Spread,
-    /// Tick-interpolated tip distance from the seam to the next keyframe \[m\].
-    pub interpolated_tip_error_m: Spread,
-    /// Points whose programmed tip error exceeds the job's tolerance.
-    pub points_over_tolerance: usize,
-}
-
-impl ProgrammedSummary {
-    fn of(points: &[PointReport], tolerance_m: f64) -> ProgrammedSummary {
-        let p = || points.iter().map(|r| &r.programmed);
-        ProgrammedSummary {
-            continuous_tip_error_m: Spread::of(p().map(|r| r.continuous_tip_error_m)),
-            programmed_tip_error_m: Spread::of(p().map(|r| r.programmed_tip_error_m)),
-            programmed_wire_angle_rad: Spread::of(p().map(|r| r.programmed_wire_angle_rad)),
-            lattice_bound_m: Spread::of(p().map(|r| r.lattice_bound_m)),
-            interpolated_tip_error_m: Spread::of(p().map(|r| r.interpolated_tip_error_m)),
-            points_over_tolerance: p()
-                .filter(|r| r.programmed_tip_error_m > tolerance_m)
-                .count(),
-        }
-    }
-}
-
 /// An approach or retreat made shorter than the job asks, because the full length is out
 /// of reach.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
@@ -217,8 +183,8 @@ pub struct WeldPlan {
     pub stage1: StageSummary,
     /// The final errors over the seam.
     pub fitted: StageSummary,
-    /// What the seam keyframes' ticks achieve.
-    pub programmed: ProgrammedSummary,
+    /// The commanded path: every seam state, each pass's search, the errors.
+    pub path: PathReport,
     /// The fit's report.
     pub fit: FitReport,
     /// Time of each stage in the last round \[s\]: sweep, branch choice, fit.
@@ -226,12 +192,9 @@ pub struct WeldPlan {
     /// Densification rounds run.
     pub rounds: usize,
     /// Largest distance of the wire tip from the seam during the joint-interpolated
-    /// motion of the unquantised angles between seam keyframes \[m\].
+    /// motion of the unquantised angles between the fitted points \[m\] (what the
+    /// densification of the points holds; the program follows the path).
     pub max_interpolation_error_m: f64,
-    /// Largest wire-tip distance from the seam over the quantised program's motion \[m\].
-    pub max_program_tip_error_m: f64,
-    /// The slowest tip speed along the seam, where joint speeds limit it \[m/s\].
-    pub slowest_travel_m_s: f64,
     /// Time of the program \[s\].
     pub duration_s: f64,
     /// The program against the job's tolerance, at and between the seam keyframes.
@@ -250,6 +213,11 @@ impl WeldPlan {
             "verdict": self.verdict,
             "keyframes": self.program.keyframes.len(),
             "duration_s": self.duration_s,
+            "path_error_m": self.path.error_m,
+            "wire_angle_rad": self.path.wire_rad,
+            "best_tube_m": self.path.best_tube_m,
+            "travel_speed_m_s": self.verdict.travel,
+            "path": self.path,
             "points": self.points,
             "skipped": self.skipped,
             "passes": self.passes.iter().map(|r| [r.start, r.end]).collect::<Vec<_>>(),
@@ -257,13 +225,10 @@ impl WeldPlan {
             "shortened": self.shortened,
             "stage1": self.stage1,
             "fitted": self.fitted,
-            "programmed": self.programmed,
             "fit": self.fit,
             "stage_times_s": self.stage_times_s,
             "densification_rounds": self.rounds,
             "max_interpolation_error_m": self.max_interpolation_error_m,
-            "max_program_tip_error_m": self.max_program_tip_error_m,
-            "slowest_travel_m_s": self.slowest_travel_m_s,
         })
     }
 }
@@ -287,6 +252,21 @@ pub enum WeldError {
     /// No point at all can be reached.
     #[error("no point of the seam can be welded: {0}")]
     Nothing(String),
+    /// No chain of tick vectors links a pass from its first seam point to its last.
+    #[error(
+        "pass {pass} (s = {:.4} to {:.4} m) cannot be welded in ticks: {reason}",
+        .from_m, .to_m
+    )]
+    NoPath {
+        /// The pass (from 1).
+        pass: usize,
+        /// Its first point's arc length \[m\].
+        from_m: f64,
+        /// Its last point's arc length \[m\].
+        to_m: f64,
+        /// Why, in words.
+        reason: String,
+    },
     /// The planned program breaks a rule of the program file (a fault of the planner,
     /// caught before anything is written).
     #[error("the planned program is invalid (a planner fault, please report it): {0}")]
@@ -562,6 +542,63 @@ pub fn plan(
     build(arm, job, &sol, skipped, rounds, max_interp, source)
 }
 
+/// The non-decreasing sequence nearest `x` in least squares (pool adjacent violators).
+fn monotone(x: &[f64]) -> Vec<f64> {
+    // Blocks of (mean, count), merged while a block's mean falls below the one before.
+    let mut blocks: Vec<(f64, usize)> = Vec::with_capacity(x.len());
+    for &v in x {
+        blocks.push((v, 1));
+        while blocks.len() > 1 && blocks[blocks.len() - 2].0 > blocks[blocks.len() - 1].0 {
+            let (m1, n1) = blocks.pop().unwrap_or((v, 1));
+            let (m0, n0) = blocks.pop().unwrap_or((v, 1));
+            let n = n0 + n1;
+            blocks.push(((m0 * n0 as f64 + m1 * n1 as f64) / n as f64, n));
+        }
+    }
+    blocks
+        .into_iter()
+        .flat_map(|(m, n)| std::iter::repeat_n(m, n))
+        .collect()
+}
+
+/// The keyframe rows of one leg of a pass (approach, seam or retreat), timed by the wire
+/// tip's progress along the leg's curve at `speed` (the progress made monotone by least
+/// squares: a state a little behind the one before shares its time slot), and never faster
+/// than the servos allow.
+fn timed_rows(
+    arm: &Arm,
+    keyframes: &mut Vec<Keyframe>,
+    rows: Vec<(Ticks, f64, String)>,
+    start_progress: f64,
+    speed: f64,
+) {
+    let Some(last) = keyframes.last() else {
+        return;
+    };
+    let mut progress: Vec<f64> = vec![start_progress];
+    progress.extend(rows.iter().map(|r| r.1));
+    let progress = monotone(&progress);
+    let (mut t_ref, mut m_ref) = (last.time_s, progress[0]);
+    for ((ticks, _, label), &m) in rows.into_iter().zip(&progress[1..]) {
+        let prev = &keyframes[keyframes.len() - 1];
+        let by_speed = after(t_ref, (m - m_ref) / speed);
+        let (tj, _) = joint_move_time(arm, &prev.ticks, &ticks, 1.0);
+        let earliest = after(prev.time_s, ceil_ms(tj).max(0.001));
+        let time_s = if earliest > by_speed {
+            // The servos set the pace: the speed counts on from here.
+            (t_ref, m_ref) = (earliest, m);
+            earliest
+        } else {
+            by_speed
+        };
+        keyframes.push(Keyframe {
+            time_s,
+            ticks,
+            label,
+        });
+    }
+}
+
 #[allow(clippy::too_many_arguments)] // one private step of `plan`, its state passed whole
 fn build(
     arm: &Arm,
@@ -593,11 +630,14 @@ fn build(
             label,
         });
     };
+    let fk = TickFk::new(arm);
+    let search_started = std::time::Instant::now();
     let mut reports: Vec<PointReport> = Vec::new();
     let mut passes_out = Vec::new();
+    let mut path_passes = Vec::new();
     let mut flips_out = Vec::new();
-    let mut slowest = f64::INFINITY;
     let mut shortened = Vec::new();
+    let mut seam_rows = 0usize;
     let approach_speed = (4.0 * job.travel_speed_m_s).min(0.05);
     for (pass_no, pass) in sol.passes.iter().enumerate() {
         let first = sol.fitted[pass.start].as_ref();
@@ -617,35 +657,135 @@ fn build(
                 });
             }
         }
-        let q_into = quantise(
-            arm,
-            job,
-            &into.eval.q,
-            &into.point.tip,
-            &wire_of_node(&into),
-        );
-        air(
-            &mut keyframes,
-            with_gripper(q_into),
-            format!("approach pass {n}"),
-            job.joint_speed_fraction,
-        );
+        // The seam, then the approach onto its first state and the retreat from its last.
+        let mut seeds = path::start_seeds(arm, job, first);
+        seeds.push(quantise(arm, job, &first.eval.q, &first.point.tip, &wire_of_node(first)));
+        let seam = path::seam_path(&fk, job, first.point.s_m, last.point.s_m, &seeds).map_err(
+            |e| WeldError::NoPath {
+                pass: n,
+                from_m: first.point.s_m,
+                to_m: last.point.s_m,
+                reason: e.to_string(),
+            },
+        )?;
+        let states = seam.states();
+        let (Some(&s_first), Some(&s_last)) = (states.first(), states.last()) else {
+            continue;
+        };
+        let q_into = quantise(arm, job, &into.eval.q, &into.point.tip, &wire_of_node(&into));
+        let q_out = quantise(arm, job, &out.eval.q, &out.point.tip, &wire_of_node(&out));
+        let approach = path::leg(&fk, job, &s_first, into_m, q_into, false);
+        let retreat = path::leg(&fk, job, &s_last, out_m, q_out, true);
+        let seam_label = |k: usize| format!("seam {}", seam_rows + k);
+        match &approach {
+            Some(a) => {
+                air(
+                    &mut keyframes,
+                    with_gripper(a.states[0]),
+                    format!("approach pass {n}"),
+                    job.joint_speed_fraction,
+                );
+                let m = a.states.len();
+                let rows = a.states.iter().zip(&a.judged).enumerate().skip(1).map(
+                    |(k, (t, j))| {
+                        let label = if k + 1 == m {
+                            seam_label(0)
+                        } else {
+                            format!("approach pass {n}, step {k}")
+                        };
+                        (with_gripper(*t), j.s_m, label)
+                    },
+                );
+                timed_rows(arm, &mut keyframes, rows.collect(), a.judged[0].s_m, approach_speed);
+            }
+            None => {
+                if into_m > 0.0 {
+                    air(
+                        &mut keyframes,
+                        with_gripper(q_into),
+                        format!("approach pass {n}"),
+                        job.joint_speed_fraction,
+                    );
+                }
+                let lastk = &keyframes[keyframes.len() - 1];
+                let (tj, _) = joint_move_time(arm, &lastk.ticks, &with_gripper(s_first), 1.0);
+                let dt = ceil_ms((into_m / approach_speed).max(tj)).max(0.001);
+                keyframes.push(Keyframe {
+                    time_s: after(lastk.time_s, dt),
+                    ticks: with_gripper(s_first),
+                    label: seam_label(0),
+                });
+            }
+        }
+        let judged: Vec<_> = seam
+            .pieces
+            .iter()
+            .enumerate()
+            .flat_map(|(k, p)| p.judged.iter().skip(usize::from(k > 0)))
+            .copied()
+            .collect();
+        let rows = states
+            .iter()
+            .zip(&judged)
+            .enumerate()
+            .skip(1)
+            .map(|(k, (t, j))| (with_gripper(*t), j.s_m, seam_label(k)));
+        timed_rows(arm, &mut keyframes, rows.collect(), judged[0].s_m, job.travel_speed_m_s);
+        seam_rows += states.len();
+        match &retreat {
+            Some(r) => {
+                let m = r.states.len();
+                let rows = r.states.iter().zip(&r.judged).enumerate().skip(1).map(
+                    |(k, (t, j))| {
+                        let label = if k + 1 == m {
+                            format!("retreat pass {n}")
+                        } else {
+                            format!("retreat pass {n}, step {k}")
+                        };
+                        (with_gripper(*t), j.s_m, label)
+                    },
+                );
+                timed_rows(arm, &mut keyframes, rows.collect(), r.judged[0].s_m, approach_speed);
+            }
+            None => {
+                let lastk = &keyframes[keyframes.len() - 1];
+                let ticks = with_gripper(q_out);
+                let (tj, _) = joint_move_time(arm, &lastk.ticks, &ticks, 1.0);
+                keyframes.push(Keyframe {
+                    time_s: after(
+                        lastk.time_s,
+                        ceil_ms((out_m / approach_speed).max(tj)).max(0.001),
+                    ),
+                    ticks,
+                    label: format!("retreat pass {n}"),
+                });
+            }
+        }
+        path_passes.push(PassPathReport {
+            pass: n,
+            s_m: [first.point.s_m, last.point.s_m],
+            pieces: seam.pieces.len(),
+            best_tube_m: seam.error_m(),
+            cone_kept: seam.cone_kept,
+            states: states.len(),
+            evaluated: seam.evaluated()
+                + approach.as_ref().map_or(0, |a| a.evaluated)
+                + retreat.as_ref().map_or(0, |r| r.evaluated),
+            approach_error_m: approach.as_ref().map(|a| a.error_m),
+            retreat_error_m: retreat.as_ref().map(|r| r.error_m),
+        });
+        // The fitted points of the pass, for the report.
         if sol.flips.contains(&pass.start) {
             flips_out.push(reports.len());
         }
         let start = reports.len();
-        let nodes: Vec<FitNode> = pass.clone().filter_map(|i| sol.fitted[i]).collect();
-        let mut chosen = choose_pass(arm, job, &nodes).into_iter();
         for i in pass.clone() {
             let Some(node) = sol.fitted[i].as_ref() else {
                 continue;
             };
-            let Some(programmed) = chosen.next() else {
-                continue;
-            };
             let st = &sol.stage1[i];
             let c1 = sol.chosen[i].map(|k| st.candidates[k]);
-            let ticks = programmed.ticks;
+            let ticks = quantise(arm, job, &node.eval.q, &node.point.tip, &wire_of_node(node));
             let fitted = errors(
                 arm,
                 job,
@@ -664,29 +804,6 @@ fn build(
                     super::branch::largest_jump(&p.eval.q, &node.eval.q)
                 })
             });
-            let ticks6 = with_gripper(ticks);
-            let lastk = &keyframes[keyframes.len() - 1];
-            let t_seam = if i > pass.start {
-                let ds = node.point.s_m
-                    - sol.fitted[i - 1]
-                        .as_ref()
-                        .map_or(node.point.s_m, |p| p.point.s_m);
-                let (tj, _) = joint_move_time(arm, &lastk.ticks, &ticks6, 1.0);
-                let dt = ceil_ms((ds / job.travel_speed_m_s).max(tj)).max(0.001);
-                // Only where a servo's speed, not the millisecond grid, sets the pace.
-                if ds > 0.0 && tj > ds / job.travel_speed_m_s {
-                    slowest = slowest.min(ds / dt);
-                }
-                dt
-            } else {
-                let (tj, _) = joint_move_time(arm, &lastk.ticks, &ticks6, 1.0);
-                ceil_ms((into_m / approach_speed).max(tj)).max(0.001)
-            };
-            keyframes.push(Keyframe {
-                time_s: after(lastk.time_s, t_seam),
-                ticks: ticks6,
-                label: format!("seam {}", reports.len()),
-            });
             reports.push(PointReport {
                 index: reports.len(),
                 s_m: node.point.s_m,
@@ -697,24 +814,12 @@ fn build(
                 tilt_rad: node.x[1].hypot(node.x[2]).atan(),
                 planar: node.branch.is_none(),
                 joint_motion_rad,
-                ticks: ticks6,
-                programmed,
+                ticks: with_gripper(ticks),
             });
         }
         passes_out.push(start..reports.len());
-        let q_out = quantise(arm, job, &out.eval.q, &out.point.tip, &wire_of_node(&out));
-        let lastk = &keyframes[keyframes.len() - 1];
-        let ticks = with_gripper(q_out);
-        let (tj, _) = joint_move_time(arm, &lastk.ticks, &ticks, 1.0);
-        keyframes.push(Keyframe {
-            time_s: after(
-                lastk.time_s,
-                ceil_ms((out_m / approach_speed).max(tj)).max(0.001),
-            ),
-            ticks,
-            label: format!("retreat pass {n}"),
-        });
     }
+    let search_s = search_started.elapsed().as_secs_f64();
     air(
         &mut keyframes,
         home,
@@ -736,17 +841,13 @@ fn build(
             faults.len()
         )));
     }
-    let max_program_tip_error_m = program_tip_error(arm, job, &program);
     let duration_s = program.duration_s();
-    let at_points: Vec<f64> = reports
-        .iter()
-        .map(|r| r.programmed.programmed_tip_error_m)
-        .collect();
-    let verdict = verdict(arm, job, &program, &at_points);
+    let verdict = verdict(arm, job, &program);
+    let path = PathReport::of(arm, job, &program, path_passes, search_s);
     Ok(WeldPlan {
         stage1: StageSummary::of(reports.iter().map(|r| &r.stage1)),
         fitted: StageSummary::of(reports.iter().map(|r| &r.fitted)),
-        programmed: ProgrammedSummary::of(&reports, job.tolerance_m),
+        path,
         program,
         points: reports,
         skipped,
@@ -757,45 +858,9 @@ fn build(
         stage_times_s: sol.stage_times_s,
         rounds,
         max_interpolation_error_m: max_interp,
-        max_program_tip_error_m,
-        slowest_travel_m_s: if slowest.is_finite() {
-            slowest
-        } else {
-            job.travel_speed_m_s
-        },
         duration_s,
         verdict,
     })
-}
-
-/// The largest wire-tip distance from the seam over the program's seam segments, as the
-/// servos move (linear in ticks).
-fn program_tip_error(arm: &Arm, job: &WeldJob, program: &Program) -> f64 {
-    let k = &program.keyframes;
-    let seam_index = |label: &str| {
-        label
-            .strip_prefix("seam ")
-            .and_then(|n| n.parse::<usize>().ok())
-    };
-    let mut worst: f64 = 0.0;
-    for w in k.windows(2) {
-        let (Some(a), Some(b)) = (seam_index(&w[0].label), seam_index(&w[1].label)) else {
-            continue;
-        };
-        if b != a + 1 {
-            continue;
-        }
-        for n in 0..=CHECK_SAMPLES {
-            let f = n as f64 / CHECK_SAMPLES as f64;
-            let ticks: [f64; SERVO_COUNT] = std::array::from_fn(|j| {
-                f64::from(w[0].ticks[j]) + f * (f64::from(w[1].ticks[j]) - f64::from(w[0].ticks[j]))
-            });
-            let q: JointAngles = std::array::from_fn(|j| arm.joints[j].angle(ticks[j]));
-            let (tip, _) = wire_of(arm, &q, job.stick_out_m);
-            worst = worst.max(job.seam.distance_between(&tip, 0.0, job.seam.length()));
-        }
-    }
-    worst
 }
 
 /// The distance from `p` to the approach line of a pass (for tests and charts).

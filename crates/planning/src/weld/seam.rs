@@ -263,6 +263,65 @@ impl Seam {
     }
 }
 
+impl Seam {
+    /// The point of the seam between arc lengths `s0` and `s1` nearest `p`: its arc
+    /// length and its distance \[m\] (the distance is [`Seam::distance_between`]'s).
+    pub fn nearest_between(&self, p: &Vector3<f64>, s0: f64, s1: f64) -> (f64, f64) {
+        let (s0, s1) = (s0.min(s1).max(0.0), s0.max(s1).min(self.length));
+        match &self.shape {
+            SeamShape::Polyline(_) => {
+                let (k0, _) = self.piece(s0);
+                let (k1, _) = self.piece(s1);
+                let mut best = (s0, f64::INFINITY);
+                for k in k0..=k1 {
+                    let (sa, sb) = (s0.max(self.cumulative[k]), s1.min(self.cumulative[k + 1]));
+                    let (a, b) = (self.point(sa), self.point(sb));
+                    let ab = b - a;
+                    let len2 = ab.norm_squared();
+                    let f = if len2 > 0.0 {
+                        ((p - a).dot(&ab) / len2).clamp(0.0, 1.0)
+                    } else {
+                        0.0
+                    };
+                    let d = (p - (a + ab * f)).norm();
+                    if d < best.1 {
+                        best = (sa + (sb - sa) * f, d);
+                    }
+                }
+                best
+            }
+            SeamShape::Arc {
+                center,
+                radius,
+                u,
+                v,
+                from_rad,
+                to_rad,
+            } => {
+                let d = p - center;
+                let (x, y) = (d.dot(u), d.dot(v));
+                let h = d - u * x - v * y;
+                let (pa, pb) = (
+                    self.arc_angle(s0, *from_rad, *to_rad),
+                    self.arc_angle(s1, *from_rad, *to_rad),
+                );
+                let (lo, hi) = (pa.min(pb), pa.max(pb));
+                let phi = lo + (y.atan2(x) - lo).rem_euclid(TAU);
+                let (e0, e1) = ((p - self.point(s0)).norm(), (p - self.point(s1)).norm());
+                let end = if e0 <= e1 { (s0, e0) } else { (s1, e1) };
+                if phi <= hi {
+                    let on = ((x.hypot(y) - radius).powi(2) + h.norm_squared()).sqrt();
+                    if on <= end.1 {
+                        let s = (phi - from_rad) / (to_rad - from_rad) * self.length;
+                        return (s.clamp(s0, s1), on);
+                    }
+                }
+                end
+            }
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used)] // test code: a panic is a test failure

@@ -20,8 +20,8 @@ use crate::heatmap::render_heatmap;
 use crate::render::render;
 
 pub use fig11::{fig11_chart, strip_chart};
-pub use points::{TERMS, headline, points_csv};
-pub use seam::{INTERPOLATED_SERIES, errors, path_views, programmed};
+pub use points::{TERMS, headline, path_csv, points_csv};
+pub use seam::{PATH_SERIES, errors, path_views, programmed};
 
 /// Chart size \[px\].
 pub const SIZE: (u32, u32) = (1000, 600);
@@ -106,6 +106,12 @@ pub fn write(
     )?);
     let csv = dir.join("points.csv");
     std::fs::write(&csv, points_csv(job, plan)).map_err(|source| ReportError::Io {
+        file: csv.display().to_string(),
+        source,
+    })?;
+    files.push(csv);
+    let csv = dir.join("path.csv");
+    std::fs::write(&csv, path_csv(plan)).map_err(|source| ReportError::Io {
         file: csv.display().to_string(),
         source,
     })?;

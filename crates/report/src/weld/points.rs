@@ -8,21 +8,36 @@ use planning::weld::plan::WeldPlan;
 /// in the base frame.
 pub fn points_csv(job: &WeldJob, plan: &WeldPlan) -> String {
     let mut out = String::from(
-        "point,s_m,tip_x,tip_y,tip_z,theta1_rad,theta_rad,tilt_rad,planar,residual1_m,residual_m,tip_error1_m,tip_error_m,tip_error1_ticks_m,tip_error_ticks_m,torch_error1_rad,torch_error_rad,torch_error1_ticks_rad,torch_error_ticks_rad,joint_motion_rad,base,shoulder,elbow,wrist_roll,wrist_pitch,gripper,lattice_bound_m,interpolated_tip_error_m,wire_x,wire_y,wire_z,theta0_x,theta0_y,theta0_z\n",
+        "point,s_m,tip_x,tip_y,tip_z,theta1_rad,theta_rad,tilt_rad,planar,residual1_m,residual_m,tip_error1_m,tip_error_m,tip_error1_ticks_m,tip_error_ticks_m,torch_error1_rad,torch_error_rad,torch_error1_ticks_rad,torch_error_ticks_rad,joint_motion_rad,base,shoulder,elbow,wrist_roll,wrist_pitch,gripper,wire_x,wire_y,wire_z,theta0_x,theta0_y,theta0_z\n",
     );
     for p in &plan.points {
         let t = p.ticks;
         let (_, wire) = job.grip_and_wire(p.s_m);
         let zero = arm::gripper_direction(&wire, 0.0);
         out.push_str(&format!(
-            "{},{},{},{},{},{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{},{},{},{},{},{:e},{:e},{},{},{},{},{},{}\n",
+            "{},{},{},{},{},{},{},{},{},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{:e},{},{},{},{},{},{},{},{},{},{},{},{},{}\n",
             p.index, p.s_m, p.tip[0], p.tip[1], p.tip[2], p.theta_rad[0], p.theta_rad[1], p.tilt_rad, p.planar,
             p.stage1.residual_m, p.fitted.residual_m, p.stage1.tip_error_m, p.fitted.tip_error_m,
             p.stage1.tip_error_quantised_m, p.fitted.tip_error_quantised_m, p.stage1.torch_error_rad,
             p.fitted.torch_error_rad, p.stage1.torch_error_quantised_rad, p.fitted.torch_error_quantised_rad,
             p.joint_motion_rad, t[0], t[1], t[2], t[3], t[4], t[5],
-            p.programmed.lattice_bound_m, p.programmed.interpolated_tip_error_m,
             wire.x, wire.y, wire.z, zero.x, zero.y, zero.z
+        ));
+    }
+    out
+}
+
+/// The path's states as CSV: per seam keyframe its pass, time, nearest seam point, the
+/// wire tip's distance from the seam, the wire's angle and the ticks.
+pub fn path_csv(plan: &WeldPlan) -> String {
+    let mut out = String::from(
+        "pass,time_s,s_m,distance_m,wire_rad,base,shoulder,elbow,wrist_roll,wrist_pitch,gripper\n",
+    );
+    for s in &plan.path.states {
+        let t = s.ticks;
+        out.push_str(&format!(
+            "{},{},{},{:e},{:e},{},{},{},{},{},{}\n",
+            s.pass, s.time_s, s.s_m, s.distance_m, s.wire_rad, t[0], t[1], t[2], t[3], t[4], t[5]
         ));
     }
     out
@@ -30,16 +45,14 @@ pub fn points_csv(job: &WeldJob, plan: &WeldPlan) -> String {
 
 /// What the headline's quantities are, for the text beside its table: one name for each,
 /// as the rows and the charts use it.
-pub const TERMS: &str = "What the weld's numbers measure (all in mm, by forward kinematics). At the seam keyframes (written ticks): the wire tip's distance from its seam point. Between seam keyframes (commanded states): the wire tip's largest distance from the seam at every state the servos are commanded through between two consecutive seam keyframes, each servo linear in ticks and rounded to the nearest tick as it is streamed; these two decide the verdict. Between seam keyframes (ticks interpolated without rounding): the same motion with fractional ticks, 8 samples a motion, the measure the planner's tick choice prices; the servos cannot execute fractional ticks, so it is not the verdict's. Lattice bound: the least tip error of any tick vector in a keyframe's searched box. Continuous fit: the fitted angles before rounding to ticks.";
+pub const TERMS: &str = "What the weld's numbers measure (all in mm, by forward kinematics of whole ticks). Path error: the wire tip's distance from the seam curve at every state the servos are commanded through along the seam (each servo linear in ticks between keyframes, rounded to the nearest tick; the program's seam keyframes are one-tick steps, so these are its keyframes); it decides the verdict with the wire's angle from the torch direction (inside the cone, with one) and the travel speed. Best tube: the least error any chain of one-tick steps achieves over a pass, which the path has. Seam points: the fitted pose of each point alone, before and after rounding to ticks.";
 
-/// The weld's headline numbers for its page, in mm throughout: the verdict against the
-/// tolerance first, the wire tip at the seam keyframes and between them (the commanded
-/// states, then the ticks interpolated without rounding), the lattice bound, the
-/// continuous fit, the residual of stage 1 and of the fit, the seam, the program's
-/// length and the fit's work. [`TERMS`] says what each measures.
+/// The weld's headline numbers for its page, in mm throughout: the verdict first, the
+/// path error, the best tube, the wire angle, the travel speed, the seam points' fit, the
+/// residual of stage 1 and of the fit, the seam, the program's length and the fit's
+/// work. [`TERMS`] says what each measures.
 pub fn headline(job: &WeldJob, plan: &WeldPlan) -> Vec<(String, String)> {
     let v = &plan.verdict;
-    let g = &plan.programmed;
     let mm = |m: f64| m * 1e3;
     vec![
         (
@@ -51,41 +64,39 @@ pub fn headline(job: &WeldJob, plan: &WeldPlan) -> Vec<(String, String)> {
             format!("{:.3} mm", mm(v.tolerance_m)),
         ),
         (
-            "at the seam keyframes (written ticks): keyframes over the tolerance; max / rms"
-                .to_string(),
+            "path error (every commanded state): max / rms".to_string(),
             format!(
-                "{} of {}; {:.3} / {:.3} mm",
-                v.points_over_tolerance,
-                v.points,
-                mm(v.worst_at_points_m),
-                mm(g.programmed_tip_error_m.rms)
-            ),
-        ),
-        (
-            "between seam keyframes (commanded states): motions over the tolerance; max"
-                .to_string(),
-            format!(
-                "{} of {}; {:.3} mm ({} states)",
-                v.segments_over_tolerance,
-                v.segments,
+                "{:.3} / {:.3} mm over {} states",
                 mm(v.worst_between_m),
+                mm(v.rms_m),
                 v.states
             ),
         ),
         (
-            "between seam keyframes (ticks interpolated without rounding): max / rms".to_string(),
-            format!(
-                "{:.3} / {:.3} mm",
-                mm(g.interpolated_tip_error_m.max),
-                mm(g.interpolated_tip_error_m.rms)
-            ),
+            "best tube the ticks allow (widest pass)".to_string(),
+            format!("{:.3} mm", mm(plan.path.best_tube_m)),
         ),
         (
-            "lattice bound at the seam keyframes: max".to_string(),
-            format!("{:.3} mm", mm(g.lattice_bound_m.max)),
+            "wire from the torch direction: max".to_string(),
+            if job.cone_rad > 0.0 {
+                format!(
+                    "{:.2}° (cone {:.1}°, {} states outside)",
+                    v.worst_wire_rad.to_degrees(),
+                    job.cone_rad.to_degrees(),
+                    v.states_outside_cone
+                )
+            } else {
+                format!("{:.2}° (no cone: weighed)", v.worst_wire_rad.to_degrees())
+            },
         ),
         (
-            "continuous fit at the seam keyframes: max".to_string(),
+            "travel speed".to_string(),
+            v.travel_words()
+                .trim_start_matches("travel speed ")
+                .to_string(),
+        ),
+        (
+            "seam points, the fitted angles: max".to_string(),
             format!("{:.2e} mm", mm(plan.fitted.tip_error_m.max)),
         ),
         (

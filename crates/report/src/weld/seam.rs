@@ -112,17 +112,6 @@ fn tolerance_line(job: &WeldJob, plan: &WeldPlan) -> Series {
     )
 }
 
-/// The note of a log axis whose data hold zeros.
-fn zeros_note(c: &Chart) -> Option<String> {
-    let zeros = c
-        .series
-        .iter()
-        .flat_map(|s| &s.points)
-        .filter(|p| p.1 <= 0.0)
-        .count();
-    (zeros > 0).then(|| format!("Log axis: {zeros} values of exactly 0 are not drawn."))
-}
-
 /// `(s, v)` in metres as millimetres (both).
 fn mm(points: &[(f64, f64)]) -> Vec<(f64, f64)> {
     points.iter().map(|&(s, v)| (s * 1e3, v * 1e3)).collect()
@@ -147,16 +136,16 @@ fn error_axis_top(series: &[&[(f64, f64)]], tol_mm: f64) -> f64 {
     top * 1.08
 }
 
-/// The wire tip's error at the seam keyframes along the seam on a linear mm axis from 0,
-/// against the tolerance: with the written ticks (what the servos are commanded) and with
-/// stage 1's ticks (the best of 3⁵ around its angles), the error of the angles before
-/// rounding to ticks in a note (it is orders of magnitude smaller); and θ along the seam.
+/// The wire tip's error along the seam on a linear mm axis from 0, against the
+/// tolerance: the fitted pose of each seam point rounded to ticks (stage 1's and the
+/// fit's: what a keyframe at that point alone would give), the error of the angles before
+/// rounding in a note (it is orders of magnitude smaller); and θ along the seam.
 pub fn errors(job: &WeldJob, plan: &WeldPlan, d: &SeamSeries) -> [Chart; 2] {
     let stage1 = mm(&d.stage1_tip_ticks_m);
-    let written = mm(&d.programmed_tip_m);
-    let top = error_axis_top(&[&stage1, &written], job.tolerance_m * 1e3);
+    let fitted = mm(&d.final_tip_ticks_m);
+    let top = error_axis_top(&[&stage1, &fitted], job.tolerance_m * 1e3);
     let mut tip = chart(
-        format!("{}: wire-tip error at the seam keyframes", job.name),
+        format!("{}: wire-tip error of each seam point's pose in ticks", job.name),
         "s: along the seam [mm]",
         "wire tip to seam point [mm]",
         vec![
@@ -167,8 +156,8 @@ pub fn errors(job: &WeldJob, plan: &WeldPlan, d: &SeamSeries) -> [Chart; 2] {
                 1,
             ),
             series(
-                "written ticks (what the servos are commanded)",
-                written,
+                "fit, ticks (best of 3⁵ around its angles)",
+                fitted,
                 SeriesStyle::Line,
                 3,
             ),
@@ -178,7 +167,7 @@ pub fn errors(job: &WeldJob, plan: &WeldPlan, d: &SeamSeries) -> [Chart; 2] {
     );
     tip.y_range = Some((0.0, top));
     tip.notes.push(format!(
-        "Before rounding to ticks (the angles): stage 1 at most {:.3} mm, the fit at most {:.1e} mm.",
+        "Before rounding to ticks (the angles): stage 1 at most {:.3} mm, the fit at most {:.1e} mm. The program follows the path of the path-error chart instead.",
         plan.stage1.tip_error_m.max * 1e3,
         plan.fitted.tip_error_m.max * 1e3
     ));
@@ -201,46 +190,45 @@ pub fn errors(job: &WeldJob, plan: &WeldPlan, d: &SeamSeries) -> [Chart; 2] {
     [tip, theta]
 }
 
-/// The name of the programmed-error chart's series of the motion to the next keyframe.
-pub const INTERPOLATED_SERIES: &str =
-    "to the next keyframe, ticks interpolated without rounding (max)";
+/// The name of the path-error chart's series of the commanded states.
+pub const PATH_SERIES: &str = "every commanded state (written ticks)";
 
-/// The programmed tip error along the seam against the tolerance (log axis), with the
-/// best the searched box holds and the error of the ticks interpolated without rounding
-/// to the next keyframe; the worst commanded state between keyframes in a note.
+/// The path error along the seam against the tolerance (linear mm axis from 0): the wire
+/// tip's distance from the seam at every commanded state, and each pass's best tube;
+/// the worst, the RMS and the wire angle in a note.
 pub fn programmed(job: &WeldJob, plan: &WeldPlan, d: &SeamSeries) -> Chart {
+    let path = mm(&d.path_m);
+    let tube = mm(&d.best_tube_m);
+    let top = error_axis_top(&[&path, &tube], job.tolerance_m * 1e3);
     let mut c = chart(
-        format!("{}: wire-tip error as programmed in ticks", job.name),
-        "s: along the seam [mm]",
-        "wire tip to seam [mm] (log)",
+        format!("{}: path error, the wire tip at every commanded state", job.name),
+        "s: along the seam, nearest point [mm]",
+        "wire tip to seam [mm]",
         vec![
+            series(PATH_SERIES, path, SeriesStyle::Points, 3),
             series(
-                "least in the searched box (lattice bound)",
-                mm(&d.lattice_bound_m),
-                SeriesStyle::Hollow,
-                1,
-            ),
-            series(
-                "at the keyframes (ticks)",
-                mm(&d.programmed_tip_m),
-                SeriesStyle::Points,
-                3,
-            ),
-            series(
-                INTERPOLATED_SERIES,
-                mm(&d.interpolated_tip_m),
+                "best tube the ticks allow (per pass)",
+                tube,
                 SeriesStyle::Line,
-                0,
+                1,
             ),
             tolerance_line(job, plan),
         ],
         false,
     );
-    c.y_log = true;
+    c.y_range = Some((0.0, top));
+    let v = &plan.verdict;
     c.notes.push(format!(
-        "Between seam keyframes the commanded states (whole ticks) put the wire tip up to {:.3} mm off the seam (the verdict).",
-        plan.verdict.worst_between_m * 1e3
+        "{} commanded states: worst {:.3} mm, RMS {:.3} mm off the seam; the wire at most {:.2}° from the torch direction{}.",
+        v.states,
+        v.worst_between_m * 1e3,
+        v.rms_m * 1e3,
+        v.worst_wire_rad.to_degrees(),
+        if job.cone_rad > 0.0 {
+            format!(" (cone {:.1}°)", job.cone_rad.to_degrees())
+        } else {
+            String::new()
+        }
     ));
-    c.notes.extend(zeros_note(&c));
     c
 }
