@@ -1,8 +1,9 @@
 //! The weld solver on a 500-point seam: all three stages (the sweep, the branch choice
 //! and the Clarabel fit), and the fit alone; and the three stages with a 5° cone around the
-//! torch (the fit then also optimises the wire tilt); and the three stages plus the tick
-//! choice (the exact tick search per point and the DP along the seam), without and with
-//! the cone. Targets: ≤ 50 ms for the three stages; ≤ 500 ms with the cone and the ticks.
+//! torch (the fit then also optimises the wire tilt). Then a whole plan of a 100 mm line
+//! seam (the stages, the path search on the tick lattice, the approach and the retreat,
+//! the verdict) with a 5° cone and without, and the seam's path search alone. Targets:
+//! ≤ 50 ms for the three stages; ≤ 1 s for the plan of the 100 mm seam with the cone.
 
 use std::hint::black_box;
 
@@ -68,18 +69,6 @@ fn weld(c: &mut Criterion) {
         )
         .expect("the bench job is valid")
     };
-    for (name, s, j) in [
-        ("three_stages_and_ticks", settings, job(0.0)),
-        ("three_stages_and_ticks_cone_5deg", cone, job(5.0)),
-    ] {
-        g.bench_function(name, |b| {
-            b.iter(|| {
-                let sol = solve(&arm, black_box(&points), &s);
-                let nodes: Vec<FitNode> = sol.fitted.iter().flatten().copied().collect();
-                black_box(planning::weld::ticks::choose_pass(&arm, &j, &nodes))
-            })
-        });
-    }
     let passes = solved.passes.clone();
     let fit_settings = FitSettings {
         stick_out_m: 0.03,
@@ -89,6 +78,38 @@ fn weld(c: &mut Criterion) {
         b.iter(|| {
             let mut nodes = start.clone();
             black_box(Fit::new(&arm, fit_settings, &passes).run(&mut nodes))
+        })
+    });
+    g.finish();
+    // The whole plan of a 100 mm seam, and its path search alone.
+    let mut g = c.benchmark_group("weld_100mm_seam");
+    g.sample_size(10);
+    for cone_deg in [5.0, 0.0] {
+        let j = job(cone_deg);
+        g.bench_function(format!("plan_cone_{cone_deg}deg"), |b| {
+            b.iter(|| {
+                black_box(
+                    planning::weld::plan::plan(&arm, black_box(&j), &Default::default(), "bench")
+                        .expect("the bench job plans"),
+                )
+            })
+        });
+    }
+    let j = job(5.0);
+    let planned = planning::weld::plan::plan(&arm, &j, &Default::default(), "bench")
+        .expect("the bench job plans");
+    let fk = arm::ticks::TickFk::new(&arm);
+    let first = planned.path.states[0].ticks;
+    let seeds = [[first[0], first[1], first[2], first[3], first[4]]];
+    g.bench_function("path_search_cone_5deg", |b| {
+        b.iter(|| {
+            black_box(planning::weld::path::seam_path(
+                &fk,
+                &j,
+                0.0,
+                j.seam.length(),
+                black_box(&seeds),
+            ))
         })
     });
     g.finish();

@@ -232,7 +232,10 @@ fn weld_paths_keep_the_wire_tip_on_the_seam_at_every_commanded_state() {
         assert!(worst <= job.tolerance_m, "{name}: {worst} m off the seam");
         if job.cone_rad > 0.0 {
             assert!(worst <= 0.0015, "{name}: {worst} m off the seam");
-            assert!(worst_wire <= job.cone_rad + 1e-12, "{name}: wire {worst_wire} rad");
+            assert!(
+                worst_wire <= job.cone_rad + 1e-12,
+                "{name}: wire {worst_wire} rad"
+            );
         }
         for r in &runs {
             let (a, b) = (r[0], r[r.len() - 1]);

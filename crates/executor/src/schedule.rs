@@ -7,7 +7,9 @@
 //! joint reaches the split). T is shortened by the time the joint's own POS takes to
 //! arrive over the line, so the latency of a burst of commands does not make it late.
 //! Delays stay within 1..127 ms per tick; moves slower than 127 ms per tick are sent one
-//! POS per tick, each timed to land on the program's line.
+//! POS per tick, each timed to land on the program's line. A one-tick step (no joint
+//! moving more than one tick, as a weld path's rows) is sent 120 ms before its keyframe,
+//! so that its joints land together on the keyframe's time.
 //!
 //! SSC: no speed control; the commanded positions ([`program::commanded_at`]) are streamed,
 //! each servo's command sent only when its integer position changes, at the rate the line
@@ -24,6 +26,11 @@ use crate::ssc;
 const ARCOS_COMMAND_BYTES: usize = 9;
 /// Servo delay for moves slower than 127 ms per tick, which go one POS per tick \[ms\].
 const SLOW_STEP_MS: u8 = 10;
+/// A one-tick step (no joint moving more than a tick) slower than this is sent this long
+/// before its keyframe, each joint with its own delay, so that its joints land together
+/// \[ms\]: more than a burst of five SPEED and POS pairs takes at 9600 baud (94 ms), less
+/// than the longest delay (127 ms).
+const STEP_LEAD_MS: f64 = 120.0;
 
 /// One burst of bytes to send at a time.
 #[derive(Debug, Clone, PartialEq)]
@@ -181,8 +188,13 @@ pub fn arcos(program: &Program, baud: u32) -> Schedule {
     let mut moves = Vec::new();
     for i in 1..k.len() {
         let (a, b) = (&k[i - 1], &k[i]);
-        let t0 = a.time_s;
-        let t_ms = (b.time_s - a.time_s) * 1000.0;
+        let (mut t0, mut t_ms) = (a.time_s, (b.time_s - a.time_s) * 1000.0);
+        if program::is_step(&a.ticks, &b.ticks) && t_ms > STEP_LEAD_MS {
+            // A one-tick step: its joints are sent STEP_LEAD_MS before the keyframe, each
+            // with the delay that lands it on the keyframe's time, all together.
+            t0 = b.time_s - STEP_LEAD_MS / 1000.0;
+            t_ms = STEP_LEAD_MS;
+        }
         let mut burst = Vec::new();
         let mut later: Vec<(f64, Vec<Command>)> = Vec::new();
         for (j, sent) in speed_sent.iter_mut().enumerate() {
@@ -348,39 +360,69 @@ fn arcos_step(at_s: f64, keyframe: usize, commands: Vec<Command>) -> Step {
 
 /// The SSC schedule of `program` at `baud`: the commanded positions
 /// ([`program::commanded_at`]: linear, a half tick rounding toward the target) sampled
-/// every `1/rate_hz` s (at most what the line carries with all six servos moving) and at
-/// the middle of every move, where the servos of a one-tick step switch together; each
-/// servo sent only when its position changes, the servos of one instant in one burst.
+/// at the middle of every move (where the servos of a one-tick step switch together; of
+/// moves shorter than the line time of a full update, the first) and every `1/rate_hz` s
+/// between them (at most what the line carries with all six servos moving); each servo
+/// sent only when its position changes, the servos of one instant in one burst.
 pub fn ssc(program: &Program, baud: u32, rate_hz: f64) -> Schedule {
     let k = &program.keyframes;
     let full_update_s = transmit_time_s(3 * SERVO_COUNT, baud);
     let dt = (1.0 / rate_hz.max(1e-3)).max(full_update_s);
     let end = program.duration_s();
-    let mut times: Vec<f64> = Vec::new();
+    // Each instant with the move it falls in and the fraction of that move (exactly ½ at
+    // a middle, where a float from the times could fall a hair short).
+    let at = |t: f64| -> (f64, usize, f64) {
+        let i = k.partition_point(|f| f.time_s <= t);
+        let s = if i == 0 || i >= k.len() {
+            0.0
+        } else {
+            (t - k[i - 1].time_s) / (k[i].time_s - k[i - 1].time_s)
+        };
+        (t, i, s)
+    };
+    // The middles first, each a full update after the one before; then the samples every
+    // dt that leave a full update to the middles on both sides.
+    let mut middles: Vec<(f64, usize, f64)> = Vec::new();
+    for i in 1..k.len() {
+        let t = 0.5 * (k[i - 1].time_s + k[i].time_s);
+        if middles.last().is_none_or(|m| t >= m.0 + full_update_s) {
+            middles.push((t, i, 0.5));
+        }
+    }
+    let mut times: Vec<(f64, usize, f64)> = Vec::new();
     let mut n = 0u64;
     loop {
         let t = (n as f64 * dt).min(end);
-        times.push(t);
+        let m = middles.partition_point(|m| m.0 < t);
+        let clear =
+            |j: Option<&(f64, usize, f64)>| j.is_none_or(|m| (m.0 - t).abs() >= full_update_s);
+        if (t >= end
+            || clear(middles.get(m)) && clear(m.checked_sub(1).and_then(|j| middles.get(j))))
+            && times
+                .last()
+                .is_none_or(|l| t >= l.0 + full_update_s || t >= end)
+        {
+            times.push(at(t));
+        }
         if t >= end {
             break;
         }
         n += 1;
     }
-    times.extend(k.windows(2).map(|w| 0.5 * (w[0].time_s + w[1].time_s)));
-    times.sort_by(f64::total_cmp);
-    times.dedup();
+    times.extend(middles);
+    times.sort_by(|a, b| {
+        a.0.total_cmp(&b.0)
+            .then(a.1.cmp(&b.1))
+            .then(a.2.total_cmp(&b.2))
+    });
     let mut steps = Vec::new();
     let mut last: [Option<u8>; SERVO_COUNT] = [None; SERVO_COUNT];
-    for t in times {
-        let i = k.partition_point(|f| f.time_s <= t);
+    for (t, i, s) in times {
         let ticks = match k.len() {
             0 => break,
             _ if i == 0 => k[0].ticks,
             len if i >= len => k[len - 1].ticks,
-            _ => {
-                let (a, b) = (&k[i - 1], &k[i]);
-                program::commanded_at(&a.ticks, &b.ticks, (t - a.time_s) / (b.time_s - a.time_s))
-            }
+            _ => program::commanded_at(&k[i - 1].ticks, &k[i].ticks, s),
         };
         let keyframe = i.min(k.len().saturating_sub(1));
         let mut pairs = Vec::new();

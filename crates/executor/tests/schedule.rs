@@ -160,8 +160,23 @@ fn ssc_schedule_fits_the_line_and_sends_only_changes() {
                 "servo {s} resent an unchanged position"
             );
             last[usize::from(s)] = Some(pos);
-            let expect = p.ticks_at(st.at_s)[usize::from(s)].round();
-            assert_eq!(f64::from(pos), expect.min(254.0));
+            // The nearest tick of the linear command (at a half tick, within rounding of
+            // the time, either neighbour: the schedule sends the one toward the target).
+            let v = p.ticks_at(st.at_s)[usize::from(s)];
+            let tie = (v - v.floor() - 0.5).abs() < 1e-9;
+            let expect = if tie && f64::from(pos) == v.ceil() {
+                v.ceil()
+            } else if tie {
+                v.floor()
+            } else {
+                v.round()
+            };
+            assert_eq!(
+                f64::from(pos),
+                expect.min(254.0),
+                "servo {s} at {} s: {v}",
+                st.at_s
+            );
         }
     }
     // The last keyframe is sent exactly.
@@ -337,5 +352,104 @@ fn random_programs_run_as_written_at_9600_and_fit_when_slowed() {
                 assert!(worst <= bound, "case {case} at {baud}: {worst} s");
             }
         }
+    }
+}
+
+/// The committed weld programs, whose seam, approach and retreat are chains of one-tick
+/// steps, through both schedules at the default 9600 baud. Over SSC each step's changed
+/// servos go in one burst, and replaying the bursts in order commands exactly the
+/// program's rows at every step. Over ARCOS the program fits the line and the servos as
+/// written; each step's POS name exactly its changed joints, and on the servers' model
+/// every changed joint lands on its tick before the next row is due, the joints of a step
+/// within the line time of their POS commands of each other.
+#[test]
+fn a_weld_program_of_steps_is_commanded_through_exactly_its_rows() {
+    let arm = Arm::nominal();
+    for name in ["weld-line-cone", "weld-arc-cone", "weld-line", "weld-arc"] {
+        let path = format!("{}/../../programs/{name}.csv", env!("CARGO_MANIFEST_DIR"));
+        let program = Program::read(std::path::Path::new(&path), &arm).unwrap();
+        let k = &program.keyframes;
+        let steps: Vec<usize> = (1..k.len())
+            .filter(|&i| {
+                program::is_step(&k[i - 1].ticks, &k[i].ticks) && k[i - 1].ticks != k[i].ticks
+            })
+            .collect();
+        assert!(steps.len() > 30, "{name}: {} steps", steps.len());
+        let changed = |i: usize| -> Vec<(usize, u8)> {
+            (0..6)
+                .filter(|&j| k[i - 1].ticks[j] != k[i].ticks[j])
+                .map(|j| (j, k[i].ticks[j]))
+                .collect()
+        };
+        // SSC.
+        let ssc = schedule::ssc(&program, 9600, f64::INFINITY);
+        assert!(ssc.line_utilisation() < 0.5, "{name}");
+        let mut state = [None; 6];
+        let mut at_end_of: Vec<[Option<u8>; 6]> = vec![[None; 6]; k.len()];
+        for st in &ssc.steps {
+            for &(s, p) in &st.ssc {
+                state[usize::from(s)] = Some(p);
+            }
+            at_end_of[st.keyframe] = state;
+        }
+        for &i in &steps {
+            let bursts: Vec<_> = ssc.steps.iter().filter(|s| s.keyframe == i).collect();
+            assert_eq!(bursts.len(), 1, "{name}: keyframe {i} ({})", k[i].label);
+            let sent: Vec<(usize, u8)> = bursts[0]
+                .ssc
+                .iter()
+                .map(|&(s, p)| (usize::from(s), p))
+                .collect();
+            assert_eq!(sent, changed(i), "{name}: keyframe {i}");
+            assert_eq!(at_end_of[i], k[i].ticks.map(Some), "{name}: keyframe {i}");
+            // Sent at the middle of the move, where the commanded ticks switch.
+            let mid = 0.5 * (k[i - 1].time_s + k[i].time_s);
+            assert!((bursts[0].at_s - mid).abs() < 1e-9, "{name}: keyframe {i}");
+        }
+        // ARCOS.
+        let fitted = schedule::arcos_fitted(&program, &arm, 9600).unwrap();
+        assert_eq!(fitted.factor, 1.0, "{name}: {}", fitted.as_written);
+        let sched = fitted.schedule;
+        let moved = servers::servers(k[0].ticks, &servers::deliver(&sched));
+        let mut worst_spread = 0.0f64;
+        for &i in &steps {
+            let mut pos: Vec<(usize, u8)> = sched
+                .steps
+                .iter()
+                .filter(|s| s.keyframe == i)
+                .flat_map(|s| s.commands.iter())
+                .filter_map(|c| match *c {
+                    Command::ArmPos { joint, position } => Some((usize::from(joint) - 1, position)),
+                    _ => None,
+                })
+                .collect();
+            pos.sort_unstable();
+            assert_eq!(pos, changed(i), "{name}: keyframe {i}");
+            let (t0, t1) = (k[i - 1].time_s, k[i].time_s);
+            let landed: Vec<f64> = changed(i)
+                .iter()
+                .map(|&(j, p)| {
+                    moved
+                        .iter()
+                        .find(|s| s.joint == j && s.position == p && s.time_s > t0 - 1e-9)
+                        .map_or(f64::INFINITY, |s| s.time_s)
+                })
+                .collect();
+            let next = k.get(i + 1).map_or(f64::INFINITY, |n| n.time_s);
+            let spread = landed.iter().copied().fold(0.0, f64::max)
+                - landed.iter().copied().fold(f64::INFINITY, f64::min);
+            let line = transmit_time_s(9 * landed.len(), 9600);
+            assert!(
+                landed.iter().all(|&t| t <= t1.max(t0) + 0.02 && t < next),
+                "{name}: keyframe {i} at {t1} s: {landed:?}"
+            );
+            assert!(spread <= line + 1e-9, "{name}: keyframe {i}: {spread} s");
+            worst_spread = worst_spread.max(spread);
+        }
+        eprintln!(
+            "{name}: {} steps; over ARCOS the joints of a step land at most {:.1} ms apart",
+            steps.len(),
+            worst_spread * 1e3
+        );
     }
 }

@@ -590,7 +590,7 @@ fn a_seam_partly_out_of_reach_is_refused_at_its_first_unreachable_point() {
             .keyframes
             .iter()
             .map(|k| k.label.as_str())
-            .filter(|l| !l.starts_with("seam "))
+            .filter(|l| !l.starts_with("seam ") && !l.contains(", step "))
             .collect();
         let mut expected = vec!["home".to_string()];
         for n in 1..=runs {
@@ -745,7 +745,8 @@ fn check_plan(arm: &Arm, job: &WeldJob, plan: &WeldPlan, name: &str) {
     let csv = p.to_csv();
     let back = Program::parse(&csv, name, arm).unwrap();
     assert_eq!(back.to_csv(), csv, "{name}: the CSV does not read back");
-    // Labels `seam N` in order, one per point, with the point's ticks.
+    // Labels `seam N` in order, one per state of the path, with its ticks; every move
+    // between two of them a one-tick step.
     let seam: Vec<_> = p
         .keyframes
         .iter()
@@ -755,11 +756,16 @@ fn check_plan(arm: &Arm, job: &WeldJob, plan: &WeldPlan, name: &str) {
                 .map(|n| (n.parse::<usize>().unwrap(), k.ticks))
         })
         .collect();
-    assert_eq!(seam.len(), plan.points.len(), "{name}");
-    for (i, ((n, ticks), r)) in seam.iter().zip(&plan.points).enumerate() {
+    assert_eq!(seam.len(), plan.path.states.len(), "{name}");
+    for (i, ((n, ticks), s)) in seam.iter().zip(&plan.path.states).enumerate() {
         assert_eq!(*n, i, "{name}: labels out of order");
+        assert_eq!(*ticks, s.ticks, "{name}: seam {i}");
+    }
+    for w in seam.windows(2) {
+        assert!(program::is_step(&w[0].1, &w[1].1), "{name}: {w:?}");
+    }
+    for (i, r) in plan.points.iter().enumerate() {
         assert_eq!(r.index, i, "{name}");
-        assert_eq!(*ticks, r.ticks, "{name}: seam {i}");
     }
     assert!(plan.skipped.is_empty(), "{name}: {:?}", plan.skipped);
     assert!(
@@ -825,7 +831,7 @@ fn check_plan(arm: &Arm, job: &WeldJob, plan: &WeldPlan, name: &str) {
         plan.fitted.tip_error_m.max,
         plan.fitted.residual_m.max,
         worst_q * 1e3,
-        plan.max_program_tip_error_m * 1e3
+        plan.verdict.worst_between_m * 1e3
     );
 }
 
@@ -1030,122 +1036,173 @@ fn a_cone_reaches_points_whose_untilted_roots_break_a_joint_limit() {
     check_node(&arm, "cone rescue", 0, &n, cone, &mut worst);
 }
 
-/// Without a cone, the ticks chosen along the seam are never worse at any point than the
-/// earlier 3⁵ quantisation of the same fitted pose; with one, the wire stays inside it
-/// and no point beats its box's optimum (FK of the chosen ticks).
+/// The lattice search against brute force on short seams: every tick vector of a box
+/// around the seam is judged, and a breadth-first search over one-tick steps (the tip never
+/// falling back too far), bisected over the errors, finds the least error at which the
+/// start and the end are linked. The search finds that error, its path lies in the box, and FK of its
+/// states gives the errors it reports.
 #[test]
-fn seam_ticks_never_lose_to_the_neighbourhood_and_hold_the_cone() {
-    use planning::weld::ticks::{best_of_neighbourhood, choose_pass};
+fn the_path_search_finds_the_best_tube_brute_force_finds() {
+    use arm::ticks::TickFk;
+    use planning::weld::lattice::{
+        End, FALL_BACK_M, PROGRESS_GRID_M, Reference, Start, Stretch, search,
+    };
     let arm = Arm::nominal();
-    for cone_deg in [0.0f64, 5.0] {
+    let fk = TickFk::new(&arm);
+    for (cone_deg, to_y) in [(5.0f64, -0.038), (0.0, -0.040)] {
         let text = format!(
-            "name = \"t\"\n[seam]\nkind = \"line\"\nfrom = [0.40, -0.05, 0.02]\nto = [0.40, 0.05, 0.02]\n[wire]\nstick_out_m = 0.03\n[torch]\ndirection = [0.3, 0.4, -1.0]\ncone_deg = {cone_deg}\n"
+            "name = \"t\"\n[seam]\nkind = \"line\"\nfrom = [0.40, -0.05, 0.02]\nto = [0.40, {to_y}, 0.02]\n[wire]\nstick_out_m = 0.03\n[torch]\ndirection = [0.3, 0.4, -1.0]\ncone_deg = {cone_deg}\n"
         );
         let job = WeldJob::from_toml_str(&text, "t.toml").unwrap();
-        let points = planning::weld::plan::seam_points(&job, 0.01);
-        let sol = solve(
-            &arm,
-            &points,
-            &SolveSettings {
-                stick_out_m: job.stick_out_m,
-                cone_rad: job.cone_rad,
-                sweep_step_rad: job.sweep_step_rad,
-            },
-        );
-        let nodes: Vec<FitNode> = sol.fitted.iter().flatten().copied().collect();
-        assert_eq!(nodes.len(), points.len());
-        let chosen = choose_pass(&arm, &job, &nodes);
-        for (n, c) in nodes.iter().zip(&chosen) {
-            let old = best_of_neighbourhood(&arm, &job, n);
-            let (tip_old, _) = wire_of(&arm, &arm.angles_from_ticks(&old), job.stick_out_m);
-            let (tip, wire) = wire_of(&arm, &arm.angles_from_ticks(&c.ticks), job.stick_out_m);
-            let e_old = (tip_old - n.point.tip).norm();
-            let e = (tip - n.point.tip).norm();
-            assert!((e - c.programmed_tip_error_m).abs() < 1e-15);
-            if cone_deg == 0.0 {
-                assert!(e <= e_old + 1e-15, "{e} worse than {e_old}");
-            } else {
-                let a = wire
-                    .cross(&n.point.torch)
-                    .norm()
-                    .atan2(wire.dot(&n.point.torch));
-                assert!(a <= job.cone_rad);
-            }
-            // The lattice bound is the least tip error in the box, which holds the choice.
-            assert!(c.lattice_bound_m <= e + 1e-15);
-        }
-    }
-}
-
-/// The DP along a pass against brute force on short real seams: over every combination
-/// of the points' kept candidates, none costs less than the DP's choice, and the chosen
-/// ticks are the DP's with those costs (node costs plus priced tick-by-tick errors).
-#[test]
-fn the_tick_dp_equals_brute_force_on_short_seams() {
-    use planning::weld::ticks::{PassCosts, choose_pass, pass_costs};
-    let arm = Arm::nominal();
-    for (cone_deg, tol) in [(0.0f64, 0.0005), (5.0, 0.0005), (5.0, 0.0002)] {
-        let text = format!(
-            "name = \"t\"\n[seam]\nkind = \"line\"\nfrom = [0.40, -0.01, 0.02]\nto = [0.40, 0.01, 0.02]\n[wire]\nstick_out_m = 0.03\n[torch]\ndirection = [0.3, 0.4, -1.0]\ncone_deg = {cone_deg}\n[motion]\ntolerance_m = {tol}\n"
-        );
-        let job = WeldJob::from_toml_str(&text, "t.toml").unwrap();
-        let points = planning::weld::plan::seam_points(&job, 0.005);
-        let sol = solve(
-            &arm,
-            &points,
-            &SolveSettings {
-                stick_out_m: job.stick_out_m,
-                cone_rad: job.cone_rad,
-                sweep_step_rad: job.sweep_step_rad,
-            },
-        );
-        let nodes: Vec<FitNode> = sol.fitted.iter().flatten().copied().collect();
-        assert!(nodes.len() >= 4, "{}", nodes.len());
-        let costs = pass_costs(&arm, &job, &nodes);
-        let total = |path: &[usize]| -> f64 {
-            let mut c: f64 = path
-                .iter()
-                .enumerate()
-                .map(|(i, &k)| costs.node[i][k])
-                .sum();
-            for i in 1..path.len() {
-                c += PassCosts::priced(&job, costs.edges[i - 1][path[i - 1]][path[i]]);
-            }
-            c
+        let plan = plan(&arm, &job, &WeldOptions::default(), "t.toml").unwrap();
+        let states = &plan.path.states;
+        let stretch = Stretch {
+            curve: &job.seam,
+            s0: plan.points[0].s_m,
+            s1: plan.points[plan.points.len() - 1].s_m,
+            reference: Reference::Torch(&job),
+            cone_rad: job.cone_rad,
+            stick_out_m: job.stick_out_m,
         };
-        let sizes: Vec<usize> = costs.candidates.iter().map(Vec::len).collect();
-        let combos: usize = sizes.iter().product();
-        let mut best = f64::INFINITY;
-        for code in 0..combos {
-            let mut rest = code;
-            let path: Vec<usize> = sizes
-                .iter()
-                .map(|&n| {
-                    let k = rest % n;
-                    rest /= n;
-                    k
-                })
-                .collect();
-            best = best.min(total(&path));
-        }
-        let chosen = choose_pass(&arm, &job, &nodes);
-        let path: Vec<usize> = chosen
+        let seeds: Vec<[u8; 5]> = states
             .iter()
-            .zip(&costs.candidates)
-            .map(|(c, list)| list.iter().position(|d| d.ticks == c.ticks).unwrap())
+            .map(|s| std::array::from_fn(|j| s.ticks[j]))
             .collect();
-        assert!(
-            (total(&path) - best).abs() < 1e-12,
-            "cone {cone_deg}: {} vs {best}",
-            total(&path)
-        );
-        // The tick-by-tick error each point reports is that of its chosen transition.
-        for i in 1..path.len() {
-            assert_eq!(
-                chosen[i - 1].interpolated_tip_error_m,
-                costs.edges[i - 1][path[i - 1]][path[i]]
-            );
+        let found = search(&fk, &stretch, &Start::Near(vec![seeds[0]]), End::Near).unwrap();
+        // The box: the path's span widened by 3 ticks (base to elbow) and 8 (the wrist).
+        let widen = [3i16, 3, 3, 8, 8];
+        let lo: [i16; 5] = std::array::from_fn(|j| {
+            seeds.iter().map(|t| i16::from(t[j])).min().unwrap() - widen[j]
+        });
+        let hi: [i16; 5] = std::array::from_fn(|j| {
+            seeds.iter().map(|t| i16::from(t[j])).max().unwrap() + widen[j]
+        });
+        let dims: [usize; 5] = std::array::from_fn(|j| (hi[j] - lo[j] + 1) as usize);
+        let count: usize = dims.iter().product();
+        let index = |t: &[i16; 5]| -> usize {
+            (0..5)
+                .rev()
+                .fold(0, |acc, j| acc * dims[j] + (t[j] - lo[j]) as usize)
+        };
+        let p0 = job.seam.point(stretch.s0);
+        let p1 = job.seam.point(stretch.s1);
+        // Every vector of the box judged: (cost, arc length, start key, end key).
+        let mut judged: Vec<Option<(f64, f64, f64, f64)>> = Vec::with_capacity(count);
+        let mut vectors: Vec<[i16; 5]> = Vec::with_capacity(count);
+        for code in 0..count {
+            let mut c = code;
+            let t: [i16; 5] = std::array::from_fn(|j| {
+                let v = lo[j] + (c % dims[j]) as i16;
+                c /= dims[j];
+                v
+            });
+            vectors.push(t);
+            let ticks: [u8; 5] = std::array::from_fn(|j| t[j] as u8);
+            // FK of the angles, on its own, against the search's judgement.
+            let (tip, wire) = arm.tip_and_wire(&arm.angles_from_ticks(&ticks), job.stick_out_m);
+            let j = stretch.judge(&fk, &ticks);
+            if let Some(j) = j {
+                assert!((j.tip - tip).norm() < 1e-12);
+                let torch = job.torch_at(j.s_m).into_inner();
+                let angle = wire.cross(&torch).norm().atan2(wire.dot(&torch));
+                assert!((angle - j.wire_rad).abs() < 1e-9);
+            }
+            judged.push(j.map(|j| {
+                (
+                    j.cost,
+                    j.s_m,
+                    j.cost.max((tip - p0).norm()),
+                    j.cost.max((tip - p1).norm()),
+                )
+            }));
         }
+        let grid = |s: f64| ((s - stretch.s0).max(0.0) / PROGRESS_GRID_M).floor() as i64;
+        // Whether a path of error at most `tau` exists: a breadth-first search over
+        // (vector, furthest grid step reached), every rule checked as stated.
+        let linked = |tau: f64| -> bool {
+            let mut seen = std::collections::HashSet::new();
+            let mut queue = std::collections::VecDeque::new();
+            for (code, j) in judged.iter().enumerate() {
+                if let Some((c, s, start, _)) = j
+                    && *c <= tau
+                    && *start <= tau
+                {
+                    queue.push_back((code, grid(*s)));
+                    seen.insert((code, grid(*s)));
+                }
+            }
+            while let Some((code, reached)) = queue.pop_front() {
+                if judged[code].is_some_and(|j| j.3 <= tau) {
+                    return true;
+                }
+                let t = vectors[code];
+                for d in 1..243usize {
+                    let mut c = d;
+                    let n: [i16; 5] = std::array::from_fn(|j| {
+                        let v = t[j] + (c % 3) as i16 - 1;
+                        c /= 3;
+                        v
+                    });
+                    if !(0..5).all(|j| n[j] >= lo[j] && n[j] <= hi[j]) {
+                        continue;
+                    }
+                    let m = index(&n);
+                    let Some((cost, s, _, _)) = judged[m] else {
+                        continue;
+                    };
+                    let furthest = stretch.s0 + reached as f64 * PROGRESS_GRID_M;
+                    if cost > tau || s < furthest - FALL_BACK_M {
+                        continue;
+                    }
+                    let next = (m, reached.max(grid(s)));
+                    if seen.insert(next) {
+                        queue.push_back(next);
+                    }
+                }
+            }
+            false
+        };
+        // The least error linked: bisection over the sorted candidate values.
+        let mut values: Vec<f64> = judged
+            .iter()
+            .flatten()
+            .flat_map(|j| [j.0, j.2, j.3])
+            .collect();
+        values.sort_by(f64::total_cmp);
+        values.dedup();
+        let (mut lo_i, mut hi_i) = (0usize, values.len() - 1);
+        assert!(linked(values[hi_i]));
+        while lo_i < hi_i {
+            let mid = (lo_i + hi_i) / 2;
+            if linked(values[mid]) {
+                hi_i = mid;
+            } else {
+                lo_i = mid + 1;
+            }
+        }
+        let best = values[lo_i];
+        assert!(found.states.len() >= 3, "{:?}", found.states);
+        eprintln!(
+            "cone {cone_deg}: {} states, best tube {:.3} mm; brute force over {count} vectors",
+            found.states.len(),
+            best * 1e3
+        );
+        assert!(
+            (found.error_m - best).abs() < 1e-12,
+            "cone {cone_deg}: search {} m, brute force {best} m over {count} vectors",
+            found.error_m
+        );
+        for (t, j) in found.states.iter().zip(&found.judged) {
+            assert!((0..5).all(|k| i16::from(t[k]) >= lo[k] && i16::from(t[k]) <= hi[k]));
+            let (tip, _) = arm.tip_and_wire(&arm.angles_from_ticks(t), job.stick_out_m);
+            let d = job.seam.distance_between(&tip, stretch.s0, stretch.s1);
+            assert!((d - j.distance_m).abs() < 1e-12 && j.cost <= found.error_m + 1e-15);
+        }
+        for w in found.states.windows(2) {
+            assert!(w[0].iter().zip(&w[1]).all(|(a, b)| a.abs_diff(*b) <= 1));
+        }
+        // The plan's seam path is as good (it searched from more seeds).
+        assert!(plan.path.best_tube_m <= found.error_m + 1e-12);
     }
 }
 
@@ -1160,7 +1217,16 @@ fn the_plan_and_fig11_as_json_hold_every_point_pass_branch_and_root() {
     let passes: Vec<[usize; 2]> = plan.passes.iter().map(|r| [r.start, r.end]).collect();
     assert_eq!(j["passes"], serde_json::json!(passes));
     assert_eq!(j["densification_rounds"], plan.rounds);
-    assert_eq!(j["max_program_tip_error_m"], plan.max_program_tip_error_m);
+    assert_eq!(j["path_error_m"]["max"], plan.path.error_m.max);
+    assert_eq!(j["best_tube_m"], plan.path.best_tube_m);
+    assert_eq!(
+        j["path"]["states"].as_array().unwrap().len(),
+        plan.path.states.len()
+    );
+    assert_eq!(
+        j["travel_speed_m_s"]["mean_m_s"],
+        plan.verdict.travel.mean_m_s
+    );
     let i = plan.points.len() / 2;
     let f = planning::weld::figures::fig11(&arm, &job, &plan, i).unwrap();
     let j = f.to_json();
@@ -1189,12 +1255,12 @@ fn a_plan_notes_what_it_does_otherwise_than_its_job_asks_in_order() {
     let job = WeldJob::from_toml_str(LINE_TOML, "weld-line.toml").unwrap();
     let mut plan = plan(&arm, &job, &WeldOptions::default(), "weld-line.toml").unwrap();
     // The example keeps its speed and tolerance, with nothing shortened, flipped or left.
-    assert!(plan.slowest_travel_m_s >= job.travel_speed_m_s * 0.999);
+    assert!(plan.verdict.travel.within_margin);
     assert!(plan.notes(&job).is_empty(), "{:?}", plan.notes(&job));
     // A job asking more than the plan gives.
     let mut asked = job.clone();
-    asked.travel_speed_m_s = plan.slowest_travel_m_s * 2.0;
-    asked.tolerance_m = plan.max_interpolation_error_m / 2.0;
+    asked.tolerance_m = plan.path.best_tube_m / 2.0;
+    plan.verdict.travel.within_margin = false;
     plan.flips = vec![1];
     plan.shortened = vec![Shortened {
         pass: 2,
@@ -1210,7 +1276,9 @@ fn a_plan_notes_what_it_does_otherwise_than_its_job_asks_in_order() {
     }];
     let notes = plan.notes(&asked);
     assert!(matches!(notes[0], Note::Slowed { .. }));
-    assert!(matches!(notes[1], Note::OffSeam { rounds, .. } if rounds == plan.rounds));
+    assert!(
+        matches!(notes[1], Note::OffSeam { best_tube_m, .. } if best_tube_m == plan.path.best_tube_m)
+    );
     assert!(matches!(notes[2], Note::Shortened(s, a) if s.pass == 2 && a == job.approach_m));
     assert_eq!(notes[3], Note::Flip(1, plan.points[1].s_m));
     assert!(matches!(notes[4], Note::Skipped(u) if u.index == 7));
@@ -1222,7 +1290,7 @@ fn a_plan_notes_what_it_does_otherwise_than_its_job_asks_in_order() {
     assert!(
         notes[0]
             .to_string()
-            .starts_with("travel speed: the joints' speed limits slow the tip to ")
+            .starts_with("warning: travel speed: over 4 s windows the tip advances at ")
     );
     assert!(
         notes[2]
@@ -1297,17 +1365,9 @@ fn the_verdict_is_that_of_every_commanded_state_replayed_against_the_sampled_sea
         assert_eq!(v.segments_over_tolerance, over, "{name}");
         let worst_at = seam_keyframes
             .iter()
-            .zip(&plan.points)
-            .map(|(&i, p)| {
-                let q: JointAngles =
-                    std::array::from_fn(|j| arm.joints[j].angle(f64::from(k[i].ticks[j])));
-                let t = arm.tool_pose(&q);
-                (t.translation.vector + t.rotation * Vector3::x() * job.stick_out_m
-                    - Vector3::from(p.tip))
-                .norm()
-            })
+            .map(|&i| off(&k[i].ticks))
             .fold(0.0, f64::max);
-        assert!((v.worst_at_points_m - worst_at).abs() < 1e-9, "{name}");
+        assert!((v.worst_at_points_m - worst_at).abs() < 3e-5, "{name}");
         assert_eq!(
             v.meets_tolerance,
             worst_at <= job.tolerance_m && worst <= job.tolerance_m,

@@ -44,7 +44,7 @@ const KNOWN: &[(&str, &str)] = &[
     ),
     (
         "errors",
-        "The wire tip's distance from its seam point at each seam keyframe, with the written ticks and with stage 1's ticks, against the tolerance (linear, in mm); the error of the angles before rounding to ticks in a note",
+        "The wire tip's distance from its seam point for each seam point's pose alone rounded to ticks, stage 1's and the fit's, against the tolerance (linear, in mm); the error of the angles before rounding to ticks in a note",
     ),
     (
         "theta",
@@ -52,7 +52,7 @@ const KNOWN: &[(&str, &str)] = &[
     ),
     (
         "programmed-error",
-        "The wire tip's error as programmed in ticks at each seam point against the tolerance (log axis), with the best tick vector of the searched box and the ticks interpolated without rounding to the next keyframe; the worst commanded state between keyframes in a note",
+        "The path error: the wire tip's distance from the seam at every commanded state of the seam, by its nearest seam point, with each pass's best tube the ticks allow, against the tolerance (linear, in mm); the worst, the RMS and the wire's angle in a note",
     ),
     (
         "azimuths-reached",

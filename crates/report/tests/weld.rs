@@ -37,24 +37,25 @@ fn the_error_and_theta_series_are_the_plans_values_at_its_points() {
         want(&|p| p.stage1.tip_error_quantised_m * 1e3)
     );
     assert_eq!(
-        at(&tip, "written ticks (what the servos are commanded)"),
-        want(&|p| p.programmed.programmed_tip_error_m * 1e3)
+        at(&tip, "fit, ticks (best of 3⁵ around its angles)"),
+        want(&|p| p.fitted.tip_error_quantised_m * 1e3)
     );
     assert_eq!(at(&theta, "final"), want(&|p| p.theta_rad[1].to_degrees()));
     assert_eq!(
         at(&theta, "stage 1"),
         want(&|p| p.theta_rad[0].to_degrees())
     );
-    assert_eq!(
-        at(&programmed, "at the keyframes (ticks)"),
-        want(&|p| p.programmed.programmed_tip_error_m * 1e3)
-    );
-    // Tick by tick to the next keyframe: every point of a pass but its last.
-    let inner: usize = plan.passes.iter().map(|r| r.len().saturating_sub(1)).sum();
-    assert_eq!(
-        at(&programmed, report::weld::INTERPOLATED_SERIES).len(),
-        inner
-    );
+    // The path error: one value per commanded seam state, FK of its ticks.
+    let arm = arm::Arm::nominal();
+    let path = at(&programmed, report::weld::PATH_SERIES);
+    assert_eq!(path.len(), plan.path.states.len());
+    for (p, s) in path.iter().zip(&plan.path.states) {
+        let q =
+            arm.angles_from_ticks(&[s.ticks[0], s.ticks[1], s.ticks[2], s.ticks[3], s.ticks[4]]);
+        let (tip, _) = arm.tip_and_wire(&q, job.stick_out_m);
+        let d = job.seam.distance_between(&tip, 0.0, job.seam.length());
+        assert!((p.1 - d * 1e3).abs() < 1e-9 && (p.0 - s.s_m * 1e3).abs() < 1e-9);
+    }
 }
 
 #[test]
@@ -110,8 +111,8 @@ fn the_wire_tip_welds_on_the_seam() {
     let tips = wire_tip_path(&arm, &job, &plan);
     let on: Vec<_> = tips.iter().filter(|(_, w)| *w).collect();
     assert!(!on.is_empty());
-    // Welding, the tip stays within the plan's largest tick-by-tick error of the seam
-    // (with room for the 100 Hz sampling of the line between seam points).
+    // Welding, the tip stays within the path's largest error of the (straight) seam: the
+    // fractional interpolation between two steps runs on the chord between their tips.
     let seam = planning::weld::figures::seam_samples(&job, 2000);
     for (p, _) in on {
         let d = seam
@@ -119,14 +120,14 @@ fn the_wire_tip_welds_on_the_seam() {
             .map(|s| (s - p).norm())
             .fold(f64::INFINITY, f64::min);
         assert!(
-            d <= plan.programmed.interpolated_tip_error_m.max + 1e-4,
+            d <= plan.verdict.worst_between_m + 1e-4,
             "{p:?} is {d} m off the seam"
         );
     }
 }
 
 #[test]
-fn the_error_chart_plots_the_written_ticks_against_the_tolerance_on_a_linear_mm_axis() {
+fn the_error_chart_plots_the_points_in_ticks_against_the_tolerance_on_a_linear_mm_axis() {
     let (_, job, plan) = weld_line();
     let d = SeamSeries::of(&plan);
     let [tip, _] = report::weld::errors(&job, &plan, &d);
@@ -136,12 +137,12 @@ fn the_error_chart_plots_the_written_ticks_against_the_tolerance_on_a_linear_mm_
     let written = tip
         .series
         .iter()
-        .find(|s| s.name.starts_with("written ticks"))
+        .find(|s| s.name.starts_with("fit, ticks"))
         .unwrap();
     let want: Vec<(f64, f64)> = plan
         .points
         .iter()
-        .map(|p| (p.s_m * 1e3, p.programmed.programmed_tip_error_m * 1e3))
+        .map(|p| (p.s_m * 1e3, p.fitted.tip_error_quantised_m * 1e3))
         .collect();
     assert_eq!(written.points, want);
     // Every plotted value is on the axis; the tolerance is a line at its value.
@@ -170,19 +171,26 @@ fn the_error_chart_plots_the_written_ticks_against_the_tolerance_on_a_linear_mm_
     // The caption says what is plotted: the tip against the tolerance, no torch error.
     let caption = report::captions::caption(std::path::Path::new("errors.png"));
     assert!(!caption.contains("torch"), "{caption}");
-    for word in ["written ticks", "tolerance", "linear", "note"] {
+    for word in ["rounded to ticks", "tolerance", "linear", "note"] {
         assert!(caption.contains(word), "{caption}: {word}");
     }
 }
 
 #[test]
-fn the_programmed_error_chart_reads_several_values_on_its_log_axis_and_names_the_verdicts_worst() {
+fn the_path_error_chart_holds_every_state_on_its_linear_axis_and_names_the_verdicts_worst() {
     let (_, job, plan) = weld_line();
     let c = report::weld::programmed(&job, &plan, &SeamSeries::of(&plan));
-    assert!(c.y_log);
+    assert!(!c.y_log);
     let ((_, _), (y0, y1)) = c.bounds();
-    let ticks = report::log_ticks(y0, y1, 10);
-    assert!(ticks.labels.len() >= 5, "{ticks:?}");
+    assert_eq!(y0, 0.0);
+    for s in &c.series {
+        assert!(
+            s.points.iter().all(|p| p.1 >= 0.0 && p.1 <= y1),
+            "{}",
+            s.name
+        );
+    }
+    assert!(y1 >= job.tolerance_m * 1e3 && y1 >= plan.path.best_tube_m * 1e3);
     let worst = format!("{:.3} mm", plan.verdict.worst_between_m * 1e3);
     assert!(c.notes.iter().any(|n| n.contains(&worst)), "{:?}", c.notes);
 }
@@ -197,29 +205,17 @@ fn the_headline_gives_one_number_per_quantity_in_mm_each_defined() {
         &found[0].1
     };
     let mm = |m: f64| format!("{:.3} mm", m * 1e3);
-    let commanded = row("(commanded states)");
-    let interpolated = row("(ticks interpolated without rounding)");
-    assert!(
-        commanded.contains(&mm(plan.verdict.worst_between_m)),
-        "{commanded}"
+    let path = row("path error");
+    let max_rms = format!(
+        "{:.3} / {:.3} mm",
+        plan.verdict.worst_between_m * 1e3,
+        plan.verdict.rms_m * 1e3
     );
-    assert!(
-        interpolated.starts_with(&format!(
-            "{:.3}",
-            plan.programmed.interpolated_tip_error_m.max * 1e3
-        )),
-        "{interpolated}"
-    );
-    // The verdict's number between keyframes is the commanded states', and only there.
+    assert!(path.starts_with(&max_rms), "{path}");
+    assert!(row("best tube").contains(&mm(plan.path.best_tube_m)));
+    assert!(row("travel speed").contains("mm/s"));
     let verdict = row("verdict");
-    let between = mm(plan.verdict.worst_between_m);
-    assert!(verdict.contains(&between));
-    let interp = mm(plan.programmed.interpolated_tip_error_m.max);
-    if interp != between {
-        assert!(!verdict.contains(&interp) && !commanded.contains(&interp));
-    }
-    let at = format!("; {:.3} / ", plan.verdict.worst_at_points_m * 1e3);
-    assert!(row("(written ticks)").contains(&at));
+    assert!(verdict.contains(&mm(plan.verdict.worst_between_m)));
     // Lengths in mm throughout: no value in metres.
     for (k, v) in &h {
         assert!(
@@ -228,13 +224,7 @@ fn the_headline_gives_one_number_per_quantity_in_mm_each_defined() {
         );
     }
     // Each term the rows use is defined in the text beside the table.
-    for term in [
-        "At the seam keyframes (written ticks)",
-        "Between seam keyframes (commanded states)",
-        "Between seam keyframes (ticks interpolated without rounding)",
-        "Lattice bound",
-        "Continuous fit",
-    ] {
+    for term in ["Path error", "Best tube", "Seam points"] {
         assert!(report::weld::TERMS.contains(term), "{term}");
     }
 }

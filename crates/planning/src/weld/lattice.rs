@@ -17,7 +17,8 @@
 //! stretch's first point (or at a given vector) and ends within it of the last point (or
 //! at a given vector); its error is the largest over its states. The path of least error
 //! (the minimax, by a bottleneck Dijkstra search that evaluates vectors as it reaches
-//! them), then of least summed error among those, is taken. The search is exact over the
+//! them), then of least summed error among those, each state charged the least error
+//! more (no detour through states nearer the seam pays), is taken. The search is exact over the
 //! vectors linked by steps to the start's: the start's candidates are flooded out to at
 //! least the error found.
 
@@ -266,7 +267,7 @@ pub fn search(
     stretch: &Stretch,
     start: &Start,
     end: End,
-    ) -> Result<LatticePath, NoPath> {
+) -> Result<LatticePath, NoPath> {
     let offsets = steps();
     let mut store = Store::new(fk, stretch);
     let p0 = stretch.first_point();
@@ -377,14 +378,80 @@ fn flood(
     out
 }
 
+/// How far the wire tip may fall back along the stretch behind the furthest point it has
+/// reached \[m\] (that furthest point taken on a grid of [`PROGRESS_GRID_M`]): a path
+/// advances along the seam, welding no part of it twice.
+pub const FALL_BACK_M: f64 = 0.003;
+
+/// The grid the furthest point reached is taken on \[m\].
+pub const PROGRESS_GRID_M: f64 = 0.00025;
+
+/// Search states: a vector (its store id) with the furthest point reached so far, in
+/// grid steps from the stretch's start.
+#[derive(Default)]
+struct Walk {
+    ids: HashMap<u64, u32, BuildHasherDefault<KeyHasher>>,
+    vector: Vec<u32>,
+    reached: Vec<u32>,
+}
+
+impl Walk {
+    fn id(&mut self, vector: u32, reached: u32) -> u32 {
+        let n = self.vector.len() as u32;
+        let id = *self
+            .ids
+            .entry((u64::from(vector) << 32) | u64::from(reached))
+            .or_insert(n);
+        if id == n {
+            self.vector.push(vector);
+            self.reached.push(reached);
+        }
+        id
+    }
+}
+
+/// Per vector, the least furthest point of its states expanded so far: a state is
+/// dominated by an expanded one of the same vector reached no further on (states are
+/// expanded in order of their error, and falling back is judged from the furthest point).
+#[derive(Default)]
+struct Expanded(HashMap<u32, u32, BuildHasherDefault<KeyHasher>>);
+
+impl Expanded {
+    /// Whether a state of `vector` reached to `reached` is not dominated; it is then
+    /// recorded.
+    fn first_at(&mut self, vector: u32, reached: u32) -> bool {
+        let least = self.0.entry(vector).or_insert(u32::MAX);
+        if reached >= *least {
+            return false;
+        }
+        *least = reached;
+        true
+    }
+}
+
+/// The grid step of arc length `s` on `stretch`.
+fn grid(stretch: &Stretch, s: f64) -> u32 {
+    ((s - stretch.s0).max(0.0) / PROGRESS_GRID_M).floor() as u32
+}
+
+/// The furthest point after moving onto a vector at arc length `s` from `reached`, or
+/// `None` when that falls back too far.
+fn advance(stretch: &Stretch, reached: u32, s: f64) -> Option<u32> {
+    let furthest = stretch.s0 + f64::from(reached) * PROGRESS_GRID_M;
+    (s >= furthest - FALL_BACK_M).then(|| reached.max(grid(stretch, s)))
+}
+
 /// The least error of a path from `seeds` (each with its start key) to a vector whose
-/// end key is finite (bottleneck Dijkstra); `None` when no path reaches one.
+/// end key is finite (bottleneck Dijkstra over the walk's states); `None` when no path
+/// reaches one.
 fn bottleneck(
     store: &mut Store,
     seeds: &[(u32, f64)],
     offsets: &[[i8; JOINT_COUNT]],
     end_key: &impl Fn(&Joints, &Judged) -> f64,
 ) -> Option<f64> {
+    let stretch = *store.stretch;
+    let mut walk = Walk::default();
     let mut best: Vec<f64> = Vec::new();
     let mut heap = BinaryHeap::new();
     let grow = |best: &mut Vec<f64>, n: usize| {
@@ -393,20 +460,31 @@ fn bottleneck(
         }
     };
     for &(id, k) in seeds {
-        grow(&mut best, id as usize + 1);
-        if k < best[id as usize] {
-            best[id as usize] = k;
-            heap.push(Reverse((ord(k), id)));
+        let Some(j) = store.judged[id as usize] else {
+            continue;
+        };
+        let w = walk.id(id, grid(&stretch, j.s_m));
+        grow(&mut best, w as usize + 1);
+        if k < best[w as usize] {
+            best[w as usize] = k;
+            heap.push(Reverse((ord(k), w)));
         }
     }
     let mut finish = f64::INFINITY;
-    while let Some(Reverse((kb, id))) = heap.pop() {
+    let mut expanded = Expanded::default();
+    while let Some(Reverse((kb, w))) = heap.pop() {
         let k = f64::from_bits(kb);
-        if k > best[id as usize] {
+        if k > best[w as usize] {
             continue;
         }
         if k >= finish {
             break;
+        }
+        let (id, reached) = (walk.vector[w as usize], walk.reached[w as usize]);
+        // A state of the same vector reached no further on, with no more error, was
+        // expanded already: everything this one leads to, that one led to.
+        if !expanded.first_at(id, reached) {
+            continue;
         }
         let t = store.ticks[id as usize];
         if let Some(j) = store.judged[id as usize] {
@@ -420,19 +498,25 @@ fn bottleneck(
             let Some(j) = store.judged[nid as usize] else {
                 continue;
             };
-            grow(&mut best, store.ticks.len());
+            let Some(r) = advance(&stretch, reached, j.s_m) else {
+                continue;
+            };
+            let nw = walk.id(nid, r);
+            grow(&mut best, walk.vector.len());
             let nk = k.max(j.cost);
-            if nk < best[nid as usize] {
-                best[nid as usize] = nk;
-                heap.push(Reverse((ord(nk), nid)));
+            if nk < best[nw as usize] {
+                best[nw as usize] = nk;
+                heap.push(Reverse((ord(nk), nw)));
             }
         }
     }
     finish.is_finite().then_some(finish)
 }
 
-/// Among the paths of error at most `error_m`, the one of least summed cost (Dijkstra
-/// over the vectors within it), as store ids.
+/// Among the paths of error at most `error_m`, the one of least summed cost, each state
+/// charged `error_m` more (so that a detour through states nearer the seam never pays:
+/// a path is at most twice as long as the shortest within the error), by Dijkstra over
+/// the walk's states within it, as store ids.
 fn least_sum(
     store: &mut Store,
     seeds: &[(u32, f64)],
@@ -440,30 +524,47 @@ fn least_sum(
     end_key: &impl Fn(&Joints, &Judged) -> f64,
     error_m: f64,
 ) -> Vec<u32> {
+    let stretch = *store.stretch;
     let within = |j: &Judged| j.cost <= error_m;
-    let mut dist: Vec<f64> = vec![f64::INFINITY; store.ticks.len()];
-    let mut parent: Vec<u32> = vec![u32::MAX; store.ticks.len()];
+    let step_m = error_m;
+    let mut walk = Walk::default();
+    let mut dist: Vec<f64> = Vec::new();
+    let mut parent: Vec<u32> = Vec::new();
+    let grow = |dist: &mut Vec<f64>, parent: &mut Vec<u32>, n: usize| {
+        if dist.len() < n {
+            dist.resize(n, f64::INFINITY);
+            parent.resize(n, u32::MAX);
+        }
+    };
     let mut heap = BinaryHeap::new();
     for &(id, k) in seeds {
         let Some(j) = store.judged[id as usize] else {
             continue;
         };
-        if k <= error_m && within(&j) && j.cost < dist[id as usize] {
-            dist[id as usize] = j.cost;
-            heap.push(Reverse((ord(j.cost), id)));
+        let w = walk.id(id, grid(&stretch, j.s_m));
+        grow(&mut dist, &mut parent, walk.vector.len());
+        let c = j.cost + step_m;
+        if k <= error_m && within(&j) && c < dist[w as usize] {
+            dist[w as usize] = c;
+            heap.push(Reverse((ord(c), w)));
         }
     }
     let mut goal = None;
-    while let Some(Reverse((db, id))) = heap.pop() {
+    let mut expanded = Expanded::default();
+    while let Some(Reverse((db, w))) = heap.pop() {
         let d0 = f64::from_bits(db);
-        if d0 > dist[id as usize] {
+        if d0 > dist[w as usize] {
+            continue;
+        }
+        let (id, reached) = (walk.vector[w as usize], walk.reached[w as usize]);
+        if !expanded.first_at(id, reached) {
             continue;
         }
         let t = store.ticks[id as usize];
         if let Some(j) = store.judged[id as usize]
             && end_key(&t, &j) <= error_m
         {
-            goal = Some(id);
+            goal = Some(w);
             break;
         }
         for d in offsets {
@@ -471,29 +572,30 @@ fn least_sum(
                 continue;
             };
             let nid = store.id(&n);
-            if dist.len() < store.ticks.len() {
-                dist.resize(store.ticks.len(), f64::INFINITY);
-                parent.resize(store.ticks.len(), u32::MAX);
-            }
             let Some(j) = store.judged[nid as usize] else {
                 continue;
             };
             if !within(&j) {
                 continue;
             }
-            let nd = d0 + j.cost;
-            if nd < dist[nid as usize] {
-                dist[nid as usize] = nd;
-                parent[nid as usize] = id;
-                heap.push(Reverse((ord(nd), nid)));
+            let Some(r) = advance(&stretch, reached, j.s_m) else {
+                continue;
+            };
+            let nw = walk.id(nid, r);
+            grow(&mut dist, &mut parent, walk.vector.len());
+            let nd = d0 + j.cost + step_m;
+            if nd < dist[nw as usize] {
+                dist[nw as usize] = nd;
+                parent[nw as usize] = w;
+                heap.push(Reverse((ord(nd), nw)));
             }
         }
     }
     let mut path = Vec::new();
     let mut at = goal;
-    while let Some(id) = at {
-        path.push(id);
-        at = (parent[id as usize] != u32::MAX).then_some(parent[id as usize]);
+    while let Some(w) = at {
+        path.push(walk.vector[w as usize]);
+        at = (parent[w as usize] != u32::MAX).then_some(parent[w as usize]);
     }
     path.reverse();
     path

@@ -16,9 +16,9 @@ use thiserror::Error;
 
 use super::fit::{Fit, FitNode, FitReport, FitSettings, SOLVED_TOL_M};
 use super::job::WeldJob;
+use super::path::{self, PassPathReport, PathReport};
 use super::pose::{WeldPoint, wire_of};
 use super::solve::{Solution, SolveSettings, solve, stage1};
-use super::path::{self, PassPathReport, PathReport};
 use super::verdict::{Verdict, verdict};
 use crate::timing::{ceil_ms, joint_move_time};
 
@@ -542,6 +542,11 @@ pub fn plan(
     build(arm, job, &sol, skipped, rounds, max_interp, source)
 }
 
+/// The time a row of a path takes at least per servo it changes \[s\]: what the slowest
+/// line the executor drives, ARCOS at 9600 baud, needs for a SPEED and a POS of 9 bytes
+/// each (10 bits a byte), so that the joints of a step land together on time.
+pub const STEP_LINE_S_PER_SERVO: f64 = 2.0 * 9.0 * 10.0 / 9600.0;
+
 /// The non-decreasing sequence nearest `x` in least squares (pool adjacent violators).
 fn monotone(x: &[f64]) -> Vec<f64> {
     // Blocks of (mean, count), merged while a block's mean falls below the one before.
@@ -564,7 +569,7 @@ fn monotone(x: &[f64]) -> Vec<f64> {
 /// The keyframe rows of one leg of a pass (approach, seam or retreat), timed by the wire
 /// tip's progress along the leg's curve at `speed` (the progress made monotone by least
 /// squares: a state a little behind the one before shares its time slot), and never faster
-/// than the servos allow.
+/// than the servos allow or than [`STEP_LINE_S_PER_SERVO`] per servo changed.
 fn timed_rows(
     arm: &Arm,
     keyframes: &mut Vec<Keyframe>,
@@ -583,7 +588,14 @@ fn timed_rows(
         let prev = &keyframes[keyframes.len() - 1];
         let by_speed = after(t_ref, (m - m_ref) / speed);
         let (tj, _) = joint_move_time(arm, &prev.ticks, &ticks, 1.0);
-        let earliest = after(prev.time_s, ceil_ms(tj).max(0.001));
+        let changed = prev
+            .ticks
+            .iter()
+            .zip(&ticks)
+            .filter(|(a, b)| a != b)
+            .count();
+        let line = STEP_LINE_S_PER_SERVO * changed as f64;
+        let earliest = after(prev.time_s, ceil_ms(tj.max(line)).max(0.001));
         let time_s = if earliest > by_speed {
             // The servos set the pace: the speed counts on from here.
             (t_ref, m_ref) = (earliest, m);
@@ -659,20 +671,33 @@ fn build(
         }
         // The seam, then the approach onto its first state and the retreat from its last.
         let mut seeds = path::start_seeds(arm, job, first);
-        seeds.push(quantise(arm, job, &first.eval.q, &first.point.tip, &wire_of_node(first)));
-        let seam = path::seam_path(&fk, job, first.point.s_m, last.point.s_m, &seeds).map_err(
-            |e| WeldError::NoPath {
-                pass: n,
-                from_m: first.point.s_m,
-                to_m: last.point.s_m,
-                reason: e.to_string(),
-            },
-        )?;
+        seeds.push(quantise(
+            arm,
+            job,
+            &first.eval.q,
+            &first.point.tip,
+            &wire_of_node(first),
+        ));
+        let seam =
+            path::seam_path(&fk, job, first.point.s_m, last.point.s_m, &seeds).map_err(|e| {
+                WeldError::NoPath {
+                    pass: n,
+                    from_m: first.point.s_m,
+                    to_m: last.point.s_m,
+                    reason: e.to_string(),
+                }
+            })?;
         let states = seam.states();
         let (Some(&s_first), Some(&s_last)) = (states.first(), states.last()) else {
             continue;
         };
-        let q_into = quantise(arm, job, &into.eval.q, &into.point.tip, &wire_of_node(&into));
+        let q_into = quantise(
+            arm,
+            job,
+            &into.eval.q,
+            &into.point.tip,
+            &wire_of_node(&into),
+        );
         let q_out = quantise(arm, job, &out.eval.q, &out.point.tip, &wire_of_node(&out));
         let approach = path::leg(&fk, job, &s_first, into_m, q_into, false);
         let retreat = path::leg(&fk, job, &s_last, out_m, q_out, true);
@@ -686,17 +711,27 @@ fn build(
                     job.joint_speed_fraction,
                 );
                 let m = a.states.len();
-                let rows = a.states.iter().zip(&a.judged).enumerate().skip(1).map(
-                    |(k, (t, j))| {
+                let rows = a
+                    .states
+                    .iter()
+                    .zip(&a.judged)
+                    .enumerate()
+                    .skip(1)
+                    .map(|(k, (t, j))| {
                         let label = if k + 1 == m {
                             seam_label(0)
                         } else {
                             format!("approach pass {n}, step {k}")
                         };
                         (with_gripper(*t), j.s_m, label)
-                    },
+                    });
+                timed_rows(
+                    arm,
+                    &mut keyframes,
+                    rows.collect(),
+                    a.judged[0].s_m,
+                    approach_speed,
                 );
-                timed_rows(arm, &mut keyframes, rows.collect(), a.judged[0].s_m, approach_speed);
             }
             None => {
                 if into_m > 0.0 {
@@ -730,22 +765,38 @@ fn build(
             .enumerate()
             .skip(1)
             .map(|(k, (t, j))| (with_gripper(*t), j.s_m, seam_label(k)));
-        timed_rows(arm, &mut keyframes, rows.collect(), judged[0].s_m, job.travel_speed_m_s);
+        timed_rows(
+            arm,
+            &mut keyframes,
+            rows.collect(),
+            judged[0].s_m,
+            job.travel_speed_m_s,
+        );
         seam_rows += states.len();
         match &retreat {
             Some(r) => {
                 let m = r.states.len();
-                let rows = r.states.iter().zip(&r.judged).enumerate().skip(1).map(
-                    |(k, (t, j))| {
+                let rows = r
+                    .states
+                    .iter()
+                    .zip(&r.judged)
+                    .enumerate()
+                    .skip(1)
+                    .map(|(k, (t, j))| {
                         let label = if k + 1 == m {
                             format!("retreat pass {n}")
                         } else {
                             format!("retreat pass {n}, step {k}")
                         };
                         (with_gripper(*t), j.s_m, label)
-                    },
+                    });
+                timed_rows(
+                    arm,
+                    &mut keyframes,
+                    rows.collect(),
+                    r.judged[0].s_m,
+                    approach_speed,
                 );
-                timed_rows(arm, &mut keyframes, rows.collect(), r.judged[0].s_m, approach_speed);
             }
             None => {
                 let lastk = &keyframes[keyframes.len() - 1];

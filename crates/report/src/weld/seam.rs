@@ -145,7 +145,10 @@ pub fn errors(job: &WeldJob, plan: &WeldPlan, d: &SeamSeries) -> [Chart; 2] {
     let fitted = mm(&d.final_tip_ticks_m);
     let top = error_axis_top(&[&stage1, &fitted], job.tolerance_m * 1e3);
     let mut tip = chart(
-        format!("{}: wire-tip error of each seam point's pose in ticks", job.name),
+        format!(
+            "{}: wire-tip error of each seam point's pose in ticks",
+            job.name
+        ),
         "s: along the seam [mm]",
         "wire tip to seam point [mm]",
         vec![
@@ -201,7 +204,10 @@ pub fn programmed(job: &WeldJob, plan: &WeldPlan, d: &SeamSeries) -> Chart {
     let tube = mm(&d.best_tube_m);
     let top = error_axis_top(&[&path, &tube], job.tolerance_m * 1e3);
     let mut c = chart(
-        format!("{}: path error, the wire tip at every commanded state", job.name),
+        format!(
+            "{}: path error, the wire tip at every commanded state",
+            job.name
+        ),
         "s: along the seam, nearest point [mm]",
         "wire tip to seam [mm]",
         vec![
