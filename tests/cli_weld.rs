@@ -181,11 +181,12 @@ fn a_bad_job_exits_2_naming_the_file_line_and_key() {
 }
 
 /// A tolerance the tick lattice cannot meet is still planned (exit 0): the program is
-/// written and the verdict says so first, in the summary and in --json, per point too.
+/// written and the verdict says so first, with the best tube the ticks allow, in the
+/// summary and in --json, per state of the path too.
 #[test]
 fn a_tolerance_the_ticks_cannot_meet_is_planned_with_the_verdict_first() {
     let dir = scratch("shortfall");
-    let job = job_with(&dir, "tolerance_m = 0.0005", "tolerance_m = 0.0001");
+    let job = job_with(&dir, "tolerance_m = 0.0015", "tolerance_m = 0.0001");
     let csv = dir.join("tight.csv");
     let o = run(&[
         "weld",
@@ -214,27 +215,19 @@ fn a_tolerance_the_ticks_cannot_meet_is_planned_with_the_verdict_first() {
     let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(doc["tolerance_m"], serde_json::json!(0.0001));
     assert_eq!(doc["meets_tolerance"], serde_json::json!(false));
-    assert_eq!(
-        doc["points_over_tolerance"],
-        doc["programmed"]["points_over_tolerance"]
-    );
-    let over = doc["programmed"]["points_over_tolerance"].as_u64().unwrap();
-    let per_point = doc["points"]
-        .as_array()
-        .unwrap()
+    assert!(text.contains("warning: the ticks allow no path within the 0.100 mm tolerance"));
+    let over = doc["points_over_tolerance"].as_u64().unwrap();
+    let states = doc["path"]["states"].as_array().unwrap();
+    let per_state = states
         .iter()
-        .filter(|p| p["programmed"]["programmed_tip_error_m"].as_f64().unwrap() > 0.0001)
+        .filter(|p| p["distance_m"].as_f64().unwrap() > 0.0001)
         .count();
     assert!(over > 0);
-    assert_eq!(over as usize, per_point);
-    for p in doc["points"].as_array().unwrap() {
-        let g = &p["programmed"];
-        for key in [
-            "continuous_tip_error_m",
-            "lattice_bound_m",
-            "interpolated_tip_error_m",
-        ] {
-            assert!(g[key].as_f64().is_some_and(f64::is_finite), "{key}: {g}");
+    assert_eq!(over as usize, per_state);
+    assert!(doc["best_tube_m"].as_f64().unwrap() > 0.0001);
+    for s in states {
+        for key in ["time_s", "s_m", "distance_m", "wire_rad"] {
+            assert!(s[key].as_f64().is_some_and(f64::is_finite), "{key}: {s}");
         }
     }
 }

@@ -3,7 +3,6 @@
 //! - [`pick_place`]: the paper's section 6 — move objects with the gripper vertical and
 //!   the wrist roll at 0, in five steps per object, with straight vertical descents and
 //!   lifts from per-object approach heights and collision-free transfers between them.
-//! - [`ticks`]: the choice of tick vectors along a path (dynamic programming).
 //! - [`timing`]: how long a move takes at a fraction of each servo's maximum speed.
 //! - [`limits`]: joint-limit tuning — what-ifs, every limit's curve in one pass.
 //! - [`workspace`]: reachability and orientation maps over the arm's plane, in parallel.
@@ -14,7 +13,6 @@
 pub mod limits;
 pub mod path;
 pub mod pick_place;
-pub mod ticks;
 pub mod timing;
 pub mod weld;
 pub mod workspace;

@@ -1385,3 +1385,70 @@ fn the_verdict_is_that_of_every_commanded_state_replayed_against_the_sampled_sea
         assert_eq!(line.contains("NOT within"), !v.meets_tolerance, "{line}");
     }
 }
+
+/// A seam that closes (a circle) and one that turns straight back (a U two millimetres
+/// wide) are searched in open pieces and welded round, not jumped across: every move a
+/// one-tick step, the wire tip never more than the fall-back behind the furthest point
+/// reached along the seam (followed round by the verdict's own measure), within the best
+/// tube, inside the cone and at the travel speed.
+#[test]
+fn closed_and_folded_seams_are_welded_round_in_open_pieces() {
+    use planning::weld::lattice::{FALL_BACK_M, PROGRESS_GRID_M};
+    use planning::weld::path::pieces;
+    let arm = Arm::nominal();
+    let seams = [
+        (
+            "circle",
+            "kind = \"circle\"\ncenter = [0.40, 0.0, 0.05]\nradius = 0.02\nnormal = [0.0, 0.0, 1.0]",
+            2,
+        ),
+        (
+            "u",
+            "kind = \"polyline\"\npoints = [[0.40, -0.02, 0.03], [0.40, 0.02, 0.03], [0.402, -0.02, 0.03]]",
+            2,
+        ),
+        (
+            "line",
+            "kind = \"line\"\nfrom = [0.40, -0.02, 0.03]\nto = [0.40, 0.02, 0.03]",
+            1,
+        ),
+    ];
+    for (name, seam, n) in seams {
+        let text = format!(
+            "name = \"{name}\"\n[seam]\n{seam}\n[wire]\nstick_out_m = 0.03\n[torch]\ndirection = [0.3, 0.4, -1.0]\ncone_deg = 5\n[motion]\ntolerance_m = 0.0015\n"
+        );
+        let job = WeldJob::from_toml_str(&text, "t.toml").unwrap();
+        assert_eq!(pieces(&job.seam, 0.0, job.seam.length()).len(), n, "{name}");
+        let plan = plan(&arm, &job, &WeldOptions::default(), "t.toml").unwrap();
+        assert_eq!(plan.path.passes.len(), 1, "{name}");
+        assert_eq!(plan.path.passes[0].pieces, n, "{name}");
+        let states = &plan.path.states;
+        for w in states.windows(2) {
+            assert!(program::is_step(&w[0].ticks, &w[1].ticks), "{name}: {w:?}");
+        }
+        let mut furthest = f64::NEG_INFINITY;
+        for s in states {
+            assert!(
+                s.s_m >= furthest - FALL_BACK_M - PROGRESS_GRID_M - 1e-9,
+                "{name}: {} m behind {furthest} m",
+                s.s_m
+            );
+            furthest = furthest.max(s.s_m);
+        }
+        // Round the whole seam: from within the tube of its start to within it of its end.
+        let v = &plan.verdict;
+        let tube = plan.path.best_tube_m;
+        assert!(
+            states[0].s_m <= tube + 1e-9,
+            "{name}: starts at {}",
+            states[0].s_m
+        );
+        assert!(
+            furthest >= job.seam.length() - tube - 1e-9,
+            "{name}: reaches {furthest} of {}",
+            job.seam.length()
+        );
+        assert!(v.worst_between_m <= tube + 1e-12, "{name}");
+        assert!(v.meets_job, "{name}: {v}; {}", v.travel_words());
+    }
+}

@@ -103,7 +103,7 @@ impl fmt::Display for Note<'_> {
                 asked_m_s,
             } => write!(
                 f,
-                "warning: travel speed: over {:.0} s windows the tip advances at {:.2} to {:.2} mm/s (asked {:.2} mm/s, within {:.0} %)",
+                "warning: travel speed: over {:.0} s windows the tip advances at {:.2} to {:.2} mm/s (asked {:.2} mm/s ± {:.0} %)",
                 super::verdict::TRAVEL_WINDOW_S,
                 slowest_m_s * 1e3,
                 fastest_m_s * 1e3,

@@ -284,11 +284,19 @@ impl PathReport {
                 in_seam = false;
                 continue;
             }
+            let in_seam_before = in_seam;
             if !in_seam {
                 pass += 1;
                 in_seam = true;
             }
-            let m = super::verdict::measure(arm, job, &k.ticks);
+            let after = in_seam_before.then(|| {
+                states
+                    .iter()
+                    .filter(|s: &&PathState| s.pass == pass)
+                    .map(|s| s.s_m)
+                    .fold(f64::NEG_INFINITY, f64::max)
+            });
+            let m = super::verdict::measure(arm, job, &k.ticks, after);
             states.push(PathState {
                 pass,
                 time_s: k.time_s,

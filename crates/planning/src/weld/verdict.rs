@@ -35,11 +35,38 @@ pub struct Measured {
     pub wire_rad: f64,
 }
 
-/// `ticks` against `job`'s seam, by FK of their angles.
-pub fn measure(arm: &Arm, job: &WeldJob, ticks: &Ticks) -> Measured {
+/// How far ahead of the furthest point a pass has reached the nearest point of its next
+/// state is looked for \[m\]: the states of a pass follow the seam, so a seam that closes
+/// or folds on itself is followed round, not jumped across.
+pub const FOLLOW_WINDOW_M: f64 = 0.01;
+
+/// `ticks` against `job`'s seam, by FK of their angles: the distance from the whole seam;
+/// the arc length of the nearest point from the furthest point the pass has reached
+/// (`furthest`), back by as much as a path may fall behind it
+/// ([`super::lattice::FALL_BACK_M`] on its grid) and ahead by [`FOLLOW_WINDOW_M`]; or, for
+/// a pass's first state, anywhere (the lowest where the seam passes within a millimetre
+/// of the nearest twice).
+pub fn measure(arm: &Arm, job: &WeldJob, ticks: &Ticks, furthest: Option<f64>) -> Measured {
     let q: JointAngles = std::array::from_fn(|j| arm.joints[j].angle(f64::from(ticks[j])));
     let (tip, wire) = wire_of(arm, &q, job.stick_out_m);
-    let (s_m, distance_m) = job.seam.nearest_between(&tip, 0.0, job.seam.length());
+    let len = job.seam.length();
+    let (s_all, distance_m) = job.seam.nearest_between(&tip, 0.0, len);
+    let s_m = match furthest {
+        Some(m) => {
+            let back = super::lattice::FALL_BACK_M + super::lattice::PROGRESS_GRID_M;
+            job.seam
+                .nearest_between(&tip, m - back, m + FOLLOW_WINDOW_M)
+                .0
+        }
+        None => {
+            let (s_lo, d_lo) = job.seam.nearest_between(&tip, 0.0, 0.5 * len);
+            if d_lo <= distance_m + 1e-3 {
+                s_lo
+            } else {
+                s_all
+            }
+        }
+    };
     let torch = job.torch_at(s_m).into_inner();
     Measured {
         s_m,
@@ -127,9 +154,12 @@ pub fn verdict(arm: &Arm, job: &WeldJob, program: &Program) -> Verdict {
         if seam_index(&kf.label).is_none() {
             continue;
         }
-        let m = measure(arm, job, &kf.ticks);
-        at_points.push(m.distance_m);
         let continues = i > 0 && seam_index(&k[i - 1].label).is_some();
+        let after = passes
+            .last()
+            .map(|p| p.iter().map(|x| x.1).fold(f64::NEG_INFINITY, f64::max));
+        let m = measure(arm, job, &kf.ticks, after.filter(|_| continues));
+        at_points.push(m.distance_m);
         match passes.last_mut() {
             Some(p) if continues => p.push((kf.time_s, m.s_m)),
             _ => passes.push(vec![(kf.time_s, m.s_m)]),
@@ -143,7 +173,7 @@ pub fn verdict(arm: &Arm, job: &WeldJob, program: &Program) -> Verdict {
         segments += 1;
         let mut here: f64 = 0.0;
         for s in commanded_states(&k[i - 1].ticks, &kf.ticks).iter().skip(1) {
-            here = here.max(note(&measure(arm, job, s)));
+            here = here.max(note(&measure(arm, job, s, after)));
         }
         over += usize::from(here > tolerance_m);
         worst = worst.max(here);

@@ -266,7 +266,7 @@ pub fn page_in(
                 .collect();
             sections.push(HtmlSection {
                 heading: "Welding: the three stages".to_string(),
-                text: "The paper's Fig. 11 at the middle point (l*_ČL1 against the gripper direction θ, the real l_ČL1 as a line, the roots marked), the same as a heat strip over the seam, the wire tip as programmed against the seam, the errors and θ along the seam, and the wire tip as programmed in ticks against the tolerance (with the best tick vector of each point's searched box and the tick-by-tick motion to the next keyframe).".to_string(),
+                text: "The paper's Fig. 11 at the middle point (l*_ČL1 against the gripper direction θ, the real l_ČL1 as a line, the roots marked), the same as a heat strip over the seam, the wire tip as programmed against the seam, the seam points' errors and θ along the seam, and the path error: the wire tip at every commanded state of the seam against the tolerance, with each pass's best tube.".to_string(),
                 images: pngs,
                 links: vec![("every seam point (CSV)".to_string(), PathBuf::from("points.csv"))],
                 ..Default::default()
