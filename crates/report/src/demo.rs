@@ -53,7 +53,7 @@ pub fn about(name: &str) -> &'static str {
             "Pick and place (the paper's section 6): three blocks moved into a stack with the gripper vertical, straight descents and lifts, transfers above the clearance height."
         }
         "weld-line" => {
-            "Welding along a straight seam (the paper's section 7): the sweep of the gripper direction θ, refined by a continuous fit, the ticks chosen by an exact search."
+            "Welding along a straight seam (the paper's section 7): the sweep of the gripper direction θ, refined by a continuous fit; the program is the chain of one-tick steps that keeps the wire tip nearest the seam, found by an exact search on the tick lattice."
         }
         "weld-arc" => "Welding along an arc (the paper's section 7), planned as the line is.",
         _ => "",

@@ -611,6 +611,31 @@ fn timed_rows(
     }
 }
 
+/// The rows of a leg after its first state: each state with the gripper's tick, its
+/// progress along the leg and its label (`last` for the final one, `step(k)` before it).
+fn leg_rows(
+    leg: &super::lattice::LatticePath,
+    gripper: u8,
+    last: &str,
+    step: impl Fn(usize) -> String,
+) -> Vec<(Ticks, f64, String)> {
+    let m = leg.states.len();
+    leg.states
+        .iter()
+        .zip(&leg.judged)
+        .enumerate()
+        .skip(1)
+        .map(|(k, (t, j))| {
+            let label = if k + 1 == m {
+                last.to_string()
+            } else {
+                step(k)
+            };
+            ([t[0], t[1], t[2], t[3], t[4], gripper], j.s_m, label)
+        })
+        .collect()
+}
+
 #[allow(clippy::too_many_arguments)] // one private step of `plan`, its state passed whole
 fn build(
     arm: &Arm,
@@ -710,28 +735,10 @@ fn build(
                     format!("approach pass {n}"),
                     job.joint_speed_fraction,
                 );
-                let m = a.states.len();
-                let rows = a
-                    .states
-                    .iter()
-                    .zip(&a.judged)
-                    .enumerate()
-                    .skip(1)
-                    .map(|(k, (t, j))| {
-                        let label = if k + 1 == m {
-                            seam_label(0)
-                        } else {
-                            format!("approach pass {n}, step {k}")
-                        };
-                        (with_gripper(*t), j.s_m, label)
-                    });
-                timed_rows(
-                    arm,
-                    &mut keyframes,
-                    rows.collect(),
-                    a.judged[0].s_m,
-                    approach_speed,
-                );
+                let rows = leg_rows(a, gripper, &seam_label(0), |k| {
+                    format!("approach pass {n}, step {k}")
+                });
+                timed_rows(arm, &mut keyframes, rows, a.judged[0].s_m, approach_speed);
             }
             None => {
                 if into_m > 0.0 {
@@ -775,28 +782,10 @@ fn build(
         seam_rows += states.len();
         match &retreat {
             Some(r) => {
-                let m = r.states.len();
-                let rows = r
-                    .states
-                    .iter()
-                    .zip(&r.judged)
-                    .enumerate()
-                    .skip(1)
-                    .map(|(k, (t, j))| {
-                        let label = if k + 1 == m {
-                            format!("retreat pass {n}")
-                        } else {
-                            format!("retreat pass {n}, step {k}")
-                        };
-                        (with_gripper(*t), j.s_m, label)
-                    });
-                timed_rows(
-                    arm,
-                    &mut keyframes,
-                    rows.collect(),
-                    r.judged[0].s_m,
-                    approach_speed,
-                );
+                let rows = leg_rows(r, gripper, &format!("retreat pass {n}"), |k| {
+                    format!("retreat pass {n}, step {k}")
+                });
+                timed_rows(arm, &mut keyframes, rows, r.judged[0].s_m, approach_speed);
             }
             None => {
                 let lastk = &keyframes[keyframes.len() - 1];

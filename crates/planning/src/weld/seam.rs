@@ -3,7 +3,6 @@
 use std::f64::consts::TAU;
 
 use nalgebra::{Unit, UnitVector3, Vector3};
-use program::distance_to_segment;
 
 /// The seam's shape.
 #[derive(Debug, Clone, PartialEq)]
@@ -219,53 +218,12 @@ impl Seam {
     /// The distance from `p` to the part of the seam between arc lengths `s0` and `s1`
     /// \[m\] (exact: segments of a polyline, the circle of an arc within its span).
     pub fn distance_between(&self, p: &Vector3<f64>, s0: f64, s1: f64) -> f64 {
-        let (s0, s1) = (s0.min(s1), s0.max(s1));
-        match &self.shape {
-            SeamShape::Polyline(_) => {
-                let (k0, _) = self.piece(s0);
-                let (k1, _) = self.piece(s1);
-                let mut best = f64::INFINITY;
-                for k in k0..=k1 {
-                    let a = self.point(s0.max(self.cumulative[k]));
-                    let b = self.point(s1.min(self.cumulative[k + 1]));
-                    best = best.min(distance_to_segment(p, &a, &b));
-                }
-                best
-            }
-            SeamShape::Arc {
-                center,
-                radius,
-                u,
-                v,
-                from_rad,
-                to_rad,
-            } => {
-                let d = p - center;
-                let (x, y) = (d.dot(u), d.dot(v));
-                let h = d - u * x - v * y;
-                let (pa, pb) = (
-                    self.arc_angle(s0, *from_rad, *to_rad),
-                    self.arc_angle(s1, *from_rad, *to_rad),
-                );
-                let (lo, hi) = (pa.min(pb), pa.max(pb));
-                // The angle of p's projection, moved into [lo, lo + 2π).
-                let phi = lo + (y.atan2(x) - lo).rem_euclid(TAU);
-                let ends = (p - self.point(s0)).norm().min((p - self.point(s1)).norm());
-                if phi <= hi {
-                    ((x.hypot(y) - radius).powi(2) + h.norm_squared())
-                        .sqrt()
-                        .min(ends)
-                } else {
-                    ends
-                }
-            }
-        }
+        self.nearest_between(p, s0, s1).1
     }
-}
 
-impl Seam {
     /// The point of the seam between arc lengths `s0` and `s1` nearest `p`: its arc
-    /// length and its distance \[m\] (the distance is [`Seam::distance_between`]'s).
+    /// length and its distance \[m\] (exact: segments of a polyline, the circle of an arc
+    /// within its span, else the nearer end).
     pub fn nearest_between(&self, p: &Vector3<f64>, s0: f64, s1: f64) -> (f64, f64) {
         let (s0, s1) = (s0.min(s1).max(0.0), s0.max(s1).min(self.length));
         match &self.shape {
