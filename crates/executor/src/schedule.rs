@@ -210,7 +210,12 @@ pub fn arcos(program: &Program, baud: u32) -> Schedule {
                 transmit_time_s((burst.len() + own) * ARCOS_COMMAND_BYTES, baud) * 1000.0
             };
             let with_speed = rates(delta, (t_ms - latency(2)).max(1.0));
-            let latency_ms = if with_speed.d == *sent {
+            // Without its SPEED the joint starts a command earlier, so it has more time, and
+            // that time may ask for another delay: then the SPEED is sent after all, even
+            // when it repeats the delay the joint has, so that the joint starts when counted.
+            let without = rates(delta, (t_ms - latency(1)).max(1.0));
+            let repeat_speed = with_speed.d == *sent && without.d != *sent;
+            let latency_ms = if with_speed.d == *sent && !repeat_speed {
                 latency(1)
             } else {
                 latency(2)
@@ -258,7 +263,7 @@ pub fn arcos(program: &Program, baud: u32) -> Schedule {
             });
             let r = rates(delta, available_ms);
             let split = r.k > 0 && r.k < delta && r.d < 127;
-            if *sent != r.d {
+            if *sent != r.d || repeat_speed {
                 burst.push(Command::ArmSpeed {
                     joint,
                     ms_per_tick: r.d,

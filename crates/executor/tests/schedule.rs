@@ -361,7 +361,7 @@ fn random_programs_run_as_written_at_9600_and_fit_when_slowed() {
 /// program's rows at every step. Over ARCOS the program fits the line and the servos as
 /// written; each step's POS name exactly its changed joints, and on the servers' model
 /// every changed joint lands on its tick before the next row is due, the joints of a step
-/// within the line time of their POS commands of each other.
+/// within 2 ms of each other.
 #[test]
 fn a_weld_program_of_steps_is_commanded_through_exactly_its_rows() {
     let arm = Arm::nominal();
@@ -438,12 +438,12 @@ fn a_weld_program_of_steps_is_commanded_through_exactly_its_rows() {
             let next = k.get(i + 1).map_or(f64::INFINITY, |n| n.time_s);
             let spread = landed.iter().copied().fold(0.0, f64::max)
                 - landed.iter().copied().fold(f64::INFINITY, f64::min);
-            let line = transmit_time_s(9 * landed.len(), 9600);
             assert!(
                 landed.iter().all(|&t| t <= t1.max(t0) + 0.02 && t < next),
                 "{name}: keyframe {i} at {t1} s: {landed:?}"
             );
-            assert!(spread <= line + 1e-9, "{name}: keyframe {i}: {spread} s");
+            // Together: within 2 ms (a servo at its 100 ticks/s needs 10 ms for a tick).
+            assert!(spread <= 0.002, "{name}: keyframe {i}: {spread} s");
             worst_spread = worst_spread.max(spread);
         }
         eprintln!(
