@@ -68,7 +68,8 @@ pub(crate) fn run(
     };
     opts.validate().map_err(CliError::Arm)?;
     // ARCOS at a slow line: the program slowed to what the line and the servos carry
-    // (said before anything is sent), or refused. SSC's stream already fits the line.
+    // (said before anything is sent), or refused. SSC's stream fits the line; where a
+    // one-tick step finds no room on it, that is said.
     let (schedule, slowing, running) = match a.protocol {
         ProtocolArg::Arcos => {
             let fitted = schedule::arcos_fitted(&program, arm, a.baud).map_err(|e| {
@@ -80,11 +81,11 @@ pub(crate) fn run(
             let slowing = fitted.describe(a.baud);
             (fitted.schedule, slowing, fitted.program)
         }
-        ProtocolArg::Ssc => (
-            schedule::ssc(&program, a.baud, opts.ssc_rate_hz),
-            None,
-            program.clone(),
-        ),
+        ProtocolArg::Ssc => {
+            let schedule = schedule::ssc(&program, a.baud, opts.ssc_rate_hz);
+            let words = schedule.unsent_words();
+            (schedule, words, program.clone())
+        }
     };
     if let Some(words) = &slowing {
         if json {

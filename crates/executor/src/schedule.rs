@@ -58,6 +58,9 @@ pub struct Schedule {
     pub duration_s: f64,
     /// Every ARCOS move of a joint at a SPEED (empty for SSC), for [`Schedule::strain`].
     pub moves: Vec<Move>,
+    /// The keyframes (SSC) whose one-tick step found no room on the line at its middle:
+    /// its servos are sent with the next instant, moving two ticks at once.
+    pub unsent_steps: Vec<usize>,
 }
 
 /// One joint's move toward a keyframe at a SPEED, as the schedule plans it.
@@ -85,6 +88,17 @@ impl Schedule {
             return 0.0;
         }
         transmit_time_s(self.bytes(), self.baud) / self.duration_s
+    }
+
+    /// What [`Schedule::unsent_steps`] means, for the terminal; `None` when every step is
+    /// sent.
+    pub fn unsent_words(&self) -> Option<String> {
+        let first = self.unsent_steps.first()?;
+        Some(format!(
+            "warning: at {} baud {} one-tick step(s) find no room on the line at their middle (the first toward keyframe {first}): their servos go with the next burst, two ticks at once (a faster --baud sends every step)",
+            self.baud,
+            self.unsent_steps.len()
+        ))
     }
 
     /// The steps that belong to keyframes from `from` on (for resuming).
@@ -349,6 +363,7 @@ pub fn arcos(program: &Program, baud: u32) -> Schedule {
         baud,
         duration_s: program.duration_s(),
         moves,
+        unsent_steps: Vec::new(),
     }
 }
 
@@ -363,12 +378,45 @@ fn arcos_step(at_s: f64, keyframe: usize, commands: Vec<Command>) -> Step {
     }
 }
 
+/// The instants an SSC schedule sends at: (time, the move, the fraction of it), each with
+/// the line time of its burst.
+#[derive(Default)]
+struct Instants(std::collections::BTreeMap<u64, ((f64, usize, f64), f64)>);
+
+impl Instants {
+    /// Keeps `sample` if the line is free for it (the burst before it done, and its own,
+    /// `busy` long, done before the next); whether it was kept.
+    fn offer(&mut self, sample: (f64, usize, f64), busy: f64) -> bool {
+        let t = sample.0;
+        let key = t.max(0.0).to_bits();
+        let before = self
+            .0
+            .range(..key)
+            .next_back()
+            .is_none_or(|(_, (p, b))| p.0 + b <= t);
+        let after = self
+            .0
+            .range(key..)
+            .next()
+            .is_none_or(|(_, (n, _))| t + busy <= n.0 && n.0 != t);
+        if before && after {
+            self.0.insert(key, (sample, busy));
+        }
+        before && after
+    }
+
+    fn into_samples(self) -> Vec<(f64, usize, f64)> {
+        self.0.into_values().map(|(s, _)| s).collect()
+    }
+}
+
 /// The SSC schedule of `program` at `baud`: the commanded positions
 /// ([`program::commanded_at`]: linear, a half tick rounding toward the target) sampled
-/// at the middle of every move (where the servos of a one-tick step switch together; of
-/// moves shorter than the line time of a full update, the first) and every `1/rate_hz` s
-/// between them (at most what the line carries with all six servos moving); each servo
-/// sent only when its position changes, the servos of one instant in one burst.
+/// at the middle of every move (where the servos of a one-tick step switch together),
+/// at every keyframe, and every `1/rate_hz` s between them (at most what the line carries
+/// with all six servos moving), each instant kept only where the line is free for its
+/// burst (the middles first, then the keyframes, then the rest); each servo sent only
+/// when its position changes, the servos of one instant in one burst.
 pub fn ssc(program: &Program, baud: u32, rate_hz: f64) -> Schedule {
     let k = &program.keyframes;
     let full_update_s = transmit_time_s(3 * SERVO_COUNT, baud);
@@ -385,41 +433,44 @@ pub fn ssc(program: &Program, baud: u32, rate_hz: f64) -> Schedule {
         };
         (t, i, s)
     };
-    // The middles first, each a full update after the one before; then the samples every
-    // dt that leave a full update to the middles on both sides.
-    let mut middles: Vec<(f64, usize, f64)> = Vec::new();
+    // The instants sent, chosen in three rounds, each instant leaving the line time of
+    // its burst before the next: the middle of every move (its burst the servos it
+    // changes), then every keyframe (where a move ends), then the samples every dt.
+    let burst_s = |servos: usize| transmit_time_s(3 * servos, baud);
+    let changed = |i: usize| {
+        (0..SERVO_COUNT)
+            .filter(|&j| k[i - 1].ticks[j] != k[i].ticks[j])
+            .count()
+    };
+    let mut chosen = Instants::default();
+    let mut unsent_steps = Vec::new();
     for i in 1..k.len() {
         let t = 0.5 * (k[i - 1].time_s + k[i].time_s);
-        if middles.last().is_none_or(|m| t >= m.0 + full_update_s) {
-            middles.push((t, i, 0.5));
+        let sent = chosen.offer((t, i, 0.5), burst_s(changed(i)));
+        if !sent && changed(i) > 0 && program::is_step(&k[i - 1].ticks, &k[i].ticks) {
+            unsent_steps.push(i);
         }
     }
-    let mut times: Vec<(f64, usize, f64)> = Vec::new();
+    // A keyframe's instant ends the move into it (its burst belongs to that keyframe);
+    // the first keyframe's starts the first move.
+    for (i, f) in k.iter().enumerate() {
+        let sample = if i == 0 {
+            at(f.time_s)
+        } else {
+            (f.time_s, i, 1.0)
+        };
+        chosen.offer(sample, full_update_s);
+    }
     let mut n = 0u64;
     loop {
         let t = (n as f64 * dt).min(end);
-        let m = middles.partition_point(|m| m.0 < t);
-        let clear =
-            |j: Option<&(f64, usize, f64)>| j.is_none_or(|m| (m.0 - t).abs() >= full_update_s);
-        if (t >= end
-            || clear(middles.get(m)) && clear(m.checked_sub(1).and_then(|j| middles.get(j))))
-            && times
-                .last()
-                .is_none_or(|l| t >= l.0 + full_update_s || t >= end)
-        {
-            times.push(at(t));
-        }
+        chosen.offer(at(t), full_update_s);
         if t >= end {
             break;
         }
         n += 1;
     }
-    times.extend(middles);
-    times.sort_by(|a, b| {
-        a.0.total_cmp(&b.0)
-            .then(a.1.cmp(&b.1))
-            .then(a.2.total_cmp(&b.2))
-    });
+    let times = chosen.into_samples();
     let mut steps = Vec::new();
     let mut last: [Option<u8>; SERVO_COUNT] = [None; SERVO_COUNT];
     for (t, i, s) in times {
@@ -457,6 +508,7 @@ pub fn ssc(program: &Program, baud: u32, rate_hz: f64) -> Schedule {
         baud,
         duration_s: end,
         moves: Vec::new(),
+        unsent_steps,
     }
 }
 

@@ -381,8 +381,38 @@ fn a_weld_program_of_steps_is_commanded_through_exactly_its_rows() {
                 .map(|j| (j, k[i].ticks[j]))
                 .collect()
         };
-        // SSC.
+        // SSC: at 9600 baud and above every step is sent; at 2400 the ones that are not
+        // are named.
+        for baud in [2400, 4800] {
+            let slow = schedule::ssc(&program, baud, f64::INFINITY);
+            for st in &slow.steps {
+                let mid_of = |i: usize| 0.5 * (k[i - 1].time_s + k[i].time_s);
+                if steps.contains(&st.keyframe) && (st.at_s - mid_of(st.keyframe)).abs() < 1e-9 {
+                    assert!(
+                        !slow.unsent_steps.contains(&st.keyframe),
+                        "{name} at {baud}"
+                    );
+                }
+            }
+            for &i in &steps {
+                let sent_at_middle = slow.steps.iter().any(|st| {
+                    st.keyframe == i
+                        && (st.at_s - 0.5 * (k[i - 1].time_s + k[i].time_s)).abs() < 1e-9
+                });
+                assert_eq!(
+                    !sent_at_middle,
+                    slow.unsent_steps.contains(&i),
+                    "{name} at {baud}: {i}"
+                );
+            }
+            assert_eq!(slow.unsent_words().is_some(), !slow.unsent_steps.is_empty());
+        }
         let ssc = schedule::ssc(&program, 9600, f64::INFINITY);
+        assert!(
+            ssc.unsent_steps.is_empty(),
+            "{name}: {:?}",
+            ssc.unsent_steps
+        );
         assert!(ssc.line_utilisation() < 0.5, "{name}");
         let mut state = [None; 6];
         let mut at_end_of: Vec<[Option<u8>; 6]> = vec![[None; 6]; k.len()];

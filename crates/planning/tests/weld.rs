@@ -1063,6 +1063,7 @@ fn the_path_search_finds_the_best_tube_brute_force_finds() {
             reference: Reference::Torch(&job),
             cone_rad: job.cone_rad,
             stick_out_m: job.stick_out_m,
+            max_error_m: planning::weld::lattice::MAX_ERROR_M,
         };
         let seeds: Vec<[u8; 5]> = states
             .iter()
@@ -1261,6 +1262,7 @@ fn a_plan_notes_what_it_does_otherwise_than_its_job_asks_in_order() {
     let mut asked = job.clone();
     asked.tolerance_m = plan.path.best_tube_m / 2.0;
     plan.verdict.travel.within_margin = false;
+    plan.verdict.meets_tolerance = false;
     plan.flips = vec![1];
     plan.shortened = vec![Shortened {
         pass: 2,
@@ -1450,5 +1452,48 @@ fn closed_and_folded_seams_are_welded_round_in_open_pieces() {
         );
         assert!(v.worst_between_m <= tube + 1e-12, "{name}");
         assert!(v.meets_job, "{name}: {v}; {}", v.travel_words());
+    }
+}
+
+/// Approaches of no length or shorter than a tick: the program still goes home →
+/// `approach pass 1` (through the air at the job's fraction of the servos' speed) → every
+/// seam state labelled `seam 0`, `seam 1`, … → `retreat pass 1` → home, the seam rows
+/// exactly the path's states.
+#[test]
+fn an_approach_of_no_length_or_under_a_tick_keeps_every_row() {
+    let arm = Arm::nominal();
+    for approach in ["0.0", "0.0005", "0.001"] {
+        let text = format!(
+            "name = \"t\"\n[seam]\nkind = \"line\"\nfrom = [0.40, -0.01, 0.03]\nto = [0.40, 0.01, 0.03]\n[wire]\nstick_out_m = 0.03\n[torch]\ndirection = [0.3, 0.4, -1.0]\ncone_deg = 5\n[motion]\napproach_m = {approach}\n"
+        );
+        let job = WeldJob::from_toml_str(&text, "t.toml").unwrap();
+        let plan = plan(&arm, &job, &WeldOptions::default(), "t.toml").unwrap();
+        let k = &plan.program.keyframes;
+        let labels: Vec<&str> = k.iter().map(|f| f.label.as_str()).collect();
+        assert_eq!(labels[0], "home", "{approach}: {labels:?}");
+        assert_eq!(labels[1], "approach pass 1", "{approach}: {labels:?}");
+        assert_eq!(labels[labels.len() - 1], "home");
+        assert!(labels.contains(&"retreat pass 1"), "{approach}: {labels:?}");
+        let seam: Vec<&str> = labels
+            .iter()
+            .copied()
+            .filter(|l| l.starts_with("seam "))
+            .collect();
+        let want: Vec<String> = (0..plan.path.states.len())
+            .map(|i| format!("seam {i}"))
+            .collect();
+        assert_eq!(seam, want, "{approach}");
+        // The move through the air is made at the job's fraction of the servos' speed.
+        let (t, _) = planning::timing::joint_move_time(
+            &arm,
+            &k[0].ticks,
+            &k[1].ticks,
+            job.joint_speed_fraction,
+        );
+        assert!(
+            k[1].time_s >= t - 1e-3,
+            "{approach}: {} s for {t} s",
+            k[1].time_s
+        );
     }
 }

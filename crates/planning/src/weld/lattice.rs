@@ -78,7 +78,14 @@ pub struct Stretch<'a> {
     pub cone_rad: f64,
     /// Grip point → wire tip \[m\].
     pub stick_out_m: f64,
+    /// No path with a larger error is looked for \[m\]: the bound on the search's work
+    /// when the end is not linked to the start at all.
+    pub max_error_m: f64,
 }
+
+/// The default [`Stretch::max_error_m`] \[m\]: ten times what the servos' ticks allow on
+/// the examples, far beyond any useful weld.
+pub const MAX_ERROR_M: f64 = 0.02;
 
 /// A tick vector as judged on a stretch.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -175,7 +182,7 @@ pub enum NoPath {
     /// No vector near the start keeps the wire inside the cone.
     #[error("no tick vector near the start keeps the wire inside the cone")]
     NoStart,
-    /// The start is linked to no vector near the end.
+    /// The start is linked to no vector near the end (within the stretch's largest error).
     #[error("no chain of one-tick steps inside the cone links the start to the end")]
     Unlinked,
 }
@@ -315,6 +322,9 @@ pub fn search(
             continue;
         }
         let states = least_sum(&mut store, &seeds, &offsets, &end_key, error_m);
+        if states.is_empty() {
+            return Err(NoPath::Unlinked);
+        }
         let judged: Vec<Judged> = states
             .iter()
             .filter_map(|&id| store.judged[id as usize])
@@ -504,6 +514,9 @@ fn bottleneck(
             let nw = walk.id(nid, r);
             grow(&mut best, walk.vector.len());
             let nk = k.max(j.cost);
+            if nk > stretch.max_error_m {
+                continue;
+            }
             if nk < best[nw as usize] {
                 best[nw as usize] = nk;
                 heap.push(Reverse((ord(nk), nw)));

@@ -20,10 +20,16 @@ pub enum Note<'a> {
         /// The travel speed asked \[m/s\].
         asked_m_s: f64,
     },
-    /// The ticks allow no path within the tolerance: the best tube is wider.
+    /// The path leaves the tolerance somewhere.
     OffSeam {
-        /// The best tube of the widest pass \[m\].
+        /// The path's largest distance from the seam \[m\].
+        worst_m: f64,
+        /// The search's least error over the widest pass \[m\].
         best_tube_m: f64,
+        /// Whether that error is proved the least any chain has, as a tip distance (a
+        /// cone kept, the pass in one piece); else it is the tip distance plus the wire's
+        /// weighed angle, or pieces chained one after another.
+        proved: bool,
         /// The job's tolerance \[m\].
         tolerance_m: f64,
     },
@@ -60,9 +66,17 @@ impl WeldPlan {
                 asked_m_s: job.travel_speed_m_s,
             });
         }
-        if self.path.best_tube_m > job.tolerance_m {
+        if !self.verdict.meets_tolerance {
+            let proved = job.cone_rad > 0.0
+                && self
+                    .path
+                    .passes
+                    .iter()
+                    .all(|p| p.cone_kept && p.pieces == 1);
             notes.push(Note::OffSeam {
+                worst_m: self.verdict.worst_between_m,
                 best_tube_m: self.path.best_tube_m,
+                proved,
                 tolerance_m: job.tolerance_m,
             });
         }
@@ -111,12 +125,27 @@ impl fmt::Display for Note<'_> {
                 super::verdict::TRAVEL_SPEED_MARGIN * 100.0
             ),
             Note::OffSeam {
+                worst_m,
                 best_tube_m,
+                proved: true,
                 tolerance_m,
             } => write!(
                 f,
-                "warning: the ticks allow no path within the {:.3} mm tolerance: the best chain of one-tick steps keeps the wire tip within {:.3} mm of the seam",
+                "warning: the ticks allow no path within the {:.3} mm tolerance: the best chain of one-tick steps keeps the wire tip within {:.3} mm of the seam (this one: {:.3} mm)",
                 tolerance_m * 1e3,
+                best_tube_m * 1e3,
+                worst_m * 1e3
+            ),
+            Note::OffSeam {
+                worst_m,
+                best_tube_m,
+                proved: false,
+                tolerance_m,
+            } => write!(
+                f,
+                "warning: the path leaves the {:.3} mm tolerance, by up to {:.3} mm off the seam; the search's least error is {:.3} mm, the tip distance plus the wire's weighed angle or over pieces chained one after another, not proved the least a chain of ticks allows",
+                tolerance_m * 1e3,
+                worst_m * 1e3,
                 best_tube_m * 1e3
             ),
             Note::ConeLeft {

@@ -135,6 +135,7 @@ pub fn seam_path(
                 reference: Reference::Torch(job),
                 cone_rad,
                 stick_out_m: job.stick_out_m,
+                max_error_m: super::lattice::MAX_ERROR_M,
             };
             let start = match out.last().and_then(|p| p.states.last()) {
                 Some(t) => Start::At(*t),
@@ -171,7 +172,8 @@ pub fn approach_line(
 
 /// The approach onto `first` (the seam's first state) along its wire, from the tick
 /// vectors around `seed`; or the retreat from `last` when `retreat` is true. `None`
-/// when the length is 0 or no chain is found (the move is then made directly).
+/// when the length is 0, no chain is found, or the chain is the seam state alone (the
+/// move is then made directly).
 pub fn leg(
     fk: &TickFk,
     job: &WeldJob,
@@ -198,13 +200,17 @@ pub fn leg(
         reference: Reference::Fixed(wire),
         cone_rad: job.cone_rad,
         stick_out_m: job.stick_out_m,
+        max_error_m: super::lattice::MAX_ERROR_M,
     };
     let (start, end) = if retreat {
         (Start::At(*state), End::Near)
     } else {
         (Start::Near(vec![seed]), End::At(*state))
     };
-    search(fk, &stretch, &start, end).ok()
+    // A leg of one state is the seam state itself: no leg.
+    search(fk, &stretch, &start, end)
+        .ok()
+        .filter(|p| p.states.len() >= 2)
 }
 
 /// One seam state of the program as the arm executes it (FK of its written ticks).

@@ -741,14 +741,14 @@ fn build(
                 timed_rows(arm, &mut keyframes, rows, a.judged[0].s_m, approach_speed);
             }
             None => {
-                if into_m > 0.0 {
-                    air(
-                        &mut keyframes,
-                        with_gripper(q_into),
-                        format!("approach pass {n}"),
-                        job.joint_speed_fraction,
-                    );
-                }
+                // Through the air to the approach pose (the seam pose, without an
+                // approach), then onto the seam.
+                air(
+                    &mut keyframes,
+                    with_gripper(q_into),
+                    format!("approach pass {n}"),
+                    job.joint_speed_fraction,
+                );
                 let lastk = &keyframes[keyframes.len() - 1];
                 let (tj, _) = joint_move_time(arm, &lastk.ticks, &with_gripper(s_first), 1.0);
                 let dt = ceil_ms((into_m / approach_speed).max(tj)).max(0.001);
