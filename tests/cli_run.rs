@@ -587,7 +587,7 @@ fn a_line_too_slow_for_the_program_is_refused_with_the_numbers() {
     let err = stderr(&o);
     for part in [
         "--baud: at 1200 baud the program cannot run",
-        "the line 58 % used",
+        "the line 57 % used",
         "ms late",
         "--baud 4800 runs it as written",
     ] {

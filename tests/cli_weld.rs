@@ -180,6 +180,36 @@ fn a_bad_job_exits_2_naming_the_file_line_and_key() {
     assert!(!csv.exists() && !dir.join("c").exists());
 }
 
+/// With a cone, on a seam searched in one piece, the best tube is proved: a tolerance
+/// below it is one no chain of ticks meets, and the note says so with both numbers.
+#[test]
+fn a_tolerance_below_the_proved_best_tube_is_named_as_such() {
+    let dir = scratch("proved");
+    let text = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("programs/weld-line-cone.toml"),
+    )
+    .unwrap()
+    .replace("tolerance_m = 0.0015", "tolerance_m = 0.0005");
+    let job = dir.join("job.toml");
+    std::fs::write(&job, text).unwrap();
+    let csv = dir.join("tight.csv");
+    let o = run(&[
+        "weld",
+        job.to_str().unwrap(),
+        "-o",
+        csv.to_str().unwrap(),
+        "--no-charts",
+    ]);
+    let text = String::from_utf8_lossy(&o.stdout).to_string();
+    assert_eq!(o.status.code(), Some(0), "{text}");
+    assert!(
+        text.contains(
+            "warning: the ticks allow no path within the 0.500 mm tolerance: the best chain of one-tick steps keeps the wire tip within 0.757 mm of the seam (this one: 0.757 mm)"
+        ),
+        "{text}"
+    );
+}
+
 /// A tolerance the tick lattice cannot meet is still planned (exit 0): the program is
 /// written and the verdict says so first, with the best tube the ticks allow, in the
 /// summary and in --json, per state of the path too.
@@ -215,7 +245,12 @@ fn a_tolerance_the_ticks_cannot_meet_is_planned_with_the_verdict_first() {
     let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(doc["tolerance_m"], serde_json::json!(0.0001));
     assert_eq!(doc["meets_tolerance"], serde_json::json!(false));
-    assert!(text.contains("warning: the ticks allow no path within the 0.100 mm tolerance"));
+    // Without a cone the search's least error weighs the wire's angle: the note does not
+    // claim that no path exists.
+    assert!(
+        text.contains("warning: the path leaves the 0.100 mm tolerance"),
+        "{text}"
+    );
     let over = doc["points_over_tolerance"].as_u64().unwrap();
     let states = doc["path"]["states"].as_array().unwrap();
     let per_state = states
