@@ -16,8 +16,13 @@ fn scratch(name: &str) -> PathBuf {
 }
 
 fn job_with(dir: &Path, from: &str, to: &str) -> PathBuf {
+    example_with(dir, "weld-line", from, to)
+}
+
+/// `programs/<example>.toml` with `from` replaced by `to`, written into `dir`.
+fn example_with(dir: &Path, example: &str, from: &str, to: &str) -> PathBuf {
     let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("programs/weld-line.toml"),
+        Path::new(env!("CARGO_MANIFEST_DIR")).join(format!("programs/{example}.toml")),
     )
     .unwrap()
     .replace(from, to);
@@ -185,13 +190,12 @@ fn a_bad_job_exits_2_naming_the_file_line_and_key() {
 #[test]
 fn a_tolerance_below_the_proved_best_tube_is_named_as_such() {
     let dir = scratch("proved");
-    let text = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("programs/weld-line-cone.toml"),
-    )
-    .unwrap()
-    .replace("tolerance_m = 0.0015", "tolerance_m = 0.0005");
-    let job = dir.join("job.toml");
-    std::fs::write(&job, text).unwrap();
+    let job = example_with(
+        &dir,
+        "weld-line-cone",
+        "tolerance_m = 0.0015",
+        "tolerance_m = 0.0005",
+    );
     let csv = dir.join("tight.csv");
     let o = run(&[
         "weld",

@@ -451,6 +451,34 @@ fn advance(stretch: &Stretch, reached: u32, s: f64) -> Option<u32> {
     (s >= furthest - FALL_BACK_M).then(|| reached.max(grid(stretch, s)))
 }
 
+/// Calls `f` with every successor of the walk's state (`t`, reached to `reached`): each
+/// neighbour by a step, inside the cone, its tip not falling back too far, as its walk
+/// state, its judgement and the number of walk states so far.
+fn successors(
+    store: &mut Store,
+    walk: &mut Walk,
+    offsets: &[[i8; JOINT_COUNT]],
+    t: &Joints,
+    reached: u32,
+    mut f: impl FnMut(u32, Judged, usize),
+) {
+    let stretch = *store.stretch;
+    for d in offsets {
+        let Some(n) = store.neighbour(t, d) else {
+            continue;
+        };
+        let nid = store.id(&n);
+        let Some(j) = store.judged[nid as usize] else {
+            continue;
+        };
+        let Some(r) = advance(&stretch, reached, j.s_m) else {
+            continue;
+        };
+        let nw = walk.id(nid, r);
+        f(nw, j, walk.vector.len());
+    }
+}
+
 /// The least error of a path from `seeds` (each with its start key) to a vector whose
 /// end key is finite (bottleneck Dijkstra over the walk's states); `None` when no path
 /// reaches one.
@@ -500,28 +528,14 @@ fn bottleneck(
         if let Some(j) = store.judged[id as usize] {
             finish = finish.min(k.max(end_key(&t, &j)));
         }
-        for d in offsets {
-            let Some(n) = store.neighbour(&t, d) else {
-                continue;
-            };
-            let nid = store.id(&n);
-            let Some(j) = store.judged[nid as usize] else {
-                continue;
-            };
-            let Some(r) = advance(&stretch, reached, j.s_m) else {
-                continue;
-            };
-            let nw = walk.id(nid, r);
-            grow(&mut best, walk.vector.len());
+        successors(store, &mut walk, offsets, &t, reached, |nw, j, n| {
+            grow(&mut best, n);
             let nk = k.max(j.cost);
-            if nk > stretch.max_error_m {
-                continue;
-            }
-            if nk < best[nw as usize] {
+            if nk <= stretch.max_error_m && nk < best[nw as usize] {
                 best[nw as usize] = nk;
                 heap.push(Reverse((ord(nk), nw)));
             }
-        }
+        });
     }
     finish.is_finite().then_some(finish)
 }
@@ -580,29 +594,18 @@ fn least_sum(
             goal = Some(w);
             break;
         }
-        for d in offsets {
-            let Some(n) = store.neighbour(&t, d) else {
-                continue;
-            };
-            let nid = store.id(&n);
-            let Some(j) = store.judged[nid as usize] else {
-                continue;
-            };
+        successors(store, &mut walk, offsets, &t, reached, |nw, j, n| {
             if !within(&j) {
-                continue;
+                return;
             }
-            let Some(r) = advance(&stretch, reached, j.s_m) else {
-                continue;
-            };
-            let nw = walk.id(nid, r);
-            grow(&mut dist, &mut parent, walk.vector.len());
+            grow(&mut dist, &mut parent, n);
             let nd = d0 + j.cost + step_m;
             if nd < dist[nw as usize] {
                 dist[nw as usize] = nd;
                 parent[nw as usize] = w;
                 heap.push(Reverse((ord(nd), nw)));
             }
-        }
+        });
     }
     let mut path = Vec::new();
     let mut at = goal;
