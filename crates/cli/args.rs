@@ -81,6 +81,9 @@ pub(crate) enum Command {
     /// The paper's cases end to end: stacking, welding a line and an arc, the workspace,
     /// simulation and animation of every program, and one HTML page linking them.
     Demo(DemoArgs),
+    /// Make an arm description from a URDF (a serial chain with a pitch–roll wrist, such
+    /// as the SO-101), for --arm. Refuses a chain of another structure, naming the joint.
+    ImportUrdf(ImportUrdfArgs),
     /// Print a shell completion script (bash, zsh, fish, elvish, powershell), generated
     /// from these definitions.
     Completions(CompletionsArgs),
@@ -194,6 +197,53 @@ pub(crate) struct UrdfArgs {
     /// Where to write the URDF (the main file); default: standard output.
     #[arg(short, long, value_name = "FILE")]
     pub output: Option<PathBuf>,
+}
+
+impl Command {
+    /// The subcommand as typed.
+    pub(crate) fn name(&self) -> &'static str {
+        match self {
+            Command::Describe => "describe",
+            Command::Fk(_) => "fk",
+            Command::Ik(_) => "ik",
+            Command::PickPlace(_) => "pick-place",
+            Command::Simulate(_) => "simulate",
+            Command::Run(_) => "run",
+            Command::Calibrate(_) => "calibrate",
+            Command::Emulate(_) => "emulate",
+            Command::Workspace(_) => "workspace",
+            Command::Reach(_) => "reach",
+            Command::Limits(_) => "limits",
+            Command::Animate(_) => "animate",
+            Command::Urdf(_) => "urdf",
+            Command::Weld(_) => "weld",
+            Command::Report(_) => "report",
+            Command::Demo(_) => "demo",
+            Command::ImportUrdf(_) => "import-urdf",
+            Command::Completions(_) => "completions",
+            Command::Man(_) => "man",
+        }
+    }
+}
+
+#[derive(Debug, Args)]
+pub(crate) struct ImportUrdfArgs {
+    /// The URDF file.
+    #[arg(value_name = "FILE")]
+    pub urdf: PathBuf,
+
+    /// Where to write the description; default: standard output.
+    #[arg(short, long, value_name = "ARM.toml")]
+    pub output: Option<PathBuf>,
+
+    /// The link that is the tool frame (`fk`'s frame "tool"); default:
+    /// gripper_frame_link.
+    #[arg(long, value_name = "LINK")]
+    pub tool_link: Option<String>,
+
+    /// The arm's name; default: the URDF's robot name.
+    #[arg(long, value_name = "NAME")]
+    pub name: Option<String>,
 }
 
 #[derive(Debug, Args)]
@@ -700,7 +750,8 @@ pub(crate) struct FkArgs {
     #[arg(long, conflicts_with = "ticks")]
     pub deg: bool,
 
-    /// The joint values are servo ticks (integers 0..255).
+    /// The joint values are servo ticks (integers 0..255; up to 0..4095 for an arm whose
+    /// servos count more).
     #[arg(long)]
     pub ticks: bool,
 }
@@ -720,6 +771,16 @@ pub(crate) struct IkArgs {
     /// Approach direction z_T in the base frame (normalised; must not be zero).
     #[arg(long, value_name = "AX,AY,AZ", allow_hyphen_values = true)]
     pub approach: Option<String>,
+
+    /// The wrist roll joint's angle [deg], for an arm whose roll comes last (pitch–roll,
+    /// such as the SO-101); default 0. The Pioneer's pitch problem holds its roll at 0.
+    #[arg(long, value_name = "DEG", allow_hyphen_values = true)]
+    pub roll: Option<String>,
+
+    /// Pitch–roll arms: refuse an --approach farther than this from the arm's vertical
+    /// plane [deg] (by default it is projected onto the plane and the angle reported).
+    #[arg(long, value_name = "DEG")]
+    pub in_plane_tol: Option<String>,
 
     /// Show every branch, also those that break a joint limit.
     #[arg(long)]

@@ -52,6 +52,21 @@ pub(crate) enum CliError {
     /// Talking to the arm failed before anything moved.
     #[error("{0}")]
     Arm(String),
+    /// A URDF could not be imported (the message names the file and the joint).
+    #[error("{0}")]
+    Import(#[from] arm::chain::ImportError),
+    /// A command that works on the Pioneer Arm's structure only, given a chain arm.
+    #[error(
+        "{command} works on the Pioneer Arm's roll–pitch structure only; {} describes a \
+         {structure} arm, for which the commands are: {supported}",
+        arm.display()
+    )]
+    Unsupported {
+        command: &'static str,
+        arm: PathBuf,
+        structure: &'static str,
+        supported: &'static str,
+    },
     /// A command-line value is malformed or out of range.
     #[error("{flag}: {reason}")]
     BadArgument { flag: &'static str, reason: String },
@@ -182,6 +197,18 @@ impl CliError {
             },
             CliError::BadArgument { flag, .. } => Location {
                 flag: Some((*flag).to_string()),
+                ..Location::default()
+            },
+            CliError::Import(
+                arm::chain::ImportError::Parse { file: f, .. }
+                | arm::chain::ImportError::Chain { file: f, .. },
+            ) => Location {
+                file: file(f),
+                ..Location::default()
+            },
+            CliError::Unsupported { arm, .. } => Location {
+                file: file(&arm.display()),
+                flag: Some("--arm".to_string()),
                 ..Location::default()
             },
             _ => Location::default(),

@@ -31,7 +31,15 @@ pub(crate) enum Outcome {
 }
 
 fn run(cli: Cli, out: &mut dyn Write) -> Result<Outcome, CliError> {
-    let arm = commands::load_arm(cli.arm.as_deref())?;
+    if let Command::ImportUrdf(a) = &cli.command {
+        return commands::import_urdf::run(a, cli.json, out);
+    }
+    let arm = match commands::load_arm(cli.arm.as_deref())? {
+        commands::LoadedArm::Pioneer(arm) => *arm,
+        commands::LoadedArm::Chain(chain, path) => {
+            return commands::chain::run(&chain, &path, cli.command, cli.json, out);
+        }
+    };
     match cli.command {
         Command::Describe => commands::describe::run(&arm, cli.json, out),
         Command::Fk(a) => commands::fk::run(&arm, &a, cli.json, out),
@@ -49,6 +57,7 @@ fn run(cli: Cli, out: &mut dyn Write) -> Result<Outcome, CliError> {
         Command::Weld(a) => commands::weld::run(&arm, &a, cli.json, out),
         Command::Report(a) => commands::report::run(&arm, &a, cli.json, out),
         Command::Demo(a) => commands::demo::run(&arm, &a, cli.json, out),
+        Command::ImportUrdf(a) => commands::import_urdf::run(&a, cli.json, out),
         Command::Completions(a) => commands::completions::run(&a, out),
         Command::Man(a) => commands::man::run(&a, cli.json, out),
     }

@@ -41,6 +41,16 @@ pub(crate) fn number(flag: &'static str, text: &str) -> Result<f64, CliError> {
 
 /// Parses exactly `N` comma-separated servo ticks (integers 0..=255).
 pub(crate) fn ticks<const N: usize>(flag: &'static str, text: &str) -> Result<[u8; N], CliError> {
+    // Every value is at most 255, so the narrowing cannot truncate.
+    Ok(ticks_up_to::<N>(flag, text, u16::from(u8::MAX))?.map(|t| t as u8))
+}
+
+/// Parses exactly `N` comma-separated servo ticks (integers 0..=`max`).
+pub(crate) fn ticks_up_to<const N: usize>(
+    flag: &'static str,
+    text: &str,
+    max: u16,
+) -> Result<[u16; N], CliError> {
     let parts: Vec<&str> = text.split(',').map(str::trim).collect();
     if parts.len() != N {
         return Err(CliError::BadArgument {
@@ -51,21 +61,24 @@ pub(crate) fn ticks<const N: usize>(flag: &'static str, text: &str) -> Result<[u
             ),
         });
     }
-    let mut out = [0u8; N];
+    let mut out = [0u16; N];
     for (i, (slot, part)) in out.iter_mut().zip(&parts).enumerate() {
         let v: i64 = part.parse().map_err(|_| CliError::BadArgument {
             flag,
             reason: format!("tick {} ({part:?}) is not an integer", i + 1),
         })?;
-        *slot = u8::try_from(v).map_err(|_| CliError::BadArgument {
-            flag,
-            reason: format!("tick {} ({v}) is outside 0..255", i + 1),
-        })?;
+        *slot =
+            u16::try_from(v)
+                .ok()
+                .filter(|&t| t <= max)
+                .ok_or_else(|| CliError::BadArgument {
+                    flag,
+                    reason: format!("tick {} ({v}) is outside 0..{max}", i + 1),
+                })?;
     }
     Ok(out)
 }
 
-/// Parses a length: `5mm`, `0.5cm`, `0.005m` or `0.005` (metres). Returns metres.
 pub(crate) fn length(flag: &'static str, text: &str) -> Result<f64, CliError> {
     let t = text.trim();
     let (num, scale) = if let Some(v) = t.strip_suffix("mm") {

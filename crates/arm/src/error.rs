@@ -86,6 +86,9 @@ pub enum DescriptionErrorKind {
         /// The key that is missing.
         missing: &'static str,
     },
+    /// A fault of a chain arm's description (its joints, servos, tool or structure).
+    #[error("{0}")]
+    Chain(String),
     /// A `[fit.standard_error]` key that is not a fitted value of the description.
     #[error("`{0}` is not a value a fit determines")]
     UnknownFitKey(String),

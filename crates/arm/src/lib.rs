@@ -17,6 +17,7 @@
 
 mod answer;
 mod calibration;
+pub mod chain;
 mod description;
 mod error;
 mod fk;

@@ -17,6 +17,19 @@ pub(crate) fn run(
     json: bool,
     out: &mut dyn Write,
 ) -> Result<Outcome, CliError> {
+    if a.roll.is_some() || a.in_plane_tol.is_some() {
+        return Err(CliError::BadArgument {
+            flag: if a.roll.is_some() {
+                "--roll"
+            } else {
+                "--in-plane-tol"
+            },
+            reason: "applies to a pitch–roll arm (such as the SO-101); the Pioneer Arm's \
+                     wrist rolls before it pitches, so --pitch holds the roll at 0 and \
+                     --approach sets it"
+                .to_string(),
+        });
+    }
     let target = Vector3::from(parse::within(
         "--target",
         parse::numbers::<3>("--target", &a.target)?,

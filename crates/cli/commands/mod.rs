@@ -4,12 +4,14 @@ pub(crate) mod animate;
 pub(crate) mod calibrate;
 pub(crate) mod calibrate_fit;
 pub(crate) mod calibrate_plan;
+pub(crate) mod chain;
 pub(crate) mod completions;
 pub(crate) mod demo;
 pub(crate) mod describe;
 pub(crate) mod emulate;
 pub(crate) mod fk;
 pub(crate) mod ik;
+pub(crate) mod import_urdf;
 pub(crate) mod limits;
 pub(crate) mod limits_safe;
 pub(crate) mod man;
@@ -25,20 +27,37 @@ pub(crate) mod workspace;
 use std::path::Path;
 
 use arm::Arm;
+use arm::chain::ChainArm;
 
 use crate::error::CliError;
 
+/// An arm of `--arm FILE`: the Pioneer Arm's description, or a URDF chain's.
+pub(crate) enum LoadedArm {
+    /// The Pioneer Arm (roll–pitch wrist): every command.
+    Pioneer(Box<Arm>),
+    /// A URDF chain (pitch–roll wrist), read from the path.
+    Chain(Box<ChainArm>, std::path::PathBuf),
+}
+
 /// The arm of `--arm FILE`, or the embedded nominal arm.
-pub(crate) fn load_arm(path: Option<&Path>) -> Result<Arm, CliError> {
+pub(crate) fn load_arm(path: Option<&Path>) -> Result<LoadedArm, CliError> {
     match path {
-        None => Ok(Arm::nominal()),
+        None => Ok(LoadedArm::Pioneer(Box::new(Arm::nominal()))),
         Some(p) => {
             crate::outputs::note_input(p);
             let text = toml_input::read_text(p).map_err(|source| CliError::ReadArm {
                 path: p.to_path_buf(),
                 source,
             })?;
-            Ok(Arm::from_toml_str(&text, &p.display().to_string())?)
+            let file = p.display().to_string();
+            if arm::chain::is_chain_description(&text) {
+                let chain = ChainArm::from_toml_str(&text, &file)?;
+                Ok(LoadedArm::Chain(Box::new(chain), p.to_path_buf()))
+            } else {
+                Ok(LoadedArm::Pioneer(Box::new(Arm::from_toml_str(
+                    &text, &file,
+                )?)))
+            }
         }
     }
 }

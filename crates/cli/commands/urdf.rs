@@ -15,12 +15,21 @@ pub(crate) fn run(
     json: bool,
     out: &mut dyn Write,
 ) -> Result<Outcome, CliError> {
-    let text = arm.to_urdf();
+    write_urdf(&arm.to_urdf(), a, json, out)
+}
+
+/// Writes a URDF to `-o FILE` (or standard output).
+pub(crate) fn write_urdf(
+    text: &str,
+    a: &UrdfArgs,
+    json: bool,
+    out: &mut dyn Write,
+) -> Result<Outcome, CliError> {
     match &a.output {
         Some(path) => {
             let path = &crate::outputs::as_written(path);
             let mut outputs = crate::outputs::Outputs::new();
-            outputs.text(path, &crate::outputs::label("the URDF", "-o", path), &text)?;
+            outputs.text(path, &crate::outputs::label("the URDF", "-o", path), text)?;
             let written = outputs.commit()?;
             if json {
                 let doc = serde_json::json!({

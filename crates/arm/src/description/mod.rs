@@ -14,6 +14,23 @@ use crate::joint::{JOINT_COUNT, Joint, JointAngles, SERVO_COUNT, Servo, Ticks};
 /// The nominal Pioneer Arm description, as `pioneer-arm describe` prints it.
 pub const NOMINAL_TOML: &str = include_str!("nominal.toml");
 
+/// What is wrong with an arm's name, if anything: it goes into every program's metadata,
+/// on one line.
+pub(crate) fn name_problem(name: &str) -> Option<crate::error::DescriptionErrorKind> {
+    use crate::error::DescriptionErrorKind as Kind;
+    if name.trim().is_empty() {
+        Some(Kind::EmptyName)
+    } else if name.chars().any(char::is_control) {
+        Some(Kind::BadName(
+            "must be one line without control characters (a newline, a tab)",
+        ))
+    } else if name.chars().count() > 200 {
+        Some(Kind::BadName("must be at most 200 characters"))
+    } else {
+        None
+    }
+}
+
 /// Link geometry \[m\] (docs/conventions.md "Geometry"; the paper's Fig. 8 symbols).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Geometry {

@@ -342,23 +342,8 @@ pub(super) fn parse(text: &str, file: &str) -> Result<Arm, DescriptionError> {
         key: e.key,
         kind: Kind::Syntax(e.message),
     })?;
-    if raw.name.get_ref().trim().is_empty() {
-        return Err(src.error("name", &raw.name, Kind::EmptyName));
-    }
-    // The name is written into every program's metadata, one line.
-    if raw.name.get_ref().chars().any(char::is_control) {
-        return Err(src.error(
-            "name",
-            &raw.name,
-            Kind::BadName("must be one line without control characters (a newline, a tab)"),
-        ));
-    }
-    if raw.name.get_ref().chars().count() > 200 {
-        return Err(src.error(
-            "name",
-            &raw.name,
-            Kind::BadName("must be at most 200 characters"),
-        ));
+    if let Some(kind) = super::name_problem(raw.name.get_ref()) {
+        return Err(src.error("name", &raw.name, kind));
     }
     let g = &raw.geometry;
     let geometry = Geometry {

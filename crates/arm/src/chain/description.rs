@@ -1,0 +1,376 @@
+//! A chain arm's description file: TOML that holds the URDF's joints exactly, each with
+//! its servo, and the tool frame; every fault located by line and key.
+//!
+//! ```toml
+//! name = "SO-101"
+//! structure = "pitch-roll"
+//! [urdf]
+//! file = "so101_new_calib.urdf"
+//! base_link = "base_link"
+//! [[joint]]
+//! name = "shoulder_pan"
+//! parent = "base_link"
+//! child = "shoulder_link"
+//! xyz = [0.0388353, -8.97657e-09, 0.0624]
+//! rpy = [3.14159, 4.18253e-17, -3.14159]
+//! axis = [0.0, 0.0, 1.0]
+//! [joint.servo]
+//! id = 1
+//! # ... the other four joints, [tool], and optionally [gripper] with its [gripper.servo]
+//! ```
+
+use serde::Deserialize;
+use toml::Spanned;
+use toml_input::Vec3;
+
+use super::servo::{MAX_TICK, TurnServo};
+use super::{CHAIN_JOINTS, ChainArm, ChainJoint, ToolFrame};
+use crate::error::{DescriptionError, DescriptionErrorKind as Kind};
+
+/// The longest joint offset a description may give \[m\].
+const MAX_OFFSET_M: f64 = 1.0;
+/// The largest roll, pitch or yaw of a joint origin \[rad\] (a turn and a bit).
+const MAX_RPY_RAD: f64 = 7.0;
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawArm {
+    name: Spanned<String>,
+    structure: Spanned<String>,
+    urdf: RawUrdf,
+    joint: Spanned<Vec<RawJoint>>,
+    tool: RawTool,
+    #[serde(default)]
+    gripper: Option<RawJoint>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawUrdf {
+    #[serde(default)]
+    file: Option<String>,
+    base_link: Spanned<String>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawJoint {
+    name: Spanned<String>,
+    parent: Spanned<String>,
+    child: Spanned<String>,
+    xyz: Spanned<Vec3>,
+    rpy: Spanned<Vec3>,
+    axis: Spanned<Vec3>,
+    servo: RawServo,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawServo {
+    id: Spanned<i64>,
+    ticks_per_turn: Spanned<i64>,
+    center: Spanned<i64>,
+    min: Spanned<i64>,
+    max: Spanned<i64>,
+    home: Spanned<i64>,
+    sign: Spanned<i64>,
+    angle_at_center_deg: Spanned<f64>,
+    max_speed_ticks_per_s: Spanned<f64>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawTool {
+    link: Spanned<String>,
+    xyz: Spanned<Vec3>,
+    rpy: Spanned<Vec3>,
+}
+
+struct Source<'a> {
+    inner: toml_input::Source<'a>,
+}
+
+impl Source<'_> {
+    fn error<T>(&self, key: &str, at: &Spanned<T>, message: String) -> DescriptionError {
+        DescriptionError {
+            file: self.inner.file.to_string(),
+            line: Some(self.inner.line_of(at.span().start)),
+            key: Some(key.to_string()),
+            kind: Kind::Chain(message),
+        }
+    }
+
+    fn vector(
+        &self,
+        key: &str,
+        v: &Spanned<Vec3>,
+        max: f64,
+        unit: &str,
+    ) -> Result<[f64; 3], DescriptionError> {
+        let x = v.get_ref().0;
+        if x.iter().all(|c| c.is_finite() && c.abs() <= max) {
+            Ok(x)
+        } else {
+            Err(self.error(
+                key,
+                v,
+                format!("each number must be finite and within ±{max} {unit}, got {x:?}"),
+            ))
+        }
+    }
+
+    fn int(&self, key: &str, v: &Spanned<i64>, lo: i64, hi: i64) -> Result<i64, DescriptionError> {
+        let x = *v.get_ref();
+        if (lo..=hi).contains(&x) {
+            Ok(x)
+        } else {
+            Err(self.error(key, v, format!("must be in {lo}..={hi}, got {x}")))
+        }
+    }
+
+    fn servo(&self, prefix: &str, raw: &RawServo) -> Result<TurnServo, DescriptionError> {
+        let k = |n: &str| format!("{prefix}.servo.{n}");
+        let top = i64::from(MAX_TICK);
+        // Each cast below is bounded by the range just checked.
+        let id = self.int(&k("id"), &raw.id, 0, 253)? as u8;
+        let per_turn = self.int(&k("ticks_per_turn"), &raw.ticks_per_turn, 16, top + 1)? as u16;
+        let center = self.int(&k("center"), &raw.center, 0, top)? as u16;
+        let min = self.int(&k("min"), &raw.min, 0, top)? as u16;
+        let max = self.int(&k("max"), &raw.max, 0, top)? as u16;
+        if min > max {
+            return Err(self.error(
+                &k("min"),
+                &raw.min,
+                format!("min {min} is greater than max {max}"),
+            ));
+        }
+        let home = self.int(&k("home"), &raw.home, i64::from(min), i64::from(max))? as u16;
+        let sign = match *raw.sign.get_ref() {
+            1 => 1,
+            -1 => -1,
+            other => {
+                return Err(self.error(
+                    &k("sign"),
+                    &raw.sign,
+                    format!("sign must be 1 or -1, got {other}"),
+                ));
+            }
+        };
+        let deg = *raw.angle_at_center_deg.get_ref();
+        if !(deg.is_finite() && (-180.0..=180.0).contains(&deg)) {
+            return Err(self.error(
+                &k("angle_at_center_deg"),
+                &raw.angle_at_center_deg,
+                format!("must be in [-180, 180] deg, got {deg:?}"),
+            ));
+        }
+        let speed = *raw.max_speed_ticks_per_s.get_ref();
+        if !(speed.is_finite() && (1.0..=10_000.0).contains(&speed)) {
+            return Err(self.error(
+                &k("max_speed_ticks_per_s"),
+                &raw.max_speed_ticks_per_s,
+                format!("must be in [1, 10000] ticks/s, got {speed:?}"),
+            ));
+        }
+        Ok(TurnServo {
+            id,
+            ticks_per_turn: per_turn,
+            center,
+            min,
+            max,
+            home,
+            sign,
+            angle_at_center: deg.to_radians(),
+            max_speed_ticks_per_s: speed,
+        })
+    }
+
+    fn link_name(&self, key: &str, v: &Spanned<String>) -> Result<String, DescriptionError> {
+        let s = v.get_ref();
+        if s.is_empty() || s.chars().any(char::is_control) || s.chars().count() > 200 {
+            return Err(self.error(
+                key,
+                v,
+                "must be a name of 1 to 200 characters without control characters".into(),
+            ));
+        }
+        Ok(s.clone())
+    }
+
+    fn joint(&self, prefix: &str, raw: &RawJoint) -> Result<ChainJoint, DescriptionError> {
+        let k = |n: &str| format!("{prefix}.{n}");
+        let axis = self.vector(&k("axis"), &raw.axis, 1.0, "")?;
+        if nalgebra::Vector3::from(axis).norm() < 1e-3 {
+            return Err(self.error(
+                &k("axis"),
+                &raw.axis,
+                format!("must be a direction (a unit vector), got {axis:?}"),
+            ));
+        }
+        Ok(ChainJoint {
+            name: self.link_name(&k("name"), &raw.name)?,
+            parent: self.link_name(&k("parent"), &raw.parent)?,
+            child: self.link_name(&k("child"), &raw.child)?,
+            xyz: self.vector(&k("xyz"), &raw.xyz, MAX_OFFSET_M, "m")?,
+            rpy: self.vector(&k("rpy"), &raw.rpy, MAX_RPY_RAD, "rad")?,
+            axis,
+            servo: self.servo(prefix, &raw.servo)?,
+        })
+    }
+}
+
+/// Whether a description's text is a chain arm's (it names a `structure`); the Pioneer
+/// Arm's description has none.
+pub fn is_chain_description(text: &str) -> bool {
+    text.parse::<toml::Table>()
+        .is_ok_and(|t| t.contains_key("structure"))
+}
+
+impl ChainArm {
+    /// Parses and validates a chain arm's description. `file` names the source in errors.
+    pub fn from_toml_str(text: &str, file: &str) -> Result<ChainArm, DescriptionError> {
+        let src = Source {
+            inner: toml_input::Source::new(text, file),
+        };
+        let raw: RawArm = src.inner.deserialize().map_err(|e| DescriptionError {
+            file: e.file,
+            line: e.line,
+            key: e.key,
+            kind: Kind::Syntax(e.message),
+        })?;
+        if let Some(problem) = crate::description::name_problem(raw.name.get_ref()) {
+            return Err(DescriptionError {
+                file: file.to_string(),
+                line: Some(src.inner.line_of(raw.name.span().start)),
+                key: Some("name".into()),
+                kind: problem,
+            });
+        }
+        if raw.structure.get_ref() != "pitch-roll" {
+            return Err(src.error(
+                "structure",
+                &raw.structure,
+                format!(
+                    "`{}` is not a structure this toolkit knows; a URDF arm's is \
+                     \"pitch-roll\" (the Pioneer Arm's description has no `structure`)",
+                    raw.structure.get_ref()
+                ),
+            ));
+        }
+        let joints = raw.joint.get_ref();
+        if joints.len() != CHAIN_JOINTS {
+            return Err(src.error(
+                "joint",
+                &raw.joint,
+                format!(
+                    "a 5-DOF arm has {CHAIN_JOINTS} [[joint]] tables, got {}",
+                    joints.len()
+                ),
+            ));
+        }
+        let mut parsed = Vec::with_capacity(CHAIN_JOINTS);
+        for (i, j) in joints.iter().enumerate() {
+            parsed.push(src.joint(&format!("joint[{}]", i + 1), j)?);
+        }
+        let Ok(parsed) = <[ChainJoint; CHAIN_JOINTS]>::try_from(parsed) else {
+            unreachable!("the length was checked above")
+        };
+        let tool = ToolFrame {
+            link: src.link_name("tool.link", &raw.tool.link)?,
+            xyz: src.vector("tool.xyz", &raw.tool.xyz, MAX_OFFSET_M, "m")?,
+            rpy: src.vector("tool.rpy", &raw.tool.rpy, MAX_RPY_RAD, "rad")?,
+        };
+        let gripper = raw
+            .gripper
+            .as_ref()
+            .map(|g| src.joint("gripper", g))
+            .transpose()?;
+        let base_link = src.link_name("urdf.base_link", &raw.urdf.base_link)?;
+        ChainArm::new(
+            raw.name.into_inner(),
+            raw.urdf.file,
+            base_link,
+            parsed,
+            tool,
+            gripper,
+        )
+        .map_err(|e| DescriptionError {
+            file: file.to_string(),
+            line: Some(src.inner.line_of(raw.joint.span().start)),
+            key: Some("joint".into()),
+            kind: Kind::Chain(e.to_string()),
+        })
+    }
+
+    /// The description as commented TOML that [`ChainArm::from_toml_str`] reads back to
+    /// an equal arm (numbers written in the shortest form that reads back exactly).
+    pub fn to_toml(&self) -> String {
+        use std::fmt::Write;
+        let mut s = String::new();
+        let v3 = |v: &[f64; 3]| format!("[{:?}, {:?}, {:?}]", v[0], v[1], v[2]);
+        let q = |t: &str| toml::Value::String(t.to_string()).to_string();
+        let _ = writeln!(
+            s,
+            "# Arm description of a serial chain (pioneer-arm import-urdf).\n\
+             # The joints are the URDF's: origin xyz [m] and rpy [rad] in the parent link,\n\
+             # axis in the joint frame; model angles are the URDF joint positions.\n\
+             # model angle = sign * (tick - center) * 360 deg / ticks_per_turn + angle_at_center_deg\n"
+        );
+        let _ = writeln!(s, "name = {}", q(&self.name));
+        let _ = writeln!(
+            s,
+            "structure = \"pitch-roll\"  # pan, three parallel pitch axes, then the wrist roll\n"
+        );
+        let _ = writeln!(s, "[urdf]");
+        if let Some(f) = &self.source {
+            let _ = writeln!(s, "file = {}  # the URDF it was imported from", q(f));
+        }
+        let _ = writeln!(s, "base_link = {}  # the base frame\n", q(&self.base_link));
+        let joint = |s: &mut String, table: &str, j: &ChainJoint| {
+            let _ = writeln!(s, "name = {}", q(&j.name));
+            let _ = writeln!(s, "parent = {}", q(&j.parent));
+            let _ = writeln!(s, "child = {}", q(&j.child));
+            let _ = writeln!(s, "xyz = {}", v3(&j.xyz));
+            let _ = writeln!(s, "rpy = {}", v3(&j.rpy));
+            let _ = writeln!(s, "axis = {}", v3(&j.axis));
+            let sv = &j.servo;
+            let _ = writeln!(s, "[{table}.servo]");
+            let _ = writeln!(s, "id = {}  # bus ID", sv.id);
+            let _ = writeln!(s, "ticks_per_turn = {}", sv.ticks_per_turn);
+            let _ = writeln!(s, "center = {}  # tick at angle_at_center_deg", sv.center);
+            let _ = writeln!(s, "min = {}  # lowest tick allowed", sv.min);
+            let _ = writeln!(s, "max = {}  # highest tick allowed", sv.max);
+            let _ = writeln!(s, "home = {}  # tick of the rest pose", sv.home);
+            let _ = writeln!(
+                s,
+                "sign = {}  # +1 or -1: direction of increasing ticks",
+                sv.sign
+            );
+            let _ = writeln!(
+                s,
+                "angle_at_center_deg = {:?}",
+                sv.angle_at_center.to_degrees()
+            );
+            let _ = writeln!(
+                s,
+                "max_speed_ticks_per_s = {:?}  # fastest allowed motion\n",
+                sv.max_speed_ticks_per_s
+            );
+        };
+        for j in &self.joints {
+            let _ = writeln!(s, "[[joint]]");
+            joint(&mut s, "joint", j);
+        }
+        let _ = writeln!(s, "[tool]  # fixed to the last joint's link");
+        let _ = writeln!(s, "link = {}", q(&self.tool.link));
+        let _ = writeln!(s, "xyz = {}", v3(&self.tool.xyz));
+        let _ = writeln!(s, "rpy = {}", v3(&self.tool.rpy));
+        if let Some(g) = &self.gripper {
+            let _ = writeln!(s, "\n[gripper]  # the jaw's joint");
+            joint(&mut s, "gripper", g);
+        }
+        s.truncate(s.trim_end().len());
+        s.push('\n');
+        s
+    }
+}

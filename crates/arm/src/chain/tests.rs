@@ -1,0 +1,349 @@
+//! The chain arm against the URDF it came from: FK against an FK computed independently
+//! from the XML, IK round trips, the description and URDF round trips, and the refusals.
+
+use approx::assert_relative_eq;
+use nalgebra::{Isometry3, Translation3, Unit, UnitQuaternion, Vector3};
+use rand::{Rng, SeedableRng, rngs::StdRng};
+
+use super::*;
+use crate::ik::Yaw;
+
+pub(crate) const SO101_URDF: &str =
+    include_str!("../../../../programs/arms/urdf/so101_new_calib.urdf");
+pub(crate) const SO100_URDF: &str = include_str!("../../../../programs/arms/urdf/so100.urdf");
+
+fn so101() -> ChainArm {
+    import_urdf(SO101_URDF, "so101_new_calib.urdf", None, Some("SO-101")).expect("SO-101")
+}
+
+fn so100() -> ChainArm {
+    import_urdf(SO100_URDF, "so100.urdf", Some("gripper"), Some("SO-100")).expect("SO-100")
+}
+
+/// The URDF's FK from the XML alone (roxmltree, quaternions): every link on the path to
+/// `tool` as `parent · Translation(xyz) · Rz(y)Ry(p)Rx(r) · Rot(axis, q)`, the movable
+/// joints taking `q` in path order.
+fn urdf_fk(text: &str, tool: &str, q: &[f64]) -> Isometry3<f64> {
+    let doc = roxmltree::Document::parse(text).expect("XML");
+    let joints: Vec<_> = doc
+        .root_element()
+        .children()
+        .filter(|n| n.has_tag_name("joint"))
+        .collect();
+    let child_of = |j: &roxmltree::Node| {
+        j.children()
+            .find(|c| c.has_tag_name("child"))
+            .and_then(|c| c.attribute("link"))
+            .unwrap_or_default()
+            .to_string()
+    };
+    let parent_of = |j: &roxmltree::Node| {
+        j.children()
+            .find(|c| c.has_tag_name("parent"))
+            .and_then(|c| c.attribute("link"))
+            .unwrap_or_default()
+            .to_string()
+    };
+    let three = |s: Option<&str>| -> [f64; 3] {
+        let v: Vec<f64> = s
+            .unwrap_or("0 0 0")
+            .split_whitespace()
+            .map(|x| x.parse().expect("number"))
+            .collect();
+        [v[0], v[1], v[2]]
+    };
+    let mut path = Vec::new();
+    let mut link = tool.to_string();
+    while let Some(j) = joints.iter().find(|j| child_of(j) == link) {
+        path.push(*j);
+        link = parent_of(j);
+    }
+    path.reverse();
+    let mut t = Isometry3::identity();
+    let mut k = 0;
+    for j in path {
+        let origin = j.children().find(|c| c.has_tag_name("origin"));
+        let xyz = three(origin.and_then(|o| o.attribute("xyz")));
+        let [r, p, y] = three(origin.and_then(|o| o.attribute("rpy")));
+        let rot = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), y)
+            * UnitQuaternion::from_axis_angle(&Vector3::y_axis(), p)
+            * UnitQuaternion::from_axis_angle(&Vector3::x_axis(), r);
+        t *= Isometry3::from_parts(Translation3::new(xyz[0], xyz[1], xyz[2]), rot);
+        if j.attribute("type") != Some("fixed") {
+            let axis = three(
+                j.children()
+                    .find(|c| c.has_tag_name("axis"))
+                    .and_then(|a| a.attribute("xyz")),
+            );
+            let axis = Unit::new_normalize(Vector3::from(axis));
+            t *= UnitQuaternion::from_axis_angle(&axis, q[k]);
+            k += 1;
+        }
+    }
+    t
+}
+
+fn random_q(arm: &ChainArm, rng: &mut StdRng) -> ChainAngles {
+    std::array::from_fn(|i| {
+        let (lo, hi) = arm.limits()[i];
+        rng.random_range(lo..=hi)
+    })
+}
+
+#[test]
+fn fk_is_the_urdfs_to_a_nanometre_for_both_arms() {
+    let mut rng = StdRng::seed_from_u64(101);
+    for (arm, text) in [(so101(), SO101_URDF), (so100(), SO100_URDF)] {
+        let mut worst: f64 = 0.0;
+        for _ in 0..2000 {
+            let q = random_q(&arm, &mut rng);
+            let expected = urdf_fk(text, &arm.tool.link, &q);
+            let (r, p) = arm.tool_pose(&q);
+            worst = worst.max((p - expected.translation.vector).norm());
+            let er = expected.rotation.to_rotation_matrix();
+            assert!(
+                (r - er.matrix()).abs().max() < 1e-12,
+                "{}: rotation",
+                arm.name
+            );
+            // Every link frame, too.
+            let f = arm.frames(&q);
+            for (i, j) in arm.joints.iter().enumerate() {
+                let e = urdf_fk(text, &j.child, &q[..=i]);
+                assert!((f.links[i].1 - e.translation.vector).norm() < 1e-12);
+            }
+        }
+        assert!(worst < 1e-12, "{}: {worst:e} m", arm.name);
+    }
+}
+
+#[test]
+fn the_so101_structure_is_the_one_its_users_measure() {
+    let s = *so101().structure();
+    let (ahead, up) = s.shoulder_offset_m();
+    // The README's figures: shoulder_lift 30.4 mm ahead of the pan axis, 54.2 mm above the
+    // pan joint (0.0624 m up); upper arm 116.0 mm at a 14.0° bend, forearm 135.0 mm.
+    assert_relative_eq!(ahead, 0.0304, epsilon = 1e-4);
+    assert_relative_eq!(up - 0.0624, 0.0542, epsilon = 1e-4);
+    assert_relative_eq!(s.upper_arm().0, 0.1160, epsilon = 1e-4);
+    assert_relative_eq!(s.forearm().0, 0.1350, epsilon = 1e-4);
+    let bend = std::f64::consts::FRAC_PI_2 - s.upper_arm().1;
+    assert_relative_eq!(bend.to_degrees(), 14.0, epsilon = 0.05);
+    let (along, off) = s.hand_m();
+    assert_relative_eq!(along, 0.1593, epsilon = 2e-4);
+    assert_relative_eq!(off, 0.0079, epsilon = 2e-4);
+    assert!(s.lateral_offset_m().abs() < 5e-4);
+}
+
+/// The approach's angle in the arm's plane at `q` (what `ApproachTarget::Pitch` asks).
+fn pitch_of(arm: &ChainArm, q: &ChainAngles) -> f64 {
+    let s = arm.structure();
+    let (_, a) = arm.tool_point_and_approach(q);
+    let theta = s.s_pan * q[0];
+    let (st, ct) = theta.sin_cos();
+    let ef = Vector3::new(
+        ct * s.e_f.x - st * s.e_f.y,
+        st * s.e_f.x + ct * s.e_f.y,
+        0.0,
+    );
+    a.z.atan2(a.dot(&ef))
+}
+
+#[test]
+fn ik_round_trips_through_fk_on_every_branch_and_finds_the_pose_it_came_from() {
+    let mut rng = StdRng::seed_from_u64(7);
+    for arm in [so101(), so100()] {
+        let mut found = 0;
+        let n = 3000;
+        for _ in 0..n {
+            let q = random_q(&arm, &mut rng);
+            let (p, _) = arm.tool_point_and_approach(&q);
+            let phi = pitch_of(&arm, &q);
+            let sols = arm.ik(&p, ApproachTarget::Pitch(phi), q[4]);
+            assert!(!sols.is_empty(), "{}: {q:?}", arm.name);
+            for s in sols.iter() {
+                let (t, _) = arm.tool_point_and_approach(&s.q);
+                assert!(
+                    (t - p).norm() < 1e-9,
+                    "{}: {:e} at {q:?}, {:?}",
+                    arm.name,
+                    (t - p).norm(),
+                    s.branch
+                );
+                assert!(s.residual_m < 1e-9);
+                let d = pitch_of(&arm, &s.q) - phi;
+                assert!(d.sin().abs() < 1e-9, "{}: pitch off by {d:e}", arm.name);
+                assert_eq!(s.q[4], q[4]);
+            }
+            let near = sols.iter().any(|s| {
+                s.q.iter()
+                    .zip(&q)
+                    .all(|(a, b)| (a - b).sin().abs() < 1e-7 && (a - b).cos() > 0.0)
+            });
+            found += usize::from(near);
+        }
+        // The configuration itself is one of the branches (a pose on a singularity, the
+        // elbow straight, is the only excuse; random draws almost never hit one).
+        assert!(found >= n - 3, "{}: {found} of {n}", arm.name);
+    }
+}
+
+#[test]
+fn a_direction_across_the_plane_is_projected_and_its_angle_reported() {
+    let arm = so101();
+    let q = [0.3, 0.2, -0.4, 0.5, 0.1];
+    let (p, a) = arm.tool_point_and_approach(&q);
+    // Tilt the approach 5° across the arm's plane.
+    let side = a.cross(&Vector3::z()).normalize();
+    let tilt = 5f64.to_radians();
+    let u = (a * tilt.cos() + side * tilt.sin()).normalize();
+    let sols = arm.ik(&p, ApproachTarget::Direction(u), q[4]);
+    let front = sols
+        .iter()
+        .find(|s| s.branch.yaw == Yaw::Front && s.is_valid())
+        .expect("front branch");
+    assert_relative_eq!(front.off_plane_rad, tilt, epsilon = 1e-3);
+    assert_relative_eq!(front.approach_error_rad, tilt, epsilon = 1e-3);
+    let (t, got) = arm.tool_point_and_approach(&front.q);
+    assert!((t - p).norm() < 1e-9);
+    assert!(got.dot(&a) > (1e-3f64).cos());
+}
+
+#[test]
+fn gripper_down_is_solved_across_the_desk() {
+    let arm = so101();
+    let mut solved = 0;
+    let mut total = 0;
+    for ix in 0..12 {
+        for iy in -6..=6 {
+            let p = Vector3::new(0.12 + 0.02 * f64::from(ix), 0.02 * f64::from(iy), 0.02);
+            total += 1;
+            let sols = arm.ik(&p, ApproachTarget::Pitch(-std::f64::consts::FRAC_PI_2), 0.0);
+            for s in sols.iter() {
+                let (t, a) = arm.tool_point_and_approach(&s.q);
+                assert!((t - p).norm() < 1e-9);
+                assert!(a.z < -1.0 + 1e-9, "{a:?}");
+            }
+            solved += usize::from(sols.valid().next().is_some());
+        }
+    }
+    assert!(solved > total / 2, "{solved} of {total}");
+}
+
+#[test]
+fn out_of_reach_and_too_near_are_statuses_with_numbers() {
+    let arm = so101();
+    let far = arm.ik(
+        &Vector3::new(1.0, 0.0, 0.2),
+        ApproachTarget::Pitch(0.0),
+        0.0,
+    );
+    assert!(far.is_empty());
+    match far.status() {
+        ChainIkStatus::OutOfReach {
+            reach: crate::ik::Reach::TooFar { beyond_m },
+        } => assert!(beyond_m > 0.3),
+        s => panic!("{s:?}"),
+    }
+    let nan = arm.ik(
+        &Vector3::new(f64::NAN, 0.0, 0.2),
+        ApproachTarget::Pitch(0.0),
+        0.0,
+    );
+    assert!(nan.valid().next().is_none());
+}
+
+#[test]
+fn the_description_reads_back_to_the_same_arm() {
+    for arm in [so101(), so100()] {
+        let text = arm.to_toml();
+        let back = ChainArm::from_toml_str(&text, "x.toml").expect("reads back");
+        assert_eq!(back, arm);
+        assert_eq!(back.to_toml(), text);
+    }
+}
+
+#[test]
+fn the_urdf_export_imports_to_the_same_joints() {
+    for arm in [so101(), so100()] {
+        let urdf = arm.to_urdf();
+        let back =
+            import_urdf(&urdf, "x.urdf", Some(&arm.tool.link), Some(&arm.name)).expect("imports");
+        assert_eq!(back.joints, arm.joints);
+        assert_eq!(back.tool, arm.tool);
+        assert_eq!(back.gripper, arm.gripper);
+        let q = [0.1, -0.2, 0.3, -0.4, 0.5];
+        let expected = urdf_fk(&urdf, &arm.tool.link, &q);
+        assert!((arm.tool_pose(&q).1 - expected.translation.vector).norm() < 1e-12);
+    }
+}
+
+#[test]
+fn a_roll_pitch_wrist_is_refused_naming_its_joint() {
+    let urdf = crate::Arm::nominal().to_urdf();
+    let e = import_urdf(&urdf, "pioneer.urdf", Some("tool"), None).expect_err("roll-pitch");
+    let text = e.to_string();
+    assert!(text.contains("pioneer.urdf"), "{text}");
+    assert!(
+        text.contains("wrist_roll") || text.contains("joint `"),
+        "{text}"
+    );
+    assert!(text.contains("roll–pitch"), "{text}");
+}
+
+#[test]
+fn chains_of_another_shape_are_refused_naming_what_breaks_them() {
+    // The tool link one joint earlier: four revolute joints.
+    let e = import_urdf(SO101_URDF, "so101.urdf", Some("wrist_link"), None).expect_err("4");
+    assert!(e.to_string().contains("has 4 revolute joints"), "{e}");
+    // A prismatic joint on the way.
+    let text = SO101_URDF.replacen(
+        "<joint name=\"elbow_flex\" type=\"revolute\">",
+        "<joint name=\"elbow_flex\" type=\"prismatic\">",
+        1,
+    );
+    let e = import_urdf(&text, "so101.urdf", None, None).expect_err("prismatic");
+    assert!(
+        e.to_string()
+            .contains("joint `elbow_flex`: a prismatic joint"),
+        "{e}"
+    );
+    // A pan axis tilted 10°.
+    let text = SO101_URDF.replacen(
+        "<origin xyz=\"0.0388353 -8.97657e-09 0.0624\" rpy=\"3.14159 4.18253e-17 -3.14159\"/>",
+        "<origin xyz=\"0.0388353 -8.97657e-09 0.0624\" rpy=\"2.96706 4.18253e-17 -3.14159\"/>",
+        1,
+    );
+    let e = import_urdf(&text, "so101.urdf", None, None).expect_err("tilted");
+    assert!(e.to_string().contains("joint `shoulder_pan`"), "{e}");
+    // Not a URDF at all.
+    let e = import_urdf("\0\0\0", "zero.urdf", None, None).expect_err("garbage");
+    assert!(e.to_string().starts_with("zero.urdf: not a URDF"), "{e}");
+    // No tool link named, none by default.
+    let e = import_urdf(SO100_URDF, "so100.urdf", None, None).expect_err("no tool");
+    assert!(e.to_string().contains("--tool-link"), "{e}");
+}
+
+#[test]
+fn bad_numbers_in_a_description_are_located() {
+    let text = so101().to_toml();
+    for (from, to, key) in [
+        (
+            "ticks_per_turn = 4096",
+            "ticks_per_turn = 0",
+            "joint[1].servo.ticks_per_turn",
+        ),
+        ("min = ", "min = 99999 #", "joint[1].servo.min"),
+        ("sign = 1", "sign = 2", "joint[1].servo.sign"),
+    ] {
+        let bad = text.replacen(from, to, 1);
+        let e = ChainArm::from_toml_str(&bad, "bad.toml").expect_err(key);
+        assert_eq!(e.key.as_deref(), Some(key), "{e}");
+        assert!(e.line.is_some());
+    }
+    let bad = text
+        .replacen("xyz = [", "xyz = [1e308, ", 1)
+        .replacen(", 0.0624]", "]", 1);
+    let e = ChainArm::from_toml_str(&bad, "bad.toml").expect_err("1e308");
+    assert!(e.to_string().contains("within ±1 m"), "{e}");
+}

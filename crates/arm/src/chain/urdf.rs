@@ -1,0 +1,355 @@
+//! A chain arm from a URDF (read with `urdf-rs`), and a chain arm as a URDF.
+//!
+//! The path from the URDF's root link to the tool link must hold exactly five revolute
+//! (or continuous) joints; fixed joints on it are folded into the next joint's origin (or,
+//! after the last, into the tool frame). A revolute joint hanging from the last link, off
+//! the path, is the gripper. Each servo follows LeRobot's convention for the STS3215:
+//! 4096 ticks a turn, tick 2048 at the URDF's zero, increasing ticks increasing the joint
+//! position, the range the URDF's limits.
+
+use std::collections::{HashMap, HashSet};
+use std::f64::consts::{PI, TAU};
+use std::fmt::Write;
+
+use nalgebra::{Matrix3, Rotation3, Vector3};
+
+use super::fk::rpy_matrix;
+use super::servo::{MAX_TICK, TurnServo};
+use super::structure::StructureError;
+use super::{CHAIN_JOINTS, ChainArm, ChainJoint, ToolFrame};
+
+/// The tool link chosen when none is named, if the URDF has it (the SO-101's).
+pub const DEFAULT_TOOL_LINK: &str = "gripper_frame_link";
+/// Ticks per turn of an imported servo (the Feetech STS3215).
+pub const IMPORT_TICKS_PER_TURN: u16 = 4096;
+/// An imported servo's speed limit \[ticks/s\]: half a turn a second, under the STS3215's
+/// no-load speed.
+pub const IMPORT_SPEED_TICKS_PER_S: f64 = 2048.0;
+
+/// Why a URDF cannot be imported.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ImportError {
+    /// The text is not a URDF `urdf-rs` reads.
+    #[error("{file}: not a URDF: {message}")]
+    Parse {
+        /// The file.
+        file: String,
+        /// What the reader said.
+        message: String,
+    },
+    /// The URDF's chain is not one the toolkit supports.
+    #[error("{file}: {error}")]
+    Chain {
+        /// The file.
+        file: String,
+        /// The joint or link that breaks it, and why.
+        error: StructureError,
+    },
+}
+
+fn rpy_of(r: &Matrix3<f64>) -> [f64; 3] {
+    let (roll, pitch, yaw) = Rotation3::from_matrix_unchecked(*r).euler_angles();
+    [roll, pitch, yaw]
+}
+
+/// The import's servo for a joint with URDF limits `[lower, upper]` \[rad\].
+fn servo(id: u8, lower: f64, upper: f64) -> TurnServo {
+    let per_turn = f64::from(IMPORT_TICKS_PER_TURN);
+    let center = IMPORT_TICKS_PER_TURN / 2;
+    let tick = |a: f64| f64::from(center) + a * per_turn / TAU;
+    let top = f64::from(MAX_TICK);
+    // Inside the limits: the lowest tick at or above `lower`, the highest at or below
+    // `upper` (both clamped to the register's range).
+    // The 1e-6 forgives the rounding of a limit written from a tick (an export's).
+    let min = (tick(lower) - 1e-6).ceil().clamp(0.0, top) as u16;
+    let max = (tick(upper) + 1e-6).floor().clamp(0.0, top) as u16;
+    let (min, max) = if min <= max {
+        (min, max)
+    } else {
+        (0, MAX_TICK)
+    };
+    TurnServo {
+        id,
+        ticks_per_turn: IMPORT_TICKS_PER_TURN,
+        center,
+        min,
+        max,
+        home: center.clamp(min, max),
+        sign: 1,
+        angle_at_center: 0.0,
+        max_speed_ticks_per_s: IMPORT_SPEED_TICKS_PER_S,
+    }
+}
+
+/// Reads a URDF and builds the chain arm from its root link to `tool_link` (by default
+/// [`DEFAULT_TOOL_LINK`]). `file` names the source in errors and in the description;
+/// `name` is the arm's name (the URDF's robot name when `None`).
+pub fn import_urdf(
+    text: &str,
+    file: &str,
+    tool_link: Option<&str>,
+    name: Option<&str>,
+) -> Result<ChainArm, ImportError> {
+    let robot = urdf_rs::read_from_string(text).map_err(|e| ImportError::Parse {
+        file: file.to_string(),
+        message: e.to_string(),
+    })?;
+    let fail = |at: String, reason: String| ImportError::Chain {
+        file: file.to_string(),
+        error: StructureError { at, reason },
+    };
+    let by_child: HashMap<&str, &urdf_rs::Joint> = robot
+        .joints
+        .iter()
+        .map(|j| (j.child.link.as_str(), j))
+        .collect();
+    let links: HashSet<&str> = robot.links.iter().map(|l| l.name.as_str()).collect();
+    let roots: Vec<&str> = robot
+        .links
+        .iter()
+        .map(|l| l.name.as_str())
+        .filter(|l| !by_child.contains_key(l))
+        .collect();
+    let [root] = roots[..] else {
+        return Err(fail(
+            "the links".into(),
+            format!(
+                "a serial arm has one root link (no joint's child); this URDF has {}: {}",
+                roots.len(),
+                roots.join(", ")
+            ),
+        ));
+    };
+    let tool_name = match tool_link {
+        Some(t) => t,
+        None if links.contains(DEFAULT_TOOL_LINK) => DEFAULT_TOOL_LINK,
+        None => {
+            let mut names: Vec<&str> = links.iter().copied().collect();
+            names.sort_unstable();
+            return Err(fail(
+                "the tool link".into(),
+                format!(
+                    "the URDF has no `{DEFAULT_TOOL_LINK}`; name the tool link with \
+                     --tool-link (its links: {})",
+                    names.join(", ")
+                ),
+            ));
+        }
+    };
+    if !links.contains(tool_name) {
+        return Err(fail(
+            format!("tool link `{tool_name}`"),
+            "the URDF has no link of that name".into(),
+        ));
+    }
+    // The path from the tool link up to the root (a cycle is refused).
+    let mut path: Vec<&urdf_rs::Joint> = Vec::new();
+    let mut link = tool_name;
+    while let Some(j) = by_child.get(link) {
+        if path.len() > robot.joints.len() {
+            return Err(fail(
+                format!("joint `{}`", j.name),
+                "the joints form a loop".into(),
+            ));
+        }
+        path.push(j);
+        link = j.parent.link.as_str();
+    }
+    path.reverse();
+    let movable = |j: &urdf_rs::Joint| {
+        matches!(
+            j.joint_type,
+            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous
+        )
+    };
+    for j in &path {
+        if !movable(j) && j.joint_type != urdf_rs::JointType::Fixed {
+            return Err(fail(
+                format!("joint `{}`", j.name),
+                format!(
+                    "a {:?} joint on the way to the tool; the arms supported have revolute \
+                     joints only",
+                    j.joint_type
+                )
+                .to_lowercase(),
+            ));
+        }
+    }
+    let count = path.iter().filter(|j| movable(j)).count();
+    if count != CHAIN_JOINTS {
+        let names: Vec<&str> = path
+            .iter()
+            .filter(|j| movable(j))
+            .map(|j| j.name.as_str())
+            .collect();
+        let at = match path.iter().filter(|j| movable(j)).nth(CHAIN_JOINTS) {
+            Some(extra) => format!("joint `{}`", extra.name),
+            None => format!("tool link `{tool_name}`"),
+        };
+        return Err(fail(
+            at,
+            format!(
+                "the path from `{root}` to `{tool_name}` has {count} revolute joints ({}); \
+                 a 5-DOF arm has {CHAIN_JOINTS}",
+                names.join(", ")
+            ),
+        ));
+    }
+    // Fold fixed joints into the next movable joint's origin (or the tool frame).
+    let mut pending: Option<(Matrix3<f64>, Vector3<f64>)> = None;
+    let fold =
+        |pending: &mut Option<(Matrix3<f64>, Vector3<f64>)>, xyz: [f64; 3], rpy: [f64; 3]| {
+            match pending.take() {
+                None => (xyz, rpy),
+                Some((r, t)) => {
+                    let p = t + r * Vector3::from(xyz);
+                    (p.into(), rpy_of(&(r * rpy_matrix(rpy))))
+                }
+            }
+        };
+    let mut joints = Vec::with_capacity(CHAIN_JOINTS);
+    let mut parent = root.to_string();
+    for j in &path {
+        let (xyz, rpy) = (*j.origin.xyz, *j.origin.rpy);
+        if movable(j) {
+            let (xyz, rpy) = fold(&mut pending, xyz, rpy);
+            let (lower, upper) = match j.joint_type {
+                urdf_rs::JointType::Continuous => (-PI, PI),
+                _ => (j.limit.lower, j.limit.upper),
+            };
+            let axis = Vector3::from(*j.axis.xyz);
+            if axis.norm().is_nan() || axis.norm() <= 1e-9 {
+                return Err(fail(
+                    format!("joint `{}`", j.name),
+                    "its axis is zero".into(),
+                ));
+            }
+            joints.push(ChainJoint {
+                name: j.name.clone(),
+                parent: parent.clone(),
+                child: j.child.link.clone(),
+                xyz,
+                rpy,
+                axis: axis.normalize().into(),
+                servo: servo(joints.len() as u8 + 1, lower, upper),
+            });
+            parent = j.child.link.clone();
+        } else {
+            let (r0, t0) = pending.unwrap_or((Matrix3::identity(), Vector3::zeros()));
+            pending = Some((r0 * rpy_matrix(rpy), t0 + r0 * Vector3::from(xyz)));
+        }
+    }
+    let (tool_xyz, tool_rpy) = fold(&mut pending, [0.0; 3], [0.0; 3]);
+    let on_path: HashSet<&str> = path.iter().map(|j| j.name.as_str()).collect();
+    let gripper = robot
+        .joints
+        .iter()
+        .find(|j| movable(j) && !on_path.contains(j.name.as_str()) && j.parent.link == parent)
+        .map(|j| ChainJoint {
+            name: j.name.clone(),
+            parent: j.parent.link.clone(),
+            child: j.child.link.clone(),
+            xyz: *j.origin.xyz,
+            rpy: *j.origin.rpy,
+            axis: Vector3::from(*j.axis.xyz).normalize().into(),
+            servo: servo(CHAIN_JOINTS as u8 + 1, j.limit.lower, j.limit.upper),
+        });
+    let Ok(joints) = <[ChainJoint; CHAIN_JOINTS]>::try_from(joints) else {
+        unreachable!("five movable joints were counted above")
+    };
+    let tool = ToolFrame {
+        link: tool_name.to_string(),
+        xyz: tool_xyz,
+        rpy: tool_rpy,
+    };
+    let name = name.map_or_else(|| robot.name.clone(), str::to_string);
+    let source = std::path::Path::new(file)
+        .file_name()
+        .map(|f| f.to_string_lossy().into_owned());
+    ChainArm::new(name, source, root.to_string(), joints, tool, gripper).map_err(|error| {
+        ImportError::Chain {
+            file: file.to_string(),
+            error,
+        }
+    })
+}
+
+impl ChainArm {
+    /// The arm as a URDF: its links (without geometry), the five joints with the servos'
+    /// limits, the tool link on a fixed joint, and the gripper. [`import_urdf`] of it gives
+    /// this arm's joints back.
+    pub fn to_urdf(&self) -> String {
+        let mut s = String::new();
+        let esc = |t: &str| {
+            t.replace('&', "&amp;")
+                .replace('<', "&lt;")
+                .replace('>', "&gt;")
+                .replace('"', "&quot;")
+        };
+        let v = |x: &[f64; 3]| format!("{:?} {:?} {:?}", x[0], x[1], x[2]);
+        let _ = writeln!(s, "<?xml version=\"1.0\"?>");
+        let _ = writeln!(
+            s,
+            "<!-- {} as pioneer-arm describes it (links without geometry) -->",
+            esc(&self.name).replace("--", "- -")
+        );
+        let _ = writeln!(s, "<robot name=\"{}\">", esc(&self.name));
+        let mut links = vec![self.base_link.as_str()];
+        links.extend(self.joints.iter().map(|j| j.child.as_str()));
+        let last = &self.joints[CHAIN_JOINTS - 1].child;
+        // The tool is the last link itself, or a link fixed to it.
+        let tool_is_last = self.tool.link == *last;
+        if !tool_is_last {
+            links.push(self.tool.link.as_str());
+        }
+        if let Some(g) = &self.gripper {
+            links.push(g.child.as_str());
+        }
+        for l in links {
+            let _ = writeln!(s, "  <link name=\"{}\"/>", esc(l));
+        }
+        let joint = |s: &mut String, j: &ChainJoint| {
+            let (lo, hi) = j.servo.limits();
+            let _ = writeln!(s, "  <joint name=\"{}\" type=\"revolute\">", esc(&j.name));
+            let _ = writeln!(
+                s,
+                "    <origin xyz=\"{}\" rpy=\"{}\"/>",
+                v(&j.xyz),
+                v(&j.rpy)
+            );
+            let _ = writeln!(s, "    <parent link=\"{}\"/>", esc(&j.parent));
+            let _ = writeln!(s, "    <child link=\"{}\"/>", esc(&j.child));
+            let _ = writeln!(s, "    <axis xyz=\"{}\"/>", v(&j.axis));
+            let speed = j.servo.max_speed_ticks_per_s * j.servo.rad_per_tick();
+            let _ = writeln!(
+                s,
+                "    <limit lower=\"{lo:?}\" upper=\"{hi:?}\" effort=\"10\" velocity=\"{speed:?}\"/>"
+            );
+            let _ = writeln!(s, "  </joint>");
+        };
+        for j in &self.joints {
+            joint(&mut s, j);
+        }
+        if !tool_is_last {
+            let _ = writeln!(
+                s,
+                "  <joint name=\"{}_joint\" type=\"fixed\">",
+                esc(&self.tool.link)
+            );
+            let _ = writeln!(
+                s,
+                "    <origin xyz=\"{}\" rpy=\"{}\"/>",
+                v(&self.tool.xyz),
+                v(&self.tool.rpy)
+            );
+            let _ = writeln!(s, "    <parent link=\"{}\"/>", esc(last));
+            let _ = writeln!(s, "    <child link=\"{}\"/>", esc(&self.tool.link));
+            let _ = writeln!(s, "  </joint>");
+        }
+        if let Some(g) = &self.gripper {
+            joint(&mut s, g);
+        }
+        let _ = writeln!(s, "</robot>");
+        s
+    }
+}
