@@ -37,7 +37,8 @@ pub(crate) const EXAMPLES: &[(&str, &str, bool)] = &[
         "ik",
         "pioneer-arm ik --target 0.25,0.05,0.02 --pitch 0\n\
          pioneer-arm ik --target 0.25,0.05,0.02 --pitch 0 --all\n\
-         pioneer-arm ik --target 0.2,0.1,0.15 --approach 1,0,0",
+         pioneer-arm ik --target 0.2,0.1,0.15 --approach 1,0,0\n\
+         pioneer-arm --arm programs/arms/so101.toml ik --target 0.25,0.05,0.05 --pitch 0 --roll 30",
         false,
     ),
     (
@@ -103,6 +104,13 @@ pub(crate) const EXAMPLES: &[(&str, &str, bool)] = &[
         "urdf",
         "pioneer-arm urdf -o pioneer_arm.urdf\n\
          pioneer-arm --arm my-arm.toml urdf > my-arm.urdf",
+        true,
+    ),
+    (
+        "import-urdf",
+        "pioneer-arm import-urdf programs/arms/urdf/so101_new_calib.urdf --name SO-101 -o so101.toml\n\
+         pioneer-arm import-urdf programs/arms/urdf/so100.urdf --tool-link gripper\n\
+         pioneer-arm --arm programs/arms/so101.toml ik --target 0.25,0.05,0.05 --pitch 0",
         true,
     ),
     (

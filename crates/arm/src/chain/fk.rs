@@ -24,10 +24,10 @@ pub fn rpy_matrix([roll, pitch, yaw]: [f64; 3]) -> Matrix3<f64> {
     )
 }
 
-/// The rotation by `q` about the unit axis `a` (Rodrigues).
+/// The rotation about the unit axis `a` by the angle whose sine and cosine are `s`, `c`
+/// (Rodrigues).
 #[inline]
-fn axis_rotation(a: &Vector3<f64>, q: f64) -> Matrix3<f64> {
-    let (s, c) = q.sin_cos();
+fn axis_rotation(a: &Vector3<f64>, s: f64, c: f64) -> Matrix3<f64> {
     let t = 1.0 - c;
     let (x, y, z) = (a.x, a.y, a.z);
     Matrix3::new(
@@ -43,11 +43,20 @@ fn axis_rotation(a: &Vector3<f64>, q: f64) -> Matrix3<f64> {
     )
 }
 
+/// A joint axis: exactly ±z of the joint frame (URDF's usual axis, and the SO-101's),
+/// which turns two columns, or any other direction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Axis {
+    Z(f64),
+    Other(Vector3<f64>),
+}
+
 /// The chain's fixed transforms, as matrices (computed once, when the arm is built).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct Compiled {
     origins: [(Matrix3<f64>, Vector3<f64>); CHAIN_JOINTS],
     axes: [Vector3<f64>; CHAIN_JOINTS],
+    kinds: [Axis; CHAIN_JOINTS],
     tool: (Matrix3<f64>, Vector3<f64>),
 }
 
@@ -58,12 +67,23 @@ impl Compiled {
                 .each_ref()
                 .map(|j| (rpy_matrix(j.rpy), Vector3::from(j.xyz))),
             axes: joints.each_ref().map(|j| Vector3::from(j.axis).normalize()),
+            kinds: joints.each_ref().map(|j| match j.axis {
+                [0.0, 0.0, z] if z.abs() == 1.0 => Axis::Z(z),
+                a => Axis::Other(Vector3::from(a).normalize()),
+            }),
             tool: (rpy_matrix(tool.rpy), Vector3::from(tool.xyz)),
         }
     }
 
     /// Every frame at the angles `q`.
     pub(super) fn frames(&self, q: &ChainAngles) -> ChainFrames {
+        self.frames_trig(&q.map(f64::sin_cos))
+    }
+
+    /// Every frame at the angles whose `(sin, cos)` are `trig` (the IK's Newton step
+    /// carries them from one iterate to the next without calling the functions again).
+    #[inline(always)]
+    pub(super) fn frames_trig(&self, trig: &[(f64, f64); CHAIN_JOINTS]) -> ChainFrames {
         let mut r = Matrix3::identity();
         let mut p = Vector3::zeros();
         let mut links = [(r, p); CHAIN_JOINTS];
@@ -72,8 +92,20 @@ impl Compiled {
             let (ro, to) = &self.origins[i];
             p += r * to;
             r *= ro;
-            axes[i] = r * self.axes[i];
-            r *= axis_rotation(&self.axes[i], q[i]);
+            match self.kinds[i] {
+                Axis::Z(sign) => {
+                    // r · Rz(sign·q): the first two columns turn, the third is the axis.
+                    let (s, c) = (sign * trig[i].0, trig[i].1);
+                    let (c0, c1) = (r.column(0).into_owned(), r.column(1).into_owned());
+                    axes[i] = r.column(2) * sign;
+                    r.set_column(0, &(c0 * c + c1 * s));
+                    r.set_column(1, &(c1 * c - c0 * s));
+                }
+                Axis::Other(a) => {
+                    axes[i] = r * a;
+                    r *= axis_rotation(&a, trig[i].0, trig[i].1);
+                }
+            }
             links[i] = (r, p);
         }
         let (rt, tt) = &self.tool;

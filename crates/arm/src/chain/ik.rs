@@ -76,15 +76,19 @@ pub struct ChainIkSolution {
     pub q: ChainAngles,
     /// The worst limit violation, `None` when the solution is valid.
     pub violation: Option<ChainViolation>,
-    /// The approach the exact chain gives (unit).
+    /// The approach the exact chain gives (unit); for a branch left unrefined
+    /// (`residual_m` is `None`), the ideal model's: the approach asked, in the plane.
     pub approach: [f64; 3],
     /// The angle between the approach asked for and its projection on the arm's plane
     /// \[rad\] (0 for a pitch).
     pub off_plane_rad: f64,
     /// The angle between the approach asked for and the approach given \[rad\].
     pub approach_error_rad: f64,
-    /// |FK(q) − target| on the exact chain \[m\].
-    pub residual_m: f64,
+    /// |FK(q) − target| on the exact chain \[m\], at most 1e-9; `None` for a branch
+    /// outside its limits by more than 1e-3 rad, which is the ideal model's solution
+    /// (micrometres from the exact chain's: the Newton step is spent on branches that can
+    /// be used).
+    pub residual_m: Option<f64>,
     /// The tool point lies on the pan axis: the pan is free (set to 0 or π).
     pub yaw_singular: bool,
 }
@@ -259,15 +263,25 @@ impl std::fmt::Display for ChainIkStatus {
 /// Below this horizontal distance from the pan axis \[m\] the pan is undetermined.
 const PAN_SINGULAR_TOL_M: f64 = 1e-12;
 /// The Newton step stops when the tool point is this close \[m\] and the approach this
-/// close to its plane \[rad\].
-const POLISH_TOL: f64 = 1e-12;
-/// How far the ideal model may be from the exact chain \[m\] (the URDFs' rounding of π/2
-/// to 1.5708 moves the tool point by micrometres).
-const IDEAL_SLACK_M: f64 = 1e-5;
+/// close to its plane \[rad\] (a tenth of what a branch must meet).
+const POLISH_TOL: f64 = 1e-10;
+/// How far the ideal model may be from the exact chain \[m\]: the URDFs' rounding of π/2
+/// to 1.5708 moves the tool point by micrometres (the tests measure the branches left
+/// unrefined: at most 2.4 µm on the SO-101, 5.2 µm on the SO-100); near the edges of the
+/// reach the Newton step is tried within this slack, a hundred times that.
+const IDEAL_SLACK_M: f64 = 5e-4;
+/// A branch outside its limits by more than this \[rad\] keeps the ideal model's solution
+/// (the Newton step moves angles by about 1e-5 rad).
+const REFINE_WITHIN_RAD: f64 = 1e-3;
 /// A branch whose tool point the exact chain misses by more \[m\] is not one.
 const ACCEPT_M: f64 = 1e-9;
+/// How far from the fold the Newton step starts when the tool point is within the ideal
+/// model's slack of the cylinder |d| round the pan axis \[m\].
+const NEAR_PAN_AXIS_M: f64 = 1e-4;
 /// The elbow angle the Newton step starts from at a stretched or folded ideal arm \[rad\].
 const NEAR_STRAIGHT: f64 = 1e-3;
+/// How many times a step that makes things worse is halved before the Newton step stops.
+const POLISH_HALVINGS: i32 = 8;
 /// The damping of the Newton step \[m²\] (negligible unless J loses rank).
 const POLISH_DAMPING: f64 = 1e-16;
 /// Newton steps at most (one is enough for the URDFs' rounding; a pose near a straight
@@ -286,13 +300,34 @@ fn wrap_pi(a: f64) -> f64 {
     }
 }
 
+/// The `(sin, cos)` of a − b from those of a and b.
+#[inline]
+fn sub((sa, ca): (f64, f64), (sb, cb): (f64, f64)) -> (f64, f64) {
+    (sa * cb - ca * sb, ca * cb + sa * sb)
+}
+
+/// The `(sin, cos)` of an angle turned by `d` to `to`, from its `(s, c)`: by the angle
+/// sum with the series of `d` where |d| < 1e-3 (exact to 1e-20, no call), else directly.
+#[inline]
+fn turned((s, c): (f64, f64), d: f64, to: f64) -> (f64, f64) {
+    if d.abs() < 1e-3 {
+        let d2 = d * d;
+        let sd = d * (1.0 - d2 / 6.0 * (1.0 - d2 / 20.0));
+        let cd = 1.0 - d2 / 2.0 * (1.0 - d2 / 12.0);
+        (s * cd + c * sd, c * cd - s * sd)
+    } else {
+        to.sin_cos()
+    }
+}
+
 fn angle_between(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
     a.cross(b).norm().atan2(a.dot(b))
 }
 
 impl Structure {
-    /// Wrist pitch joint → tool point at zero pan and pitch, the roll joint at `psi`.
-    pub(super) fn hand_at_roll(&self, psi: f64) -> Vector3<f64> {
+    /// Wrist pitch joint → tool point at zero pan and pitch, the roll joint at the angle
+    /// whose `(sin, cos)` is given.
+    pub(super) fn hand_at_roll(&self, (s_psi, c_psi): (f64, f64)) -> Vector3<f64> {
         let (ax, az) = self.approach0;
         let a = Vector3::new(ax, 0.0, az);
         let r = Vector3::new(
@@ -300,7 +335,7 @@ impl Structure {
             self.roll_to_tool.l,
             self.roll_to_tool.z,
         );
-        let (s, c) = (self.s_roll * psi).sin_cos();
+        let (s, c) = (self.s_roll * s_psi, c_psi);
         let rolled = r * c + a.cross(&r) * s + a * (a.dot(&r) * (1.0 - c));
         Vector3::new(
             self.wrist_to_roll.x,
@@ -329,47 +364,65 @@ impl ChainArm {
     ) {
         *out = ChainIkSolutions::default();
         let s = &self.structure;
-        let v = s.hand_at_roll(roll);
+        let roll_trig = roll.sin_cos();
+        let v = s.hand_at_roll(roll_trig);
         let d = s.wrist_lateral + v.y;
         let (hx, hy) = (p.x - s.pan_xy[0], p.y - s.pan_xy[1]);
         let rho2 = hx * hx + hy * hy;
         let rho = rho2.sqrt();
-        if rho < d.abs() - PAN_SINGULAR_TOL_M {
+        // Within the ideal model's slack of the cylinder |d| round the pan axis, the exact
+        // chain may still reach: start on it and let the Newton step decide.
+        if rho < d.abs() - IDEAL_SLACK_M {
             out.near_pan = Some(d.abs() - rho);
             return;
         }
-        let x0 = (rho2 - d * d).max(0.0).sqrt();
+        // On the cylinder the pan's fold makes the Newton step blind across it: start a
+        // little off it.
+        let x_exact = (rho2 - d * d).max(0.0).sqrt();
+        let near_fold = rho < d.abs() + IDEAL_SLACK_M && x_exact < NEAR_PAN_AXIS_M;
+        let x0 = if near_fold { NEAR_PAN_AXIS_M } else { x_exact };
         let yaw_singular = rho < PAN_SINGULAR_TOL_M;
         let up = Vector3::z();
+        // Angles are carried as (sin, cos) and combined by the angle sums: the only
+        // calls are one sin_cos for the pitch and one atan2 per angle given back.
+        let pitch_trig = match target {
+            ApproachTarget::Pitch(a) => a.sin_cos(),
+            ApproachTarget::Direction(_) => (0.0, 1.0),
+        };
+        let (l1, _) = s.upper;
+        let (l2, _) = s.forearm;
         for (yaw, x) in [(Yaw::Front, x0), (Yaw::Back, -x0)] {
-            let theta = if yaw_singular {
-                match yaw {
-                    Yaw::Front => 0.0,
-                    Yaw::Back => std::f64::consts::PI,
-                }
+            // θ = azimuth of the target − azimuth of the hand at zero pan.
+            let (st, ct) = if yaw_singular {
+                (0.0, if yaw == Yaw::Front { 1.0 } else { -1.0 })
             } else {
+                // |hv| is ρ, but where the start is moved off the pan's fold.
                 let hv = s.e_f * x + s.e_l * d;
-                hy.atan2(hx) - hv.y.atan2(hv.x)
+                let n = hv.norm();
+                sub((hy / rho, hx / rho), (hv.y / n, hv.x / n))
             };
-            let (st, ct) = theta.sin_cos();
+            let theta = st.atan2(ct);
             let rot =
                 |v: &Vector3<f64>| Vector3::new(ct * v.x - st * v.y, st * v.x + ct * v.y, v.z);
             let (ef, el) = (rot(&s.e_f), rot(&s.e_l));
-            let (alpha, asked, off_plane) = match target {
-                ApproachTarget::Pitch(a) => (a, None, 0.0),
+            let (sa, ca, asked, off_plane) = match target {
+                ApproachTarget::Pitch(_) => (pitch_trig.0, pitch_trig.1, None, 0.0),
                 ApproachTarget::Direction(u) => {
-                    let alpha = u.z.atan2(u.dot(&ef));
-                    (alpha, Some(u), u.dot(&el).abs().min(1.0).asin())
+                    let (along, upward) = (u.dot(&ef), u.z);
+                    let norm = along.hypot(upward);
+                    let (sa, ca) = if norm > 0.0 {
+                        (upward / norm, along / norm)
+                    } else {
+                        (0.0, 1.0)
+                    };
+                    (sa, ca, Some(u), u.dot(&el).abs().min(1.0).asin())
                 }
             };
-            let (sa, ca) = alpha.sin_cos();
             let t = ef * ca + up * sa;
-            let sigma = s.approach0.1.atan2(s.approach0.0) - alpha;
-            let (ss, cs) = sigma.sin_cos();
+            // σ = α₀ − α: the sum of the three pitches.
+            let (ss, cs) = sub((s.approach0.1, s.approach0.0), (sa, ca));
             let (hx_r, hz_r) = (v.x * cs + v.z * ss, -v.x * ss + v.z * cs);
             let (dx, dz) = (x - hx_r - s.shoulder.x, p.z - hz_r - s.shoulder.z);
-            let (l1, g1) = s.upper;
-            let (l2, g2) = s.forearm;
             let dd = dx.hypot(dz);
             let mut c = (dx * dx + dz * dz - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
             // Within the ideal model's slack of the stretched or folded arm, the exact
@@ -377,9 +430,14 @@ impl ChainArm {
             // the Newton step can turn it, and let the step decide.
             let stretched = (dd - (l1 + l2)).abs() < IDEAL_SLACK_M;
             let folded = (dd - (l1 - l2).abs()).abs() < IDEAL_SLACK_M;
-            if stretched || folded {
-                c = c.clamp(-NEAR_STRAIGHT.cos(), NEAR_STRAIGHT.cos());
-            }
+            let clamped = if stretched || folded {
+                c.clamp(-NEAR_STRAIGHT.cos(), NEAR_STRAIGHT.cos())
+            } else {
+                c
+            };
+            // A start moved off a fold is not the ideal model's solution: always refined.
+            let nudged = clamped != c || near_fold;
+            c = clamped;
             if c > 1.0 {
                 out.note_reach(Reach::TooFar {
                     beyond_m: dd - (l1 + l2),
@@ -392,30 +450,65 @@ impl ChainArm {
                 });
                 continue;
             }
-            let delta = c.acos();
             let facing = if dx < 0.0 { -1.0 } else { 1.0 };
-            for delta in [delta, -delta] {
-                let (sd, cd) = delta.sin_cos();
-                let a1 = dz.atan2(dx) - (l2 * sd).atan2(l1 + l2 * cd);
-                let a2 = a1 + delta;
-                let s2 = g1 - a1;
-                let s3 = g2 - a2 - s2;
-                let s4 = sigma - s2 - s3;
-                let cross = dx * a1.sin() - dz * a1.cos();
+            let to_wrist = if dd > 0.0 {
+                (dz / dd, dx / dd)
+            } else {
+                (0.0, 1.0)
+            };
+            let sd0 = (1.0 - c * c).max(0.0).sqrt();
+            for sd in [sd0, -sd0] {
+                // The elbow angle δ (cos δ = c); the upper arm's direction A1.
+                let (ex, ez) = (l1 + l2 * c, l2 * sd);
+                let en = ex.hypot(ez);
+                let a1 = sub(to_wrist, (ez / en, ex / en));
+                let t2 = sub(s.upper_trig, a1);
+                let t3 = sub(s.bend_trig, (sd, c));
+                let t4 = sub(sub((ss, cs), t2), t3);
+                let cross = dx * a1.0 - dz * a1.1;
                 let elbow = if cross * facing > 0.0 {
                     Elbow::Up
                 } else {
                     Elbow::Down
                 };
+                let [k2, k3, k4] = s.s_pitch;
                 let mut q = [
                     s.s_pan * theta,
-                    s.s_pitch[0] * s2,
-                    s.s_pitch[1] * s3,
-                    s.s_pitch[2] * s4,
+                    k2 * t2.0.atan2(t2.1),
+                    k3 * t3.0.atan2(t3.1),
+                    k4 * t4.0.atan2(t4.1),
                     roll,
                 ];
-                let residual_m = self.polish(&mut q, p, alpha);
-                if residual_m.is_nan() || residual_m > ACCEPT_M {
+                let trig = [
+                    (s.s_pan * st, ct),
+                    (k2 * t2.0, t2.1),
+                    (k3 * t3.0, t3.1),
+                    (k4 * t4.0, t4.1),
+                    roll_trig,
+                ];
+                let mut ideal = q;
+                if !nudged
+                    && let Some(v) = self.judge(&mut ideal)
+                    && v.by_rad > REFINE_WITHIN_RAD
+                {
+                    out.push(ChainIkSolution {
+                        branch: ChainBranch { yaw, elbow },
+                        q: ideal,
+                        violation: Some(v),
+                        approach: [t.x, t.y, t.z],
+                        off_plane_rad: off_plane,
+                        approach_error_rad: asked.map_or(0.0, |u| angle_between(&u, &t)),
+                        residual_m: None,
+                        yaw_singular,
+                    });
+                    continue;
+                }
+                let (residual_m, a, across) = self.polish(&mut q, trig, p, (sa, ca));
+                if residual_m.is_nan()
+                    || residual_m > ACCEPT_M
+                    || across.is_nan()
+                    || across > ACCEPT_M
+                {
                     // The ideal model reached where the exact chain does not (at the edge
                     // of the reach, by micrometres): no branch.
                     out.note_reach(Reach::TooFar {
@@ -423,7 +516,6 @@ impl ChainArm {
                     });
                     continue;
                 }
-                let (_, a) = self.tool_point_and_approach(&q);
                 let violation = self.judge(&mut q);
                 out.push(ChainIkSolution {
                     branch: ChainBranch { yaw, elbow },
@@ -432,7 +524,7 @@ impl ChainArm {
                     approach: [a.x, a.y, a.z],
                     off_plane_rad: off_plane,
                     approach_error_rad: angle_between(&asked.unwrap_or(t), &a),
-                    residual_m,
+                    residual_m: Some(residual_m),
                     yaw_singular,
                 });
             }
@@ -440,20 +532,30 @@ impl ChainArm {
     }
 
     /// Newton steps on q1..q4 of the exact chain toward the tool point `p` with the
-    /// approach at the angle `alpha` in the arm's plane (the plane the pan q1 gives);
-    /// returns the tool point's final distance from `p` \[m\].
-    fn polish(&self, q: &mut ChainAngles, p: &Vector3<f64>, alpha: f64) -> f64 {
+    /// approach at the angle whose `(sin, cos)` is `alpha` in the arm's plane (the plane
+    /// the pan q1 gives), from `q` whose `(sin, cos)` are `trig`; returns the tool point's
+    /// final distance from `p` \[m\], the approach there and the sine of its angle from
+    /// the plane asked for.
+    fn polish(
+        &self,
+        q: &mut ChainAngles,
+        mut trig: [(f64, f64); CHAIN_JOINTS],
+        p: &Vector3<f64>,
+        (sa, ca): (f64, f64),
+    ) -> (f64, Vector3<f64>, f64) {
         let s = &self.structure;
         let s_roll = s.roll_outward();
-        let (sa, ca) = alpha.sin_cos();
-        let mut best = (f64::INFINITY, *q);
+        // The best point seen: its merit, angles, distance and approach.
+        let mut best = (f64::INFINITY, *q, f64::NAN, Vector3::zeros(), f64::NAN);
         let mut at = *q;
+        let mut last = [0.0; 4];
+        let mut halvings = 0;
         for step in 0..=POLISH_STEPS {
-            let f = self.frames(&at);
+            let f = self.compiled.frames_trig(&trig);
             let tool = f.tool.1;
             let a = f.axes[CHAIN_JOINTS - 1] * s_roll;
             // The normal, in the plane, of the approach asked for; it turns with the pan.
-            let (st, ct) = (s.s_pan * at[0]).sin_cos();
+            let (st, ct) = (s.s_pan * trig[0].0, trig[0].1);
             let ef = Vector3::new(
                 ct * s.e_f.x - st * s.e_f.y,
                 st * s.e_f.x + ct * s.e_f.y,
@@ -465,18 +567,29 @@ impl ChainArm {
                 0.0,
             );
             let n = (ef * ca + Vector3::z() * sa).cross(&el);
-            let dn = Vector3::z().cross(&n) * s.s_pan;
             let e = tool - p;
             let r = Vector4::new(e.x, e.y, e.z, a.dot(&n));
             let merit = r.norm();
             if merit.is_nan() || merit >= best.0 {
-                // Not better (a pose near a singularity): keep the best seen.
-                break;
+                // Worse (near a singularity the full step overshoots): back to the best
+                // point, half as far along the step taken from it.
+                halvings += 1;
+                if halvings > POLISH_HALVINGS {
+                    break;
+                }
+                let scale = 0.5f64.powi(halvings);
+                for i in 0..4 {
+                    at[i] = best.1[i] + last[i] * scale;
+                    trig[i] = at[i].sin_cos();
+                }
+                continue;
             }
-            best = (merit, at);
+            halvings = 0;
+            best = (merit, at, e.norm(), a, r.w.abs());
             if e.norm() <= POLISH_TOL && r.w.abs() <= POLISH_TOL || step == POLISH_STEPS {
                 break;
             }
+            let dn = Vector3::z().cross(&n) * s.s_pan;
             let mut j = Matrix4::zeros();
             for i in 0..4 {
                 let w = f.axes[i];
@@ -496,11 +609,12 @@ impl ChainArm {
             };
             for i in 0..4 {
                 at[i] += dq[i];
+                trig[i] = turned(trig[i], dq[i], at[i]);
+                last[i] = dq[i];
             }
         }
         *q = best.1;
-        let (t, _) = self.tool_point_and_approach(q);
-        (t - p).norm()
+        (best.2, best.3, best.4)
     }
 
     /// Wraps each angle by 2π into its limits where possible; the worst violation left.

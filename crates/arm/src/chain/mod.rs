@@ -190,6 +190,21 @@ impl ChainArm {
         (f.tool_point(), f.approach(&self.structure))
     }
 
+    /// The approach's angle above the horizontal in the arm's vertical plane at `q`,
+    /// measured from the direction the arm faces \[rad\] (what [`ApproachTarget::Pitch`]
+    /// asks for; −π/2 is the gripper pointing down).
+    pub fn approach_pitch(&self, q: &ChainAngles) -> f64 {
+        let (_, a) = self.tool_point_and_approach(q);
+        let s = &self.structure;
+        let (st, ct) = (s.s_pan * q[0]).sin_cos();
+        let ef = Vector3::new(
+            ct * s.e_f.x - st * s.e_f.y,
+            st * s.e_f.x + ct * s.e_f.y,
+            0.0,
+        );
+        a.z.atan2(a.dot(&ef))
+    }
+
     /// The tool frame's rotation and origin in the base frame.
     pub fn tool_pose(&self, q: &ChainAngles) -> (Matrix3<f64>, Vector3<f64>) {
         let f = self.frames(q);

@@ -69,6 +69,9 @@ pub struct Structure {
     /// Upper arm and forearm in the plane: length \[m\] and angle at zero \[rad\].
     pub(super) upper: (f64, f64),
     pub(super) forearm: (f64, f64),
+    /// `(sin, cos)` of the upper arm's angle, and of the forearm's angle less it.
+    pub(super) upper_trig: (f64, f64),
+    pub(super) bend_trig: (f64, f64),
     /// The wrist pitch joint's lateral coordinate \[m\].
     pub(super) wrist_lateral: f64,
     /// Wrist pitch joint → roll joint, and roll joint → tool point, at zero \[m\].
@@ -237,6 +240,8 @@ impl Structure {
             shoulder,
             upper,
             forearm,
+            upper_trig: upper.1.sin_cos(),
+            bend_trig: (forearm.1 - upper.1).sin_cos(),
             wrist_lateral: wrist.l,
             wrist_to_roll: planar(p[4] - p[3]),
             roll_to_tool: planar(tool_point - p[4]),

@@ -133,20 +133,29 @@ fn the_so101_structure_is_the_one_its_users_measure() {
     assert_relative_eq!(along, 0.1593, epsilon = 2e-4);
     assert_relative_eq!(off, 0.0079, epsilon = 2e-4);
     assert!(s.lateral_offset_m().abs() < 5e-4);
+    // The approach (the roll axis, outward) is the tool frame's z.
+    let mut rng = StdRng::seed_from_u64(3);
+    let arm = so101();
+    for _ in 0..200 {
+        let q = random_q(&arm, &mut rng);
+        let (r, _) = arm.tool_pose(&q);
+        let (_, a) = arm.tool_point_and_approach(&q);
+        assert!(r.column(2).angle(&a) < 1e-5);
+    }
 }
 
-/// The approach's angle in the arm's plane at `q` (what `ApproachTarget::Pitch` asks).
+/// The approach's angle in the arm's plane at `q` (what `ApproachTarget::Pitch` asks),
+/// from the FK's approach and the pitch axis of the exact chain (not the ideal model).
 fn pitch_of(arm: &ChainArm, q: &ChainAngles) -> f64 {
-    let s = arm.structure();
-    let (_, a) = arm.tool_point_and_approach(q);
-    let theta = s.s_pan * q[0];
-    let (st, ct) = theta.sin_cos();
-    let ef = Vector3::new(
-        ct * s.e_f.x - st * s.e_f.y,
-        st * s.e_f.x + ct * s.e_f.y,
-        0.0,
-    );
-    a.z.atan2(a.dot(&ef))
+    let f = arm.frames(q);
+    let a = f.approach(arm.structure());
+    let w = f.axes[1];
+    let w = Vector3::new(w.x, w.y, 0.0).normalize() * arm.structure().s_pitch[0];
+    let ef = w.cross(&Vector3::z());
+    let pitch = a.z.atan2(a.dot(&ef));
+    // The method agrees with it (to the URDF's rounding of the pitch axis, 1e-5 rad).
+    assert!((arm.approach_pitch(q) - pitch).sin().abs() < 1e-4);
+    pitch
 }
 
 #[test]
@@ -154,7 +163,8 @@ fn ik_round_trips_through_fk_on_every_branch_and_finds_the_pose_it_came_from() {
     let mut rng = StdRng::seed_from_u64(7);
     for arm in [so101(), so100()] {
         let mut found = 0;
-        let n = 3000;
+        let mut worst_ideal: f64 = 0.0;
+        let n = 20_000;
         for _ in 0..n {
             let q = random_q(&arm, &mut rng);
             let (p, _) = arm.tool_point_and_approach(&q);
@@ -163,28 +173,38 @@ fn ik_round_trips_through_fk_on_every_branch_and_finds_the_pose_it_came_from() {
             assert!(!sols.is_empty(), "{}: {q:?}", arm.name);
             for s in sols.iter() {
                 let (t, _) = arm.tool_point_and_approach(&s.q);
-                assert!(
-                    (t - p).norm() < 1e-9,
-                    "{}: {:e} at {q:?}, {:?}",
-                    arm.name,
-                    (t - p).norm(),
-                    s.branch
-                );
-                assert!(s.residual_m < 1e-9);
+                let e = (t - p).norm();
                 let d = pitch_of(&arm, &s.q) - phi;
-                assert!(d.sin().abs() < 1e-9, "{}: pitch off by {d:e}", arm.name);
                 assert_eq!(s.q[4], q[4]);
+                match s.residual_m {
+                    Some(r) => {
+                        assert!(e < 1e-9, "{}: {e:e} at {q:?}, {:?}", arm.name, s.branch);
+                        assert!((r - e).abs() < 1e-15);
+                        assert!(d.sin().abs() < 1e-9, "{}: pitch off by {d:e}", arm.name);
+                    }
+                    // Far outside a limit: the ideal model's solution, micrometres off.
+                    None => {
+                        assert!(s.violation.is_some_and(|v| v.by_rad > 1e-3));
+                        worst_ideal = worst_ideal.max(e);
+                        assert!(e < 1e-5, "{}: ideal {e:e}", arm.name);
+                        assert!(d.sin().abs() < 1e-4);
+                    }
+                }
             }
             let near = sols.iter().any(|s| {
                 s.q.iter()
                     .zip(&q)
-                    .all(|(a, b)| (a - b).sin().abs() < 1e-7 && (a - b).cos() > 0.0)
+                    .all(|(a, b)| (a - b).sin().abs() < 1e-5 && (a - b).cos() > 0.0)
             });
             found += usize::from(near);
         }
         // The configuration itself is one of the branches (a pose on a singularity, the
         // elbow straight, is the only excuse; random draws almost never hit one).
         assert!(found >= n - 3, "{}: {found} of {n}", arm.name);
+        eprintln!(
+            "{}: the ideal model's branches within {worst_ideal:.2e} m",
+            arm.name
+        );
     }
 }
 
@@ -219,7 +239,7 @@ fn gripper_down_is_solved_across_the_desk() {
             let p = Vector3::new(0.12 + 0.02 * f64::from(ix), 0.02 * f64::from(iy), 0.02);
             total += 1;
             let sols = arm.ik(&p, ApproachTarget::Pitch(-std::f64::consts::FRAC_PI_2), 0.0);
-            for s in sols.iter() {
+            for s in sols.iter().filter(|s| s.residual_m.is_some()) {
                 let (t, a) = arm.tool_point_and_approach(&s.q);
                 assert!((t - p).norm() < 1e-9);
                 assert!(a.z < -1.0 + 1e-9, "{a:?}");
@@ -346,4 +366,56 @@ fn bad_numbers_in_a_description_are_located() {
         .replacen(", 0.0624]", "]", 1);
     let e = ChainArm::from_toml_str(&bad, "bad.toml").expect_err("1e308");
     assert!(e.to_string().contains("within ±1 m"), "{e}");
+}
+
+#[test]
+fn poses_at_the_ideal_models_edges_are_solved() {
+    // Found by the ikpy comparison's 10 000 poses: tool points within a micrometre of the
+    // cylinder |d| round the pan axis, and an elbow 1e-3 rad from straight, where the
+    // ideal model says "out of reach" and the exact chain reaches; and a start moved off
+    // the pan's fold, whose reported residual once disagreed with FK.
+    let arm = so101();
+    for q in [
+        [
+            -1.1180914700099098,
+            0.5551233752106373,
+            0.7863443409275712,
+            1.4441056751510033,
+            1.5893241871136867,
+        ],
+        [
+            0.018058528620536807,
+            1.1762953036171333,
+            -1.2857142950993405,
+            -1.3818508316554698,
+            -0.5926730516568144,
+        ],
+        [
+            -1.874748367806057,
+            0.1277618910036149,
+            -1.4110528764868278,
+            -1.0353767285810807,
+            1.1457994159030047,
+        ],
+    ] {
+        let (p, _) = arm.tool_point_and_approach(&q);
+        let sols = arm.ik(&p, ApproachTarget::Pitch(arm.approach_pitch(&q)), q[4]);
+        assert!(!sols.is_empty(), "{q:?}: {}", sols.status());
+        assert!(sols.valid().next().is_some());
+        for s in sols.iter().filter(|s| s.residual_m.is_some()) {
+            let (t, _) = arm.tool_point_and_approach(&s.q);
+            assert!((t - p).norm() < 1e-9, "{q:?}: {:e}", (t - p).norm());
+            assert!((s.residual_m.unwrap_or(1.0) - (t - p).norm()).abs() < 1e-12);
+        }
+        // On the fold and at a straight elbow the angles are ill-conditioned: the pose is
+        // what is asked, the angles need not be q's to the last digits.
+        for s in sols.iter() {
+            assert!(
+                (arm.approach_pitch(&s.q) - arm.approach_pitch(&q))
+                    .sin()
+                    .abs()
+                    < 1e-6
+            );
+        }
+    }
 }

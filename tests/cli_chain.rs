@@ -1,0 +1,390 @@
+#![allow(clippy::unwrap_used)] // test code: a panic is a test failure
+//! End-to-end tests of the commands with a URDF chain arm (`--arm programs/arms/so101.toml`):
+//! import-urdf rebuilds the shipped descriptions, fk's tool frame is the URDF's tool link,
+//! every ik branch round-trips through FK, the URDF export imports back, and every other
+//! command refuses the arm clearly.
+
+use std::process::Output;
+
+use arm::chain::ChainArm;
+use nalgebra::Vector3;
+
+mod common;
+
+use common::{root, run, scratch, stderr};
+
+const SO101: &str = "programs/arms/so101.toml";
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn json(o: &Output) -> serde_json::Value {
+    serde_json::from_slice(&o.stdout).unwrap_or_else(|e| panic!("{e}: {}", stdout(o)))
+}
+
+fn so101() -> ChainArm {
+    let text = std::fs::read_to_string(root().join(SO101)).unwrap();
+    ChainArm::from_toml_str(&text, SO101).unwrap()
+}
+
+fn vec3(v: &serde_json::Value) -> Vector3<f64> {
+    Vector3::new(
+        v[0].as_f64().unwrap(),
+        v[1].as_f64().unwrap(),
+        v[2].as_f64().unwrap(),
+    )
+}
+
+#[test]
+fn import_urdf_rebuilds_the_shipped_descriptions_byte_for_byte() {
+    for (urdf, extra, shipped) in [
+        (
+            "programs/arms/urdf/so101_new_calib.urdf",
+            vec!["--name", "SO-101"],
+            "programs/arms/so101.toml",
+        ),
+        (
+            "programs/arms/urdf/so100.urdf",
+            vec!["--name", "SO-100", "--tool-link", "gripper"],
+            "programs/arms/so100.toml",
+        ),
+    ] {
+        let mut args = vec!["import-urdf", urdf];
+        args.extend(extra);
+        let o = run(&args);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let expected = std::fs::read_to_string(root().join(shipped)).unwrap();
+        assert_eq!(
+            stdout(&o),
+            expected,
+            "{shipped} is not what import-urdf makes"
+        );
+    }
+}
+
+#[test]
+fn fk_reports_the_urdf_tool_link_as_the_frame_named_tool() {
+    let arm = so101();
+    let q = [0.4, -0.3, 0.5, -0.6, 0.7];
+    let o = run(&[
+        "--arm",
+        SO101,
+        "--json",
+        "fk",
+        "--joints",
+        "0.4,-0.3,0.5,-0.6,0.7",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let doc = json(&o);
+    let frames = doc["frames"].as_array().unwrap();
+    let tool = frames.last().unwrap();
+    assert_eq!(tool["name"], "tool");
+    assert_eq!(tool["link"], "gripper_frame_link");
+    let (r, p) = arm.tool_pose(&q);
+    assert!((vec3(&tool["origin_m"]) - p).norm() < 1e-12);
+    for i in 0..3 {
+        for j in 0..3 {
+            let got = tool["rotation"][i][j].as_f64().unwrap();
+            assert!((got - r[(i, j)]).abs() < 1e-12);
+        }
+    }
+    // The joints are named as in the URDF; ticks of the URDF zero are 2048.
+    assert_eq!(doc["joints"][0]["joint"], "shoulder_pan");
+    let o = run(&[
+        "--arm",
+        SO101,
+        "--json",
+        "fk",
+        "--ticks",
+        "--joints",
+        "2048,2048,2048,2048,2048",
+    ]);
+    let doc = json(&o);
+    for j in doc["joints"].as_array().unwrap() {
+        assert_eq!(j["q_rad"].as_f64().unwrap(), 0.0);
+    }
+    // Ticks beyond the register are refused, naming the flag.
+    let o = run(&[
+        "--arm",
+        SO101,
+        "fk",
+        "--ticks",
+        "--joints",
+        "2048,2048,4096,2048,2048",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--joints: tick 3 (4096) is outside 0..4095"));
+}
+
+#[test]
+fn every_ik_branch_round_trips_through_fk_and_its_ticks_error_is_what_it_says() {
+    let arm = so101();
+    for (target, pitch, roll) in [
+        ("0.25,0.05,0.05", "0", "0"),
+        ("0.2,-0.1,0.12", "60", "-45"),
+        ("0.3,0.0,0.15", "90", "30"),
+    ] {
+        let o = run(&[
+            "--arm", SO101, "--json", "ik", "--target", target, "--pitch", pitch, "--roll", roll,
+            "--all",
+        ]);
+        assert!(o.status.success(), "{target}: {}", stderr(&o));
+        let doc = json(&o);
+        let p = vec3(&doc["target_m"]);
+        let branches = doc["branches"].as_array().unwrap();
+        assert!(!branches.is_empty());
+        let phi = pitch.parse::<f64>().unwrap().to_radians();
+        for b in branches {
+            let q: [f64; 5] = std::array::from_fn(|i| b["q"][i].as_f64().unwrap());
+            let (t, a) = arm.tool_point_and_approach(&q);
+            if b["residual_m"].is_null() {
+                // Far outside a limit: the ideal model's solution, micrometres off.
+                assert!(b["violation"]["by_rad"].as_f64().unwrap() > 1e-3);
+                assert!((t - p).norm() < 1e-5);
+                continue;
+            }
+            assert!((t - p).norm() < 1e-9, "{target}: {:e}", (t - p).norm());
+            assert!((b["residual_m"].as_f64().unwrap() - (t - p).norm()).abs() < 1e-15);
+            assert!((q[4] - roll.parse::<f64>().unwrap().to_radians()).abs() < 1e-12);
+            // The pitch: 0 points down, 90 horizontal away from the pan axis.
+            let d = arm.approach_pitch(&q) - (phi - std::f64::consts::FRAC_PI_2);
+            assert!(d.sin().abs() < 1e-6 && d.cos() > 0.0, "{target}: {d}");
+            assert!((vec3(&b["approach"]) - a).norm() < 1e-12);
+            let ticks: [u16; 5] = std::array::from_fn(|i| b["ticks"][i].as_u64().unwrap() as u16);
+            let (at_ticks, _) = arm.tool_point_and_approach(&arm.angles_from_ticks(&ticks));
+            let err = b["tick_error_m"].as_f64().unwrap();
+            assert!(((at_ticks - p).norm() - err).abs() < 1e-12);
+            // A 4096-tick servo: the nearest ticks are within half a tick of each joint.
+            if b["valid"].as_bool().unwrap() {
+                for (i, &t) in ticks.iter().enumerate() {
+                    let s = &arm.joints[i].servo;
+                    assert!((s.tick_exact(q[i]) - f64::from(t)).abs() <= 0.5 + 1e-9);
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn an_approach_across_the_plane_is_projected_or_refused() {
+    let arm = so101();
+    let args = [
+        "--arm",
+        SO101,
+        "--json",
+        "ik",
+        "--target",
+        "0.25,0.05,0.05",
+        "--approach",
+        "0,1,-1",
+    ];
+    let o = run(&args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let doc = json(&o);
+    let u = Vector3::new(0.0, 1.0, -1.0).normalize();
+    for b in doc["branches"].as_array().unwrap() {
+        let q: [f64; 5] = std::array::from_fn(|i| b["q"][i].as_f64().unwrap());
+        // The arm's plane is across its pitch axes: the angle out of it, from the exact
+        // chain's pitch axis.
+        let w = arm.frames(&q).axes[1];
+        let expected = u.dot(&w).abs().asin();
+        let got = b["off_plane_rad"].as_f64().unwrap();
+        assert!((got - expected).abs() < 1e-4, "{got} vs {expected}");
+        let (_, a) = arm.tool_point_and_approach(&q);
+        assert!((b["approach_error_rad"].as_f64().unwrap() - a.angle(&u)).abs() < 1e-9);
+    }
+    let mut strict = args.to_vec();
+    strict.extend(["--in-plane-tol", "1"]);
+    let o = run(&strict);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(o.stdout.is_empty());
+    let e: serde_json::Value = serde_json::from_str(stderr(&o).trim()).unwrap();
+    assert_eq!(e["flag"], "--approach");
+    assert!(
+        e["error"]
+            .as_str()
+            .unwrap()
+            .contains("from the arm's vertical plane")
+    );
+}
+
+#[test]
+fn the_urdf_export_imports_back_to_the_same_chain() {
+    let dir = scratch("cli-chain", "export");
+    let urdf = dir.join("so101.urdf");
+    let o = run(&["--arm", SO101, "urdf", "-o", urdf.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let o = run(&["import-urdf", urdf.to_str().unwrap(), "--name", "SO-101"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let back = ChainArm::from_toml_str(&stdout(&o), "back.toml").unwrap();
+    let arm = so101();
+    assert_eq!(back.joints, arm.joints);
+    assert_eq!(back.tool, arm.tool);
+    assert_eq!(back.gripper, arm.gripper);
+}
+
+#[test]
+fn describe_prints_the_description_that_reads_back() {
+    let o = run(&["--arm", SO101, "describe"]);
+    assert!(o.status.success());
+    assert_eq!(
+        stdout(&o),
+        std::fs::read_to_string(root().join(SO101)).unwrap()
+    );
+    let o = run(&["--arm", SO101, "--json", "describe"]);
+    let doc = json(&o);
+    let g = &doc["geometry"];
+    assert_eq!(g["structure"], "pitch-roll");
+    // The upper arm and forearm the SO-101's users measure: 116.0 and 135.0 mm.
+    assert!((g["upper_arm_m"].as_f64().unwrap() - 0.1160).abs() < 1e-4);
+    assert!((g["forearm_m"].as_f64().unwrap() - 0.1350).abs() < 1e-4);
+    let tick = doc["joints"][0]["rad_per_tick"].as_f64().unwrap();
+    assert!((tick.to_degrees() - 360.0 / 4096.0).abs() < 1e-12);
+}
+
+#[test]
+fn every_other_command_refuses_a_chain_arm_naming_the_file_and_what_it_can_do() {
+    let dir = scratch("cli-chain", "refusals");
+    let out = dir.join("out");
+    let out = out.to_str().unwrap();
+    let cases: Vec<Vec<&str>> = vec![
+        vec!["pick-place", "programs/stacking.toml", "-o", out],
+        vec!["simulate", "programs/stacking.csv"],
+        vec!["run", "programs/stacking.csv", "--dry-run"],
+        vec!["calibrate", "--port", "/dev/null"],
+        vec!["emulate"],
+        vec!["workspace", "-o", out],
+        vec![
+            "reach",
+            "--map",
+            "programs/stacking.toml",
+            "--point",
+            "0.2,0,0.1",
+        ],
+        vec!["limits"],
+        vec!["animate", "programs/stacking.csv", "-o", out],
+        vec!["weld", "programs/weld-line.toml", "-o", out],
+        vec!["report", "--task", "programs/stacking.toml", "-o", out],
+        vec!["demo", "-o", out],
+    ];
+    for case in cases {
+        let mut args = vec!["--arm", SO101, "--json"];
+        args.extend(&case);
+        let o = run(&args);
+        let e = stderr(&o);
+        assert_eq!(o.status.code(), Some(2), "{case:?}: {e}");
+        assert!(o.stdout.is_empty(), "{case:?}");
+        let doc: serde_json::Value =
+            serde_json::from_str(e.trim()).unwrap_or_else(|_| panic!("{case:?}: {e}"));
+        let msg = doc["error"].as_str().unwrap();
+        if msg.contains("required") || msg.contains("unexpected") {
+            panic!("{case:?}: the arguments did not parse: {msg}");
+        }
+        assert!(
+            msg.starts_with(&format!("{} works on the Pioneer Arm's", case[0])),
+            "{case:?}: {msg}"
+        );
+        assert!(msg.contains("describe, fk, ik, urdf"), "{msg}");
+        assert_eq!(doc["file"], SO101);
+        assert_eq!(doc["flag"], "--arm");
+    }
+    assert!(!std::path::Path::new(out).exists(), "nothing is written");
+}
+
+#[test]
+fn import_urdf_refuses_what_it_cannot_model_naming_the_file_and_the_joint() {
+    let dir = scratch("cli-chain", "import-errors");
+    // The Pioneer Arm's own export: a roll–pitch wrist.
+    let pioneer = dir.join("pioneer.urdf");
+    assert!(
+        run(&["urdf", "-o", pioneer.to_str().unwrap()])
+            .status
+            .success()
+    );
+    let o = run(&[
+        "import-urdf",
+        pioneer.to_str().unwrap(),
+        "--tool-link",
+        "tool",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let e = stderr(&o);
+    assert!(e.contains("pioneer.urdf: joint `"), "{e}");
+    assert!(e.contains("roll–pitch wrist"), "{e}");
+    // Endless zeros, and a file that is not XML.
+    let o = run(&["import-urdf", "/dev/zero"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("/dev/zero"), "{}", stderr(&o));
+    let junk = dir.join("junk.urdf");
+    std::fs::write(&junk, "not xml <").unwrap();
+    let o = run(&["import-urdf", junk.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("junk.urdf: not a URDF"),
+        "{}",
+        stderr(&o)
+    );
+    // An output under a file: refused, nothing written.
+    let o = run(&[
+        "import-urdf",
+        "programs/arms/urdf/so101_new_calib.urdf",
+        "-o",
+        "programs/stacking.csv/arm.toml",
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    // A tool link the URDF does not have.
+    let o = run(&[
+        "import-urdf",
+        "programs/arms/urdf/so101_new_calib.urdf",
+        "--tool-link",
+        "nose",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("tool link `nose`: the URDF has no link"),
+        "{}",
+        stderr(&o)
+    );
+}
+
+#[test]
+fn the_pioneer_ik_refuses_a_roll_it_cannot_take() {
+    let o = run(&[
+        "ik",
+        "--target",
+        "0.3,0,0.1",
+        "--pitch",
+        "0",
+        "--roll",
+        "10",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--roll: applies to a pitch–roll arm"));
+}
+
+#[test]
+fn a_broken_chain_description_is_located() {
+    let dir = scratch("cli-chain", "broken");
+    let text = std::fs::read_to_string(root().join(SO101))
+        .unwrap()
+        .replacen(
+            "max_speed_ticks_per_s = 2048.0",
+            "max_speed_ticks_per_s = nan",
+            1,
+        );
+    let bad = dir.join("bad.toml");
+    std::fs::write(&bad, text).unwrap();
+    let o = run(&[
+        "--arm",
+        bad.to_str().unwrap(),
+        "--json",
+        "fk",
+        "--joints",
+        "0,0,0,0,0",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let e: serde_json::Value = serde_json::from_str(stderr(&o).trim()).unwrap();
+    assert_eq!(e["key"], "joint[1].servo.max_speed_ticks_per_s");
+    assert!(e["line"].as_u64().unwrap() > 1);
+}
