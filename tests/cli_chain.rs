@@ -254,7 +254,6 @@ fn every_other_command_refuses_a_chain_arm_naming_the_file_and_what_it_can_do() 
         vec!["run", "programs/stacking.csv", "--dry-run"],
         vec!["calibrate", "--port", "/dev/null"],
         vec!["emulate"],
-        vec!["workspace", "-o", out],
         vec![
             "reach",
             "--map",
@@ -285,7 +284,7 @@ fn every_other_command_refuses_a_chain_arm_naming_the_file_and_what_it_can_do() 
             msg.starts_with(&format!("{} works on the Pioneer Arm's", case[0])),
             "{case:?}: {msg}"
         );
-        assert!(msg.contains("describe, fk, ik, urdf"), "{msg}");
+        assert!(msg.contains("describe, fk, ik, urdf, workspace"), "{msg}");
         assert_eq!(doc["file"], SO101);
         assert_eq!(doc["flag"], "--arm");
     }
@@ -387,4 +386,100 @@ fn a_broken_chain_description_is_located() {
     let e: serde_json::Value = serde_json::from_str(stderr(&o).trim()).unwrap();
     assert_eq!(e["key"], "joint[1].servo.max_speed_ticks_per_s");
     assert!(e["line"].as_u64().unwrap() > 1);
+}
+
+#[test]
+fn workspace_maps_the_chain_arm_into_a_page_with_its_figures() {
+    let dir = scratch("cli-chain", "workspace");
+    let out = dir.join("ws");
+    let o = run(&[
+        "--arm",
+        SO101,
+        "--json",
+        "workspace",
+        "--resolution",
+        "20mm",
+        "--pitch-step",
+        "10",
+        "--heights",
+        "0.02,0.1",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let doc = json(&o);
+    let map = &doc["map"];
+    assert_eq!(map["spec"]["resolution_m"], 0.02);
+    let radius = map["reach_radius_m"].as_f64().unwrap();
+    // The farthest the SO-101 can reach: the shoulder's offset and the links stretched.
+    let g = so101().description().geometry;
+    let bound =
+        g.shoulder_forward_m + g.upper_arm_m + g.forearm_m + g.hand_along_m.hypot(g.hand_off_m);
+    assert!(
+        radius <= bound && radius > bound - 0.05,
+        "{radius} vs {bound}"
+    );
+    // The desk is reached pointing down, 0.1 m is not (the wrist_flex limit).
+    let tops = map["tops"].as_array().unwrap();
+    assert!(tops[0]["accuracy_m"].is_array());
+    assert!(tops[1]["accuracy_m"].is_null());
+    for f in [
+        "index.html",
+        "workspace.json",
+        "side-pitches.png",
+        "side-pitches.svg",
+        "down-z20mm.png",
+    ] {
+        assert!(out.join(f).is_file(), "{f}");
+    }
+    // No picture of a height nothing reaches.
+    assert!(!out.join("down-z100mm.png").exists());
+    let page = std::fs::read_to_string(out.join("index.html")).unwrap();
+    assert!(page.contains("side-pitches.png") && page.contains("down-z20mm.png"));
+    let file: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("workspace.json")).unwrap())
+            .unwrap();
+    assert_eq!(file["map"], doc["map"]);
+}
+
+#[test]
+fn workspace_refuses_the_options_of_the_pioneers_map() {
+    let dir = scratch("cli-chain", "workspace-refusals");
+    let out = dir.join("ws");
+    for (flag, value) in [
+        ("--directions", "100"),
+        ("--deck", "0,0,0,1,1,1"),
+        ("--scene", "programs/pack-scene.toml"),
+        ("--pitch-tolerance", "5"),
+    ] {
+        let o = run(&[
+            "--arm",
+            SO101,
+            "workspace",
+            flag,
+            value,
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{flag}");
+        assert!(stderr(&o).contains(&format!("{flag}: ")), "{}", stderr(&o));
+        assert!(stderr(&o).contains("a pitch–roll arm's map does not take it"));
+    }
+    for (flag, value) in [
+        ("--resolution", "0.0001"),
+        ("--resolution", "nan"),
+        ("--pitch-step", "0"),
+    ] {
+        let o = run(&[
+            "--arm",
+            SO101,
+            "workspace",
+            flag,
+            value,
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{flag} {value}: {}", stderr(&o));
+    }
+    assert!(!out.exists(), "nothing is written");
 }

@@ -38,7 +38,7 @@ pub(crate) const EXAMPLES: &[(&str, &str, bool)] = &[
         "pioneer-arm ik --target 0.25,0.05,0.02 --pitch 0\n\
          pioneer-arm ik --target 0.25,0.05,0.02 --pitch 0 --all\n\
          pioneer-arm ik --target 0.2,0.1,0.15 --approach 1,0,0\n\
-         pioneer-arm --arm programs/arms/so101.toml ik --target 0.25,0.05,0.05 --pitch 0 --roll 30",
+         pioneer-arm --arm so101.toml ik --target 0.25,0.05,0.05 --pitch 0 --roll 30",
         false,
     ),
     (
@@ -108,9 +108,9 @@ pub(crate) const EXAMPLES: &[(&str, &str, bool)] = &[
     ),
     (
         "import-urdf",
-        "pioneer-arm import-urdf programs/arms/urdf/so101_new_calib.urdf --name SO-101 -o so101.toml\n\
-         pioneer-arm import-urdf programs/arms/urdf/so100.urdf --tool-link gripper\n\
-         pioneer-arm --arm programs/arms/so101.toml ik --target 0.25,0.05,0.05 --pitch 0",
+        "pioneer-arm import-urdf so101_new_calib.urdf --name SO-101 -o so101.toml\n\
+         pioneer-arm import-urdf so100.urdf --tool-link gripper > so100.toml\n\
+         pioneer-arm --arm so101.toml ik --target 0.25,0.05,0.05 --pitch 0",
         true,
     ),
     (

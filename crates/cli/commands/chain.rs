@@ -1,5 +1,6 @@
 //! The commands for an arm described as a URDF chain (`--arm` naming a description with
-//! a `structure`): describe, fk, ik and urdf; every other command refuses it clearly.
+//! a `structure`): describe, fk, ik, urdf and workspace; every other command refuses it
+//! clearly.
 
 use std::io::Write;
 use std::path::Path;
@@ -14,7 +15,7 @@ use crate::parse;
 use crate::table::{Table, f};
 
 /// The commands a chain arm supports, as the refusal lists them.
-const SUPPORTED: &str = "describe, fk, ik, urdf";
+const SUPPORTED: &str = "describe, fk, ik, urdf, workspace";
 
 /// Runs `command` for the chain arm read from `path`.
 pub(crate) fn run(
@@ -29,6 +30,7 @@ pub(crate) fn run(
         Command::Fk(a) => fk(arm, &a, json, out),
         Command::Ik(a) => ik(arm, &a, json, out),
         Command::Urdf(a) => urdf(arm, &a, json, out),
+        Command::Workspace(a) => super::chain_workspace::run(arm, &a, json, out),
         Command::Completions(a) => super::completions::run(&a, out),
         Command::Man(a) => super::man::run(&a, json, out),
         Command::ImportUrdf(a) => super::import_urdf::run(&a, json, out),

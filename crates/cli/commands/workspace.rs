@@ -94,6 +94,25 @@ pub(crate) fn map_spec(
     Ok(spec)
 }
 
+/// Refuses two heights whose charts would have one name (whole millimetres).
+pub(crate) fn check_heights(heights: &[f64]) -> Result<(), CliError> {
+    for (i, z) in heights.iter().enumerate() {
+        if let Some(w) = heights[..i]
+            .iter()
+            .find(|w| report::workspace::height_mm(**w) == report::workspace::height_mm(*z))
+        {
+            return Err(CliError::BadArgument {
+                flag: "--heights",
+                reason: format!(
+                    "{w} and {z} are both {} mm, the charts' names (top-z{0}mm): give heights a millimetre apart",
+                    report::workspace::height_mm(*z)
+                ),
+            });
+        }
+    }
+    Ok(())
+}
+
 /// Computes a map with a progress bar on standard error.
 pub(crate) fn compute(arm: &Arm, spec: &MapSpec, what: &str) -> Result<Map, CliError> {
     let bar = crate::progress::cells(what, spec.cell_count(arm));
@@ -177,22 +196,7 @@ pub(crate) fn make_counted(
 ) -> Result<Made, CliError> {
     let spec = map_spec(arm, &a.map, DEFAULT_RESOLUTION)?;
     let heights = parse::number_list("--heights", &a.heights)?;
-    // Each height names its charts in whole millimetres: two that round alike would
-    // write one file.
-    for (i, z) in heights.iter().enumerate() {
-        if let Some(w) = heights[..i]
-            .iter()
-            .find(|w| report::workspace::height_mm(**w) == report::workspace::height_mm(*z))
-        {
-            return Err(CliError::BadArgument {
-                flag: "--heights",
-                reason: format!(
-                    "{w} and {z} are both {} mm, the charts' names (top-z{0}mm): give heights a millimetre apart",
-                    report::workspace::height_mm(*z)
-                ),
-            });
-        }
-    }
+    check_heights(&heights)?;
     if !(a.pitch_tolerance.is_finite() && (0.0..=45.0).contains(&a.pitch_tolerance)) {
         return Err(CliError::BadArgument {
             flag: "--pitch-tolerance",

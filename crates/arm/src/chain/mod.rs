@@ -205,6 +205,20 @@ impl ChainArm {
         a.z.atan2(a.dot(&ef))
     }
 
+    /// The accuracy at the servos: the farthest the tool point moves, to first order, when
+    /// each of the five servos stands anywhere within half a tick of `q` \[m\]
+    /// (Σᵢ |ωᵢ × (p − oᵢ)| · ½ tick, the worst case of the tick grid's rounding).
+    pub fn tick_error_bound_m(&self, q: &ChainAngles) -> f64 {
+        let f = self.frames(q);
+        let p = f.tool_point();
+        (0..CHAIN_JOINTS)
+            .map(|i| {
+                let lever = f.axes[i].cross(&(p - f.links[i].1)).norm();
+                lever * 0.5 * self.joints[i].servo.rad_per_tick()
+            })
+            .sum()
+    }
+
     /// The tool frame's rotation and origin in the base frame.
     pub fn tool_pose(&self, q: &ChainAngles) -> (Matrix3<f64>, Vector3<f64>) {
         let f = self.frames(q);

@@ -250,6 +250,16 @@ impl Structure {
         })
     }
 
+    /// The pan axis' horizontal position in the base frame \[m\].
+    pub fn pan_point_m(&self) -> [f64; 2] {
+        self.pan_xy
+    }
+
+    /// The direction the arm faces at zero pan (horizontal, unit).
+    pub fn forward_at_zero(&self) -> Vector3<f64> {
+        self.e_f
+    }
+
     /// The structure's name in description files: `pitch-roll`.
     pub fn kind(&self) -> &'static str {
         "pitch-roll"

@@ -419,3 +419,37 @@ fn poses_at_the_ideal_models_edges_are_solved() {
         }
     }
 }
+
+#[test]
+fn the_tick_error_bound_is_the_sum_of_each_servos_half_tick_swing() {
+    // Against FK alone: each joint moved half a tick either way, the swings summed; and
+    // no corner of the ±½-tick box moves the tool point farther than the bound.
+    let arm = so101();
+    let mut rng = StdRng::seed_from_u64(11);
+    for _ in 0..200 {
+        let q = random_q(&arm, &mut rng);
+        let bound = arm.tick_error_bound_m(&q);
+        let (p, _) = arm.tool_point_and_approach(&q);
+        let mut swings = 0.0;
+        for i in 0..CHAIN_JOINTS {
+            let h = 0.5 * arm.joints[i].servo.rad_per_tick();
+            let (mut up, mut down) = (q, q);
+            up[i] += h;
+            down[i] -= h;
+            let (a, _) = arm.tool_point_and_approach(&up);
+            let (b, _) = arm.tool_point_and_approach(&down);
+            swings += (a - b).norm() / 2.0;
+        }
+        assert_relative_eq!(bound, swings, max_relative = 1e-4);
+        let mut worst: f64 = 0.0;
+        for corner in 0..32u32 {
+            let mut c = q;
+            for (i, a) in c.iter_mut().enumerate() {
+                let h = 0.5 * arm.joints[i].servo.rad_per_tick();
+                *a += if corner >> i & 1 == 1 { h } else { -h };
+            }
+            worst = worst.max((arm.tool_point_and_approach(&c).0 - p).norm());
+        }
+        assert!(worst <= bound * (1.0 + 1e-4), "{worst} > {bound}");
+    }
+}

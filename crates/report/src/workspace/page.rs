@@ -21,7 +21,7 @@ const SIZE: (u32, u32) = (900, 800);
 /// fits its extent at that width (the plot area is about 684 px wide and 133 px shorter
 /// than the picture at this width), so that a wide section is not padded with empty
 /// heights; at least 400 px.
-fn size_for(h: &Heatmap) -> (u32, u32) {
+pub(super) fn size_for(h: &Heatmap) -> (u32, u32) {
     if !h.equal_aspect {
         return SIZE;
     }
