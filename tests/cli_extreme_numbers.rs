@@ -309,6 +309,32 @@ fn every_number_of_the_weld_job() {
 }
 
 #[test]
+fn every_number_of_the_so101_description() {
+    // The chain arm's description: every joint origin, axis and servo number, through fk
+    // and ik (the IK's Newton step and the structure's recognition meet each value).
+    let n = every_number_of(
+        "programs/arms/so101.toml",
+        &["--arm", "{f}", "fk", "--joints", "0.1,0.2,0.3,0.4,0.5"],
+        "so101-fk",
+    );
+    assert!(n >= 500, "{n}");
+    every_number_of(
+        "programs/arms/so101.toml",
+        &[
+            "--arm",
+            "{f}",
+            "ik",
+            "--target",
+            "0.2,0.05,0.05",
+            "--pitch",
+            "0",
+            "--all",
+        ],
+        "so101-ik",
+    );
+}
+
+#[test]
 fn every_number_of_the_arm_description() {
     let nominal = scratch("extreme", "nominal").join("nominal.toml");
     std::fs::write(&nominal, arm::NOMINAL_TOML).unwrap();

@@ -336,6 +336,27 @@ fn chains_of_another_shape_are_refused_naming_what_breaks_them() {
     );
     let e = import_urdf(&text, "so101.urdf", None, None).expect_err("tilted");
     assert!(e.to_string().contains("joint `shoulder_pan`"), "{e}");
+    // A NaN, and limits out of order.
+    let text = SO101_URDF.replacen(
+        "<origin xyz=\"-0.1349 0.0052 3.62355e-17\"",
+        "<origin xyz=\"NaN 0.0052 3.62355e-17\"",
+        1,
+    );
+    let e = import_urdf(&text, "so101.urdf", None, None).expect_err("NaN");
+    assert!(
+        e.to_string().contains("joint `wrist_flex`: its origin xyz"),
+        "{e}"
+    );
+    let text = SO101_URDF.replacen(
+        "lower=\"-1.69\" upper=\"1.69\"",
+        "lower=\"1.69\" upper=\"-1.69\"",
+        1,
+    );
+    let e = import_urdf(&text, "so101.urdf", None, None).expect_err("limits");
+    assert!(
+        e.to_string().contains("joint `elbow_flex`: its limits"),
+        "{e}"
+    );
     // Not a URDF at all.
     let e = import_urdf("\0\0\0", "zero.urdf", None, None).expect_err("garbage");
     assert!(e.to_string().starts_with("zero.urdf: not a URDF"), "{e}");

@@ -156,12 +156,6 @@ pub fn import_urdf(
         link = j.parent.link.as_str();
     }
     path.reverse();
-    let movable = |j: &urdf_rs::Joint| {
-        matches!(
-            j.joint_type,
-            urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous
-        )
-    };
     for j in &path {
         if !movable(j) && j.joint_type != urdf_rs::JointType::Fixed {
             return Err(fail(
@@ -209,6 +203,9 @@ pub fn import_urdf(
         };
     let mut joints = Vec::with_capacity(CHAIN_JOINTS);
     let mut parent = root.to_string();
+    for j in path.iter().copied().chain(gripper_candidate(&robot, &path)) {
+        check_numbers(j).map_err(|reason| fail(format!("joint `{}`", j.name), reason))?;
+    }
     for j in &path {
         let (xyz, rpy) = (*j.origin.xyz, *j.origin.rpy);
         if movable(j) {
@@ -218,12 +215,6 @@ pub fn import_urdf(
                 _ => (j.limit.lower, j.limit.upper),
             };
             let axis = Vector3::from(*j.axis.xyz);
-            if axis.norm().is_nan() || axis.norm() <= 1e-9 {
-                return Err(fail(
-                    format!("joint `{}`", j.name),
-                    "its axis is zero".into(),
-                ));
-            }
             joints.push(ChainJoint {
                 name: j.name.clone(),
                 parent: parent.clone(),
@@ -240,20 +231,15 @@ pub fn import_urdf(
         }
     }
     let (tool_xyz, tool_rpy) = fold(&mut pending, [0.0; 3], [0.0; 3]);
-    let on_path: HashSet<&str> = path.iter().map(|j| j.name.as_str()).collect();
-    let gripper = robot
-        .joints
-        .iter()
-        .find(|j| movable(j) && !on_path.contains(j.name.as_str()) && j.parent.link == parent)
-        .map(|j| ChainJoint {
-            name: j.name.clone(),
-            parent: j.parent.link.clone(),
-            child: j.child.link.clone(),
-            xyz: *j.origin.xyz,
-            rpy: *j.origin.rpy,
-            axis: Vector3::from(*j.axis.xyz).normalize().into(),
-            servo: servo(CHAIN_JOINTS as u8 + 1, j.limit.lower, j.limit.upper),
-        });
+    let gripper = gripper_candidate(&robot, &path).map(|j| ChainJoint {
+        name: j.name.clone(),
+        parent: j.parent.link.clone(),
+        child: j.child.link.clone(),
+        xyz: *j.origin.xyz,
+        rpy: *j.origin.rpy,
+        axis: Vector3::from(*j.axis.xyz).normalize().into(),
+        servo: servo(CHAIN_JOINTS as u8 + 1, j.limit.lower, j.limit.upper),
+    });
     let Ok(joints) = <[ChainJoint; CHAIN_JOINTS]>::try_from(joints) else {
         unreachable!("five movable joints were counted above")
     };
@@ -266,12 +252,80 @@ pub fn import_urdf(
     let source = std::path::Path::new(file)
         .file_name()
         .map(|f| f.to_string_lossy().into_owned());
-    ChainArm::new(name, source, root.to_string(), joints, tool, gripper).map_err(|error| {
-        ImportError::Chain {
-            file: file.to_string(),
-            error,
+    let arm =
+        ChainArm::new(name, source, root.to_string(), joints, tool, gripper).map_err(|error| {
+            ImportError::Chain {
+                file: file.to_string(),
+                error,
+            }
+        })?;
+    // What is written must read back (fixed joints folded together could reach beyond
+    // a description's bounds).
+    ChainArm::from_toml_str(&arm.to_toml(), file).map_err(|e| {
+        fail(
+            e.key
+                .map_or_else(|| "the description".to_string(), |k| format!("`{k}`")),
+            e.kind.to_string(),
+        )
+    })?;
+    Ok(arm)
+}
+
+/// Whether a joint can move (revolute or continuous).
+fn movable(j: &urdf_rs::Joint) -> bool {
+    matches!(
+        j.joint_type,
+        urdf_rs::JointType::Revolute | urdf_rs::JointType::Continuous
+    )
+}
+
+/// The gripper: the first movable joint off `path` hanging from its last link.
+fn gripper_candidate<'a>(
+    robot: &'a urdf_rs::Robot,
+    path: &[&urdf_rs::Joint],
+) -> Option<&'a urdf_rs::Joint> {
+    let last = path.iter().rev().find(|j| movable(j))?.child.link.as_str();
+    robot
+        .joints
+        .iter()
+        .find(|j| movable(j) && !path.iter().any(|p| p.name == j.name) && j.parent.link == last)
+}
+
+/// The numbers of a joint, bounded as a description bounds them: offsets within ±1 m,
+/// angles within ±7 rad, a non-zero axis, and finite limits in order (for a revolute
+/// joint).
+fn check_numbers(j: &urdf_rs::Joint) -> Result<(), String> {
+    let finite = |v: &[f64; 3], max: f64| v.iter().all(|x| x.is_finite() && x.abs() <= max);
+    if !finite(&j.origin.xyz, 1.0) {
+        return Err(format!(
+            "its origin xyz {:?} must be finite numbers within ±1 m",
+            *j.origin.xyz
+        ));
+    }
+    if !finite(&j.origin.rpy, 7.0) {
+        return Err(format!(
+            "its origin rpy {:?} must be finite angles within ±7 rad",
+            *j.origin.rpy
+        ));
+    }
+    if movable(j) {
+        let axis = Vector3::from(*j.axis.xyz);
+        if !finite(&j.axis.xyz, 1e3) || axis.norm() <= 1e-9 {
+            return Err(format!(
+                "its axis {:?} must be a finite, non-zero direction",
+                *j.axis.xyz
+            ));
         }
-    })
+    }
+    if j.joint_type == urdf_rs::JointType::Revolute {
+        let (lo, hi) = (j.limit.lower, j.limit.upper);
+        if !(lo.is_finite() && hi.is_finite() && lo <= hi && hi - lo <= TAU + 1e-9) {
+            return Err(format!(
+                "its limits [{lo:?}, {hi:?}] must be finite, lower ≤ upper, within a turn"
+            ));
+        }
+    }
+    Ok(())
 }
 
 impl ChainArm {
