@@ -9,8 +9,8 @@
 //! tool point `px,py,pz` \[m\], `base_R_tool` row by row, and the approach `ax,ay,az`
 //! (the roll axis, pointing out of the wrist) from our FK.
 //! `cargo run --release --example chain_poses -- time [N]` prints one JSON line with the
-//! median time per IK call (`ChainArm::ik`, tool point + approach pitch + roll, all
-//! branches) and per FK call (`ChainArm::tool_pose`), and the success rate (a valid branch
+//! median time per IK call (`ChainArm::ik_into` into a reused buffer, tool point +
+//! approach pitch + roll, all branches) and per FK call (`ChainArm::tool_pose`), and the success rate (a valid branch
 //! whose FK reproduces the tool point within 1e-6 m and the approach within 1e-6 rad; the
 //! rate on the tool point alone too).
 //!
@@ -263,14 +263,18 @@ fn median(mut v: Vec<f64>) -> f64 {
 fn time(arm: &ChainArm, configs: &[ChainAngles], targets: &[Target], check: &Check) {
     let mut ik_ns = Vec::new();
     let mut fk_ns = Vec::new();
+    // Into one reused buffer, as hot loops (and `benches/chain.rs`) call it.
+    let mut sols = arm::chain::ChainIkSolutions::default();
     for _ in 0..PASSES {
         let t0 = Instant::now();
         for t in targets {
-            black_box(arm.ik(
+            arm.ik_into(
                 black_box(&t.p),
                 ApproachTarget::Pitch(black_box(t.alpha)),
                 black_box(t.roll),
-            ));
+                &mut sols,
+            );
+            black_box(&sols);
         }
         ik_ns.push(t0.elapsed().as_nanos() as f64 / targets.len() as f64);
         let t0 = Instant::now();

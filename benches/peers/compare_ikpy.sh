@@ -158,7 +158,7 @@ result = {
              "tool_z_vs_approach_max_rad": p0["tool_z_vs_approach_max_rad"]},
     "fk": {"ours_api": "ChainArm::tool_pose", "ours_ns": ours_fk,
            "ikpy_api": p0["fk_api"], "ikpy_ns": peer_fk, "ratio_ikpy_over_ours": peer_fk / ours_fk},
-    "ik": {"ours_api": "ChainArm::ik(p, ApproachTarget::Pitch(alpha), roll): closed form, all branches",
+    "ik": {"ours_api": "ChainArm::ik_into(p, ApproachTarget::Pitch(alpha), roll, buffer): closed form, all branches",
            "ours_ns": ours_ik, "ikpy_api": p0["ik_api"], "ikpy_ns": peer_ik,
            "ratio_ikpy_over_ours": peer_ik / ours_ik,
            "ours_success_rate": o0["success_rate"],
