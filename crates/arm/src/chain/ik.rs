@@ -320,8 +320,13 @@ fn turned((s, c): (f64, f64), d: f64, to: f64) -> (f64, f64) {
     }
 }
 
+/// The angle between two unit vectors \[rad\]: |a × b| itself below 1e-4 (where it
+/// differs from the angle by less than 2e-13 rad), else by atan2.
 fn angle_between(a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
-    a.cross(b).norm().atan2(a.dot(b))
+    let c = a.cross(b);
+    let s = c.norm();
+    let d = a.dot(b);
+    if s < 1e-4 && d > 0.0 { s } else { s.atan2(d) }
 }
 
 impl Structure {
@@ -409,7 +414,8 @@ impl ChainArm {
                 ApproachTarget::Pitch(_) => (pitch_trig.0, pitch_trig.1, None, 0.0),
                 ApproachTarget::Direction(u) => {
                     let (along, upward) = (u.dot(&ef), u.z);
-                    let norm = along.hypot(upward);
+                    // Bounded lengths (a unit vector's parts): no need for hypot's guards.
+                    let norm = (along * along + upward * upward).sqrt();
                     let (sa, ca) = if norm > 0.0 {
                         (upward / norm, along / norm)
                     } else {
@@ -423,7 +429,7 @@ impl ChainArm {
             let (ss, cs) = sub((s.approach0.1, s.approach0.0), (sa, ca));
             let (hx_r, hz_r) = (v.x * cs + v.z * ss, -v.x * ss + v.z * cs);
             let (dx, dz) = (x - hx_r - s.shoulder.x, p.z - hz_r - s.shoulder.z);
-            let dd = dx.hypot(dz);
+            let dd = (dx * dx + dz * dz).sqrt();
             let mut c = (dx * dx + dz * dz - l1 * l1 - l2 * l2) / (2.0 * l1 * l2);
             // Within the ideal model's slack of the stretched or folded arm, the exact
             // chain may still reach: start just off the straight (or folded) elbow, where
@@ -460,7 +466,7 @@ impl ChainArm {
             for sd in [sd0, -sd0] {
                 // The elbow angle δ (cos δ = c); the upper arm's direction A1.
                 let (ex, ez) = (l1 + l2 * c, l2 * sd);
-                let en = ex.hypot(ez);
+                let en = (ex * ex + ez * ez).sqrt();
                 let a1 = sub(to_wrist, (ez / en, ex / en));
                 let t2 = sub(s.upper_trig, a1);
                 let t3 = sub(s.bend_trig, (sd, c));
