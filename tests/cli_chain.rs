@@ -426,16 +426,21 @@ fn workspace_maps_the_chain_arm_into_a_page_with_its_figures() {
     for f in [
         "index.html",
         "workspace.json",
-        "side-pitches.png",
-        "side-pitches.svg",
-        "down-z20mm.png",
+        "pitches-side.png",
+        "pitches-side.svg",
+        "accuracy-down-z20mm.png",
     ] {
         assert!(out.join(f).is_file(), "{f}");
     }
     // No picture of a height nothing reaches.
-    assert!(!out.join("down-z100mm.png").exists());
+    assert!(!out.join("accuracy-down-z100mm.png").exists());
     let page = std::fs::read_to_string(out.join("index.html")).unwrap();
-    assert!(page.contains("side-pitches.png") && page.contains("down-z20mm.png"));
+    assert!(page.contains("pitches-side.png") && page.contains("accuracy-down-z20mm.png"));
+    // Each picture has its own caption as alt text.
+    for f in ["pitches-side.png", "accuracy-down-z20mm.png"] {
+        let alt = report::captions::caption(std::path::Path::new(f));
+        assert!(page.contains(&alt.replace('\'', "&#39;")), "{f}: {alt}");
+    }
     let file: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(out.join("workspace.json")).unwrap())
             .unwrap();

@@ -128,9 +128,11 @@ fn ik(arm: &ChainArm, a: &IkArgs, json: bool, out: &mut dyn Write) -> Result<Out
         10.0,
         "m",
     )?);
+    // −0 is 0 (it would print as "-0.000").
     let roll = match &a.roll {
         Some(r) => {
             parse::within("--roll", [parse::number("--roll", r)?], 360.0, "deg")?[0].to_radians()
+                + 0.0
         }
         None => 0.0,
     };

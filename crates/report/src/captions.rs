@@ -7,6 +7,10 @@ use std::path::Path;
 /// Figures by file stem: what the reader sees.
 const KNOWN: &[(&str, &str)] = &[
     (
+        "pitches-side",
+        "A chain arm's vertical plane at zero pan, in front of and behind the pan axis: how much of the turn of pitches reaches each cell, the roll at 0, every joint inside its limits",
+    ),
+    (
         "inputs",
         "The six servo inputs (base, shoulder, elbow, wrist roll, wrist pitch, gripper) in ticks over the program's time, as the paper's Fig. 5",
     ),
@@ -116,6 +120,15 @@ pub fn caption(file: &Path) -> String {
     {
         return format!(
             "Top view at {mm} mm height: where the tool point can reach with the base swept over its range"
+        );
+    }
+    // A chain arm's gripper-down view at a height: `accuracy-down-z20mm`.
+    if let Some(mm) = stem
+        .strip_prefix("accuracy-down-z")
+        .and_then(|rest| rest.strip_suffix("mm"))
+    {
+        return format!(
+            "Top view at {mm} mm height: where the gripper points straight down (the roll at 0), coloured by how far the tool point can be from the target with every servo within half a tick"
         );
     }
     // The pick-and-place view at a height: `down-z20mm`.

@@ -73,7 +73,7 @@ pub fn chain_top_view(arm: &ChainArm, top: &TopView, range_mm: (f64, f64)) -> He
 /// The charts of `m`, each with its file stem: the side view, and a top view for each
 /// height reached with the gripper pointing down.
 pub fn chain_charts(arm: &ChainArm, m: &ChainMap) -> Vec<(String, Heatmap)> {
-    let mut out = vec![("side-pitches".to_string(), chain_side_view(arm, m))];
+    let mut out = vec![("pitches-side".to_string(), chain_side_view(arm, m))];
     // One colour scale for every height, so the views compare.
     let (lo, hi) = m
         .tops
@@ -90,7 +90,7 @@ pub fn chain_charts(arm: &ChainArm, m: &ChainMap) -> Vec<(String, Heatmap)> {
     // A height the gripper does not reach pointing down has no picture: the figures say so.
     for t in m.tops.iter().filter(|t| t.accuracy_m.is_some()) {
         out.push((
-            format!("down-z{}mm", height_mm(t.height_m)),
+            format!("accuracy-down-z{}mm", height_mm(t.height_m)),
             chain_top_view(arm, t, range),
         ));
     }
