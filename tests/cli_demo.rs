@@ -172,11 +172,12 @@ fn the_demo_makes_every_report_and_links_only_what_exists() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    // The top page, three program pages and the workspace page; every page below the
-    // top one links back to it; every figure says what it shows.
+    // The top page, three program pages, the workspace page and the SO-101's workspace
+    // page; every page below the top one links back to it; every figure says what it
+    // shows.
     let pages = check_pages(&dir);
-    assert_eq!(pages.pages, 5);
-    assert_eq!(pages.with_up, 4);
+    assert_eq!(pages.pages, 6);
+    assert_eq!(pages.with_up, 5);
     assert!(pages.images.len() > 20, "{pages:?}");
     for (file, alt) in &pages.images {
         assert!(
@@ -190,9 +191,15 @@ fn the_demo_makes_every_report_and_links_only_what_exists() {
     let index = std::fs::read_to_string(dir.join("index.html")).unwrap();
     assert_eq!(
         index.matches("<table").count(),
-        5,
-        "the headline and 4 jobs"
+        6,
+        "the headline, 3 jobs, the workspace and the SO-101"
     );
+    // The SO-101's part: its figures, its desk, its page (which links back).
+    assert!(index.contains("href=\"so101-workspace/index.html\""));
+    assert!(index.contains("src=\"so101-workspace/accuracy-down-z20mm.png\""));
+    assert!(index.contains("reach radius") && index.contains("accuracy at the servos"));
+    let so101 = std::fs::read_to_string(dir.join("so101-workspace/index.html")).unwrap();
+    assert!(so101.contains("href=\"../index.html\""));
     assert!(index.contains("href=\"workspace/reach-map.txt\""));
     let ws = std::fs::read_to_string(dir.join("workspace/index.html")).unwrap();
     assert!(ws.contains("href=\"reach-map.txt\""));

@@ -79,7 +79,8 @@ pub(crate) enum Command {
     /// charts and the animation.
     Report(ReportArgs),
     /// The paper's cases end to end: stacking, welding a line and an arc, the workspace,
-    /// simulation and animation of every program, and one HTML page linking them.
+    /// simulation and animation of every program, the SO-101's workspace, and one HTML
+    /// page linking them.
     Demo(DemoArgs),
     /// Make an arm description from a URDF (a serial chain with a pitch–roll wrist, such
     /// as the SO-101), for --arm. Refuses a chain of another structure, naming the joint.

@@ -124,7 +124,9 @@ pub(crate) fn run(
         &crate::outputs::label("the map's figures", "-o", &a.out),
         &format!("{}\n", serde_json::to_string_pretty(&doc)?),
     )?;
-    let files = outputs.check(report::workspace::chain_page(arm, &map, compute_s, &dir))?;
+    let files = outputs.check(report::workspace::chain_page(
+        arm, &map, compute_s, None, &dir,
+    ))?;
     let index = outputs.dest(&files.index);
     let written = outputs.commit()?;
     if json {

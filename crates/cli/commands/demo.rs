@@ -15,8 +15,8 @@ use crate::commands::workspace;
 use crate::error::CliError;
 use crate::outputs::Outputs;
 
-/// Steps of the demo (three jobs, the workspace, the index).
-const STEPS: usize = 5;
+/// Steps of the demo (three jobs, the workspace, the SO-101's workspace, the index).
+const STEPS: usize = 6;
 
 pub(crate) fn run(
     arm: &Arm,
@@ -99,9 +99,25 @@ pub(crate) fn run(
     };
     ws.unstage(|text| outputs.unstage(text));
     bar.set_position(4);
+    bar.set_message("the SO-101's workspace");
+    let (so101, so101_map) = match outputs.check(so101_workspace(a, &out_dir)) {
+        Ok(made) => made,
+        Err(e) => {
+            bar.finish_and_clear();
+            return Err(e);
+        }
+    };
+    bar.set_position(5);
     bar.set_message("index");
     let elapsed = started.elapsed().as_secs_f64();
-    let index = report::demo::index(arm, &pages, &ws.analysis.map.summary(), elapsed, &out_dir);
+    let index = report::demo::index(
+        arm,
+        &pages,
+        &ws.analysis.map.summary(),
+        (&so101, &so101_map),
+        elapsed,
+        &out_dir,
+    );
     match &index {
         Ok(_) => {
             bar.set_message("done");
@@ -116,6 +132,10 @@ pub(crate) fn run(
             "index": index.display().to_string(),
             "pages": pages.iter().map(Page::to_json).collect::<Vec<_>>(),
             "workspace": ws.json(),
+            "so101_workspace": {
+                "index": a.out.join(report::demo::SO101_DIR).join("index.html").display().to_string(),
+                "map": &so101_map,
+            },
             "elapsed_s": elapsed,
             "written": crate::outputs::written_json(&written),
         });
@@ -126,7 +146,51 @@ pub(crate) fn run(
         writeln!(out, "{}: {}", p.name, p.index.display())?;
     }
     writeln!(out, "workspace: {}", ws_dir.join("index.html").display())?;
+    writeln!(
+        out,
+        "{} workspace: {}",
+        so101.name,
+        a.out
+            .join(report::demo::SO101_DIR)
+            .join("index.html")
+            .display()
+    )?;
     writeln!(out, "demo: {} ({elapsed:.1} s)", index.display())?;
     crate::outputs::print_written(out, &written)?;
     Ok(Outcome::Success)
+}
+
+/// The SO-101's workspace (the demo's second arm), at the demo's resolution and pitch step,
+/// written into `out_dir`'s [`report::demo::SO101_DIR`].
+fn so101_workspace(
+    a: &DemoArgs,
+    out_dir: &std::path::Path,
+) -> Result<(arm::chain::ChainArm, planning::chain_workspace::ChainMap), CliError> {
+    let so101 = report::demo::so101()?;
+    let resolution_m = match &a.map.resolution {
+        Some(r) => crate::parse::length("--resolution", r)?
+            .max(planning::chain_workspace::MIN_RESOLUTION_M),
+        None => crate::parse::length("--resolution", workspace::DEFAULT_RESOLUTION)?,
+    };
+    let spec = planning::chain_workspace::ChainMapSpec {
+        resolution_m,
+        pitch_step_rad: a.map.pitch_step.to_radians(),
+        heights_m: report::demo::SO101_HEIGHTS_M.to_vec(),
+        mounting_plane: true,
+    };
+    let t0 = Instant::now();
+    let map = planning::chain_workspace::ChainMap::compute(&so101, &spec, &|| {}).map_err(|e| {
+        CliError::BadArgument {
+            flag: "--resolution",
+            reason: e.to_string(),
+        }
+    })?;
+    report::workspace::chain_page(
+        &so101,
+        &map,
+        t0.elapsed().as_secs_f64(),
+        report::demo::up(),
+        &out_dir.join(report::demo::SO101_DIR),
+    )?;
+    Ok((so101, map))
 }

@@ -176,6 +176,8 @@ mod tests {
         assert!(caption(Path::new("weld/fig11-l-star.png")).contains("Fig. 11"));
         assert!(caption(Path::new("top-z100mm.png")).contains("100 mm"));
         assert!(caption(Path::new("down-z20mm.png")).contains("straight down"));
+        assert!(caption(Path::new("accuracy-down-z50mm.png")).contains("half a tick"));
+        assert!(caption(Path::new("pitches-side.png")).contains("pitches"));
         assert!(is_described(Path::new("stacking/keyframes.png")));
         assert!(is_described(Path::new("a/s-keyframes.png")));
         assert_eq!(caption(Path::new("odd.png")), "figure odd.png");

@@ -4,6 +4,8 @@
 use std::path::{Path, PathBuf};
 
 use arm::Arm;
+use arm::chain::ChainArm;
+use planning::chain_workspace::ChainMap;
 use planning::pick_place::Task;
 use planning::weld::WeldJob;
 use planning::workspace::Summary;
@@ -17,6 +19,20 @@ use crate::job::{Job, Page};
 const STACKING: &str = include_str!("../../../programs/stacking.toml");
 const WELD_LINE: &str = include_str!("../../../programs/weld-line.toml");
 const WELD_ARC: &str = include_str!("../../../programs/weld-arc.toml");
+/// The SO-101's description, made from its URDF (`programs/arms/`).
+const SO101: &str = include_str!("../../../programs/arms/so101.toml");
+
+/// The SO-101 of `programs/arms/so101.toml`, embedded: the demo's second arm.
+pub fn so101() -> Result<ChainArm, arm::DescriptionError> {
+    ChainArm::from_toml_str(SO101, "programs/arms/so101.toml")
+}
+
+/// The heights of the SO-101's gripper-down views in the demo \[m\] (it points straight
+/// down only below about 95 mm).
+pub const SO101_HEIGHTS_M: [f64; 3] = [0.02, 0.05, 0.08];
+
+/// The SO-101's directory below the demo's index.
+pub const SO101_DIR: &str = "so101-workspace";
 
 /// The demo's jobs: the stacking task, the weld along a line and along an arc (the
 /// committed examples of `programs/`).
@@ -61,12 +77,14 @@ pub fn about(name: &str) -> &'static str {
 }
 
 /// Writes the demo's `index.html` into `dir`: the jobs' `pages` (each in the directory of
-/// its name), the workspace report (in `workspace/`) with its map's numbers `ws`, and
-/// `elapsed_s`, how long the demo took. Returns the page's path.
+/// its name), the workspace report (in `workspace/`) with its map's numbers `ws`, the
+/// SO-101's workspace (in [`SO101_DIR`]) with its map `so101`, and `elapsed_s`, how long
+/// the demo took. Returns the page's path.
 pub fn index(
     arm: &Arm,
     pages: &[Page],
     ws: &Summary,
+    so101: (&ChainArm, &ChainMap),
     elapsed_s: f64,
     dir: &Path,
 ) -> Result<PathBuf, ReportError> {
@@ -123,10 +141,33 @@ pub fn index(
             ),
         ],
     });
+    let (chain, map) = so101;
+    let desk = map.tops.iter().find(|t| t.accuracy_m.is_some()).map(|t| {
+        PathBuf::from(SO101_DIR).join(format!(
+            "accuracy-down-z{}mm.png",
+            crate::workspace::height_mm(t.height_m)
+        ))
+    });
+    sections.push(HtmlSection {
+        heading: format!("{}: another arm, from its URDF", chain.name),
+        text: format!(
+            "The {} (LeRobot's arm) pitches its wrist and then rolls it, the Pioneer's rolls and then pitches. Its description is made from its URDF by `pioneer-arm import-urdf`; its FK is the URDF's, its IK closed form. Its workspace: where it reaches at each pitch, and where it points the gripper down with the accuracy its servos (4096 ticks a turn) allow there.",
+            chain.name
+        ),
+        table: crate::workspace::chain_headline(chain, map)
+            .into_iter()
+            .skip(1)
+            .collect(),
+        images: desk.into_iter().collect(),
+        links: vec![(
+            format!("the {} workspace report", chain.name),
+            PathBuf::from(SO101_DIR).join("index.html"),
+        )],
+    });
     write_index(
         &HtmlReport {
             title: "pioneer-arm demo: the paper's cases end to end".to_string(),
-            intro: "Stacking (pick and place, the paper's section 6), welding along a line and along an arc (section 7: the sweep of the gripper direction, refined by a continuous fit), and the workspace with its orientation limits, all on the embedded nominal arm description.".to_string(),
+            intro: "Stacking (pick and place, the paper's section 6), welding along a line and along an arc (section 7: the sweep of the gripper direction, refined by a continuous fit), and the workspace with its orientation limits, all on the embedded nominal arm description; then the SO-101, modelled from its URDF.".to_string(),
             headline: vec![
                 ("arm".to_string(), arm.name.clone()),
                 ("programs".to_string(), pages.len().to_string()),

@@ -106,11 +106,13 @@ pub struct ChainFiles {
     pub index: PathBuf,
 }
 
-/// Writes the charts of `m` and `index.html` into `dir`.
+/// Writes the charts of `m` and `index.html` into `dir`, linking `up` (the page above,
+/// its text and relative path) if given.
 pub fn chain_page(
     arm: &ChainArm,
     m: &ChainMap,
     compute_s: f64,
+    up: Option<(String, PathBuf)>,
     dir: &Path,
 ) -> Result<ChainFiles, ReportError> {
     let mut charts = Vec::new();
@@ -122,7 +124,9 @@ pub fn chain_page(
                 .unwrap_or_default(),
         ));
     }
-    let index = write_index(&html(arm, m, compute_s, &charts), dir)?;
+    let mut page = html(arm, m, compute_s, &charts);
+    page.up = up;
+    let index = write_index(&page, dir)?;
     Ok(ChainFiles { charts, index })
 }
 
