@@ -71,36 +71,13 @@ fn fk(arm: &ChainArm, a: &FkArgs, json: bool, out: &mut dyn Write) -> Result<Out
         return Ok(Outcome::Success);
     }
     writeln!(out, "arm: {} (base frame: {})", arm.name, arm.base_link)?;
-    let mut t = Table::new([
-        "joint",
-        "q [deg]",
-        "q [rad]",
-        "tick",
-        "limits [deg]",
-        "note",
-    ]);
-    for j in &answer.joints {
-        let note = if j.outside_limits_rad > 0.0 {
-            format!(
-                "outside limits by {:.3} deg",
-                j.outside_limits_rad.to_degrees()
-            )
-        } else {
-            String::new()
-        };
-        t.row([
-            j.joint.clone(),
-            f(j.q_rad.to_degrees(), 3),
-            f(j.q_rad, 6),
-            j.tick.to_string(),
-            format!(
-                "[{:.1}, {:.1}]",
-                j.limits_rad[0].to_degrees(),
-                j.limits_rad[1].to_degrees()
-            ),
-            note,
-        ]);
-    }
+    let t = super::fk::joint_table(answer.joints.iter().map(|j| super::fk::JointRow {
+        name: j.joint.clone(),
+        q_rad: j.q_rad,
+        tick: j.tick.to_string(),
+        limits_rad: j.limits_rad,
+        outside_rad: j.outside_limits_rad,
+    }));
     write!(out, "{}", t.render())?;
     writeln!(out)?;
     let mut t = Table::new(["frame", "link", "x [m]", "y [m]", "z [m]"]);

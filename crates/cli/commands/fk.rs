@@ -35,36 +35,13 @@ pub(crate) fn run(
         return Ok(Outcome::Success);
     }
     writeln!(out, "arm: {}", arm.name)?;
-    let mut t = Table::new([
-        "joint",
-        "q [deg]",
-        "q [rad]",
-        "tick",
-        "limits [deg]",
-        "note",
-    ]);
-    for j in &answer.joints {
-        let note = if j.outside_limits_rad > 0.0 {
-            format!(
-                "outside limits by {:.3} deg",
-                j.outside_limits_rad.to_degrees()
-            )
-        } else {
-            String::new()
-        };
-        t.row([
-            j.joint.to_string(),
-            f(j.q_rad.to_degrees(), 3),
-            f(j.q_rad, 6),
-            j.tick.to_string(),
-            format!(
-                "[{:.1}, {:.1}]",
-                j.limits_rad[0].to_degrees(),
-                j.limits_rad[1].to_degrees()
-            ),
-            note,
-        ]);
-    }
+    let t = joint_table(answer.joints.iter().map(|j| JointRow {
+        name: j.joint.to_string(),
+        q_rad: j.q_rad,
+        tick: j.tick.to_string(),
+        limits_rad: j.limits_rad,
+        outside_rad: j.outside_limits_rad,
+    }));
     write!(out, "{}", t.render())?;
     writeln!(out)?;
     let mut t = Table::new(["frame", "x [m]", "y [m]", "z [m]"]);
@@ -79,4 +56,50 @@ pub(crate) fn run(
     let [x, y, z] = answer.fingers;
     writeln!(out, "fingers  y_T: ({x:.6}, {y:.6}, {z:.6})")?;
     Ok(Outcome::Success)
+}
+
+/// One joint of an FK table: the Pioneer's or a chain arm's.
+pub(crate) struct JointRow {
+    /// The joint's name.
+    pub name: String,
+    /// Its angle \[rad\].
+    pub q_rad: f64,
+    /// Its tick, as text.
+    pub tick: String,
+    /// Its limits \[rad\].
+    pub limits_rad: [f64; 2],
+    /// How far outside them \[rad\], 0 inside.
+    pub outside_rad: f64,
+}
+
+/// The joints of an FK answer as a table: angle, tick, limits, and a note when outside.
+pub(crate) fn joint_table(rows: impl Iterator<Item = JointRow>) -> Table {
+    let mut t = Table::new([
+        "joint",
+        "q [deg]",
+        "q [rad]",
+        "tick",
+        "limits [deg]",
+        "note",
+    ]);
+    for j in rows {
+        let note = if j.outside_rad > 0.0 {
+            format!("outside limits by {:.3} deg", j.outside_rad.to_degrees())
+        } else {
+            String::new()
+        };
+        t.row([
+            j.name,
+            f(j.q_rad.to_degrees(), 3),
+            f(j.q_rad, 6),
+            j.tick,
+            format!(
+                "[{:.1}, {:.1}]",
+                j.limits_rad[0].to_degrees(),
+                j.limits_rad[1].to_degrees()
+            ),
+            note,
+        ]);
+    }
+    t
 }
