@@ -57,12 +57,8 @@ fn fk(arm: &ChainArm, a: &FkArgs, json: bool, out: &mut dyn Write) -> Result<Out
         let t = parse::ticks_up_to::<CHAIN_JOINTS>("--joints", &a.joints, MAX_TICK)?;
         (arm.angles_from_ticks(&t), t)
     } else {
-        let mut v = parse::numbers::<CHAIN_JOINTS>("--joints", &a.joints)?;
-        if a.deg {
-            v = parse::within("--joints", v, 360.0, "deg")?.map(f64::to_radians);
-        } else {
-            v = parse::within("--joints", v, std::f64::consts::TAU, "rad")?;
-        }
+        // Five joints, as the Pioneer's.
+        let v = super::fk::joint_angles(a)?;
         (v, arm.nearest_ticks(&v))
     };
     let answer = arm.fk_answer(&q, &ticks);

@@ -20,13 +20,7 @@ pub(crate) fn run(
         let t = parse::ticks::<JOINT_COUNT>("--joints", &a.joints)?;
         (arm.angles_from_ticks(&t), t)
     } else {
-        let mut v = parse::numbers::<JOINT_COUNT>("--joints", &a.joints)?;
-        // Joint angles within a turn either way (the servos reach about ±100°).
-        if a.deg {
-            v = parse::within("--joints", v, 360.0, "deg")?.map(f64::to_radians);
-        } else {
-            v = parse::within("--joints", v, std::f64::consts::TAU, "rad")?;
-        }
+        let v = joint_angles(a)?;
         (v, arm.nearest_ticks(&v))
     };
     let answer = arm.fk_answer(&q, &ticks);
@@ -102,4 +96,15 @@ pub(crate) fn joint_table(rows: impl Iterator<Item = JointRow>) -> Table {
         ]);
     }
     t
+}
+
+/// The model angles of `--joints` \[rad\] (degrees with `--deg`), each within a turn
+/// either way (the servos reach about ±100°): the Pioneer's and a chain arm's.
+pub(crate) fn joint_angles(a: &FkArgs) -> Result<[f64; JOINT_COUNT], CliError> {
+    let v = parse::numbers::<JOINT_COUNT>("--joints", &a.joints)?;
+    if a.deg {
+        Ok(parse::within("--joints", v, 360.0, "deg")?.map(f64::to_radians))
+    } else {
+        parse::within("--joints", v, std::f64::consts::TAU, "rad")
+    }
 }
