@@ -2,7 +2,7 @@
 
 use nalgebra::Vector3;
 
-use crate::{Constraint, Program, Trace};
+use crate::{Constraint, Program, Tick, Trace};
 
 /// A run of consecutive `[line]` moves and how straight the tool really moved.
 #[derive(Debug, Clone, PartialEq)]
@@ -61,7 +61,7 @@ pub fn distance_to_segment(p: &Vector3<f64>, a: &Vector3<f64>, b: &Vector3<f64>)
 
 impl Checks {
     /// Measures `trace` (sampled from `program`) against the program's label constraints.
-    pub fn measure(program: &Program, trace: &Trace) -> Checks {
+    pub fn measure<T: Tick>(program: &Program<T>, trace: &Trace) -> Checks {
         let k = &program.keyframes;
         let samples = &trace.samples;
         // One pass over the samples (they are in time order, their segments

@@ -13,33 +13,42 @@
 //! states are its two keyframes, every changed servo switching at the same instant (half
 //! way), so a program of steps is commanded through exactly its keyframes, in order.
 
-use arm::{SERVO_COUNT, Ticks};
+use arm::SERVO_COUNT;
+
+use crate::Tick;
 
 /// A servo's command at fraction `s` ∈ \[0, 1\] of the move from tick `from` to `to`:
 /// `from + sign(Δ)·⌊|Δ|·s + ½⌋`, the nearest tick with a half tick rounding toward `to`,
 /// so that the servos of a step switch together.
 ///
 /// ```
-/// assert_eq!(program::commanded_tick(4, 5, 0.5), 5);
-/// assert_eq!(program::commanded_tick(5, 4, 0.5), 4); // toward the target, not up
-/// assert_eq!(program::commanded_tick(5, 4, 0.49), 5);
-/// assert_eq!(program::commanded_tick(10, 13, 1.0 / 3.0), 11);
+/// assert_eq!(program::commanded_tick(4u8, 5, 0.5), 5);
+/// assert_eq!(program::commanded_tick(5u8, 4, 0.5), 4); // toward the target, not up
+/// assert_eq!(program::commanded_tick(5u8, 4, 0.49), 5);
+/// assert_eq!(program::commanded_tick(4000u16, 1000, 0.5), 2500); // 12-bit ticks
+/// assert_eq!(program::commanded_tick(10u8, 13, 1.0 / 3.0), 11);
 /// ```
-pub fn commanded_tick(from: u8, to: u8, s: f64) -> u8 {
-    let d = f64::from(from.abs_diff(to));
+pub fn commanded_tick<T: Tick>(from: T, to: T, s: f64) -> T {
+    let (a, b): (u32, u32) = (from.into(), to.into());
+    let d = f64::from(a.abs_diff(b));
     // ⌊d·s + ½⌋ lies in [0, d] for s in [0, 1]: the cast keeps the value.
-    let k = (d * s.clamp(0.0, 1.0) + 0.5).floor().min(d) as u8;
-    if to >= from { from + k } else { from - k }
+    let k = (d * s.clamp(0.0, 1.0) + 0.5).floor().min(d) as u32;
+    let c = if b >= a { a + k } else { a - k };
+    // c lies between two ticks of type T, so it is one.
+    T::try_from(c).unwrap_or(from)
 }
 
 /// Every servo's [`commanded_tick`] at fraction `s` of the move from `a` to `b`.
-pub fn commanded_at(a: &Ticks, b: &Ticks, s: f64) -> Ticks {
+pub fn commanded_at<T: Tick>(a: &[T; SERVO_COUNT], b: &[T; SERVO_COUNT], s: f64) -> [T; SERVO_COUNT] {
     std::array::from_fn(|i| commanded_tick(a[i], b[i], s))
 }
 
 /// Whether the move from `a` to `b` is a step: no servo changes by more than one tick.
-pub fn is_step(a: &Ticks, b: &Ticks) -> bool {
-    a.iter().zip(b).all(|(x, y)| x.abs_diff(*y) <= 1)
+pub fn is_step<T: Tick>(a: &[T; SERVO_COUNT], b: &[T; SERVO_COUNT]) -> bool {
+    a.iter().zip(b).all(|(x, y)| {
+        let (x, y): (u32, u32) = ((*x).into(), (*y).into());
+        x.abs_diff(y) <= 1
+    })
 }
 
 /// The commanded states from `a` to `b`, both included: `max |b − a| + 1` states (one
@@ -52,15 +61,21 @@ pub fn is_step(a: &Ticks, b: &Ticks) -> bool {
 /// assert_eq!(base, [10, 11, 12, 13]);
 /// assert_eq!(shoulder, [0, 0, 1, 1]); // 1/3 rounds to 0, 2/3 to 1
 /// ```
-pub fn commanded_states(a: &Ticks, b: &Ticks) -> Vec<Ticks> {
+pub fn commanded_states<T: Tick>(
+    a: &[T; SERVO_COUNT],
+    b: &[T; SERVO_COUNT],
+) -> Vec<[T; SERVO_COUNT]> {
     let n = (0..SERVO_COUNT)
-        .map(|i| a[i].abs_diff(b[i]))
+        .map(|i| {
+            let (x, y): (u32, u32) = (a[i].into(), b[i].into());
+            x.abs_diff(y)
+        })
         .max()
         .unwrap_or(0);
     if n == 0 {
         return vec![*a];
     }
-    (0..=u32::from(n))
+    (0..=n)
         .map(|k| commanded_at(a, b, f64::from(k) / f64::from(n)))
         .collect()
 }
@@ -68,6 +83,7 @@ pub fn commanded_states(a: &Ticks, b: &Ticks) -> Vec<Ticks> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use arm::Ticks;
 
     #[test]
     fn a_step_is_commanded_through_its_two_ends_only() {

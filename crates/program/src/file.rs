@@ -1,13 +1,28 @@
-//! Reading and writing the program file (CSV, version 1), and validating it against an arm.
+//! Reading and writing the program file (CSV: version 1 with the Pioneer's 8-bit ticks,
+//! version 2 with a chain arm's 12-bit ticks and its joints' names as columns), and
+//! validating it against an arm.
 
-use arm::{Arm, SERVO_COUNT, Servo};
+use arm::SERVO_COUNT;
 
-use crate::{Fault, Keyframe, Program, ProgramError};
+use crate::{Fault, Keyframe, Program, ProgramArm, ProgramError, ServoColumn, Tick};
 
-/// The first line of every program file.
+/// The first line of every Pioneer program file (version 1).
 pub const MAGIC: &str = "# pioneer-arm program v1";
-/// The column header, exactly.
+/// The first line of a chain arm's program file (version 2: ticks up to 4095).
+pub const MAGIC_V2: &str = "# pioneer-arm program v2";
+/// The column header of a Pioneer program, exactly.
 pub const HEADER: &str = "time_s,base,shoulder,elbow,wrist_roll,wrist_pitch,gripper,label";
+
+/// The first line of a file of `version`.
+fn magic(version: u8) -> String {
+    format!("# pioneer-arm program v{version}")
+}
+
+/// The column header of a program for an arm with these servo columns.
+pub fn header(columns: &[ServoColumn; SERVO_COUNT]) -> String {
+    let names: Vec<&str> = columns.iter().map(|c| c.name.as_str()).collect();
+    format!("time_s,{},label", names.join(","))
+}
 /// The key of the framing line just before the header: how many keyframes follow.
 pub const COUNT_KEY: &str = "keyframes";
 /// The last line of every program file written by [`Program::to_csv`]. With the keyframe
@@ -67,7 +82,7 @@ fn parse_time(text: &str) -> Result<u64, String> {
     Ok(ms as u64)
 }
 
-impl Program {
+impl<T: Tick> Program<T> {
     /// The line on which keyframe `index` is written by [`Program::to_csv`].
     pub fn line_of_keyframe(&self, index: usize) -> usize {
         let comments = self
@@ -81,12 +96,17 @@ impl Program {
 
     /// Reads a program and validates it against `arm` (see [`Program::validate`]).
     /// `file` names the source in errors. Every fault is reported, each with its line.
-    pub fn parse(text: &str, file: &str, arm: &Arm) -> Result<Program, ProgramError> {
-        let (program, lines, mut faults) = parse_syntax(text);
+    pub fn parse<A: ProgramArm<Tick = T>>(
+        text: &str,
+        file: &str,
+        arm: &A,
+    ) -> Result<Program<T>, ProgramError> {
+        let columns = arm.servo_columns();
+        let (program, lines, mut faults) = parse_syntax(text, &columns);
         // Ticks against the limits for every row that parsed; speeds only when no row is
         // missing (a gap would join two segments into one).
         let complete = faults.is_empty();
-        faults.extend(program.validate_lines(arm, &lines, complete));
+        faults.extend(program.validate_lines(&columns, &lines, complete));
         if faults.is_empty() {
             Ok(program)
         } else {
@@ -99,7 +119,10 @@ impl Program {
     }
 
     /// Reads a program file from disk and validates it against `arm`.
-    pub fn read(path: &std::path::Path, arm: &Arm) -> Result<Program, ProgramError> {
+    pub fn read<A: ProgramArm<Tick = T>>(
+        path: &std::path::Path,
+        arm: &A,
+    ) -> Result<Program<T>, ProgramError> {
         let file = path.display().to_string();
         let text = toml_input::read_text(path).map_err(|source| ProgramError::Io {
             file: file.clone(),
@@ -111,7 +134,7 @@ impl Program {
     /// Checks an in-memory program against `arm`: ticks inside every servo's
     /// `[min, max]`, no segment faster than a servo's maximum speed, times strictly
     /// increasing from ≥ 0 in whole milliseconds. Lines are those of [`Program::to_csv`].
-    pub fn validate(&self, arm: &Arm) -> Vec<Fault> {
+    pub fn validate<A: ProgramArm<Tick = T>>(&self, arm: &A) -> Vec<Fault> {
         let lines: Vec<usize> = (0..self.keyframes.len())
             .map(|i| self.line_of_keyframe(i))
             .collect();
@@ -150,20 +173,29 @@ impl Program {
             }
         }
         let complete = faults.is_empty();
-        faults.extend(self.validate_lines(arm, &lines, complete));
+        faults.extend(self.validate_lines(&arm.servo_columns(), &lines, complete));
         faults
     }
 
-    fn validate_lines(&self, arm: &Arm, lines: &[usize], speeds: bool) -> Vec<Fault> {
+    fn validate_lines(
+        &self,
+        servos: &[ServoColumn; SERVO_COUNT],
+        lines: &[usize],
+        speeds: bool,
+    ) -> Vec<Fault> {
         let mut faults = Vec::new();
-        let servos = arm.servos();
         for (k, &line) in self.keyframes.iter().zip(lines) {
-            for (s, servo) in Servo::ALL.iter().zip(&servos) {
-                let t = k.ticks[*s as usize];
-                if !servo.contains(t) {
+            for (servo, t) in servos.iter().zip(k.ticks) {
+                if servo.min > servo.max {
                     faults.push(fault(
                         line,
-                        Some(s.name()),
+                        Some(&servo.name),
+                        format!("the arm has no {} servo to command", servo.name),
+                    ));
+                } else if !servo.contains(t.into()) {
+                    faults.push(fault(
+                        line,
+                        Some(&servo.name),
                         format!(
                             "tick {t} is outside the arm's [min, max] = [{}, {}]",
                             servo.min, servo.max
@@ -179,14 +211,14 @@ impl Program {
         };
         for (i, w) in self.keyframes.windows(2).take(pairs).enumerate() {
             let dt = w[1].time_s - w[0].time_s;
-            for (s, servo) in Servo::ALL.iter().zip(&servos) {
-                let j = *s as usize;
-                let dticks = (f64::from(w[1].ticks[j]) - f64::from(w[0].ticks[j])).abs();
+            // A servo the arm does not have is refused above, row by row.
+            for (j, servo) in servos.iter().enumerate().filter(|(_, s)| s.min <= s.max) {
+                let dticks = (w[1].ticks[j].to_f64() - w[0].ticks[j].to_f64()).abs();
                 let speed = dticks / dt;
                 if speed > servo.max_speed_ticks_per_s * SPEED_SLACK {
                     faults.push(fault(
                         lines[i + 1],
-                        Some(s.name()),
+                        Some(&servo.name),
                         format!(
                             "{dticks} ticks in {dt:.3} s is {speed:.1} ticks/s, faster than the \
                              servo's maximum {:.1} ticks/s (needs at least {:.3} s)",
@@ -200,18 +232,22 @@ impl Program {
         faults
     }
 
-    /// The file text. A program read from a file written by this function writes back
-    /// byte for byte.
-    pub fn to_csv(&self) -> String {
+    /// The file text for `arm` (its version and its servos' names in the header). A
+    /// program read from a file written by this function writes back byte for byte.
+    pub fn to_csv_for<A: ProgramArm<Tick = T>>(&self, arm: &A) -> String {
+        self.csv_text(&header(&arm.servo_columns()))
+    }
+
+    fn csv_text(&self, header: &str) -> String {
         let mut out = String::with_capacity(64 * (self.keyframes.len() + 8));
-        out.push_str(MAGIC);
+        out.push_str(&magic(T::VERSION));
         out.push('\n');
         for l in &self.preamble {
             out.push_str(l);
             out.push('\n');
         }
         out.push_str(&format!("# {COUNT_KEY}: {}\n", self.keyframes.len()));
-        out.push_str(HEADER);
+        out.push_str(header);
         out.push('\n');
         let mut comments = self.body_comments.iter().peekable();
         for (i, k) in self.keyframes.iter().enumerate() {
@@ -238,10 +274,14 @@ impl Program {
     }
 
     /// The file text, after validating the program against `arm`.
-    pub fn checked_csv(&self, arm: &Arm, file: &str) -> Result<String, ProgramError> {
+    pub fn checked_csv<A: ProgramArm<Tick = T>>(
+        &self,
+        arm: &A,
+        file: &str,
+    ) -> Result<String, ProgramError> {
         let faults = self.validate(arm);
         if faults.is_empty() {
-            Ok(self.to_csv())
+            Ok(self.to_csv_for(arm))
         } else {
             Err(ProgramError::Invalid {
                 file: file.to_string(),
@@ -253,13 +293,25 @@ impl Program {
     /// Writes the program to `path` after validating it against `arm`; nothing is written
     /// when it is invalid. The write is atomic (a temporary file in the same directory,
     /// renamed over `path`): on any failure an existing `path` is as it was.
-    pub fn write(&self, path: &std::path::Path, arm: &Arm) -> Result<(), ProgramError> {
+    pub fn write<A: ProgramArm<Tick = T>>(
+        &self,
+        path: &std::path::Path,
+        arm: &A,
+    ) -> Result<(), ProgramError> {
         let file = path.display().to_string();
         let text = self.checked_csv(arm, &file)?;
         output::write_atomic(path, text.as_bytes()).map_err(|e| ProgramError::Write {
             file,
             reason: e.to_string(),
         })
+    }
+}
+
+impl Program {
+    /// The file text of a Pioneer program (version 1, [`HEADER`]). A program read from a
+    /// file written by this function writes back byte for byte.
+    pub fn to_csv(&self) -> String {
+        self.csv_text(HEADER)
     }
 }
 
@@ -279,20 +331,21 @@ fn quote(label: &str) -> String {
 
 /// Parses the text without an arm: structure, numbers, columns, time order.
 /// Returns the program, the line of each keyframe, and the faults.
-fn parse_syntax(text: &str) -> (Program, Vec<usize>, Vec<Fault>) {
+fn parse_syntax<T: Tick>(
+    text: &str,
+    columns: &[ServoColumn; SERVO_COUNT],
+) -> (Program<T>, Vec<usize>, Vec<Fault>) {
     let mut program = Program::default();
+    let magic = magic(T::VERSION);
+    let header = header(columns);
     let mut lines_of = Vec::new();
     let mut faults = Vec::new();
     let mut lines = text.split_inclusive('\n').enumerate().peekable();
     let strip = |l: &str| l.trim_end_matches(['\n', '\r']).to_string();
 
     match lines.next() {
-        Some((_, l)) if strip(l) == MAGIC => {}
-        Some((_, l)) => faults.push(fault(
-            1,
-            None,
-            format!("the first line must be {MAGIC:?}, found {:?}", strip(l)),
-        )),
+        Some((_, l)) if strip(l) == magic => {}
+        Some((_, l)) => faults.push(fault(1, None, wrong_magic::<T>(&strip(l)))),
         None => {
             faults.push(fault(1, None, "the file is empty"));
             return (program, lines_of, faults);
@@ -343,13 +396,13 @@ fn parse_syntax(text: &str) -> (Program, Vec<usize>, Vec<Fault>) {
         }
     }
     match lines.next() {
-        Some((_, l)) if strip(l) == HEADER => {}
+        Some((_, l)) if strip(l) == header => {}
         Some((_, l)) => {
             faults.push(fault(
                 header_line,
                 Some("header"),
                 format!(
-                    "the header must be exactly {HEADER:?}, found {:?}",
+                    "the header must be exactly {header:?}, found {:?}",
                     strip(l)
                 ),
             ));
@@ -418,7 +471,7 @@ fn parse_syntax(text: &str) -> (Program, Vec<usize>, Vec<Fault>) {
                 line,
                 None,
                 format!(
-                    "{what} columns: expected {COLUMNS} ({HEADER}), found {}",
+                    "{what} columns: expected {COLUMNS} ({header}), found {}",
                     record.len()
                 ),
             ));
@@ -433,17 +486,21 @@ fn parse_syntax(text: &str) -> (Program, Vec<usize>, Vec<Fault>) {
                 None
             }
         };
-        let mut ticks = [0u8; SERVO_COUNT];
-        for (j, servo) in Servo::ALL.iter().enumerate() {
+        let mut ticks = [T::default(); SERVO_COUNT];
+        for (j, servo) in columns.iter().enumerate() {
             let cell = record[j + 1].trim();
             match cell.parse::<i64>() {
-                Ok(v) => match u8::try_from(v) {
-                    Ok(t) => ticks[j] = t,
-                    Err(_) => {
+                Ok(v) => match u32::try_from(v)
+                    .ok()
+                    .filter(|v| *v <= T::MAX)
+                    .and_then(|v| T::try_from(v).ok())
+                {
+                    Some(t) => ticks[j] = t,
+                    None => {
                         faults.push(fault(
                             line,
-                            Some(servo.name()),
-                            format!("tick {v} is outside 0..255"),
+                            Some(&servo.name),
+                            format!("tick {v} is outside 0..{}", T::MAX),
                         ));
                         ok = false;
                     }
@@ -451,7 +508,7 @@ fn parse_syntax(text: &str) -> (Program, Vec<usize>, Vec<Fault>) {
                 Err(_) => {
                     faults.push(fault(
                         line,
-                        Some(servo.name()),
+                        Some(&servo.name),
                         format!("{cell:?} is not an integer tick"),
                     ));
                     ok = false;
@@ -519,6 +576,26 @@ fn parse_syntax(text: &str) -> (Program, Vec<usize>, Vec<Fault>) {
         faults.push(fault(header_line, None, "the program has no keyframes"));
     }
     (program, lines_of, faults)
+}
+
+/// Why a first line is not this version's: another version's program (for another kind
+/// of arm), or not a program at all.
+fn wrong_magic<T: Tick>(found: &str) -> String {
+    let expected = magic(T::VERSION);
+    let kind = |v: u8| match v {
+        1 => "the Pioneer's 8-bit ticks",
+        _ => "a chain arm's 12-bit ticks",
+    };
+    match [1u8, 2].into_iter().find(|v| found == magic(*v)) {
+        Some(v) => format!(
+            "the first line must be {expected:?} for this arm ({}), found {found:?}: a \
+             version {v} program ({}), for another kind of arm; give the --arm it was \
+             written for",
+            kind(T::VERSION),
+            kind(v),
+        ),
+        None => format!("the first line must be {expected:?}, found {found:?}"),
+    }
 }
 
 /// The keyframe count of a framing line `# keyframes: N`: `None` when the line is not

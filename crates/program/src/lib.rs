@@ -35,6 +35,7 @@ mod constraint;
 mod error;
 mod file;
 mod hash;
+mod servo_arm;
 mod simulation;
 mod trace;
 mod written_for;
@@ -43,26 +44,30 @@ pub use check::{AboveCheck, Checks, LineCheck, distance_to_segment};
 pub use commanded::{commanded_at, commanded_states, commanded_tick, is_step};
 pub use constraint::Constraint;
 pub use error::{Fault, ProgramError};
-pub use file::{COUNT_KEY, END, HEADER, LINE_TOLERANCE_KEY, MAGIC, MAX_DURATION_S};
+pub use file::{
+    COUNT_KEY, END, HEADER, LINE_TOLERANCE_KEY, MAGIC, MAGIC_V2, MAX_DURATION_S, header,
+};
 pub use hash::arm_hash;
+pub use servo_arm::{ProgramArm, ServoColumn, Tick};
 pub use simulation::{RATE_RANGE_HZ, RateError, Simulation, check_rate};
 pub use trace::{MAX_GRID_SAMPLES, Sample, Trace};
 pub use written_for::{ARM_VALUES_KEY, Changed, OtherArm, arm_values, record_arm};
 
-use arm::{SERVO_COUNT, Ticks};
+use arm::SERVO_COUNT;
 
-/// One keyframe: the servos' ticks at a time.
+/// One keyframe: the servos' ticks at a time (`u8` ticks for the Pioneer, `u16` for a
+/// chain arm's bus servos).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Keyframe {
+pub struct Keyframe<T: Tick = u8> {
     /// Time from the start of the program \[s\], a whole number of milliseconds.
     pub time_s: f64,
     /// Ticks of servos 1–6.
-    pub ticks: Ticks,
+    pub ticks: [T; SERVO_COUNT],
     /// Free text (may be empty), optionally ending in a [`Constraint`] tag.
     pub label: String,
 }
 
-impl Keyframe {
+impl<T: Tick> Keyframe<T> {
     /// The constraint tag at the end of the label, if any.
     pub fn constraint(&self) -> Option<Constraint> {
         Constraint::from_label(&self.label)
@@ -110,20 +115,31 @@ fn list_keyframes(keyframes: &[(usize, f64)]) -> String {
     }
 }
 
-/// A servo program: metadata comments and keyframes.
-#[derive(Debug, Clone, PartialEq, Default)]
-pub struct Program {
+/// A servo program: metadata comments and keyframes. `Program` is the Pioneer's (8-bit
+/// ticks, file version 1); `Program<u16>` a chain arm's (version 2).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Program<T: Tick = u8> {
     /// The comment lines after the magic line and before the header, each starting with
     /// `#` (metadata lines read `# key: value`).
     pub preamble: Vec<String>,
     /// The keyframes in time order.
-    pub keyframes: Vec<Keyframe>,
+    pub keyframes: Vec<Keyframe<T>>,
     /// Comment lines among the keyframes: (index of the keyframe they precede, the line
     /// starting with `#`), kept so that reading and writing loses nothing.
     pub body_comments: Vec<(usize, String)>,
 }
 
-impl Program {
+impl<T: Tick> Default for Program<T> {
+    fn default() -> Self {
+        Program {
+            preamble: Vec::new(),
+            keyframes: Vec::new(),
+            body_comments: Vec::new(),
+        }
+    }
+}
+
+impl<T: Tick> Program<T> {
     /// The value of a `key: value` preamble line.
     pub fn meta(&self, key: &str) -> Option<&str> {
         self.preamble.iter().find_map(|l| {
@@ -191,7 +207,7 @@ impl Program {
     /// held before the first and after the last.
     pub fn ticks_at(&self, t: f64) -> [f64; SERVO_COUNT] {
         let k = &self.keyframes;
-        let as_f = |t: &Ticks| t.map(f64::from);
+        let as_f = |t: &[T; SERVO_COUNT]| t.map(T::to_f64);
         match k.len() {
             0 => [0.0; SERVO_COUNT],
             _ if t <= k[0].time_s => as_f(&k[0].ticks),
@@ -202,7 +218,7 @@ impl Program {
                 let (a, b) = (&k[i - 1], &k[i]);
                 let s = (t - a.time_s) / (b.time_s - a.time_s);
                 std::array::from_fn(|j| {
-                    let (x, y) = (f64::from(a.ticks[j]), f64::from(b.ticks[j]));
+                    let (x, y) = (a.ticks[j].to_f64(), b.ticks[j].to_f64());
                     x + s * (y - x)
                 })
             }
@@ -215,7 +231,7 @@ mod tests {
     use super::*;
 
     fn program(labels: &[&str]) -> Program {
-        Program {
+        Program::<u8> {
             keyframes: labels
                 .iter()
                 .enumerate()

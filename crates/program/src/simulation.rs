@@ -3,10 +3,9 @@
 
 use std::fmt;
 
-use arm::Arm;
 use serde_json::{Value, json};
 
-use crate::Program;
+use crate::{Program, ProgramArm, Tick};
 use crate::check::Checks;
 use crate::trace::Trace;
 
@@ -48,7 +47,7 @@ pub struct Simulation {
 
 impl Simulation {
     /// Samples `program` on `arm` at `rate_hz` and checks it.
-    pub fn run(program: &Program, arm: &Arm, rate_hz: f64) -> Simulation {
+    pub fn run<A: ProgramArm>(program: &Program<A::Tick>, arm: &A, rate_hz: f64) -> Simulation {
         let trace = Trace::sample(program, arm, rate_hz);
         Simulation {
             rate_hz: Trace::rate_for(program, rate_hz),
@@ -65,7 +64,7 @@ impl Simulation {
 
     /// The simulation of `program` as JSON (`simulate --json`, beside its files): the
     /// duration, samples, rate and path length, every straight run and `[above Z]` move.
-    pub fn to_json(&self, program: &Program) -> Value {
+    pub fn to_json<T: Tick>(&self, program: &Program<T>) -> Value {
         let c = &self.checks;
         json!({
             "duration_s": program.duration_s(),

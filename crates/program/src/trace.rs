@@ -1,9 +1,9 @@
 //! Sampling a program through its interpolation model and the arm's FK.
 
-use arm::{Arm, JOINT_COUNT};
+use arm::SERVO_COUNT;
 use nalgebra::Vector3;
 
-use crate::Program;
+use crate::{Program, ProgramArm, Tick};
 
 /// One sample of a program's motion.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -11,7 +11,7 @@ pub struct Sample {
     /// Time \[s\].
     pub time_s: f64,
     /// Servo positions \[fractional ticks\] (linear between keyframes).
-    pub ticks: [f64; 6],
+    pub ticks: [f64; SERVO_COUNT],
     /// The tool point in the base frame \[m\].
     pub base_p_tool: Vector3<f64>,
     /// Index of the keyframe that ends the segment this sample lies in (0 before it).
@@ -34,7 +34,7 @@ impl Trace {
     /// The rate [`Trace::sample`] uses for `program` when asked for `rate_hz`: the rate
     /// itself, or lower where the program's duration times the rate would exceed
     /// [`MAX_GRID_SAMPLES`].
-    pub fn rate_for(program: &Program, rate_hz: f64) -> f64 {
+    pub fn rate_for<T: Tick>(program: &Program<T>, rate_hz: f64) -> f64 {
         let duration = program.duration_s();
         if duration * rate_hz > MAX_GRID_SAMPLES {
             MAX_GRID_SAMPLES / duration
@@ -47,7 +47,7 @@ impl Trace {
     /// angles of the interpolated ticks. The rate is lowered to [`Trace::rate_for`], so
     /// that the work and the memory stay bounded for any program; a rate that is not a
     /// positive number gives no samples.
-    pub fn sample(program: &Program, arm: &Arm, rate_hz: f64) -> Trace {
+    pub fn sample<A: ProgramArm>(program: &Program<A::Tick>, arm: &A, rate_hz: f64) -> Trace {
         let k = &program.keyframes;
         let mut samples = Vec::new();
         if k.is_empty() || rate_hz.is_nan() || rate_hz <= 0.0 {
@@ -57,8 +57,7 @@ impl Trace {
         let dt = 1.0 / rate_hz;
         let sample = |t: f64, segment: usize| {
             let ticks = program.ticks_at(t);
-            let q: [f64; JOINT_COUNT] = std::array::from_fn(|i| arm.joints[i].angle(ticks[i]));
-            let (p, _) = arm.tool_point_and_approach(&q);
+            let p = arm.tool_point(&ticks);
             Sample {
                 time_s: t,
                 ticks,

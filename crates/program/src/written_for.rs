@@ -1,17 +1,16 @@
 //! Which arm description a program was written for: its name, its hash and every value,
 //! recorded in the preamble by the planners, and what differs on another description.
 
-use arm::Arm;
-
-use crate::{Program, arm_hash};
+use crate::{Program, ProgramArm, Tick, arm_hash};
 
 /// The preamble key of the description's values (`key=value`, space separated).
 pub const ARM_VALUES_KEY: &str = "arm-values";
 
 /// The description's values in one line: `key=value` pairs, space separated, sorted by
-/// key ([`Arm::fields`]; values with a space or `=` in them are left out, and none has).
-pub fn arm_values(arm: &Arm) -> String {
-    arm.fields()
+/// key ([`ProgramArm::arm_fields`]; values with a space or `=` in them are left out, and
+/// none has).
+pub fn arm_values<A: ProgramArm + ?Sized>(arm: &A) -> String {
+    arm.arm_fields()
         .into_iter()
         .filter(|(_, v)| !v.contains(char::is_whitespace) && !v.contains('='))
         .map(|(k, v)| format!("{k}={v}"))
@@ -21,8 +20,8 @@ pub fn arm_values(arm: &Arm) -> String {
 
 /// Records `arm` as the description `program` is written for: `arm` (its name),
 /// `arm-hash` ([`arm_hash`]) and `arm-values` ([`arm_values`]).
-pub fn record_arm(program: &mut Program, arm: &Arm) {
-    program.set_meta("arm", &arm.name);
+pub fn record_arm<A: ProgramArm>(program: &mut Program<A::Tick>, arm: &A) {
+    program.set_meta("arm", arm.arm_name());
     program.set_meta("arm-hash", &arm_hash(arm));
     program.set_meta(ARM_VALUES_KEY, &arm_values(arm));
 }
@@ -93,10 +92,10 @@ impl std::fmt::Display for OtherArm {
     }
 }
 
-impl Program {
+impl<T: Tick> Program<T> {
     /// How the description this program was written for differs from `arm`; `None` when
     /// it is `arm` (same hash) or the program does not say (no `arm-hash`).
-    pub fn written_for_other(&self, arm: &Arm) -> Option<OtherArm> {
+    pub fn written_for_other<A: ProgramArm<Tick = T>>(&self, arm: &A) -> Option<OtherArm> {
         let recorded_hash = self.meta("arm-hash")?;
         let hash = arm_hash(arm);
         if recorded_hash == hash {
@@ -107,7 +106,7 @@ impl Program {
                 .split_whitespace()
                 .filter_map(|kv| kv.split_once('='))
                 .collect();
-            let now = arm.fields();
+            let now = arm.arm_fields();
             let mut changed = Vec::new();
             for (k, v) in &recorded {
                 match now.iter().find(|(nk, _)| nk == k) {
@@ -133,7 +132,7 @@ impl Program {
         Some(OtherArm {
             recorded_name: self.meta("arm").unwrap_or("unnamed").to_string(),
             recorded_hash: recorded_hash.to_string(),
-            name: arm.name.clone(),
+            name: arm.arm_name().to_string(),
             hash,
             changed,
         })
@@ -143,6 +142,7 @@ impl Program {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use arm::Arm;
 
     fn flipped() -> Arm {
         let text = Arm::nominal()

@@ -521,7 +521,7 @@ fn constraints_parse_from_the_end_of_a_label() {
     ];
     for (label, want) in cases {
         assert_eq!(Constraint::from_label(label), *want, "{label:?}");
-        let k = Keyframe {
+        let k = Keyframe::<u8> {
             time_s: 0.0,
             ticks: [127; 6],
             label: (*label).to_string(),

@@ -302,6 +302,51 @@ impl ChainArm {
         })
     }
 
+    /// Every value of the description as `(dotted key, value)`, without the name: a
+    /// joint's keys are under its name (`joint.elbow_flex.servo.center`), arrays written
+    /// without spaces. What a program records of the arm it was written for.
+    pub fn fields(&self) -> Vec<(String, String)> {
+        let v3 = |v: &[f64; 3]| format!("[{:?},{:?},{:?}]", v[0], v[1], v[2]);
+        let mut out = vec![("urdf.base_link".to_string(), self.base_link.clone())];
+        if let Some(f) = &self.source {
+            out.push(("urdf.file".to_string(), f.clone()));
+        }
+        let joints = self.joints.iter().map(|j| ("joint", j));
+        for (table, j) in joints.chain(self.gripper.iter().map(|g| ("gripper", g))) {
+            let k = |field: &str| format!("{table}.{}.{field}", j.name);
+            let s = &j.servo;
+            out.extend([
+                (k("parent"), j.parent.clone()),
+                (k("child"), j.child.clone()),
+                (k("xyz"), v3(&j.xyz)),
+                (k("rpy"), v3(&j.rpy)),
+                (k("axis"), v3(&j.axis)),
+                (k("servo.id"), s.id.to_string()),
+                (k("servo.ticks_per_turn"), s.ticks_per_turn.to_string()),
+                (k("servo.center"), s.center.to_string()),
+                (k("servo.min"), s.min.to_string()),
+                (k("servo.max"), s.max.to_string()),
+                (k("servo.home"), s.home.to_string()),
+                (k("servo.sign"), s.sign.to_string()),
+                (
+                    k("servo.angle_at_center_deg"),
+                    format!("{:?}", s.angle_at_center.to_degrees()),
+                ),
+                (
+                    k("servo.max_speed_ticks_per_s"),
+                    format!("{:?}", s.max_speed_ticks_per_s),
+                ),
+            ]);
+        }
+        out.extend([
+            ("tool.link".to_string(), self.tool.link.clone()),
+            ("tool.xyz".to_string(), v3(&self.tool.xyz)),
+            ("tool.rpy".to_string(), v3(&self.tool.rpy)),
+        ]);
+        out.sort();
+        out
+    }
+
     /// The description as commented TOML that [`ChainArm::from_toml_str`] reads back to
     /// an equal arm (numbers written in the shortest form that reads back exactly).
     pub fn to_toml(&self) -> String {
