@@ -250,7 +250,6 @@ fn every_other_command_refuses_a_chain_arm_naming_the_file_and_what_it_can_do() 
     let out = out.to_str().unwrap();
     let cases: Vec<Vec<&str>> = vec![
         vec!["pick-place", "programs/stacking.toml", "-o", out],
-        vec!["simulate", "programs/stacking.csv"],
         vec!["run", "programs/stacking.csv", "--dry-run"],
         vec!["calibrate", "--port", "/dev/null"],
         vec!["emulate"],
@@ -284,11 +283,130 @@ fn every_other_command_refuses_a_chain_arm_naming_the_file_and_what_it_can_do() 
             msg.starts_with(&format!("{} works on the Pioneer Arm's", case[0])),
             "{case:?}: {msg}"
         );
-        assert!(msg.contains("describe, fk, ik, urdf, workspace"), "{msg}");
+        assert!(
+            msg.contains("describe, fk, ik, simulate, urdf, workspace"),
+            "{msg}"
+        );
         assert_eq!(doc["file"], SO101);
         assert_eq!(doc["flag"], "--arm");
     }
     assert!(!std::path::Path::new(out).exists(), "nothing is written");
+}
+
+/// A program for the SO-101 through four gripper-down poses over a desk, from the
+/// chain's IK, the last move asked to stay above `above_m`.
+fn desk_program(arm: &ChainArm, above_m: f64) -> program::Program<u16> {
+    use arm::chain::{ApproachTarget, CHAIN_JOINTS};
+    let points = [
+        (0.20, 0.05, 0.06),
+        (0.25, -0.05, 0.03),
+        (0.18, -0.10, 0.08),
+        (0.22, 0.08, 0.05),
+    ];
+    let keyframes = points
+        .iter()
+        .enumerate()
+        .map(|(i, &(x, y, z))| {
+            let sols = arm.ik(
+                &Vector3::new(x, y, z),
+                ApproachTarget::Pitch(-std::f64::consts::FRAC_PI_2),
+                0.0,
+            );
+            let q = sols
+                .valid()
+                .next()
+                .unwrap_or_else(|| panic!("{x},{y},{z} is reachable"));
+            let t = arm.nearest_ticks(&q.q);
+            let gripper = arm.gripper.as_ref().unwrap().servo.home;
+            let ticks: [u16; 6] =
+                std::array::from_fn(|j| if j < CHAIN_JOINTS { t[j] } else { gripper });
+            let label = if i == 3 {
+                format!("over [above {above_m}]")
+            } else {
+                format!("p{i}")
+            };
+            program::Keyframe {
+                time_s: 2.0 * i as f64,
+                ticks,
+                label,
+            }
+        })
+        .collect();
+    let mut p = program::Program {
+        keyframes,
+        ..Default::default()
+    };
+    program::record_arm(&mut p, arm);
+    p
+}
+
+#[test]
+fn simulate_samples_a_chain_program_through_its_fk_and_checks_its_labels() {
+    let arm = so101();
+    let dir = scratch("cli-chain", "simulate");
+    let csv = dir.join("desk.csv");
+    // Held above 1 cm it holds; above 20 cm it cannot.
+    for (above, holds) in [(0.01, true), (0.2, false)] {
+        let p = desk_program(&arm, above);
+        std::fs::write(&csv, p.to_csv_for(&arm)).unwrap();
+        let out = dir.join(format!("charts-{above}"));
+        let o = run(&[
+            "--arm",
+            SO101,
+            "--json",
+            "simulate",
+            csv.to_str().unwrap(),
+            "--rate",
+            "50",
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(
+            o.status.code(),
+            Some(if holds { 0 } else { 1 }),
+            "{}",
+            stderr(&o)
+        );
+        let doc = json(&o);
+        // The samples, recomputed here from the file's ticks and the chain's FK.
+        let trace = program::Trace::sample(&p, &arm, 50.0);
+        assert_eq!(doc["samples"], trace.samples.len());
+        let length: f64 = trace
+            .samples
+            .windows(2)
+            .map(|w| (w[1].base_p_tool - w[0].base_p_tool).norm())
+            .sum();
+        assert!((doc["path_length_m"].as_f64().unwrap() - length).abs() < 1e-12);
+        let lowest = trace
+            .samples
+            .iter()
+            .filter(|s| s.time_s >= 4.0 - 1e-9)
+            .map(|s| {
+                let q: [f64; 5] = std::array::from_fn(|j| arm.joints[j].servo.angle(s.ticks[j]));
+                arm.tool_point_and_approach(&q).0.z
+            })
+            .fold(f64::INFINITY, f64::min);
+        let above_doc = &doc["above"][0];
+        assert!((above_doc["lowest_m"].as_f64().unwrap() - lowest).abs() < 1e-12);
+        assert_eq!(above_doc["violated"], !holds);
+        // The charts name the arm's joints.
+        let inputs = std::fs::read_to_string(out.join("inputs.svg")).unwrap();
+        for j in &arm.joints {
+            assert!(
+                inputs.contains(&format!("{} (servo {})", j.name, j.servo.id)),
+                "{}",
+                j.name
+            );
+        }
+        assert!(out.join("path-side.png").exists() && out.join("path-top.png").exists());
+    }
+    // A Pioneer program is refused for the SO-101, and an SO-101 program for the Pioneer.
+    let o = run(&["--arm", SO101, "simulate", "programs/stacking.csv"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("a version 1 program"), "{}", stderr(&o));
+    let o = run(&["simulate", csv.to_str().unwrap()]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("a version 2 program"), "{}", stderr(&o));
 }
 
 #[test]

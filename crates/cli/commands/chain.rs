@@ -15,7 +15,7 @@ use crate::parse;
 use crate::table::{Table, f};
 
 /// The commands a chain arm supports, as the refusal lists them.
-const SUPPORTED: &str = "describe, fk, ik, urdf, workspace";
+const SUPPORTED: &str = "describe, fk, ik, simulate, urdf, workspace";
 
 /// Runs `command` for the chain arm read from `path`.
 pub(crate) fn run(
@@ -31,6 +31,7 @@ pub(crate) fn run(
         Command::Ik(a) => ik(arm, &a, json, out),
         Command::Urdf(a) => urdf(arm, &a, json, out),
         Command::Workspace(a) => super::chain_workspace::run(arm, &a, json, out),
+        Command::Simulate(a) => super::simulate::run(arm, &a, json, out),
         Command::Completions(a) => super::completions::run(&a, out),
         Command::Man(a) => super::man::run(&a, json, out),
         Command::ImportUrdf(a) => super::import_urdf::run(&a, json, out),

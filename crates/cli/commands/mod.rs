@@ -80,7 +80,10 @@ pub(crate) fn read_input_capped(path: &Path, limit: u64) -> Result<String, CliEr
 
 /// The program file `path`, read and checked against `arm`, and noted as an input (no
 /// output of the run may be it).
-pub(crate) fn read_program(path: &Path, arm: &Arm) -> Result<program::Program, CliError> {
+pub(crate) fn read_program<A: program::ProgramArm>(
+    path: &Path,
+    arm: &A,
+) -> Result<program::Program<A::Tick>, CliError> {
     crate::outputs::note_input(path);
     Ok(program::Program::read(path, arm)?)
 }

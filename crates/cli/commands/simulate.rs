@@ -1,9 +1,9 @@
-//! `pioneer-arm simulate program.csv`: sample a program, check its constraints, chart it.
+//! `pioneer-arm simulate program.csv`: sample a program, check its constraints, chart it
+//! (the Pioneer's programs and a chain arm's alike).
 
 use std::io::Write;
 
-use arm::Arm;
-use program::Simulation;
+use program::{ProgramArm, Simulation};
 
 use crate::Outcome;
 use crate::args::SimulateArgs;
@@ -12,8 +12,8 @@ use crate::outputs::Outputs;
 
 /// The chart size \[px\].
 const SIZE: (u32, u32) = (1000, 600);
-pub(crate) fn run(
-    arm: &Arm,
+pub(crate) fn run<A: ProgramArm>(
+    arm: &A,
     a: &SimulateArgs,
     json: bool,
     out: &mut dyn Write,
@@ -38,7 +38,7 @@ pub(crate) fn run(
     let mut outputs = Outputs::new();
     let staged = outputs.dir(&dir, &crate::outputs::label("the charts", "--out", &dir))?;
     let mut files = Vec::new();
-    for (file, chart) in report::simulation_charts(&program, trace, &title) {
+    for (file, chart) in report::arm_simulation_charts(arm, &program, trace, &title) {
         let drawn = outputs.check(report::render(&chart, &staged.join(file), SIZE))?;
         files.extend(drawn.iter().map(|f| outputs.dest(f)));
     }

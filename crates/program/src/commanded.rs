@@ -39,7 +39,11 @@ pub fn commanded_tick<T: Tick>(from: T, to: T, s: f64) -> T {
 }
 
 /// Every servo's [`commanded_tick`] at fraction `s` of the move from `a` to `b`.
-pub fn commanded_at<T: Tick>(a: &[T; SERVO_COUNT], b: &[T; SERVO_COUNT], s: f64) -> [T; SERVO_COUNT] {
+pub fn commanded_at<T: Tick>(
+    a: &[T; SERVO_COUNT],
+    b: &[T; SERVO_COUNT],
+    s: f64,
+) -> [T; SERVO_COUNT] {
     std::array::from_fn(|i| commanded_tick(a[i], b[i], s))
 }
 

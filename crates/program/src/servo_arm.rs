@@ -45,6 +45,9 @@ impl Tick for u16 {
 pub struct ServoColumn {
     /// The column's name (`base`, `shoulder_pan`, …).
     pub name: String,
+    /// The servo's number on the wire (1–6 for the Pioneer, the bus ID of a chain arm's;
+    /// 0 for a servo the arm does not have).
+    pub number: u8,
     /// The lowest tick allowed.
     pub min: u32,
     /// The highest tick allowed (below `min` for a servo the arm does not have: every
@@ -76,6 +79,9 @@ pub trait ProgramArm: Sync {
     fn servo_columns(&self) -> [ServoColumn; SERVO_COUNT];
     /// The tool point \[m, base frame\] with the servos at `ticks` (fractional).
     fn tool_point(&self, ticks: &[f64; SERVO_COUNT]) -> Vector3<f64>;
+    /// Where the vertical axis the arm turns about (the base's yaw, a chain's pan)
+    /// crosses z = 0 \[m\]: what a side view measures its distances from.
+    fn yaw_axis_xy(&self) -> [f64; 2];
 }
 
 impl ProgramArm for Arm {
@@ -97,6 +103,7 @@ impl ProgramArm for Arm {
         let servos = self.servos();
         std::array::from_fn(|i| ServoColumn {
             name: Servo::ALL[i].name().to_string(),
+            number: Servo::ALL[i].number(),
             min: u32::from(servos[i].min),
             max: u32::from(servos[i].max),
             max_speed_ticks_per_s: servos[i].max_speed_ticks_per_s,
@@ -107,12 +114,18 @@ impl ProgramArm for Arm {
         let q: [f64; JOINT_COUNT] = std::array::from_fn(|i| self.joints[i].angle(ticks[i]));
         self.tool_point_and_approach(&q).0
     }
+
+    /// The yaw axis is the base frame's z axis.
+    fn yaw_axis_xy(&self) -> [f64; 2] {
+        [0.0, 0.0]
+    }
 }
 
 /// A turn servo as a column.
 fn turn_column(name: &str, s: &TurnServo) -> ServoColumn {
     ServoColumn {
         name: name.to_string(),
+        number: s.id,
         min: u32::from(s.min),
         max: u32::from(s.max),
         max_speed_ticks_per_s: s.max_speed_ticks_per_s,
@@ -142,6 +155,7 @@ impl ProgramArm for ChainArm {
             (None, Some(g)) => turn_column(&g.name, &g.servo),
             (None, None) => ServoColumn {
                 name: "gripper".to_string(),
+                number: 0,
                 min: 1,
                 max: 0,
                 max_speed_ticks_per_s: 0.0,
@@ -150,8 +164,11 @@ impl ProgramArm for ChainArm {
     }
 
     fn tool_point(&self, ticks: &[f64; SERVO_COUNT]) -> Vector3<f64> {
-        let q: [f64; CHAIN_JOINTS] =
-            std::array::from_fn(|i| self.joints[i].servo.angle(ticks[i]));
+        let q: [f64; CHAIN_JOINTS] = std::array::from_fn(|i| self.joints[i].servo.angle(ticks[i]));
         self.tool_point_and_approach(&q).0
+    }
+
+    fn yaw_axis_xy(&self) -> [f64; 2] {
+        self.structure().pan_point_m()
     }
 }

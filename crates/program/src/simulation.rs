@@ -5,9 +5,9 @@ use std::fmt;
 
 use serde_json::{Value, json};
 
-use crate::{Program, ProgramArm, Tick};
 use crate::check::Checks;
 use crate::trace::Trace;
+use crate::{Program, ProgramArm, Tick};
 
 /// The sampling rates a simulation takes \[Hz\]: the fastest is one sample per servo step
 /// (the servos step at most once a millisecond).

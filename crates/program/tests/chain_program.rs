@@ -137,7 +137,10 @@ fn a_move_faster_than_the_servo_is_refused_with_the_time_it_needs() {
     p.keyframes[1].ticks[1] = lift.max;
     p.keyframes[1].time_s = 0.5;
     let span = f64::from(lift.max - lift.min);
-    assert!(span / 0.5 > lift.max_speed_ticks_per_s, "the move must be too fast");
+    assert!(
+        span / 0.5 > lift.max_speed_ticks_per_s,
+        "the move must be too fast"
+    );
     let f = p.validate(&arm);
     let fast: Vec<_> = f
         .iter()
@@ -146,7 +149,9 @@ fn a_move_faster_than_the_servo_is_refused_with_the_time_it_needs() {
     assert_eq!(fast.len(), 1, "{f:?}");
     let needs = span / lift.max_speed_ticks_per_s;
     assert!(
-        fast[0].reason.contains(&format!("needs at least {needs:.3} s")),
+        fast[0]
+            .reason
+            .contains(&format!("needs at least {needs:.3} s")),
         "{f:?}"
     );
     // Slowed to exactly that time it is accepted.
@@ -201,8 +206,7 @@ fn the_trace_is_the_chains_fk_of_the_interpolated_ticks() {
         let want = (f64::from(a[j]) + f64::from(b[j])) / 2.0;
         assert!((mid.ticks[j] - want).abs() < 1e-9, "servo {j}");
     }
-    let q: [f64; CHAIN_JOINTS] =
-        std::array::from_fn(|j| arm.joints[j].servo.angle(mid.ticks[j]));
+    let q: [f64; CHAIN_JOINTS] = std::array::from_fn(|j| arm.joints[j].servo.angle(mid.ticks[j]));
     assert!((mid.base_p_tool - arm.tool_point_and_approach(&q).0).norm() < 1e-12);
     // A simulation measures the same trace, and a `[above Z]` label is checked on it.
     let mut p = p;
@@ -211,7 +215,10 @@ fn the_trace_is_the_chains_fk_of_the_interpolated_ticks() {
     assert_eq!(sim.trace, Trace::sample(&p, &arm, 10.0));
     assert!(sim.holds());
     p.keyframes[2].label = "move [above 1]".into();
-    assert!(!Simulation::run(&p, &arm, 10.0).holds(), "nothing reaches 1 m");
+    assert!(
+        !Simulation::run(&p, &arm, 10.0).holds(),
+        "nothing reaches 1 m"
+    );
 }
 
 #[test]

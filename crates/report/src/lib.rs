@@ -39,7 +39,8 @@ pub use error::ReportError;
 pub use heatmap::{Category, Heatmap, Palette, render_heatmap};
 pub use html::{HtmlReport, HtmlSection, write_index};
 pub use program_charts::{
-    PathView, add_weld_paths, inputs_chart, side_view_chart, simulation_charts, top_view_chart,
+    PathView, add_weld_paths, arm_simulation_charts, inputs_chart, side_view_chart,
+    simulation_charts, top_view_chart,
 };
 pub use render::{render, render_png, render_svg};
 pub use ticks::{Ticks, linear_ticks, log_ticks, tick_labels};

@@ -1,9 +1,9 @@
 //! Charts of a servo program: the six inputs over time (the paper's Fig. 5) and the tool
 //! path seen from the side and from above (with a weld's seam and wire tip).
 
-use arm::Servo;
+use arm::{Arm, SERVO_COUNT};
 use nalgebra::Vector3;
-use program::{Program, Trace};
+use program::{Program, ProgramArm, ServoColumn, Tick, Trace};
 
 use crate::chart::{Chart, Series, SeriesStyle};
 
@@ -21,18 +21,52 @@ pub fn simulation_charts(
     ]
 }
 
+/// [`simulation_charts`] for a program of any arm: its servos' names on the inputs, the
+/// side view measured from its yaw axis.
+pub fn arm_simulation_charts<A: ProgramArm>(
+    arm: &A,
+    program: &Program<A::Tick>,
+    trace: &Trace,
+    title: &str,
+) -> [(&'static str, Chart); 3] {
+    let axis = arm.yaw_axis_xy();
+    [
+        (
+            "inputs",
+            servo_inputs_chart(&arm.servo_columns(), program, title),
+        ),
+        (
+            "path-side",
+            path_chart(trace, program, title, PathView::Side, axis),
+        ),
+        (
+            "path-top",
+            path_chart(trace, program, title, PathView::Top, axis),
+        ),
+    ]
+}
+
 /// The six servo inputs \[ticks\] against time \[s\]. The program interpolates linearly
 /// between keyframes, so the keyframes are exactly the polyline's vertices.
 pub fn inputs_chart(program: &Program, title: &str) -> Chart {
-    let series = Servo::ALL
+    servo_inputs_chart(&Arm::nominal().servo_columns(), program, title)
+}
+
+/// The inputs chart of servos named by `columns`.
+fn servo_inputs_chart<T: Tick>(
+    columns: &[ServoColumn; SERVO_COUNT],
+    program: &Program<T>,
+    title: &str,
+) -> Chart {
+    let series = columns
         .iter()
         .enumerate()
         .map(|(i, s)| Series {
-            name: format!("{} (servo {})", s.name(), s.number()),
+            name: format!("{} (servo {})", s.name, s.number),
             points: program
                 .keyframes
                 .iter()
-                .map(|k| (k.time_s, f64::from(k.ticks[i])))
+                .map(|k| (k.time_s, k.ticks[i].to_f64()))
                 .collect(),
             style: SeriesStyle::Line,
             color: i,
@@ -62,8 +96,14 @@ pub enum PathView {
 impl PathView {
     /// The point \[m\] as drawn in this view.
     pub fn project(self, p: &Vector3<f64>) -> (f64, f64) {
+        self.project_about([0.0, 0.0], p)
+    }
+
+    /// The point \[m\] as drawn in this view of an arm whose yaw axis crosses z = 0 at
+    /// `axis` (the side view's r is measured from it).
+    pub fn project_about(self, axis: [f64; 2], p: &Vector3<f64>) -> (f64, f64) {
         match self {
-            PathView::Side => (p.x.hypot(p.y), p.z),
+            PathView::Side => ((p.x - axis[0]).hypot(p.y - axis[1]), p.z),
             PathView::Top => (p.x, p.y),
         }
     }
@@ -85,11 +125,17 @@ impl PathView {
     }
 }
 
-fn path_chart(trace: &Trace, program: &Program, title: &str, view: PathView) -> Chart {
+fn path_chart<T: Tick>(
+    trace: &Trace,
+    program: &Program<T>,
+    title: &str,
+    view: PathView,
+    axis: [f64; 2],
+) -> Chart {
     let path = trace
         .samples
         .iter()
-        .map(|s| view.project(&s.base_p_tool))
+        .map(|s| view.project_about(axis, &s.base_p_tool))
         .collect();
     // Keyframe markers: the samples at keyframe times (each keyframe time is sampled).
     let mut marks = Vec::new();
@@ -98,7 +144,7 @@ fn path_chart(trace: &Trace, program: &Program, title: &str, view: PathView) -> 
         if let Some(k) = program.keyframes.get(next)
             && (s.time_s - k.time_s).abs() < 1e-9
         {
-            marks.push(view.project(&s.base_p_tool));
+            marks.push(view.project_about(axis, &s.base_p_tool));
             next += 1;
         }
     }
@@ -129,12 +175,12 @@ fn path_chart(trace: &Trace, program: &Program, title: &str, view: PathView) -> 
 
 /// The tool path seen from the side: its distance from the yaw axis against its height.
 pub fn side_view_chart(trace: &Trace, program: &Program, title: &str) -> Chart {
-    path_chart(trace, program, title, PathView::Side)
+    path_chart(trace, program, title, PathView::Side, [0.0, 0.0])
 }
 
 /// The tool path in the x–y plane (seen from above).
 pub fn top_view_chart(trace: &Trace, program: &Program, title: &str) -> Chart {
-    path_chart(trace, program, title, PathView::Top)
+    path_chart(trace, program, title, PathView::Top, [0.0, 0.0])
 }
 
 /// Adds a weld's `seam` and the `wire_tip` path (base frame \[m\]) to a tool-path chart
