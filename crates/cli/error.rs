@@ -57,12 +57,14 @@ pub(crate) enum CliError {
     Import(#[from] arm::chain::ImportError),
     /// A command that works on the Pioneer Arm's structure only, given a chain arm.
     #[error(
-        "{command} works on the Pioneer Arm's roll–pitch structure only; {} describes a \
+        "{command} works on the Pioneer Arm's roll–pitch structure only{why}; {} describes a \
          {structure} arm, for which the commands are: {supported}",
         arm.display()
     )]
     Unsupported {
         command: &'static str,
+        /// Why, where there is more to say than the structure (begins with a space).
+        why: &'static str,
         arm: PathBuf,
         structure: &'static str,
         supported: &'static str,

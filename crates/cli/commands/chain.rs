@@ -37,10 +37,22 @@ pub(crate) fn run(
         Command::ImportUrdf(a) => super::import_urdf::run(&a, json, out),
         other => Err(CliError::Unsupported {
             command: other.name(),
+            why: why_unsupported(&other),
             arm: path.to_path_buf(),
             structure: arm.structure().kind(),
             supported: SUPPORTED,
         }),
+    }
+}
+
+/// What more there is to say about a command a chain arm cannot take than its structure.
+fn why_unsupported(command: &Command) -> &'static str {
+    match command {
+        Command::Run(_) | Command::Emulate(_) | Command::Calibrate(_) => {
+            " (its protocols, ARCOS and SSC, carry a servo position in one byte, 0..255; a \
+             chain arm's bus servos take ticks up to 4095 on their own bus protocol)"
+        }
+        _ => "",
     }
 }
 
