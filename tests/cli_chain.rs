@@ -291,7 +291,10 @@ fn every_other_command_refuses_a_chain_arm_naming_the_file_and_what_it_can_do() 
         assert_eq!(doc["flag"], "--arm");
         // The commands that drive a controller say why it cannot drive this arm.
         if ["run", "emulate"].contains(&case[0]) {
-            assert!(msg.contains("ARCOS and SSC, carry a servo position in one byte"), "{msg}");
+            assert!(
+                msg.contains("ARCOS and SSC, carry a servo position in one byte"),
+                "{msg}"
+            );
         }
     }
     assert!(!std::path::Path::new(out).exists(), "nothing is written");

@@ -132,9 +132,9 @@ pub enum FitError {
 
 /// The outcome of the LM + IRLS iterations for one free set.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Solved {
+pub struct Solved<Theta = [f64; PARAM_COUNT]> {
     /// The parameters at the end.
-    pub theta: [f64; PARAM_COUNT],
+    pub theta: Theta,
     /// The final IRLS weight of every pose.
     pub weights: Vec<f64>,
     /// The robust scale σ̂ per coordinate \[m\].
@@ -281,27 +281,63 @@ impl<'a> Model<'a> {
     }
 }
 
+/// What LM inside IRLS fits: residual rows per pose at a parameter vector θ. The
+/// Pioneer's model ([`Model`]) and a chain arm's (`crate::chain`) implement it.
+pub(crate) trait PoseModel {
+    /// The parameter vector.
+    type Theta: Copy + AsRef<[f64]> + AsMut<[f64]>;
+    /// How many poses.
+    fn pose_count(&self) -> usize;
+    /// Per pose: the point residual |p̂ − p| \[m\] and the whole residual's norm.
+    fn pose_norms(&self, theta: &Self::Theta) -> (Vec<f64>, Vec<f64>);
+    /// Weighted residuals √w_i·r_i (non-finite where θ gives no arm).
+    fn residuals(&self, theta: &Self::Theta, weights: &[f64]) -> Vec<f64>;
+    /// The weighted Jacobian √w_i·∂r_i/∂θ (rows × free parameters).
+    fn jacobian(&self, theta: &Self::Theta, weights: &[f64], free: &[usize]) -> DMatrix<f64>;
+}
+
+impl PoseModel for Model<'_> {
+    type Theta = [f64; PARAM_COUNT];
+
+    fn pose_count(&self) -> usize {
+        self.poses.len()
+    }
+
+    fn pose_norms(&self, theta: &Self::Theta) -> (Vec<f64>, Vec<f64>) {
+        Model::pose_norms(self, theta)
+    }
+
+    fn residuals(&self, theta: &Self::Theta, weights: &[f64]) -> Vec<f64> {
+        Model::residuals(self, theta, weights)
+    }
+
+    fn jacobian(&self, theta: &Self::Theta, weights: &[f64], free: &[usize]) -> DMatrix<f64> {
+        Model::jacobian(self, theta, weights, free)
+    }
+}
+
 /// The LM problem over the free parameters, with fixed IRLS weights.
-struct Problem<'a, 'b> {
-    model: &'b Model<'a>,
-    theta: [f64; PARAM_COUNT],
+struct Problem<'b, M: PoseModel> {
+    model: &'b M,
+    theta: M::Theta,
     free: &'b [usize],
     weights: &'b [f64],
 }
 
-impl LeastSquaresProblem<f64, lm::Dyn, lm::Dyn> for Problem<'_, '_> {
+impl<M: PoseModel> LeastSquaresProblem<f64, lm::Dyn, lm::Dyn> for Problem<'_, M> {
     type ResidualStorage = lm::VecStorage<f64, lm::Dyn, lm::U1>;
     type JacobianStorage = lm::VecStorage<f64, lm::Dyn, lm::Dyn>;
     type ParameterStorage = lm::VecStorage<f64, lm::Dyn, lm::U1>;
 
     fn set_params(&mut self, x: &lm::DVector<f64>) {
         for (&k, &v) in self.free.iter().zip(x.iter()) {
-            self.theta[k] = v;
+            self.theta.as_mut()[k] = v;
         }
     }
 
     fn params(&self) -> lm::DVector<f64> {
-        lm::DVector::from_iterator(self.free.len(), self.free.iter().map(|&k| self.theta[k]))
+        let theta = self.theta.as_ref();
+        lm::DVector::from_iterator(self.free.len(), self.free.iter().map(|&k| theta[k]))
     }
 
     fn residuals(&self) -> Option<lm::DVector<f64>> {
@@ -335,14 +371,14 @@ pub(crate) fn robust_scale(norms: &[f64]) -> f64 {
 }
 
 /// LM inside IRLS from `theta0`, changing only `free`.
-pub(crate) fn solve(
-    model: &Model<'_>,
-    theta0: [f64; PARAM_COUNT],
+pub(crate) fn solve<M: PoseModel>(
+    model: &M,
+    theta0: M::Theta,
     free: &[usize],
     loss: Loss,
-) -> Solved {
+) -> Solved<M::Theta> {
     const MAX_ROUNDS: usize = 12;
-    let n = model.poses.len();
+    let n = model.pose_count();
     let mut weights = vec![1.0; n];
     let mut theta = theta0;
     let mut evaluations = 0;
@@ -355,7 +391,7 @@ pub(crate) fn solve(
         .with_xtol(1e-12)
         .with_gtol(1e-12);
     // One weighted LM solve of the free parameters from `theta` (none when nothing is free).
-    let mut minimize = |theta: [f64; PARAM_COUNT], weights: &[f64]| {
+    let mut minimize = |theta: M::Theta, weights: &[f64]| {
         if free.is_empty() {
             return theta;
         }
@@ -474,7 +510,7 @@ pub fn free_indices(groups: Groups) -> Vec<usize> {
         .collect()
 }
 
-fn rms_per_coordinate(norms: &[f64], keep: &[bool]) -> f64 {
+pub(crate) fn rms_per_coordinate(norms: &[f64], keep: &[bool]) -> f64 {
     let (sum, count) = norms
         .iter()
         .zip(keep)

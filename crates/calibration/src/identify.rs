@@ -19,17 +19,18 @@ use crate::params::{PARAM_COUNT, Param};
 /// is a direction the data do not determine.
 pub const RELATIVE_TOLERANCE: f64 = 1e-8;
 
-/// A parameter combination the data cannot determine.
+/// A parameter combination the data cannot determine (`P`: the parameters of the
+/// Pioneer's fit, or a chain arm's).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Undetermined {
+pub struct Undetermined<P = Param> {
     /// The parameter held at its start value.
-    pub held: Param,
+    pub held: P,
     /// Its value (internal unit: ticks, m or rad).
     pub value: f64,
     /// The combination the data do not see: the held parameter (coefficient 1) and the
     /// determined parameters whose change makes up for a change of it, with their
     /// coefficients in column-scaled units (those below 0.05 left out).
-    pub combination: Vec<(Param, f64)>,
+    pub combination: Vec<(P, f64)>,
     /// Why it is held.
     pub reason: Reason,
 }
@@ -112,6 +113,23 @@ pub fn identify(
     free: &[usize],
     theta: &[f64; PARAM_COUNT],
 ) -> (Vec<usize>, Vec<Undetermined>) {
+    identify_with(jac, free, theta, &Param::from_index, &|k| {
+        Param::from_index(k).is_frame()
+    })
+}
+
+/// [`identify`] for any parameter vector: `param` names the parameter at an index of θ,
+/// `is_frame` says whether it belongs to the measurement frame (an arm parameter is held
+/// in preference, so that the frame absorbs what the data cannot tell apart).
+pub fn identify_with<P: Clone>(
+    jac: &DMatrix<f64>,
+    free: &[usize],
+    theta: &[f64],
+    param: &dyn Fn(usize) -> P,
+    is_frame: &dyn Fn(usize) -> bool,
+) -> (Vec<usize>, Vec<Undetermined<P>>) {
+    // Each held parameter with its index in θ.
+    let mut held_at: Vec<usize> = Vec::new();
     let mut cols: Vec<usize> = (0..free.len()).collect();
     let mut held = Vec::new();
     let norms: Vec<f64> = (0..free.len()).map(|c| jac.column(c).norm()).collect();
@@ -120,13 +138,14 @@ pub fn identify(
     cols.retain(|&c| {
         let dead = norms[c].is_nan() || norms[c] <= 1e-12 * largest;
         if dead {
-            let p = Param::from_index(free[c]);
+            let p = param(free[c]);
             held.push(Undetermined {
-                held: p,
+                held: p.clone(),
                 value: theta[free[c]],
                 combination: vec![(p, 1.0)],
                 reason: Reason::Structural,
             });
+            held_at.push(free[c]);
         }
         !dead
     });
@@ -161,10 +180,10 @@ pub fn identify(
         // Prefer an arm parameter; among equal shares (within 1e-6) the later in θ.
         let pick = share
             .iter()
-            .filter(|(col, _)| !Param::from_index(free[*col]).is_frame())
+            .filter(|(col, _)| !is_frame(free[*col]))
             .chain(share.iter())
             .fold(None::<(usize, f64, bool)>, |best, &(col, s)| {
-                let arm = !Param::from_index(free[col]).is_frame();
+                let arm = !is_frame(free[col]);
                 match best {
                     None => Some((col, s.abs(), arm)),
                     Some((_, _, true)) if !arm => best,
@@ -174,11 +193,12 @@ pub fn identify(
             });
         let Some((col, _, _)) = pick else { break };
         held.push(Undetermined {
-            held: Param::from_index(free[col]),
+            held: param(free[col]),
             value: theta[free[col]],
             combination: Vec::new(),
             reason: Reason::Structural,
         });
+        held_at.push(free[col]);
         cols.retain(|&c| c != col);
     }
     // Name each held parameter's partners: the change of the kept parameters that
@@ -187,8 +207,8 @@ pub fn identify(
         jac[(r, cols[c])] / norms[cols[c]]
     });
     let svd = kept.svd(true, true);
-    for u in &mut held {
-        let Some(c) = free.iter().position(|&k| k == u.held.index()) else {
+    for (u, &at) in held.iter_mut().zip(&held_at) {
+        let Some(c) = free.iter().position(|&k| k == at) else {
             continue;
         };
         if norms[c].is_nan() || norms[c] <= 1e-12 * largest {
@@ -198,12 +218,12 @@ pub fn identify(
         let Ok(x) = svd.solve(&target, 1e-12) else {
             continue;
         };
-        u.combination = std::iter::once((u.held, 1.0))
+        u.combination = std::iter::once((u.held.clone(), 1.0))
             .chain(
                 cols.iter()
                     .zip(x.iter())
                     .filter(|(_, v)| v.abs() >= 0.05)
-                    .map(|(&col, &v)| (Param::from_index(free[col]), v)),
+                    .map(|(&col, &v)| (param(free[col]), v)),
             )
             .collect();
     }
@@ -213,6 +233,17 @@ pub fn identify(
 /// One standard error per free parameter (internal units), from the weighted Jacobian
 /// `jac` (columns follow `free`) and the weighted residuals.
 pub fn standard_errors(jac: &DMatrix<f64>, weighted: &[f64], free: &[usize]) -> Vec<(Param, f64)> {
+    standard_errors_with(jac, weighted, free, &Param::from_index)
+}
+
+/// [`standard_errors`] for any parameter vector, `param` naming the parameter at an
+/// index of θ.
+pub fn standard_errors_with<P>(
+    jac: &DMatrix<f64>,
+    weighted: &[f64],
+    free: &[usize],
+    param: &dyn Fn(usize) -> P,
+) -> Vec<(P, f64)> {
     if free.is_empty() {
         return Vec::new();
     }
@@ -224,10 +255,7 @@ pub fn standard_errors(jac: &DMatrix<f64>, weighted: &[f64], free: &[usize]) -> 
     let scaled = DMatrix::from_fn(jac.nrows(), jac.ncols(), |r, c| jac[(r, c)] / norms[c]);
     let svd = scaled.svd(false, true);
     let Some(v_t) = svd.v_t else {
-        return free
-            .iter()
-            .map(|&k| (Param::from_index(k), f64::INFINITY))
-            .collect();
+        return free.iter().map(|&k| (param(k), f64::INFINITY)).collect();
     };
     let s = &svd.singular_values;
     free.iter()
@@ -244,7 +272,7 @@ pub fn standard_errors(jac: &DMatrix<f64>, weighted: &[f64], free: &[usize]) -> 
                     }
                 })
                 .sum();
-            (Param::from_index(k), (s2 * var).sqrt() / norms[c])
+            (param(k), (s2 * var).sqrt() / norms[c])
         })
         .collect()
 }

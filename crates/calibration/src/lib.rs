@@ -27,6 +27,7 @@
 //! assert!((f.solved.theta[0] - 127.0).abs() < 1e-6); // the base centre stays put
 //! ```
 
+pub mod chain;
 pub mod crossval;
 pub mod dual;
 pub mod fit;

@@ -16,6 +16,7 @@ use std::fmt;
 
 use arm::JOINT_COUNT;
 use nalgebra::Vector3;
+use program::Tick;
 
 /// A measured point farther than this from the measurement frame's origin is refused
 /// \[m\]: the arm reaches under half a metre, so such a value is a wrong unit (mm for m)
@@ -27,15 +28,15 @@ const TICK_COLUMNS: [&str; JOINT_COUNT] =
 const POINT_COLUMNS: [&str; 3] = ["x", "y", "z"];
 const APPROACH_COLUMNS: [&str; 3] = ["ax", "ay", "az"];
 
-/// One measured pose.
+/// One measured pose (`u8` ticks for the Pioneer, `u16` for a chain arm's servos).
 #[derive(Debug, Clone, PartialEq)]
-pub struct Pose {
+pub struct Pose<T: Tick = u8> {
     /// The line of the file it came from (1-based).
     pub line: usize,
     /// The label column (empty when absent).
     pub label: String,
     /// Ticks of servos 1–5.
-    pub ticks: [u8; JOINT_COUNT],
+    pub ticks: [T; JOINT_COUNT],
     /// The measured tool point in the measurement frame \[m\].
     pub meas_p_tool: Vector3<f64>,
     /// The measured approach direction z_T in the measurement frame (unit), if given.
@@ -44,11 +45,11 @@ pub struct Pose {
 
 /// A measurements file, read and checked.
 #[derive(Debug, Clone, PartialEq)]
-pub struct Measurements {
+pub struct Measurements<T: Tick = u8> {
     /// The file name used in messages.
     pub file: String,
     /// The poses in file order.
-    pub poses: Vec<Pose>,
+    pub poses: Vec<Pose<T>>,
 }
 
 /// What is wrong with a measurements file.
@@ -59,7 +60,7 @@ pub enum MeasurementErrorKind {
     Csv(String),
     /// The header lacks a required column.
     #[error("the header has no `{0}` column")]
-    MissingColumn(&'static str),
+    MissingColumn(String),
     /// A column name appears twice, or is not known.
     #[error("column `{0}` is {1}")]
     BadColumn(String, &'static str),
@@ -80,9 +81,9 @@ pub enum MeasurementErrorKind {
     /// A tick that is not an integer.
     #[error("{0:?} is not an integer tick")]
     NotATick(String),
-    /// A tick outside 0..255.
-    #[error("tick {0} is outside 0..255")]
-    TickOutOfRange(i64),
+    /// A tick outside 0..max (255 for the Pioneer, 4095 for a chain arm).
+    #[error("tick {0} is outside 0..{1}")]
+    TickOutOfRange(i64, u32),
     /// A coordinate that is not a number.
     #[error("{0:?} is not a number")]
     NotANumber(String),
@@ -175,8 +176,21 @@ fn find(names: &[String], want: &str) -> Option<usize> {
 }
 
 impl Measurements {
-    /// Reads a measurements text; `file` names it in errors.
+    /// Reads a measurements text of the Pioneer (its five joint servos' columns, ticks
+    /// 0..255); `file` names it in errors.
     pub fn parse(text: &str, file: &str) -> Result<Measurements, MeasurementError> {
+        Measurements::parse_columns(text, file, &TICK_COLUMNS)
+    }
+}
+
+impl<T: Tick> Measurements<T> {
+    /// Reads a measurements text whose tick columns are `tick_columns` (a chain arm's
+    /// joint names), ticks 0..[`Tick::MAX`]; `file` names it in errors.
+    pub fn parse_columns(
+        text: &str,
+        file: &str,
+        tick_columns: &[&str; JOINT_COUNT],
+    ) -> Result<Measurements<T>, MeasurementError> {
         let err = |line: Option<usize>, column: Option<(usize, String)>, kind| MeasurementError {
             file: file.to_string(),
             line,
@@ -198,7 +212,7 @@ impl Measurements {
         let headers = split(header)
             .map_err(|e| err(Some(header_line), None, MeasurementErrorKind::Csv(e)))?;
         let names: Vec<String> = headers.iter().map(str::to_string).collect();
-        let known: Vec<&str> = TICK_COLUMNS
+        let known: Vec<&str> = tick_columns
             .iter()
             .chain(&POINT_COLUMNS)
             .chain(&APPROACH_COLUMNS)
@@ -227,13 +241,19 @@ impl Measurements {
                 err(
                     Some(header_line),
                     None,
-                    MeasurementErrorKind::MissingColumn(c),
+                    MeasurementErrorKind::MissingColumn(c.to_string()),
                 )
             })
         };
         let mut ticks = [0; JOINT_COUNT];
-        for (slot, c) in ticks.iter_mut().zip(TICK_COLUMNS) {
-            *slot = need(c)?;
+        for (slot, c) in ticks.iter_mut().zip(tick_columns) {
+            *slot = find(&names, c).ok_or_else(|| {
+                err(
+                    Some(header_line),
+                    None,
+                    MeasurementErrorKind::MissingColumn(c.to_string()),
+                )
+            })?;
         }
         let mut point = [0; 3];
         for (slot, c) in point.iter_mut().zip(POINT_COLUMNS) {
@@ -276,12 +296,12 @@ impl Measurements {
 }
 
 impl Columns {
-    fn pose(
+    fn pose<T: Tick>(
         &self,
         record: &csv::StringRecord,
         line: usize,
         file: &str,
-    ) -> Result<Pose, MeasurementError> {
+    ) -> Result<Pose<T>, MeasurementError> {
         let at = |i: usize, kind| MeasurementError {
             file: file.to_string(),
             line: Some(line),
@@ -318,13 +338,17 @@ impl Columns {
                 Err(at(i, MeasurementErrorKind::NotFinite(v)))
             }
         };
-        let mut ticks = [0u8; JOINT_COUNT];
+        let mut ticks = [T::default(); JOINT_COUNT];
         for (slot, &i) in ticks.iter_mut().zip(&self.ticks) {
             let s = field(i)?;
             let v: i64 = s
                 .parse()
                 .map_err(|_| at(i, MeasurementErrorKind::NotATick(s.to_string())))?;
-            *slot = u8::try_from(v).map_err(|_| at(i, MeasurementErrorKind::TickOutOfRange(v)))?;
+            *slot = u32::try_from(v)
+                .ok()
+                .filter(|v| *v <= T::MAX)
+                .and_then(|v| T::try_from(v).ok())
+                .ok_or_else(|| at(i, MeasurementErrorKind::TickOutOfRange(v, T::MAX)))?;
         }
         let p = Vector3::new(
             number(self.point[0])?,
@@ -493,7 +517,10 @@ mod tests {
     #[test]
     fn bad_headers_and_rows_are_refused() {
         let e = fault("base,shoulder,elbow,wrist_roll,x,y,z\n1,2,3,4,5,6,7\n");
-        assert_eq!(e.kind, MeasurementErrorKind::MissingColumn("wrist_pitch"));
+        assert_eq!(
+            e.kind,
+            MeasurementErrorKind::MissingColumn("wrist_pitch".into())
+        );
         let e = fault("base,shoulder,elbow,wrist_roll,wrist_pitch,x,y,z,q\n");
         assert!(matches!(e.kind, MeasurementErrorKind::BadColumn(ref c, _) if c == "q"));
         let e = fault("base,shoulder,elbow,wrist_roll,wrist_pitch,x,y,z,ax\n");

@@ -219,6 +219,34 @@ impl Source<'_> {
     }
 }
 
+/// An angle \[rad\] in degrees, as the shortest text whose value in radians
+/// (`f64::to_radians`, as the reader converts it) is the angle exactly: the degree value
+/// itself or one of its nearest neighbours, so that a description reads back equal.
+fn degrees_text(rad: f64) -> String {
+    let d = rad.to_degrees();
+    let (mut up, mut down) = (d, d);
+    for _ in 0..8 {
+        for c in [up, down] {
+            if c.to_radians() == rad {
+                return format!("{c:?}");
+            }
+        }
+        up = up.next_up();
+        down = down.next_down();
+    }
+    format!("{d:?}")
+}
+
+/// The angle \[rad\] a description file gives back for `rad` (its text is in degrees):
+/// `rad` itself where a degree value reads back to it exactly, else the nearest that does
+/// (within about 1e-17 rad). What a computed angle is set to before it is written, so
+/// that the arm written and the arm read are the same.
+pub fn as_stored_angle(rad: f64) -> f64 {
+    degrees_text(rad)
+        .parse::<f64>()
+        .map_or(rad, f64::to_radians)
+}
+
 /// Whether a description's text is a chain arm's (it names a `structure`); the Pioneer
 /// Arm's description has none.
 pub fn is_chain_description(text: &str) -> bool {
@@ -330,7 +358,7 @@ impl ChainArm {
                 (k("servo.sign"), s.sign.to_string()),
                 (
                     k("servo.angle_at_center_deg"),
-                    format!("{:?}", s.angle_at_center.to_degrees()),
+                    degrees_text(s.angle_at_center),
                 ),
                 (
                     k("servo.max_speed_ticks_per_s"),
@@ -393,8 +421,8 @@ impl ChainArm {
             );
             let _ = writeln!(
                 s,
-                "angle_at_center_deg = {:?}",
-                sv.angle_at_center.to_degrees()
+                "angle_at_center_deg = {}",
+                degrees_text(sv.angle_at_center)
             );
             let _ = writeln!(
                 s,

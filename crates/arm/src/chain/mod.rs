@@ -24,7 +24,7 @@ pub use answer::{
     ChainDescription, ChainFkAnswer, ChainFrameAnswer, ChainGeometry, ChainIkAnswer, ChainIkBranch,
     ChainJointAnswer, ChainJointDescription,
 };
-pub use description::is_chain_description;
+pub use description::{as_stored_angle, is_chain_description};
 pub use fk::{ChainFrames, rpy_matrix};
 pub use ik::{
     ApproachTarget, ChainBranch, ChainIkSolution, ChainIkSolutions, ChainIkStatus, ChainViolation,

@@ -1,0 +1,321 @@
+//! Fitting a chain arm's description to measured poses: the zero offsets, optionally the
+//! link lengths and the measurement frame, for every combination of servo directions.
+//!
+//! For each of the 2⁵ sign combinations (or only the description's, without
+//! `check_signs`), the same method as the Pioneer's fit ([`crate::fit`]): the frame
+//! started from the Kabsch alignment of the measured points to the predicted ones, the
+//! SVD of the Jacobian holds what the data cannot determine (an arm parameter in
+//! preference), LM inside IRLS with the robust loss solves the rest, and a fitted
+//! parameter whose standard error exceeds [`weak_limit`] is held and the fit repeated.
+//! The description's directions are kept unless another combination fits with less than
+//! half its RMS: then the servos whose sign differs are reported reversed.
+
+use arm::chain::{CHAIN_JOINTS, ChainArm};
+use nalgebra::{Isometry3, Vector3};
+
+use super::{CHAIN_PARAMS, ChainGroups, ChainModel, ChainParam, ChainTheta, arm_of, frame};
+use crate::fit::{Loss, OUTLIER_THRESHOLD, PoseModel, Solved, align, rms_per_coordinate, solve};
+use crate::identify::{Reason, Undetermined, identify_with, standard_errors_with};
+use crate::measurements::Measurements;
+
+/// The frame entries start at this index of θ.
+const FRAME: usize = 8;
+
+/// What the fit may change and how.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ChainFitOptions {
+    /// The groups free besides the zero offsets.
+    pub groups: ChainGroups,
+    /// The robust loss.
+    pub loss: Loss,
+    /// Whether to try every combination of servo directions.
+    pub check_signs: bool,
+}
+
+impl Default for ChainFitOptions {
+    fn default() -> Self {
+        ChainFitOptions {
+            groups: ChainGroups::default(),
+            loss: Loss::Cauchy,
+            check_signs: true,
+        }
+    }
+}
+
+/// Why a chain arm's fit cannot be made (bad input: exit 2).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ChainFitError {
+    /// Fewer distinct poses than free parameters.
+    #[error(
+        "{file}:{line}: {poses} distinct measured poses for {free} free parameters; at least \
+         {free} are needed (plan them with `calibrate --plan`)"
+    )]
+    TooFewPoses {
+        /// The measurements file.
+        file: String,
+        /// Its last pose's line.
+        line: usize,
+        /// Distinct tick vectors given.
+        poses: usize,
+        /// Parameters free.
+        free: usize,
+    },
+    /// The fitted values do not make an arm of the same structure.
+    #[error("the fit did not give a valid description: {0}")]
+    Invalid(String),
+}
+
+/// The largest standard error a fitted parameter may have before it counts as not
+/// determined by the data (internal units): 1° of zero offset or frame rotation, 2 mm of
+/// length or frame translation.
+pub fn weak_limit(k: usize) -> f64 {
+    match k {
+        0..5 | 8..11 => 1f64.to_radians(),
+        _ => 2e-3,
+    }
+}
+
+/// A chain arm's fit.
+#[derive(Debug, Clone, PartialEq)]
+pub struct ChainFit {
+    /// The servo directions of the description fitted from.
+    pub signs_start: [i8; CHAIN_JOINTS],
+    /// The servo directions of the fit.
+    pub signs: [i8; CHAIN_JOINTS],
+    /// The joints whose servo turns the other way than the description says.
+    pub reversed: Vec<String>,
+    /// The RMS per coordinate of the best fit with the description's directions \[m\]
+    /// (the same as [`ChainFit::rms_m`] when none is reversed).
+    pub rms_with_start_signs_m: f64,
+    /// θ of the start (zero offsets and lengths 0, the frame aligned when free).
+    pub theta_start: ChainTheta,
+    /// The solution.
+    pub solved: Solved<ChainTheta>,
+    /// The parameters fitted (free and determined by the data), as indices of θ.
+    pub fitted: Vec<usize>,
+    /// The parameters held, and why.
+    pub undetermined: Vec<Undetermined<ChainParam>>,
+    /// One standard error of every fitted parameter (internal unit), by index of θ.
+    pub standard_errors: Vec<(usize, f64)>,
+    /// Per pose: the point residual of the start \[m\].
+    pub before_m: Vec<f64>,
+    /// Per pose: the point residual of the fit \[m\].
+    pub after_m: Vec<f64>,
+    /// Indices of the poses flagged as outliers.
+    pub outliers: Vec<usize>,
+    /// RMS per coordinate of the start over the poses not flagged \[m\].
+    pub rms_before_m: f64,
+    /// RMS per coordinate of the fit over the poses not flagged \[m\].
+    pub rms_m: f64,
+    /// Largest point residual of the fit \[m\].
+    pub max_m: f64,
+}
+
+impl ChainFit {
+    /// The fitted description.
+    pub fn arm(&self, start: &ChainArm) -> Result<ChainArm, ChainFitError> {
+        arm_of(start, &self.signs, &self.solved.theta)
+            .map_err(|e| ChainFitError::Invalid(e.to_string()))
+    }
+
+    /// The fitted measurement frame `base_T_meas`.
+    pub fn frame(&self) -> Isometry3<f64> {
+        frame(&self.solved.theta)
+    }
+}
+
+/// One sign combination fitted.
+struct Attempt {
+    signs: [i8; CHAIN_JOINTS],
+    theta_start: ChainTheta,
+    solved: Solved<ChainTheta>,
+    free: Vec<usize>,
+    undetermined: Vec<Undetermined<ChainParam>>,
+    rms_m: f64,
+}
+
+/// θ at the start for `signs`: zero offsets and lengths 0, the frame the Kabsch alignment
+/// of the measured points onto the predicted ones when it is free (else the identity).
+fn start_theta(
+    start: &ChainArm,
+    signs: &[i8; CHAIN_JOINTS],
+    data: &Measurements<u16>,
+    groups: ChainGroups,
+) -> ChainTheta {
+    let mut theta = [0.0; CHAIN_PARAMS];
+    if !groups.frame {
+        return theta;
+    }
+    let Ok(arm) = arm_of(start, signs, &theta) else {
+        return theta;
+    };
+    let meas: Vec<Vector3<f64>> = data.poses.iter().map(|p| p.meas_p_tool).collect();
+    let base: Vec<Vector3<f64>> = data
+        .poses
+        .iter()
+        .map(|p| {
+            arm.tool_point_and_approach(&arm.angles_from_ticks(&p.ticks))
+                .0
+        })
+        .collect();
+    super::set_frame(&mut theta, &align(&meas, &base));
+    theta
+}
+
+/// The fit of one sign combination: identified, solved, weak parameters held.
+fn attempt(
+    start: &ChainArm,
+    signs: [i8; CHAIN_JOINTS],
+    data: &Measurements<u16>,
+    opts: &ChainFitOptions,
+) -> Attempt {
+    let theta_start = start_theta(start, &signs, data, opts.groups);
+    let model = ChainModel::new(start, signs, &data.poses);
+    let name = |k: usize| ChainParam::at(start, k);
+    let is_frame = |k: usize| k >= FRAME;
+    let ones = vec![1.0; data.poses.len()];
+    let all_free = opts.groups.free();
+    let jac = model.jacobian(&theta_start, &ones, &all_free);
+    let (mut free, mut undetermined) =
+        identify_with(&jac, &all_free, &theta_start, &name, &is_frame);
+    let mut solved = solve(&model, theta_start, &free, opts.loss);
+    // Hold the weakest parameter while one is above its limit, and refit.
+    loop {
+        let jac = model.jacobian(&solved.theta, &solved.weights, &free);
+        let weighted = model.residuals(&solved.theta, &solved.weights);
+        let errors = standard_errors_with(&jac, &weighted, &free, &|k| k);
+        // An arm parameter first, as `identify` prefers: a pan zero the frame can turn
+        // for is held, not the frame's translation that makes up for the pan axis being
+        // off the origin.
+        let weak: Vec<(usize, f64, f64)> = errors
+            .iter()
+            .map(|&(k, se)| (k, se, se / weak_limit(k)))
+            .filter(|(_, _, ratio)| !(*ratio <= 1.0))
+            .collect();
+        let worst = weak
+            .iter()
+            .filter(|w| w.0 < FRAME)
+            .max_by(|a, b| a.2.total_cmp(&b.2))
+            .or_else(|| weak.iter().max_by(|a, b| a.2.total_cmp(&b.2)))
+            .copied();
+        let Some((k, se, _)) = worst else { break };
+        free.retain(|&f| f != k);
+        undetermined.push(Undetermined {
+            held: name(k),
+            value: theta_start[k],
+            combination: vec![(name(k), 1.0)],
+            reason: Reason::Weak { standard_error: se },
+        });
+        solved = solve(&model, theta_start, &free, opts.loss);
+    }
+    let (_, norms) = model.pose_norms(&solved.theta);
+    let keep: Vec<bool> = norms
+        .iter()
+        .map(|d| *d <= OUTLIER_THRESHOLD * solved.scale_m)
+        .collect();
+    let (point, _) = model.pose_norms(&solved.theta);
+    Attempt {
+        signs,
+        theta_start,
+        rms_m: rms_per_coordinate(&point, &keep),
+        solved,
+        free,
+        undetermined,
+    }
+}
+
+/// Every combination of five signs, the description's first.
+fn sign_combinations(start: [i8; CHAIN_JOINTS]) -> Vec<[i8; CHAIN_JOINTS]> {
+    (0u32..32)
+        .map(|mask| {
+            std::array::from_fn(|j| {
+                if mask >> j & 1 == 1 {
+                    -start[j]
+                } else {
+                    start[j]
+                }
+            })
+        })
+        .collect()
+}
+
+/// Fits `start` to `data` (ticks of its five joints and measured tool points).
+pub fn fit_chain(
+    start: &ChainArm,
+    data: &Measurements<u16>,
+    opts: &ChainFitOptions,
+) -> Result<ChainFit, ChainFitError> {
+    let free = opts.groups.free();
+    let mut distinct: Vec<[u16; CHAIN_JOINTS]> = data.poses.iter().map(|p| p.ticks).collect();
+    distinct.sort_unstable();
+    distinct.dedup();
+    if distinct.len() < free.len() {
+        return Err(ChainFitError::TooFewPoses {
+            file: data.file.clone(),
+            line: data.poses.last().map_or(0, |p| p.line),
+            poses: distinct.len(),
+            free: free.len(),
+        });
+    }
+    let signs_start = start.joints.each_ref().map(|j| j.servo.sign);
+    let combos = if opts.check_signs {
+        sign_combinations(signs_start)
+    } else {
+        vec![signs_start]
+    };
+    let mut attempts: Vec<Attempt> = combos
+        .into_iter()
+        .map(|s| attempt(start, s, data, opts))
+        .collect();
+    let with_start = attempts.swap_remove(0);
+    let best = attempts
+        .into_iter()
+        .filter(|a| a.rms_m.is_finite())
+        .min_by(|a, b| a.rms_m.total_cmp(&b.rms_m));
+    let rms_with_start_signs_m = with_start.rms_m;
+    let chosen = match best {
+        Some(b) if b.rms_m < 0.5 * with_start.rms_m || !with_start.rms_m.is_finite() => b,
+        _ => with_start,
+    };
+    let reversed = (0..CHAIN_JOINTS)
+        .filter(|&j| chosen.signs[j] != signs_start[j])
+        .map(|j| start.joints[j].name.clone())
+        .collect();
+    let model = ChainModel::new(start, chosen.signs, &data.poses);
+    // The start is the description as it is: its own directions, no offsets.
+    let start_model = ChainModel::new(start, signs_start, &data.poses);
+    let (before_m, _) =
+        start_model.pose_norms(&start_theta(start, &signs_start, data, opts.groups));
+    let (after_m, after_all) = model.pose_norms(&chosen.solved.theta);
+    let outliers: Vec<usize> = after_all
+        .iter()
+        .enumerate()
+        .filter(|(_, d)| **d > OUTLIER_THRESHOLD * chosen.solved.scale_m)
+        .map(|(i, _)| i)
+        .collect();
+    let keep: Vec<bool> = (0..data.poses.len())
+        .map(|i| !outliers.contains(&i))
+        .collect();
+    let jac = model.jacobian(&chosen.solved.theta, &chosen.solved.weights, &chosen.free);
+    let weighted = model.residuals(&chosen.solved.theta, &chosen.solved.weights);
+    let standard_errors = standard_errors_with(&jac, &weighted, &chosen.free, &|k| k);
+    let fit = ChainFit {
+        signs_start,
+        signs: chosen.signs,
+        reversed,
+        rms_with_start_signs_m,
+        theta_start: chosen.theta_start,
+        fitted: chosen.free,
+        undetermined: chosen.undetermined,
+        standard_errors,
+        rms_before_m: rms_per_coordinate(&before_m, &keep),
+        rms_m: rms_per_coordinate(&after_m, &keep),
+        max_m: after_m.iter().copied().fold(0.0, f64::max),
+        before_m,
+        after_m,
+        outliers,
+        solved: chosen.solved,
+    };
+    fit.arm(start)?;
+    Ok(fit)
+}
