@@ -190,7 +190,8 @@ fn attempt(
         let weak: Vec<(usize, f64, f64)> = errors
             .iter()
             .map(|&(k, se)| (k, se, se / weak_limit(k)))
-            .filter(|(_, _, ratio)| !(*ratio <= 1.0))
+            // Above its limit, or not a number (a column the data do not see).
+            .filter(|(_, _, ratio)| ratio.is_nan() || *ratio > 1.0)
             .collect();
         let worst = weak
             .iter()
