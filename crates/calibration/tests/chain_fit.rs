@@ -31,8 +31,8 @@ const LENGTHS_M: [f64; 3] = [1.2e-3, -0.8e-3, 2.0e-3];
 /// The true arm: the description with these zero offsets and lengths (and `signs`).
 fn true_arm(start: &ChainArm, signs: [i8; CHAIN_JOINTS]) -> ChainArm {
     let mut theta = [0.0; CHAIN_PARAMS];
-    for j in 0..CHAIN_JOINTS {
-        theta[j] = ZEROS_DEG[j].to_radians();
+    for (t, z) in theta.iter_mut().zip(ZEROS_DEG) {
+        *t = z.to_radians();
     }
     theta[5..8].copy_from_slice(&LENGTHS_M);
     arm_of(start, &signs, &theta).unwrap()
@@ -102,9 +102,9 @@ fn exact_measurements_in_the_base_frame_give_back_the_zeros_and_the_lengths() {
     };
     let fit = fit_chain(&start, &data, &opts).unwrap();
     assert!(fit.undetermined.is_empty(), "{:?}", fit.undetermined);
-    for j in 0..CHAIN_JOINTS {
+    for (j, want) in ZEROS_DEG.iter().enumerate() {
         let got = fit.solved.theta[j].to_degrees();
-        assert!((got - ZEROS_DEG[j]).abs() < 1e-6, "joint {j}: {got}°");
+        assert!((got - want).abs() < 1e-6, "joint {j}: {got}°");
     }
     for (k, want) in LENGTHS_M.iter().enumerate() {
         let got = fit.solved.theta[5 + k];
