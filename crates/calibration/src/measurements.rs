@@ -61,9 +61,12 @@ pub enum MeasurementErrorKind {
     /// The header lacks a required column.
     #[error("the header has no `{0}` column")]
     MissingColumn(String),
-    /// A column name appears twice, or is not known.
+    /// A column name appears twice.
     #[error("column `{0}` is {1}")]
     BadColumn(String, &'static str),
+    /// A column name that is none of the columns this arm's file takes (listed).
+    #[error("not a known column; the columns are {0}")]
+    UnknownColumn(String),
     /// Some but not all of `ax`, `ay`, `az` are there.
     #[error("the approach direction needs all of `ax`, `ay`, `az`")]
     ApproachIncomplete,
@@ -225,7 +228,7 @@ impl<T: Tick> Measurements<T> {
                 return Err(err(
                     Some(header_line),
                     at,
-                    MeasurementErrorKind::BadColumn(n.clone(), "not a known column"),
+                    MeasurementErrorKind::UnknownColumn(known.join(", ")),
                 ));
             }
             if names[..i].contains(n) {
@@ -522,7 +525,11 @@ mod tests {
             MeasurementErrorKind::MissingColumn("wrist_pitch".into())
         );
         let e = fault("base,shoulder,elbow,wrist_roll,wrist_pitch,x,y,z,q\n");
-        assert!(matches!(e.kind, MeasurementErrorKind::BadColumn(ref c, _) if c == "q"));
+        assert!(
+            matches!(e.kind, MeasurementErrorKind::UnknownColumn(ref known)
+            if known == "base, shoulder, elbow, wrist_roll, wrist_pitch, x, y, z, ax, ay, az, label")
+        );
+        assert_eq!(e.column, Some((9, "q".to_string())));
         let e = fault("base,shoulder,elbow,wrist_roll,wrist_pitch,x,y,z,ax\n");
         assert_eq!(e.kind, MeasurementErrorKind::ApproachIncomplete);
         let e = fault("base,shoulder,elbow,wrist_roll,wrist_pitch,x,y,z\n1,2,3,4,5,0.1,0.1\n");

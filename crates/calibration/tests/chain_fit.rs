@@ -274,3 +274,32 @@ fn too_few_poses_are_refused_with_the_count_needed() {
         "{msg}"
     );
 }
+
+#[test]
+fn the_held_out_error_is_the_noise_and_finds_a_pose_the_fit_absorbs() {
+    use calibration::chain::fit::cross_validate_chain;
+    let start = so101();
+    let signs = start.joints.each_ref().map(|j| j.servo.sign);
+    let truth = true_arm(&start, signs);
+    let noise = 0.2e-3;
+    let data = parse(
+        &start,
+        &measurements(&start, &truth, &Isometry3::identity(), 40, noise, 6),
+    );
+    let opts = ChainFitOptions {
+        groups: ChainGroups {
+            geometry: true,
+            frame: false,
+        },
+        check_signs: false,
+        ..ChainFitOptions::default()
+    };
+    let fit = fit_chain(&start, &data, &opts).unwrap();
+    let cv = cross_validate_chain(&start, &data, &opts, &fit, 5);
+    assert_eq!(cv.folds, 5);
+    assert!(cv.held_out_m.iter().all(Option::is_some));
+    let held = cv.rms_m.unwrap();
+    // Held out, each pose is predicted a little worse than fitted, and near the noise.
+    assert!(held >= fit.rms_m, "{held} < {}", fit.rms_m);
+    assert!(held < 1.5 * noise, "{held}");
+}

@@ -15,7 +15,7 @@ use crate::parse;
 use crate::table::{Table, f};
 
 /// The commands a chain arm supports, as the refusal lists them.
-const SUPPORTED: &str = "describe, fk, ik, simulate, urdf, workspace";
+const SUPPORTED: &str = "calibrate --fit, describe, fk, ik, simulate, urdf, workspace";
 
 /// Runs `command` for the chain arm read from `path`.
 pub(crate) fn run(
@@ -32,16 +32,25 @@ pub(crate) fn run(
         Command::Urdf(a) => urdf(arm, &a, json, out),
         Command::Workspace(a) => super::chain_workspace::run(arm, &a, json, out),
         Command::Simulate(a) => super::simulate::run(arm, &a, json, out),
+        Command::Calibrate(a) => match &a.fit {
+            Some(fit) => super::chain_calibrate::fit(arm, &a, fit, json, out),
+            None => Err(unsupported(Command::Calibrate(a), arm, path)),
+        },
         Command::Completions(a) => super::completions::run(&a, out),
         Command::Man(a) => super::man::run(&a, json, out),
         Command::ImportUrdf(a) => super::import_urdf::run(&a, json, out),
-        other => Err(CliError::Unsupported {
-            command: other.name(),
-            why: why_unsupported(&other),
-            arm: path.to_path_buf(),
-            structure: arm.structure().kind(),
-            supported: SUPPORTED,
-        }),
+        other => Err(unsupported(other, arm, path)),
+    }
+}
+
+/// The refusal of `command` for the chain arm read from `path`.
+fn unsupported(command: Command, arm: &ChainArm, path: &Path) -> CliError {
+    CliError::Unsupported {
+        command: command.name(),
+        why: why_unsupported(&command),
+        arm: path.to_path_buf(),
+        structure: arm.structure().kind(),
+        supported: SUPPORTED,
     }
 }
 

@@ -1,19 +1,22 @@
 //! Fitting a chain arm's description to measured poses: the zero offsets, optionally the
 //! link lengths and the measurement frame, for every combination of servo directions.
 //!
-//! For each of the 2⁵ sign combinations (or only the description's, without
-//! `check_signs`), the same method as the Pioneer's fit ([`crate::fit`]): the frame
+//! For the description's servo directions, the same method as the Pioneer's fit
+//! ([`crate::fit`]): the frame
 //! started from the Kabsch alignment of the measured points to the predicted ones, the
 //! SVD of the Jacobian holds what the data cannot determine (an arm parameter in
 //! preference), LM inside IRLS with the robust loss solves the rest, and a fitted
 //! parameter whose standard error exceeds [`weak_limit`] is held and the fit repeated.
-//! The description's directions are kept unless another combination fits with less than
-//! half its RMS: then the servos whose sign differs are reported reversed.
+//! With `check_signs`, the other 31 combinations of directions are ranked by a plain
+//! least-squares fit of the zero offsets (and the frame), and the best of them is fitted
+//! in full too. The description's directions are kept unless that one fits with less
+//! than half their RMS: then the servos whose sign differs are reported reversed.
 
 use arm::chain::{CHAIN_JOINTS, ChainArm};
 use nalgebra::{Isometry3, Vector3};
 
 use super::{CHAIN_PARAMS, ChainGroups, ChainModel, ChainParam, ChainTheta, arm_of, frame};
+use crate::crossval::CrossValidation;
 use crate::fit::{Loss, OUTLIER_THRESHOLD, PoseModel, Solved, align, rms_per_coordinate, solve};
 use crate::identify::{Reason, Undetermined, identify_with, standard_errors_with};
 use crate::measurements::Measurements;
@@ -225,6 +228,20 @@ fn attempt(
     }
 }
 
+/// The RMS per coordinate of a plain fit of `signs`' zero offsets (and frame) \[m\].
+fn quick_rms(
+    start: &ChainArm,
+    signs: [i8; CHAIN_JOINTS],
+    data: &Measurements<u16>,
+    opts: &ChainFitOptions,
+) -> f64 {
+    let theta_start = start_theta(start, &signs, data, opts.groups);
+    let model = ChainModel::new(start, signs, &data.poses);
+    let solved = solve(&model, theta_start, &opts.groups.free(), Loss::LeastSquares);
+    let (point, _) = model.pose_norms(&solved.theta);
+    rms_per_coordinate(&point, &vec![true; point.len()])
+}
+
 /// Every combination of five signs, the description's first.
 fn sign_combinations(start: [i8; CHAIN_JOINTS]) -> Vec<[i8; CHAIN_JOINTS]> {
     (0u32..32)
@@ -259,20 +276,30 @@ pub fn fit_chain(
         });
     }
     let signs_start = start.joints.each_ref().map(|j| j.servo.sign);
-    let combos = if opts.check_signs {
-        sign_combinations(signs_start)
-    } else {
-        vec![signs_start]
-    };
-    let mut attempts: Vec<Attempt> = combos
-        .into_iter()
-        .map(|s| attempt(start, s, data, opts))
-        .collect();
-    let with_start = attempts.swap_remove(0);
-    let best = attempts
-        .into_iter()
-        .filter(|a| a.rms_m.is_finite())
-        .min_by(|a, b| a.rms_m.total_cmp(&b.rms_m));
+    let with_start = attempt(start, signs_start, data, opts);
+    // The other directions ranked by a plain least-squares fit of the zeros (and the
+    // frame), then the best of them fitted as the description's were.
+    let best = opts
+        .check_signs
+        .then(|| {
+            let quick = ChainFitOptions {
+                groups: ChainGroups {
+                    geometry: false,
+                    ..opts.groups
+                },
+                loss: Loss::LeastSquares,
+                check_signs: false,
+            };
+            sign_combinations(signs_start)
+                .into_iter()
+                .skip(1)
+                .map(|s| (s, quick_rms(start, s, data, &quick)))
+                .filter(|(_, rms)| rms.is_finite())
+                .min_by(|a, b| a.1.total_cmp(&b.1))
+        })
+        .flatten()
+        .map(|(s, _)| attempt(start, s, data, opts))
+        .filter(|a| a.rms_m.is_finite());
     let rms_with_start_signs_m = with_start.rms_m;
     let chosen = match best {
         Some(b) if b.rms_m < 0.5 * with_start.rms_m || !with_start.rms_m.is_finite() => b,
@@ -319,4 +346,64 @@ pub fn fit_chain(
     };
     fit.arm(start)?;
     Ok(fit)
+}
+
+/// Held-out error of a chain fit by k-fold cross-validation, as [`crate::crossval`] does
+/// for the Pioneer: pose `i` in fold `i mod k`, each fold predicted by a fit of the rest
+/// with the same servo directions, free parameters and loss, from the same start.
+pub fn cross_validate_chain(
+    start: &ChainArm,
+    data: &Measurements<u16>,
+    opts: &ChainFitOptions,
+    fit: &ChainFit,
+    k: usize,
+) -> CrossValidation {
+    let n = data.poses.len();
+    let k = k.clamp(2, n.max(2));
+    let mut held_out_m = vec![None; n];
+    let mut folds = 0;
+    for fold in 0..k {
+        let (test, train): (Vec<usize>, Vec<usize>) = (0..n).partition(|i| i % k == fold);
+        if train.len() < fit.fitted.len() || test.is_empty() {
+            continue;
+        }
+        let train_poses: Vec<_> = train.iter().map(|&i| data.poses[i].clone()).collect();
+        let model = ChainModel::new(start, fit.signs, &train_poses);
+        let solved = solve(&model, fit.theta_start, &fit.fitted, opts.loss);
+        let test_poses: Vec<_> = test.iter().map(|&i| data.poses[i].clone()).collect();
+        let (norms, _) = ChainModel::new(start, fit.signs, &test_poses).pose_norms(&solved.theta);
+        for (&i, d) in test.iter().zip(norms) {
+            held_out_m[i] = Some(d);
+        }
+        folds += 1;
+    }
+    let (sum, count) = held_out_m
+        .iter()
+        .enumerate()
+        .filter(|(i, _)| !fit.outliers.contains(i))
+        .filter_map(|(_, d)| *d)
+        .fold((0.0, 0usize), |(s, c), d| (s + d * d, c + 1));
+    CrossValidation {
+        folds,
+        held_out_m,
+        rms_m: (count > 0).then(|| (sum / (3 * count) as f64).sqrt()),
+    }
+}
+
+/// The time of a chain arm's `calibrate --fit` per measured row, every servo direction
+/// tried, link lengths and frame free \[s\]: measured on this project's 2-core machine,
+/// release build, on 400 synthetic SO-101 rows (0.2 mm of noise, one servo reversed):
+/// 2.02 s for the fit, 2.10 s with 5 folds; 40 rows took 0.34 s.
+pub const CHAIN_FIT_S_PER_ROW: f64 = 5.1e-3;
+
+/// The estimated time of a chain arm's `calibrate --fit` of `rows` measured rows with
+/// `folds` folds of held-out error on this project's 2-core machine \[s\] (each fold
+/// refits four fifths of the rows or more, its directions known: 1/32 of the fit).
+pub fn chain_work_estimate_s(rows: usize, folds: usize) -> f64 {
+    let refits = if folds >= 2 {
+        0.8 * folds as f64 / 32.0
+    } else {
+        0.0
+    };
+    rows as f64 * CHAIN_FIT_S_PER_ROW * (1.0 + refits)
 }

@@ -21,7 +21,7 @@
 
 pub mod fit;
 
-use std::cell::RefCell;
+use std::cell::{Ref, RefCell};
 use std::fmt;
 
 use arm::chain::{CHAIN_JOINTS, ChainArm, StructureError};
@@ -208,28 +208,41 @@ impl<'a> ChainModel<'a> {
         }
     }
 
+    /// The arm of θ's link lengths (its zero offsets 0: they are added to the angles);
+    /// `None` where the lengths give no arm of the structure.
+    fn arm_at(&self, theta: &ChainTheta) -> Option<Ref<'_, ChainArm>> {
+        let lengths = [theta[LENGTHS], theta[LENGTHS + 1], theta[LENGTHS + 2]];
+        {
+            let mut cached = self.arm.borrow_mut();
+            if cached.as_ref().is_none_or(|(l, _)| *l != lengths) {
+                let mut only_lengths = [0.0; CHAIN_PARAMS];
+                only_lengths[LENGTHS..FRAME].copy_from_slice(&lengths);
+                *cached = arm_of(self.start, &self.signs, &only_lengths)
+                    .ok()
+                    .map(|arm| (lengths, arm));
+            }
+        }
+        Ref::filter_map(self.arm.borrow(), |c| c.as_ref().map(|(_, arm)| arm)).ok()
+    }
+
+    /// A pose's model angles at θ on `arm` (from [`ChainModel::arm_at`]).
+    fn angles(&self, arm: &ChainArm, theta: &ChainTheta, pose: &Pose<u16>) -> [f64; CHAIN_JOINTS] {
+        let mut q = arm.angles_from_ticks(&pose.ticks);
+        for (qj, dj) in q.iter_mut().zip(theta) {
+            *qj += dj;
+        }
+        q
+    }
+
     /// Every pose's residual rows at θ; `None` where θ gives no arm.
     fn rows_at(&self, theta: &ChainTheta) -> Option<Vec<Vec<f64>>> {
-        let lengths = [theta[LENGTHS], theta[LENGTHS + 1], theta[LENGTHS + 2]];
-        let mut cached = self.arm.borrow_mut();
-        if cached.as_ref().is_none_or(|(l, _)| *l != lengths) {
-            let mut only_lengths = [0.0; CHAIN_PARAMS];
-            only_lengths[LENGTHS..FRAME].copy_from_slice(&lengths);
-            *cached = Some((
-                lengths,
-                arm_of(self.start, &self.signs, &only_lengths).ok()?,
-            ));
-        }
-        let (_, arm) = cached.as_ref()?;
+        let arm = self.arm_at(theta)?;
         let frame = frame(theta);
         Some(
             self.poses
                 .iter()
                 .map(|pose| {
-                    let mut q = arm.angles_from_ticks(&pose.ticks);
-                    for (qj, dj) in q.iter_mut().zip(theta) {
-                        *qj += dj;
-                    }
+                    let q = self.angles(&arm, theta, pose);
                     let (p, a) = arm.tool_point_and_approach(&q);
                     let m = frame * nalgebra::Point3::from(pose.meas_p_tool);
                     let mut rows: Vec<f64> = (p - m.coords).iter().copied().collect();
@@ -281,12 +294,21 @@ impl PoseModel for ChainModel<'_> {
         }
     }
 
-    /// Central differences, steps of 1e-6 rad or m: the residuals are smooth (FK, a
-    /// rotation vector), so the columns are good to about 1e-10 of their size.
+    /// The zero offsets' columns exact from the frames (∂p̂/∂δ_j = ω_j × (p̂ − o_j),
+    /// ∂â/∂δ_j = ω_j × â); the frame's by central differences of its transform of the
+    /// measurements, and the lengths' by central differences of the FK, steps of 1e-6
+    /// (m or rad): the residuals are smooth, so those columns are good to about 1e-10
+    /// of their size.
     fn jacobian(&self, theta: &ChainTheta, weights: &[f64], free: &[usize]) -> DMatrix<f64> {
         const H: f64 = 1e-6;
         let mut j = DMatrix::zeros(self.rows, free.len());
-        for (c, &k) in free.iter().enumerate() {
+        let lengths: Vec<(usize, usize)> = free
+            .iter()
+            .enumerate()
+            .filter(|(_, k)| (LENGTHS..FRAME).contains(*k))
+            .map(|(c, &k)| (c, k))
+            .collect();
+        for &(c, k) in &lengths {
             let (mut plus, mut minus) = (*theta, *theta);
             plus[k] += H;
             minus[k] -= H;
@@ -298,6 +320,114 @@ impl PoseModel for ChainModel<'_> {
                 j[(r, c)] = (a - b) / (2.0 * H);
             }
         }
+        let Some(arm) = self.arm_at(theta) else {
+            j.fill(f64::NAN);
+            return j;
+        };
+        let frames_pm = |k: usize| {
+            let (mut plus, mut minus) = (*theta, *theta);
+            plus[k] += H;
+            minus[k] -= H;
+            (frame(&plus), frame(&minus))
+        };
+        let frame_cols: Vec<(usize, Isometry3<f64>, Isometry3<f64>)> = free
+            .iter()
+            .enumerate()
+            .filter(|(_, k)| **k >= FRAME)
+            .map(|(c, &k)| {
+                let (p, m) = frames_pm(k);
+                (c, p, m)
+            })
+            .collect();
+        let mut row = 0;
+        for (pose, w) in self.poses.iter().zip(weights) {
+            let s = w.sqrt();
+            let q = self.angles(&arm, theta, pose);
+            let f = arm.frames(&q);
+            let p = f.tool_point();
+            let a = f.approach(arm.structure());
+            let m = nalgebra::Point3::from(pose.meas_p_tool);
+            for (c, &k) in free.iter().enumerate().filter(|(_, k)| **k < LENGTHS) {
+                let dp = f.axes[k].cross(&(p - f.links[k].1));
+                for i in 0..3 {
+                    j[(row + i, c)] = s * dp[i];
+                }
+                if pose.meas_approach.is_some() {
+                    let da = f.axes[k].cross(&a) * APPROACH_WEIGHT_M;
+                    for i in 0..3 {
+                        j[(row + 3 + i, c)] = s * da[i];
+                    }
+                }
+            }
+            for (c, plus, minus) in &frame_cols {
+                let d = -((plus * m).coords - (minus * m).coords) / (2.0 * H);
+                for i in 0..3 {
+                    j[(row + i, *c)] = s * d[i];
+                }
+                if let Some(ma) = pose.meas_approach {
+                    let d =
+                        -(plus.rotation * ma - minus.rotation * ma) / (2.0 * H) * APPROACH_WEIGHT_M;
+                    for i in 0..3 {
+                        j[(row + 3 + i, *c)] = s * d[i];
+                    }
+                }
+            }
+            row += if pose.meas_approach.is_some() { 6 } else { 3 };
+        }
         j
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_jacobian_matches_central_differences_of_the_residuals() {
+        let text = include_str!("../../../../programs/arms/so101.toml");
+        let arm = ChainArm::from_toml_str(text, "so101.toml").expect("the shipped arm");
+        let poses: Vec<Pose<u16>> = (0..6u16)
+            .map(|i| Pose {
+                line: usize::from(i) + 2,
+                label: String::new(),
+                ticks: [
+                    1500 + 200 * i,
+                    1800 + 150 * i,
+                    2400 - 100 * i,
+                    1700 + 120 * i,
+                    900 + 300 * i,
+                ],
+                meas_p_tool: Vector3::new(0.2 + 0.01 * f64::from(i), -0.05, 0.1),
+                meas_approach: (i % 2 == 0).then(|| Vector3::new(0.0, 0.6, -0.8)),
+            })
+            .collect();
+        let mut signs = arm.joints.each_ref().map(|j| j.servo.sign);
+        signs[3] = -signs[3];
+        let model = ChainModel::new(&arm, signs, &poses);
+        let mut theta = [0.0; CHAIN_PARAMS];
+        for (k, t) in theta.iter_mut().enumerate() {
+            *t = 0.01 * (k as f64 + 1.0) * if k % 2 == 0 { 1.0 } else { -1.0 };
+        }
+        let weights: Vec<f64> = (0..poses.len()).map(|i| 0.5 + 0.1 * i as f64).collect();
+        let free: Vec<usize> = (0..CHAIN_PARAMS).collect();
+        let jac = model.jacobian(&theta, &weights, &free);
+        let h = 1e-6;
+        for (c, &k) in free.iter().enumerate() {
+            let (mut plus, mut minus) = (theta, theta);
+            plus[k] += h;
+            minus[k] -= h;
+            let (rp, rm) = (
+                model.residuals(&plus, &weights),
+                model.residuals(&minus, &weights),
+            );
+            for r in 0..model.rows {
+                let fd = (rp[r] - rm[r]) / (2.0 * h);
+                assert!(
+                    (jac[(r, c)] - fd).abs() < 1e-7 * (1.0 + fd.abs()),
+                    "row {r}, θ[{k}]: {} against {fd}",
+                    jac[(r, c)]
+                );
+            }
+        }
     }
 }

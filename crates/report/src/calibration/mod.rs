@@ -1,6 +1,8 @@
 //! The page of a calibration fit: the residual of every pose before and after (and held
 //! out, with k-fold cross-validation), the headline numbers and every parameter.
 
+pub mod chain;
+
 use std::path::{Path, PathBuf};
 
 use arm::Arm;
@@ -48,7 +50,39 @@ pub fn charts(
     cv: Option<&CrossValidation>,
     max_rms_m: Option<f64>,
 ) -> [(String, Chart); 2] {
-    let n = data.poses.len();
+    let lines: Vec<usize> = data.poses.iter().map(|p| p.line).collect();
+    let r = Residuals {
+        lines: &lines,
+        before_m: &f.before_m,
+        after_m: &f.after_m,
+        outliers: &f.outliers,
+        rms_m: f.rms_m,
+    };
+    residual_charts(&r, cv, max_rms_m)
+}
+
+/// A fit's residuals, as its charts show them (the Pioneer's fit or a chain arm's).
+#[derive(Debug, Clone, Copy)]
+pub struct Residuals<'a> {
+    /// The line of each pose in the measurements file.
+    pub lines: &'a [usize],
+    /// Per pose: the point residual of the start \[m\].
+    pub before_m: &'a [f64],
+    /// Per pose: the point residual of the fit \[m\].
+    pub after_m: &'a [f64],
+    /// The poses flagged as outliers.
+    pub outliers: &'a [usize],
+    /// The RMS per coordinate after the fit \[m\].
+    pub rms_m: f64,
+}
+
+/// [`charts`] of any fit's residuals.
+pub fn residual_charts(
+    f: &Residuals<'_>,
+    cv: Option<&CrossValidation>,
+    max_rms_m: Option<f64>,
+) -> [(String, Chart); 2] {
+    let n = f.lines.len();
     let series = |name: &str, color: usize, pick: &dyn Fn(usize) -> Option<f64>| Series {
         name: name.to_string(),
         points: (0..n)
@@ -93,7 +127,7 @@ pub fn charts(
         * per_coordinate(
             f.before_m
                 .iter()
-                .chain(&f.after_m)
+                .chain(f.after_m)
                 .copied()
                 .fold(1e-6, f64::max),
         );
@@ -137,7 +171,7 @@ pub fn charts(
             format!(
                 "pose {} (line {}): {} mm",
                 i + 1,
-                data.poses[i].line,
+                f.lines[i],
                 mm(per_coordinate(f.after_m[i]))
             )
         })
