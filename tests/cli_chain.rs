@@ -613,3 +613,152 @@ fn workspace_refuses_the_options_of_the_pioneers_map() {
     }
     assert!(!out.exists(), "nothing is written");
 }
+
+/// A measurements file of `truth` at random ticks inside `start`'s ranges (its joints'
+/// names as columns), measured with `noise_m` per coordinate (a fixed pseudo-random
+/// sequence).
+fn chain_measurements(start: &ChainArm, truth: &ChainArm, n: usize, noise_m: f64) -> String {
+    let names: Vec<&str> = start.joints.iter().map(|j| j.name.as_str()).collect();
+    let mut text = format!("label,{},x,y,z\n", names.join(","));
+    let mut seed: u64 = 0x9e37_79b9_7f4a_7c15;
+    let mut uniform = move || {
+        seed ^= seed << 13;
+        seed ^= seed >> 7;
+        seed ^= seed << 17;
+        (seed >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for i in 0..n {
+        let ticks: [u16; 5] = std::array::from_fn(|j| {
+            let s = &start.joints[j].servo;
+            let span = f64::from(s.max - s.min);
+            (f64::from(s.min) + span * (0.1 + 0.8 * uniform())).round() as u16
+        });
+        let p = truth
+            .tool_point_and_approach(&truth.angles_from_ticks(&ticks))
+            .0;
+        // Uniform noise of the same standard deviation (√3 of half the width).
+        let e = |u: f64| noise_m * 3f64.sqrt() * (2.0 * u - 1.0);
+        let t: Vec<String> = ticks.iter().map(u16::to_string).collect();
+        text += &format!(
+            "pose {i},{},{:?},{:?},{:?}\n",
+            t.join(","),
+            p.x + e(uniform()),
+            p.y + e(uniform()),
+            p.z + e(uniform())
+        );
+    }
+    text
+}
+
+#[test]
+fn calibrate_fit_finds_the_zeros_and_a_reversed_servo_of_an_so101() {
+    let start = so101();
+    let dir = scratch("cli-chain", "calibrate");
+    // The arm as built: zeros off by a few degrees, the wrist_flex servo mounted the
+    // other way round.
+    let text = std::fs::read_to_string(root().join(SO101)).unwrap();
+    let mut zeros = [2.0, -3.0, 1.0, 4.0, -2.0].into_iter();
+    let mut joint = 0;
+    let truth_text: String = text
+        .lines()
+        .map(|l| {
+            if l.starts_with("[[joint]]") {
+                joint += 1;
+            }
+            if l == "angle_at_center_deg = 0.0" && joint >= 1 {
+                format!("angle_at_center_deg = {:?}", zeros.next().unwrap_or(0.0))
+            } else if l.starts_with("sign = 1") && joint == 4 {
+                "sign = -1".to_string()
+            } else {
+                l.to_string()
+            }
+        })
+        .collect::<Vec<_>>()
+        .join("\n");
+    let truth = ChainArm::from_toml_str(&truth_text, "truth.toml").unwrap();
+    assert_eq!(truth.joints[3].servo.sign, -1);
+    let noise = 0.2e-3;
+    let meas = dir.join("so101-measured.csv");
+    std::fs::write(&meas, chain_measurements(&start, &truth, 40, noise)).unwrap();
+    let fitted = dir.join("fitted.toml");
+    let report = dir.join("report");
+    let o = run(&[
+        "--arm",
+        SO101,
+        "--json",
+        "calibrate",
+        "--fit",
+        meas.to_str().unwrap(),
+        "-o",
+        fitted.to_str().unwrap(),
+        "--out",
+        report.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let doc = json(&o);
+    assert_eq!(doc["servos_reversed"], serde_json::json!(["wrist_flex"]));
+    let rms = doc["rms_m"].as_f64().unwrap();
+    assert!(rms < 1.3 * noise && rms > 0.7 * noise, "{rms}");
+    assert!(doc["held_out_rms_m"].as_f64().unwrap() < 1.5 * noise);
+    assert!(doc["rms_before_m"].as_f64().unwrap() > 0.01);
+    // Each zero within 4 standard errors of the truth, and the JSON's rows are the fit.
+    for (j, want) in [2.0, -3.0, 1.0, 4.0, -2.0].iter().enumerate() {
+        let row = doc["parameters"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|r| r["parameter"] == format!("{}.zero", start.joints[j].name))
+            .unwrap();
+        let (got, se) = (
+            row["fitted"].as_f64().unwrap(),
+            row["standard_error"].as_f64().unwrap(),
+        );
+        assert!(
+            (got - want).abs() < 4.0 * se,
+            "{}: {got} ± {se}",
+            start.joints[j].name
+        );
+        assert_eq!(row["unit"], "deg");
+    }
+    // The fitted description predicts every measured point to within the noise: FK of
+    // the measured ticks, recomputed here.
+    let arm = ChainArm::from_toml_str(&std::fs::read_to_string(&fitted).unwrap(), "f").unwrap();
+    assert_eq!(arm.joints[3].servo.sign, -1);
+    let names: [&str; 5] = std::array::from_fn(|j| start.joints[j].name.as_str());
+    let data = calibration::measurements::Measurements::<u16>::parse_columns(
+        &std::fs::read_to_string(&meas).unwrap(),
+        "m",
+        &names,
+    )
+    .unwrap();
+    let sq: f64 = data
+        .poses
+        .iter()
+        .map(|p| {
+            (arm.tool_point_and_approach(&arm.angles_from_ticks(&p.ticks))
+                .0
+                - p.meas_p_tool)
+                .norm_squared()
+        })
+        .sum();
+    let rms_here = (sq / (3.0 * data.poses.len() as f64)).sqrt();
+    assert!((rms_here - rms).abs() < 1e-6, "{rms_here} against {rms}");
+    assert!(report.join("index.html").exists() && report.join("residuals.png").exists());
+    // A Pioneer measurements file is refused for the SO-101, naming the columns it takes.
+    let o = run(&[
+        "--arm",
+        SO101,
+        "calibrate",
+        "--fit",
+        "programs/calibration-measurements.csv",
+        "-o",
+        dir.join("x.toml").to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("the columns are label, shoulder_pan"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!dir.join("x.toml").exists());
+}
