@@ -756,7 +756,7 @@ fn calibrate_fit_finds_the_zeros_and_a_reversed_servo_of_an_so101() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
-        stderr(&o).contains("the columns are label, shoulder_pan"),
+        stderr(&o).contains("the columns are shoulder_pan, shoulder_lift"),
         "{}",
         stderr(&o)
     );
