@@ -14,7 +14,6 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use arm::Arm;
 use program::Program;
 
 use crate::error::CliError;
@@ -155,12 +154,12 @@ impl Outputs {
     }
 
     /// Stages `program` as the file `dest`, after validating it against `arm`.
-    pub(crate) fn program(
+    pub(crate) fn program<A: program::ProgramArm>(
         &mut self,
-        program: &Program,
+        program: &Program<A::Tick>,
         dest: &Path,
         label: &str,
-        arm: &Arm,
+        arm: &A,
     ) -> Result<(), CliError> {
         let text = program.checked_csv(arm, &dest.display().to_string())?;
         self.text(dest, label, &text)

@@ -276,3 +276,129 @@ pub(crate) fn fit(
     crate::outputs::print_written(out, &written)?;
     Ok(Outcome::Success)
 }
+
+/// `calibrate --plan N -o PROGRAM.csv` of a chain arm: the poses, the program that
+/// visits them (every commanded state clear of the desk) and the measurement template.
+pub(crate) fn plan(
+    arm: &ChainArm,
+    a: &CalibrateArgs,
+    poses: usize,
+    json: bool,
+    out: &mut dyn Write,
+) -> Result<Outcome, CliError> {
+    use calibration::chain::plan::{chain_program, chain_template, plan_chain};
+    use calibration::plan::{OptionsError, PlanOptions};
+    let c = &a.calibration;
+    let written = a.output.as_deref().map(crate::outputs::as_written);
+    let Some(output) = &written else {
+        return Err(bad("-o", "--plan needs -o PROGRAM.csv".to_string()));
+    };
+    if c.scene.is_some() || c.deck.is_some() {
+        return Err(bad(
+            if c.scene.is_some() {
+                "--scene"
+            } else {
+                "--deck"
+            },
+            "a chain arm's plan keeps its links above the desk (--clearance); scenes and \
+             decks are the Pioneer's"
+                .to_string(),
+        ));
+    }
+    let opts = PlanOptions {
+        poses,
+        candidates: c.candidates,
+        seed: c.seed,
+        clearance_m: c.clearance,
+        dwell_s: c.dwell,
+        ..PlanOptions::default()
+    };
+    opts.check().map_err(|e| {
+        let flag = match e {
+            OptionsError::Poses(_) => "--plan",
+            OptionsError::Candidates { .. } => "--candidates",
+            OptionsError::Dwell(_) => "--dwell",
+            OptionsError::Clearance(_) => "--clearance",
+        };
+        bad(flag, e.to_string())
+    })?;
+    crate::work::check(
+        "--candidates",
+        &format!("the plan of {poses} poses from {} candidates", c.candidates),
+        calibration::chain::plan::chain_plan_work_estimate_s(poses, c.candidates),
+        c.no_work_limit,
+        "give fewer --candidates or fewer poses",
+    )?;
+    let template_path = c.template.clone().map_or_else(
+        || {
+            let stem = super::stem(output, "calibration");
+            output.with_file_name(format!("{stem}-measurements.csv"))
+        },
+        |t| crate::outputs::as_written(&t),
+    );
+    if template_path == *output {
+        return Err(bad(
+            "--template",
+            "the template must not overwrite the program".to_string(),
+        ));
+    }
+    // Planned for every parameter, so that the same poses serve any --fit.
+    let groups = ChainGroups {
+        geometry: true,
+        frame: true,
+    };
+    let planned = plan_chain(arm, &opts, groups).map_err(|e| bad("--plan", e.to_string()))?;
+    let source = format!("{poses} -o {}", output.display());
+    let prog = chain_program(arm, &planned, c.dwell, c.clearance, &source);
+    let mut outputs = Outputs::new();
+    outputs.program(
+        &prog,
+        output,
+        &crate::outputs::label("the program", "-o", output),
+        arm,
+    )?;
+    outputs.text(
+        &template_path,
+        &crate::outputs::label("the measurements template", "--template", &template_path),
+        &chain_template(arm, &planned, &source),
+    )?;
+    let written = outputs.commit()?;
+    if json {
+        let doc = json!({
+            "program": output,
+            "template": template_path,
+            "written": crate::outputs::written_json(&written),
+            "poses": planned.poses,
+            "keyframes": prog.keyframes.len(),
+            "duration_s": prog.duration_s(),
+            "clear_candidates": planned.clear_candidates,
+            "candidates": c.candidates,
+            "log_det_information": planned.log_det,
+        });
+        super::print_json(out, &doc)?;
+        return Ok(Outcome::Success);
+    }
+    writeln!(
+        out,
+        "program: {} ({} poses, {} keyframes, {:.1} s with a {:.1} s dwell at each pose)",
+        output.display(),
+        planned.poses.len(),
+        prog.keyframes.len(),
+        prog.duration_s(),
+        c.dwell
+    )?;
+    writeln!(
+        out,
+        "template: {} (fill in x,y,z [m] at each pose, then: calibrate --fit {} -o FITTED.toml)",
+        template_path.display(),
+        template_path.display()
+    )?;
+    writeln!(
+        out,
+        "poses: D-optimal for the zeros, link lengths and frame, from {} clear of {} random \
+         candidates (seed {}); every commanded state {} m or more above the desk",
+        planned.clear_candidates, c.candidates, c.seed, c.clearance
+    )?;
+    crate::outputs::print_written(out, &written)?;
+    Ok(Outcome::Success)
+}

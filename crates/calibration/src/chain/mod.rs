@@ -20,6 +20,7 @@
 //! servo turns the other way where one fits the data far better.
 
 pub mod fit;
+pub mod plan;
 
 use std::cell::{Ref, RefCell};
 use std::fmt;
