@@ -148,6 +148,61 @@ fn calibration_example_is_regenerated_byte_for_byte() {
     }
 }
 
+#[test]
+fn the_so101_calibration_example_is_regenerated_byte_for_byte_and_fits_to_its_truth() {
+    use arm::chain::ChainArm;
+    use calibration::chain::fit::{ChainFitOptions, fit_chain};
+    use calibration::chain::synthetic::{
+        LENGTH_ERROR_MM, REVERSED, ZERO_ERROR_DEG, so101_worked_example,
+    };
+    let so101 = ChainArm::from_toml_str(
+        &std::fs::read_to_string(root().join("programs/arms/so101.toml")).unwrap(),
+        "so101.toml",
+    )
+    .unwrap();
+    let (program, measurements) = so101_worked_example(&so101).unwrap();
+    for (file, text) in [
+        ("programs/so101-calibration-poses.csv", &program),
+        ("programs/so101-calibration-measurements.csv", &measurements),
+    ] {
+        let committed = std::fs::read_to_string(root().join(file)).unwrap();
+        assert!(
+            *text == committed,
+            "{file} differs from what the generator makes; regenerate it with \
+             `cargo run --example calibration_example`"
+        );
+    }
+    // Fitted with everything free, it finds the servo mounted the other way (not the
+    // mirror image that turns three others and points the upper arm backwards) and the
+    // truth's zeros and lengths within four standard errors.
+    let names: [&str; 5] = std::array::from_fn(|j| so101.joints[j].name.as_str());
+    let data =
+        calibration::measurements::Measurements::<u16>::parse_columns(&measurements, "m", &names)
+            .unwrap();
+    let opts = ChainFitOptions {
+        groups: calibration::chain::ChainGroups {
+            geometry: true,
+            frame: true,
+        },
+        ..ChainFitOptions::default()
+    };
+    let fit = fit_chain(&so101, &data, &opts).unwrap();
+    assert_eq!(fit.reversed, vec![so101.joints[REVERSED].name.clone()]);
+    for &(k, se) in &fit.standard_errors {
+        let truth = match k {
+            1..5 => ZERO_ERROR_DEG[k].to_radians(),
+            5..8 => LENGTH_ERROR_MM[k - 5] * 1e-3,
+            _ => continue,
+        };
+        assert!(
+            (fit.solved.theta[k] - truth).abs() < 4.0 * se,
+            "θ[{k}] = {}, truth {truth} ± {se}",
+            fit.solved.theta[k]
+        );
+    }
+    assert!(fit.rms_m < 0.25e-3, "{}", fit.rms_m);
+}
+
 /// The committed weld programs measured independently of the planner, from the CSV: the
 /// wire tip at every commanded state along the seam (each servo linear in ticks between
 /// keyframes and rounded, sampled at 64 fractions of every motion, none a half tick) by FK,

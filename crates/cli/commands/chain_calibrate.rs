@@ -271,7 +271,7 @@ pub(crate) fn fit(
             mm(f.after_m[i])
         )?;
     }
-    writeln!(out, "fit: {:.1} ms", fit_time_s * 1e3)?;
+    writeln!(out, "fit time {:.1} ms", fit_time_s * 1e3)?;
     writeln!(out, "report: {}", index.display())?;
     crate::outputs::print_written(out, &written)?;
     Ok(Outcome::Success)

@@ -8,9 +8,13 @@
 //! preference), LM inside IRLS with the robust loss solves the rest, and a fitted
 //! parameter whose standard error exceeds [`weak_limit`] is held and the fit repeated.
 //! With `check_signs`, the other 31 combinations of directions are ranked by a plain
-//! least-squares fit of the zero offsets (and the frame), and the best of them is fitted
-//! in full too. The description's directions are kept unless that one fits with less
-//! than half their RMS: then the servos whose sign differs are reported reversed.
+//! least-squares fit of the zero offsets (and the frame), and the best three are fitted
+//! in full too. A fit that changes a link by more than 10 mm or a zero by more than 45° is
+//! another arm, not this one calibrated (a mirror image of the structure, three servos
+//! turned and a link pointing backwards, can fit the same points), and is set aside;
+//! among the others, the one with the fewest servos turned of those within a fifth of
+//! the best RMS. The description's directions are kept unless it fits with less than
+//! half their RMS: then the servos whose sign differs are reported reversed.
 
 use arm::chain::{CHAIN_JOINTS, ChainArm};
 use nalgebra::{Isometry3, Vector3};
@@ -228,6 +232,31 @@ fn attempt(
     }
 }
 
+/// How many of the best-ranked other directions are fitted in full.
+const RANKED: usize = 3;
+/// The largest change of a link's length a fit may make \[m\]: beyond it the solution is
+/// another arm (a mirror image of the structure fits the same points with a link turned
+/// the other way), not this one calibrated.
+pub const MAX_LENGTH_CHANGE_M: f64 = 0.01;
+/// The largest zero offset a fit of other servo directions may make \[rad\] (45°).
+pub const MAX_ZERO_OFFSET_RAD: f64 = std::f64::consts::FRAC_PI_4;
+
+/// Whether θ is this arm calibrated: every link within [`MAX_LENGTH_CHANGE_M`] and every
+/// zero within [`MAX_ZERO_OFFSET_RAD`].
+fn plausible(theta: &ChainTheta) -> bool {
+    theta[..CHAIN_JOINTS]
+        .iter()
+        .all(|d| d.abs() <= MAX_ZERO_OFFSET_RAD)
+        && theta[CHAIN_JOINTS..FRAME]
+            .iter()
+            .all(|l| l.abs() <= MAX_LENGTH_CHANGE_M)
+}
+
+/// How many servos an attempt turns against `signs`.
+fn reversals(a: &Attempt, signs: &[i8; CHAIN_JOINTS]) -> usize {
+    a.signs.iter().zip(signs).filter(|(a, b)| a != b).count()
+}
+
 /// The RMS per coordinate of a plain fit of `signs`' zero offsets (and frame) \[m\].
 fn quick_rms(
     start: &ChainArm,
@@ -279,27 +308,44 @@ pub fn fit_chain(
     let with_start = attempt(start, signs_start, data, opts);
     // The other directions ranked by a plain least-squares fit of the zeros (and the
     // frame), then the best of them fitted as the description's were.
-    let best = opts
-        .check_signs
-        .then(|| {
-            let quick = ChainFitOptions {
-                groups: ChainGroups {
-                    geometry: false,
-                    ..opts.groups
-                },
-                loss: Loss::LeastSquares,
-                check_signs: false,
-            };
-            sign_combinations(signs_start)
-                .into_iter()
-                .skip(1)
-                .map(|s| (s, quick_rms(start, s, data, &quick)))
-                .filter(|(_, rms)| rms.is_finite())
-                .min_by(|a, b| a.1.total_cmp(&b.1))
-        })
-        .flatten()
-        .map(|(s, _)| attempt(start, s, data, opts))
-        .filter(|a| a.rms_m.is_finite());
+    let ranked = if opts.check_signs {
+        let quick = ChainFitOptions {
+            groups: ChainGroups {
+                geometry: false,
+                ..opts.groups
+            },
+            loss: Loss::LeastSquares,
+            check_signs: false,
+        };
+        let mut ranked: Vec<([i8; CHAIN_JOINTS], f64)> = sign_combinations(signs_start)
+            .into_iter()
+            .skip(1)
+            .map(|s| (s, quick_rms(start, s, data, &quick)))
+            .filter(|(_, rms)| rms.is_finite())
+            .collect();
+        ranked.sort_by(|a, b| a.1.total_cmp(&b.1));
+        ranked.truncate(RANKED);
+        ranked
+    } else {
+        Vec::new()
+    };
+    let fitted: Vec<Attempt> = ranked
+        .into_iter()
+        .map(|(s, _)| s)
+        .map(|s| attempt(start, s, data, opts))
+        .filter(|a| a.rms_m.is_finite() && plausible(&a.solved.theta))
+        .collect();
+    // The fewest servos turned among the fits within a fifth of the best: a structure's
+    // mirror images fit the same points with more of them turned.
+    let least = fitted.iter().map(|a| a.rms_m).fold(f64::INFINITY, f64::min);
+    let best = fitted
+        .into_iter()
+        .filter(|a| a.rms_m <= 1.2 * least)
+        .min_by(|a, b| {
+            reversals(a, &signs_start)
+                .cmp(&reversals(b, &signs_start))
+                .then(a.rms_m.total_cmp(&b.rms_m))
+        });
     let rms_with_start_signs_m = with_start.rms_m;
     let chosen = match best {
         Some(b) if b.rms_m < 0.5 * with_start.rms_m || !with_start.rms_m.is_finite() => b,

@@ -21,6 +21,7 @@
 
 pub mod fit;
 pub mod plan;
+pub mod synthetic;
 
 use std::cell::{Ref, RefCell};
 use std::fmt;
