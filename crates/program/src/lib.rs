@@ -23,6 +23,11 @@
 //! Both are comments to a reader of version 1, and files without them (written before
 //! they were added) are read as before.
 //!
+//! A chain arm's programs (the SO-101's) are version 2: `# pioneer-arm program v2`, ticks
+//! up to 4095 (`Program<u16>`), and the header names its joints
+//! (`time_s,shoulder_pan,shoulder_lift,elbow_flex,wrist_flex,wrist_roll,gripper,label`).
+//! [`ProgramArm`] is what either kind of file is read, checked and sampled against.
+//!
 //! Times are seconds with millisecond resolution, strictly increasing, at most
 //! [`MAX_DURATION_S`] (a week). A label may end in
 //! a segment constraint that the simulator checks for the move that ends at its keyframe:
