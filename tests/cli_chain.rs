@@ -762,3 +762,32 @@ fn calibrate_fit_finds_the_zeros_and_a_reversed_servo_of_an_so101() {
     );
     assert!(!dir.join("x.toml").exists());
 }
+
+#[test]
+fn a_chain_fit_estimated_beyond_ten_minutes_is_refused_before_it_starts() {
+    let start = so101();
+    let dir = scratch("cli-chain", "calibrate-work");
+    let one = chain_measurements(&start, &start, 10, 0.0);
+    let (header, rows) = one.split_once('\n').unwrap();
+    let mut text = format!("{header}\n");
+    for _ in 0..12_000 {
+        text.push_str(rows);
+    }
+    let meas = dir.join("many.csv");
+    std::fs::write(&meas, text).unwrap();
+    let fitted = dir.join("fitted.toml");
+    let o = run(&[
+        "--arm",
+        SO101,
+        "calibrate",
+        "--fit",
+        meas.to_str().unwrap(),
+        "-o",
+        fitted.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    let e = stderr(&o);
+    assert!(e.contains("120000 measured rows"), "{e}");
+    assert!(e.contains("--no-work-limit"), "{e}");
+    assert!(!fitted.exists());
+}
