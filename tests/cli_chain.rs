@@ -253,13 +253,6 @@ fn every_other_command_refuses_a_chain_arm_naming_the_file_and_what_it_can_do() 
         vec!["run", "programs/stacking.csv", "--dry-run"],
         vec!["calibrate", "--port", "/dev/null"],
         vec!["emulate"],
-        vec![
-            "reach",
-            "--map",
-            "programs/stacking.toml",
-            "--point",
-            "0.2,0,0.1",
-        ],
         vec!["limits"],
         vec!["animate", "programs/stacking.csv", "-o", out],
         vec!["weld", "programs/weld-line.toml", "-o", out],
@@ -284,7 +277,9 @@ fn every_other_command_refuses_a_chain_arm_naming_the_file_and_what_it_can_do() 
             "{case:?}: {msg}"
         );
         assert!(
-            msg.contains("describe, fk, ik, simulate, urdf, workspace"),
+            msg.contains(
+                "calibrate --fit and --plan, describe, fk, ik, reach, simulate, urdf, workspace"
+            ),
             "{msg}"
         );
         assert_eq!(doc["file"], SO101);
@@ -790,4 +785,73 @@ fn a_chain_fit_estimated_beyond_ten_minutes_is_refused_before_it_starts() {
     assert!(e.contains("120000 measured rows"), "{e}");
     assert!(e.contains("--no-work-limit"), "{e}");
     assert!(!fitted.exists());
+}
+
+#[test]
+fn reach_solves_a_point_for_the_so101_and_says_why_not() {
+    let arm = so101();
+    let o = run(&[
+        "--arm",
+        SO101,
+        "--json",
+        "reach",
+        "--point",
+        "0.2,0.05,0.02",
+        "--approach",
+        "0,0,-1",
+    ]);
+    assert_eq!(o.status.code(), Some(0), "{}", stderr(&o));
+    let doc = json(&o);
+    let q: Vec<f64> = doc["witness"]["q_rad"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|v| v.as_f64().unwrap())
+        .collect();
+    let q: [f64; 5] = std::array::from_fn(|j| q[j]);
+    let (p, a) = arm.tool_point_and_approach(&q);
+    assert!((p - Vector3::new(0.2, 0.05, 0.02)).norm() < 1e-9);
+    assert!((a + Vector3::z()).norm() < 2e-5);
+    assert!(arm.within_limits(&q, 0.0));
+    assert_eq!(doc["asked"], "the gripper pointing down");
+    // Too high to point down, and refused a map.
+    let o = run(&[
+        "--arm",
+        SO101,
+        "reach",
+        "--point",
+        "0.2,0.05,0.15",
+        "--approach",
+        "0,0,-1",
+    ]);
+    assert_eq!(o.status.code(), Some(1));
+    assert!(
+        stdout(&o)
+            .contains("not reachable: every configuration that reaches it breaks a joint limit"),
+        "{}",
+        stdout(&o)
+    );
+    let o = run(&[
+        "--arm",
+        SO101,
+        "reach",
+        "--map",
+        "x.txt",
+        "--point",
+        "0.2,0,0.1",
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("solved without a map"),
+        "{}",
+        stderr(&o)
+    );
+    for bad in ["nan,0,0", "1e308,0,0", "0.2,0"] {
+        let o = run(&["--arm", SO101, "reach", "--point", bad]);
+        assert_eq!(o.status.code(), Some(2), "{bad}");
+    }
+    // The Pioneer still needs its map.
+    let o = run(&["reach", "--point", "0.2,0,0.1"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("needs the map file"), "{}", stderr(&o));
 }

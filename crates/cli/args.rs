@@ -180,9 +180,10 @@ pub(crate) struct WorkspaceArgs {
 
 #[derive(Debug, Args)]
 pub(crate) struct ReachArgs {
-    /// The map file (written by `pioneer-arm workspace`).
+    /// The map file (written by `pioneer-arm workspace`); needed for the Pioneer Arm, not
+    /// taken for a chain arm (whose answer is solved without one).
     #[arg(long, value_name = "FILE")]
-    pub map: PathBuf,
+    pub map: Option<PathBuf>,
 
     /// The tool point in the base frame [m].
     #[arg(long, value_name = "X,Y,Z", allow_hyphen_values = true)]

@@ -15,7 +15,8 @@ use crate::parse;
 use crate::table::{Table, f};
 
 /// The commands a chain arm supports, as the refusal lists them.
-const SUPPORTED: &str = "calibrate --fit and --plan, describe, fk, ik, simulate, urdf, workspace";
+const SUPPORTED: &str =
+    "calibrate --fit and --plan, describe, fk, ik, reach, simulate, urdf, workspace";
 
 /// Runs `command` for the chain arm read from `path`.
 pub(crate) fn run(
@@ -32,6 +33,7 @@ pub(crate) fn run(
         Command::Urdf(a) => urdf(arm, &a, json, out),
         Command::Workspace(a) => super::chain_workspace::run(arm, &a, json, out),
         Command::Simulate(a) => super::simulate::run(arm, &a, json, out),
+        Command::Reach(a) => super::chain_reach::run(arm, &a, json, out),
         Command::Calibrate(a) => match (&a.fit, a.plan) {
             (Some(fit), _) => super::chain_calibrate::fit(arm, &a, fit, json, out),
             (None, Some(n)) => super::chain_calibrate::plan(arm, &a, n, json, out),

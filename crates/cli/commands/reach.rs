@@ -28,18 +28,27 @@ pub(crate) fn run(
         None => None,
         Some(t) => Some(parse::direction("--approach", t)?),
     };
-    let text = super::read_input_capped(&a.map, toml_input::MAX_MAP_BYTES)?;
-    let (map, hash) =
-        Map::from_text(&text, &a.map.display().to_string()).map_err(|e| CliError::BadArgument {
+    let Some(map_path) = &a.map else {
+        return Err(CliError::BadArgument {
+            flag: "--map",
+            reason: "the Pioneer Arm's reach needs the map file `workspace` writes \
+                     (reach --map reports/workspace/reach-map.txt --point X,Y,Z)"
+                .to_string(),
+        });
+    };
+    let text = super::read_input_capped(map_path, toml_input::MAX_MAP_BYTES)?;
+    let (map, hash) = Map::from_text(&text, &map_path.display().to_string()).map_err(|e| {
+        CliError::BadArgument {
             flag: "--map",
             reason: e.to_string(),
-        })?;
+        }
+    })?;
     if hash != program::arm_hash(arm) {
         return Err(CliError::BadArgument {
             flag: "--map",
             reason: format!(
                 "{} was computed for another arm description ({hash}); pass that one with --arm",
-                a.map.display()
+                map_path.display()
             ),
         });
     }
