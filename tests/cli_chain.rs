@@ -253,7 +253,6 @@ fn every_other_command_refuses_a_chain_arm_naming_the_file_and_what_it_can_do() 
         vec!["run", "programs/stacking.csv", "--dry-run"],
         vec!["calibrate", "--port", "/dev/null"],
         vec!["emulate"],
-        vec!["limits"],
         vec!["animate", "programs/stacking.csv", "-o", out],
         vec!["weld", "programs/weld-line.toml", "-o", out],
         vec!["report", "--task", "programs/stacking.toml", "-o", out],
@@ -278,7 +277,7 @@ fn every_other_command_refuses_a_chain_arm_naming_the_file_and_what_it_can_do() 
         );
         assert!(
             msg.contains(
-                "calibrate --fit and --plan, describe, fk, ik, reach, simulate, urdf, workspace"
+                "calibrate --fit and --plan, describe, fk, ik, limits, reach, simulate, urdf, workspace"
             ),
             "{msg}"
         );
@@ -854,4 +853,96 @@ fn reach_solves_a_point_for_the_so101_and_says_why_not() {
     let o = run(&["reach", "--point", "0.2,0,0.1"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("needs the map file"), "{}", stderr(&o));
+}
+
+#[test]
+fn limits_compares_the_so101_maps_before_and_after_a_change() {
+    let dir = scratch("cli-chain", "limits");
+    let out = dir.join("report");
+    let o = run(&[
+        "--arm",
+        SO101,
+        "--json",
+        "limits",
+        "--set",
+        "wrist_flex.max=2900",
+        "--resolution",
+        "20mm",
+        "--pitch-step",
+        "10",
+        "--heights",
+        "0.02,0.06",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let doc = json(&o);
+    let w = &doc["what_if"];
+    assert_eq!(w["sets"][0]["joint"], "wrist_flex");
+    assert_eq!(w["sets"][0]["to_tick"], 2900);
+    // Narrowed: nothing gained, something lost, and the counts add up.
+    assert_eq!(w["side_gained"], 0);
+    assert_eq!(w["side_more"], 0);
+    let lost = w["side_lost"].as_u64().unwrap();
+    let reached = w["side_reached"].as_array().unwrap();
+    assert!(lost > 0);
+    assert_eq!(
+        reached[0].as_u64().unwrap() - lost,
+        reached[1].as_u64().unwrap()
+    );
+    for t in w["tops"].as_array().unwrap() {
+        assert_eq!(t["gained"], 0);
+        assert!(t["area_after_m2"].as_f64().unwrap() <= t["area_before_m2"].as_f64().unwrap());
+    }
+    for f in [
+        "index.html",
+        "limits-side.png",
+        "limits-down-z20mm.png",
+        "limits-down-z60mm.png",
+    ] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    // Refused before any work, nothing written.
+    let nothing = dir.join("nothing");
+    for (args, has) in [
+        (vec!["limits"], "give the limits to change"),
+        (
+            vec!["limits", "--set", "wrist_flex.max=2000"],
+            "home tick 2048",
+        ),
+        (
+            vec!["limits", "--set", "wrist.max=2000"],
+            "the joints are shoulder_pan",
+        ),
+        (
+            vec!["limits", "--set", "wrist_flex.max=3000", "--curves"],
+            "--curves",
+        ),
+        (
+            vec![
+                "limits",
+                "--set",
+                "wrist_flex.max=3000",
+                "--check",
+                "programs/stacking.toml",
+            ],
+            "--check",
+        ),
+        (
+            vec!["limits", "--set", "wrist_flex.max=3000", "--heights", "nan"],
+            "--heights",
+        ),
+    ] {
+        let mut full = vec!["--arm", SO101];
+        full.extend(&args);
+        full.extend(["-o", nothing.to_str().unwrap()]);
+        let o = run(&full);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        assert!(stderr(&o).contains(has), "{args:?}: {}", stderr(&o));
+    }
+    assert!(!nothing.exists());
+    // The Pioneer's limits take no heights.
+    let o = run(&["limits", "--set", "base.min=10", "--heights", "0.02"]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("--heights"), "{}", stderr(&o));
 }

@@ -282,6 +282,11 @@ pub(crate) struct LimitsArgs {
     #[arg(long, value_name = "TASK_OR_JOB.toml")]
     pub check: Vec<PathBuf>,
 
+    /// A chain arm's top views (the gripper down) at these heights [m], comma-separated
+    /// [default: 0.02,0.05]; the Pioneer's map has none.
+    #[arg(long, value_name = "Z,...", allow_hyphen_values = true)]
+    pub heights: Option<String>,
+
     /// Where the charts and index.html go; with --safe, the description to write
     /// (SAFE.toml) [default: reports/limits].
     #[arg(short, long, value_name = "DIR|SAFE.toml")]

@@ -16,7 +16,7 @@ use crate::table::{Table, f};
 
 /// The commands a chain arm supports, as the refusal lists them.
 const SUPPORTED: &str =
-    "calibrate --fit and --plan, describe, fk, ik, reach, simulate, urdf, workspace";
+    "calibrate --fit and --plan, describe, fk, ik, limits, reach, simulate, urdf, workspace";
 
 /// Runs `command` for the chain arm read from `path`.
 pub(crate) fn run(
@@ -34,6 +34,7 @@ pub(crate) fn run(
         Command::Workspace(a) => super::chain_workspace::run(arm, &a, json, out),
         Command::Simulate(a) => super::simulate::run(arm, &a, json, out),
         Command::Reach(a) => super::chain_reach::run(arm, &a, json, out),
+        Command::Limits(a) => super::chain_limits::run(arm, &a, json, out),
         Command::Calibrate(a) => match (&a.fit, a.plan) {
             (Some(fit), _) => super::chain_calibrate::fit(arm, &a, fit, json, out),
             (None, Some(n)) => super::chain_calibrate::plan(arm, &a, n, json, out),

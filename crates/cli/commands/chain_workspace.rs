@@ -8,7 +8,7 @@ use arm::chain::ChainArm;
 use planning::chain_workspace::{ChainMap, ChainMapSpec};
 
 use crate::Outcome;
-use crate::args::WorkspaceArgs;
+use crate::args::{MapArgs, WorkspaceArgs};
 use crate::error::CliError;
 use crate::outputs::Outputs;
 use crate::parse;
@@ -21,40 +21,49 @@ const IK_PER_S: f64 = 1.0e6;
 
 /// The spec of `a`, refusing the options that describe the Pioneer's map only.
 fn spec(a: &WorkspaceArgs) -> Result<ChainMapSpec, CliError> {
+    if a.pitch_tolerance != 0.0 {
+        return Err(CliError::BadArgument {
+            flag: "--pitch-tolerance",
+            reason: "the top views are the gripper pointing down; a pitch–roll arm's map \
+                     does not take it"
+                .to_string(),
+        });
+    }
+    map_spec(&a.map, &a.heights)
+}
+
+/// The spec of a chain arm's map from the map options and the heights of its top views,
+/// refusing the options that describe the Pioneer's map only (the `workspace` and
+/// `limits` of a chain arm).
+pub(crate) fn map_spec(map: &MapArgs, heights: &str) -> Result<ChainMapSpec, CliError> {
     let refuse = |flag: &'static str, why: &str| {
         Err(CliError::BadArgument {
             flag,
             reason: format!("{why}; a pitch–roll arm's map does not take it"),
         })
     };
-    if a.map.scene.is_some() {
+    if map.scene.is_some() {
         return refuse("--scene", "box obstacles need the arm's solids");
     }
-    if a.map.deck.is_some() {
+    if map.deck.is_some() {
         return refuse("--deck", "box obstacles need the arm's solids");
     }
-    if a.map.directions != 500 {
+    if map.directions != 500 {
         return refuse(
             "--directions",
             "a pitch–roll wrist aims only in the arm's plane, swept by --pitch-step",
         );
     }
-    if a.pitch_tolerance != 0.0 {
-        return refuse(
-            "--pitch-tolerance",
-            "the top views are the gripper pointing down",
-        );
-    }
-    let resolution_m = match &a.map.resolution {
+    let resolution_m = match &map.resolution {
         Some(r) => parse::length("--resolution", r)?,
         None => DEFAULT_RESOLUTION_M,
     };
-    let heights_m = parse::number_list("--heights", &a.heights)?;
+    let heights_m = parse::number_list("--heights", heights)?;
     super::workspace::check_heights(&heights_m)?;
-    if !(a.map.pitch_step >= 0.1 && a.map.pitch_step <= 90.0) {
+    if !(map.pitch_step >= 0.1 && map.pitch_step <= 90.0) {
         return Err(CliError::BadArgument {
             flag: "--pitch-step",
-            reason: format!("must be in [0.1, 90] degrees, got {:?}", a.map.pitch_step),
+            reason: format!("must be in [0.1, 90] degrees, got {:?}", map.pitch_step),
         });
     }
     if !(0.001..=0.1).contains(&resolution_m) {
@@ -71,9 +80,9 @@ fn spec(a: &WorkspaceArgs) -> Result<ChainMapSpec, CliError> {
     }
     Ok(ChainMapSpec {
         resolution_m,
-        pitch_step_rad: a.map.pitch_step.to_radians(),
+        pitch_step_rad: map.pitch_step.to_radians(),
         heights_m,
-        mounting_plane: !a.map.no_mounting_plane,
+        mounting_plane: !map.no_mounting_plane,
     })
 }
 

@@ -56,6 +56,14 @@ pub(crate) fn run(
     json: bool,
     out: &mut dyn Write,
 ) -> Result<Outcome, CliError> {
+    if a.heights.is_some() {
+        return Err(CliError::BadArgument {
+            flag: "--heights",
+            reason: "the Pioneer's limits compare the whole map (a chain arm's take \
+                     heights for its top views)"
+                .to_string(),
+        });
+    }
     if a.safe {
         return super::limits_safe::run(arm, a, json, out);
     }

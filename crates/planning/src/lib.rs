@@ -10,6 +10,7 @@
 //! - [`path`]: checks of the joint-interpolated motion between keyframes against the
 //!   straight lines and heights a task asks for.
 
+pub mod chain_limits;
 pub mod chain_reach;
 pub mod chain_workspace;
 pub mod limits;
