@@ -64,7 +64,8 @@ pub(crate) const EXAMPLES: &[(&str, &str, bool)] = &[
         "calibrate",
         "pioneer-arm calibrate --port /dev/ttyUSB0 -o my-arm.toml\n\
          pioneer-arm calibrate --plan 40 -o calibration.csv\n\
-         pioneer-arm calibrate --fit measured.csv --geometry --frame -o fitted.toml",
+         pioneer-arm calibrate --fit measured.csv --geometry --frame -o fitted.toml\n\
+         pioneer-arm --arm so101.toml calibrate --plan 30 -o so101-poses.csv",
         true,
     ),
     (
@@ -83,14 +84,16 @@ pub(crate) const EXAMPLES: &[(&str, &str, bool)] = &[
     (
         "reach",
         "pioneer-arm reach --map reports/workspace/reach-map.txt --point 0.25,0.05,0.02\n\
-         pioneer-arm reach --map map.txt --point 0.25,0.05,0.02 --approach 0,0,-1",
+         pioneer-arm reach --map map.txt --point 0.25,0.05,0.02 --approach 0,0,-1\n\
+         pioneer-arm --arm so101.toml reach --point 0.2,0.05,0.02 --approach 0,0,-1",
         false,
     ),
     (
         "limits",
         "pioneer-arm limits --set shoulder.min=60 --check programs/stacking.toml\n\
          pioneer-arm limits --deg --set elbow.max=45 --curves -o /tmp/limits\n\
-         pioneer-arm limits --safe --scene programs/pack-scene.toml -o safe.toml",
+         pioneer-arm limits --safe --scene programs/pack-scene.toml -o safe.toml\n\
+         pioneer-arm --arm so101.toml limits --deg --set wrist_flex.max=80",
         true,
     ),
     (

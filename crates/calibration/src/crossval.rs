@@ -4,7 +4,7 @@
 use arm::Arm;
 
 use crate::fit::{Fit, FitOptions, Model, solve};
-use crate::measurements::Measurements;
+use crate::measurements::{Measurements, Pose};
 
 /// The held-out error of a fit.
 #[derive(Debug, Clone, PartialEq)]
@@ -38,22 +38,39 @@ pub fn cross_validate(
     fit: &Fit,
     k: usize,
 ) -> CrossValidation {
-    let n = data.poses.len();
-    let k = k.clamp(2, n.max(2));
     let free: Vec<usize> = fit.fitted.iter().map(|p| p.index()).collect();
+    k_fold(&data.poses, free.len(), &fit.outliers, k, &|train, test| {
+        let solved = solve(&Model::new(start, train), fit.theta_start, &free, opts.loss);
+        Model::new(start, test).pose_norms(&solved.theta).0
+    })
+}
+
+/// A fold's fit: the training poses and the test poses in, each test pose's point
+/// residual \[m\] out.
+pub(crate) type HeldOut<'a, T> = dyn Fn(&[Pose<T>], &[Pose<T>]) -> Vec<f64> + 'a;
+
+/// The k-fold loop of any fit: pose `i` in fold `i mod k`; `held_out(train, test)` fits
+/// the training poses and returns each test pose's point residual \[m\]. A fold with
+/// fewer training poses than the `free` parameters is skipped.
+pub(crate) fn k_fold<T: program::Tick>(
+    poses: &[Pose<T>],
+    free: usize,
+    outliers: &[usize],
+    k: usize,
+    held_out: &HeldOut<'_, T>,
+) -> CrossValidation {
+    let n = poses.len();
+    let k = k.clamp(2, n.max(2));
     let mut held_out_m = vec![None; n];
     let mut folds = 0;
     for fold in 0..k {
         let (test, train): (Vec<usize>, Vec<usize>) = (0..n).partition(|i| i % k == fold);
-        if train.len() < free.len() || test.is_empty() {
+        if train.len() < free || test.is_empty() {
             continue;
         }
-        let train_poses: Vec<_> = train.iter().map(|&i| data.poses[i].clone()).collect();
-        let model = Model::new(start, &train_poses);
-        let solved = solve(&model, fit.theta_start, &free, opts.loss);
-        let test_poses: Vec<_> = test.iter().map(|&i| data.poses[i].clone()).collect();
-        let (norms, _) = Model::new(start, &test_poses).pose_norms(&solved.theta);
-        for (&i, d) in test.iter().zip(norms) {
+        let train_poses: Vec<_> = train.iter().map(|&i| poses[i].clone()).collect();
+        let test_poses: Vec<_> = test.iter().map(|&i| poses[i].clone()).collect();
+        for (&i, d) in test.iter().zip(held_out(&train_poses, &test_poses)) {
             held_out_m[i] = Some(d);
         }
         folds += 1;
@@ -61,7 +78,7 @@ pub fn cross_validate(
     let (sum, count) = held_out_m
         .iter()
         .enumerate()
-        .filter(|(i, _)| !fit.outliers.contains(i))
+        .filter(|(i, _)| !outliers.contains(i))
         .filter_map(|(_, d)| *d)
         .fold((0.0, 0usize), |(s, c), d| (s + d * d, c + 1));
     CrossValidation {

@@ -128,6 +128,9 @@ pub enum FitError {
     /// The fit left the values a description allows.
     #[error("the fit did not give a valid description: {0}")]
     Invalid(#[from] ParamError),
+    /// A chain arm's fitted values do not make an arm of its structure.
+    #[error("the fit did not give a valid description: {0}")]
+    InvalidChain(String),
 }
 
 /// The outcome of the LM + IRLS iterations for one free set.

@@ -330,15 +330,26 @@ fn exchange(jacobians: &[J3], taken: &mut [bool], chosen: &mut [usize], info: &m
 }
 
 /// Nearest neighbour from the home pose, by the slowest servo's travel time.
-fn visiting_order(arm: &Arm, mut poses: Vec<[u8; JOINT_COUNT]>) -> Vec<[u8; JOINT_COUNT]> {
+fn visiting_order(arm: &Arm, poses: Vec<[u8; JOINT_COUNT]>) -> Vec<[u8; JOINT_COUNT]> {
     let home = arm.home_ticks();
-    let mut at: [u8; JOINT_COUNT] = std::array::from_fn(|j| home[j]);
+    let home: [u8; JOINT_COUNT] = std::array::from_fn(|j| home[j]);
+    nearest_neighbour_order(home, poses, &|a, b| move_time_s(arm, a, b))
+}
+
+/// `poses` in nearest-neighbour order from `start`, by `time` between two poses (of
+/// either arm's ticks).
+pub(crate) fn nearest_neighbour_order<P: Copy>(
+    start: P,
+    mut poses: Vec<P>,
+    time: &dyn Fn(&P, &P) -> f64,
+) -> Vec<P> {
+    let mut at = start;
     let mut ordered = Vec::with_capacity(poses.len());
     while !poses.is_empty() {
         let (i, _) = poses
             .iter()
             .enumerate()
-            .map(|(i, p)| (i, move_time_s(arm, &at, p)))
+            .map(|(i, p)| (i, time(&at, p)))
             .fold((0, f64::INFINITY), |b, c| if c.1 < b.1 { c } else { b });
         at = poses.swap_remove(i);
         ordered.push(at);

@@ -15,6 +15,9 @@ use crate::outputs::Outputs;
 
 /// Where the page goes when `-o` is not given.
 const DEFAULT_OUT: &str = "reports/limits";
+/// The cell size when `--resolution` is not given \[m\]: the Pioneer's limits' default
+/// (`limits --help`).
+const DEFAULT_RESOLUTION_M: f64 = 0.01;
 /// The top views' heights when `--heights` is not given \[m\].
 const DEFAULT_HEIGHTS: &str = "0.02,0.05";
 /// The IK calls a second, as for the chain's workspace (0.75 µs each on one core).
@@ -74,7 +77,12 @@ pub(crate) fn run(
         ));
     }
     let spec =
-        super::chain_workspace::map_spec(&a.map, a.heights.as_deref().unwrap_or(DEFAULT_HEIGHTS))?;
+        // Two maps: the coarser grid of the Pioneer's limits unless asked.
+        super::chain_workspace::map_spec(
+            &a.map,
+            a.heights.as_deref().unwrap_or(DEFAULT_HEIGHTS),
+            DEFAULT_RESOLUTION_M,
+        )?;
     let sets: Vec<ChainLimitSet> = a
         .set
         .iter()

@@ -29,13 +29,17 @@ fn spec(a: &WorkspaceArgs) -> Result<ChainMapSpec, CliError> {
                 .to_string(),
         });
     }
-    map_spec(&a.map, &a.heights)
+    map_spec(&a.map, &a.heights, DEFAULT_RESOLUTION_M)
 }
 
 /// The spec of a chain arm's map from the map options and the heights of its top views,
 /// refusing the options that describe the Pioneer's map only (the `workspace` and
 /// `limits` of a chain arm).
-pub(crate) fn map_spec(map: &MapArgs, heights: &str) -> Result<ChainMapSpec, CliError> {
+pub(crate) fn map_spec(
+    map: &MapArgs,
+    heights: &str,
+    default_resolution_m: f64,
+) -> Result<ChainMapSpec, CliError> {
     let refuse = |flag: &'static str, why: &str| {
         Err(CliError::BadArgument {
             flag,
@@ -56,7 +60,7 @@ pub(crate) fn map_spec(map: &MapArgs, heights: &str) -> Result<ChainMapSpec, Cli
     }
     let resolution_m = match &map.resolution {
         Some(r) => parse::length("--resolution", r)?,
-        None => DEFAULT_RESOLUTION_M,
+        None => default_resolution_m,
     };
     let heights_m = parse::number_list("--heights", heights)?;
     super::workspace::check_heights(&heights_m)?;

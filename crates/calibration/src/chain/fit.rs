@@ -21,7 +21,9 @@ use nalgebra::{Isometry3, Vector3};
 
 use super::{CHAIN_PARAMS, ChainGroups, ChainModel, ChainParam, ChainTheta, arm_of, frame};
 use crate::crossval::CrossValidation;
-use crate::fit::{Loss, OUTLIER_THRESHOLD, PoseModel, Solved, align, rms_per_coordinate, solve};
+use crate::fit::{
+    FitError, Loss, OUTLIER_THRESHOLD, PoseModel, Solved, align, rms_per_coordinate, solve,
+};
 use crate::identify::{Reason, Undetermined, identify_with, standard_errors_with};
 use crate::measurements::Measurements;
 
@@ -47,29 +49,6 @@ impl Default for ChainFitOptions {
             check_signs: true,
         }
     }
-}
-
-/// Why a chain arm's fit cannot be made (bad input: exit 2).
-#[derive(Debug, Clone, PartialEq, thiserror::Error)]
-pub enum ChainFitError {
-    /// Fewer distinct poses than free parameters.
-    #[error(
-        "{file}:{line}: {poses} distinct measured poses for {free} free parameters; at least \
-         {free} are needed (plan them with `calibrate --plan`)"
-    )]
-    TooFewPoses {
-        /// The measurements file.
-        file: String,
-        /// Its last pose's line.
-        line: usize,
-        /// Distinct tick vectors given.
-        poses: usize,
-        /// Parameters free.
-        free: usize,
-    },
-    /// The fitted values do not make an arm of the same structure.
-    #[error("the fit did not give a valid description: {0}")]
-    Invalid(String),
 }
 
 /// The largest standard error a fitted parameter may have before it counts as not
@@ -120,9 +99,9 @@ pub struct ChainFit {
 
 impl ChainFit {
     /// The fitted description.
-    pub fn arm(&self, start: &ChainArm) -> Result<ChainArm, ChainFitError> {
+    pub fn arm(&self, start: &ChainArm) -> Result<ChainArm, FitError> {
         arm_of(start, &self.signs, &self.solved.theta)
-            .map_err(|e| ChainFitError::Invalid(e.to_string()))
+            .map_err(|e| FitError::InvalidChain(e.to_string()))
     }
 
     /// The fitted measurement frame `base_T_meas`.
@@ -291,13 +270,13 @@ pub fn fit_chain(
     start: &ChainArm,
     data: &Measurements<u16>,
     opts: &ChainFitOptions,
-) -> Result<ChainFit, ChainFitError> {
+) -> Result<ChainFit, FitError> {
     let free = opts.groups.free();
     let mut distinct: Vec<[u16; CHAIN_JOINTS]> = data.poses.iter().map(|p| p.ticks).collect();
     distinct.sort_unstable();
     distinct.dedup();
     if distinct.len() < free.len() {
-        return Err(ChainFitError::TooFewPoses {
+        return Err(FitError::TooFewPoses {
             file: data.file.clone(),
             line: data.poses.last().map_or(0, |p| p.line),
             poses: distinct.len(),
@@ -404,36 +383,19 @@ pub fn cross_validate_chain(
     fit: &ChainFit,
     k: usize,
 ) -> CrossValidation {
-    let n = data.poses.len();
-    let k = k.clamp(2, n.max(2));
-    let mut held_out_m = vec![None; n];
-    let mut folds = 0;
-    for fold in 0..k {
-        let (test, train): (Vec<usize>, Vec<usize>) = (0..n).partition(|i| i % k == fold);
-        if train.len() < fit.fitted.len() || test.is_empty() {
-            continue;
-        }
-        let train_poses: Vec<_> = train.iter().map(|&i| data.poses[i].clone()).collect();
-        let model = ChainModel::new(start, fit.signs, &train_poses);
-        let solved = solve(&model, fit.theta_start, &fit.fitted, opts.loss);
-        let test_poses: Vec<_> = test.iter().map(|&i| data.poses[i].clone()).collect();
-        let (norms, _) = ChainModel::new(start, fit.signs, &test_poses).pose_norms(&solved.theta);
-        for (&i, d) in test.iter().zip(norms) {
-            held_out_m[i] = Some(d);
-        }
-        folds += 1;
-    }
-    let (sum, count) = held_out_m
-        .iter()
-        .enumerate()
-        .filter(|(i, _)| !fit.outliers.contains(i))
-        .filter_map(|(_, d)| *d)
-        .fold((0.0, 0usize), |(s, c), d| (s + d * d, c + 1));
-    CrossValidation {
-        folds,
-        held_out_m,
-        rms_m: (count > 0).then(|| (sum / (3 * count) as f64).sqrt()),
-    }
+    crate::crossval::k_fold(
+        &data.poses,
+        fit.fitted.len(),
+        &fit.outliers,
+        k,
+        &|train, test| {
+            let model = ChainModel::new(start, fit.signs, train);
+            let solved = solve(&model, fit.theta_start, &fit.fitted, opts.loss);
+            ChainModel::new(start, fit.signs, test)
+                .pose_norms(&solved.theta)
+                .0
+        },
+    )
 }
 
 /// The time of a chain arm's `calibrate --fit` per measured row, every servo direction

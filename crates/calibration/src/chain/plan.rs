@@ -175,19 +175,8 @@ fn move_time_s(arm: &ChainArm, a: &[u16; CHAIN_JOINTS], b: &[u16; CHAIN_JOINTS])
 }
 
 /// Nearest neighbour from home, by the slowest servo's travel time.
-fn visiting_order(arm: &ChainArm, mut poses: Vec<[u16; CHAIN_JOINTS]>) -> Vec<[u16; CHAIN_JOINTS]> {
-    let mut at = home(arm);
-    let mut ordered = Vec::with_capacity(poses.len());
-    while !poses.is_empty() {
-        let (i, _) = poses
-            .iter()
-            .enumerate()
-            .map(|(i, p)| (i, move_time_s(arm, &at, p)))
-            .fold((0, f64::INFINITY), |b, c| if c.1 < b.1 { c } else { b });
-        at = poses.swap_remove(i);
-        ordered.push(at);
-    }
-    ordered
+fn visiting_order(arm: &ChainArm, poses: Vec<[u16; CHAIN_JOINTS]>) -> Vec<[u16; CHAIN_JOINTS]> {
+    crate::plan::nearest_neighbour_order(home(arm), poses, &|a, b| move_time_s(arm, a, b))
 }
 
 /// The program visiting the plan's poses from home and back, as the Pioneer's plan does:
