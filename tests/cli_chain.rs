@@ -764,7 +764,7 @@ fn a_chain_fit_estimated_beyond_ten_minutes_is_refused_before_it_starts() {
     let one = chain_measurements(&start, &start, 10, 0.0);
     let (header, rows) = one.split_once('\n').unwrap();
     let mut text = format!("{header}\n");
-    for _ in 0..12_000 {
+    for _ in 0..5_000 {
         text.push_str(rows);
     }
     let meas = dir.join("many.csv");
@@ -781,7 +781,7 @@ fn a_chain_fit_estimated_beyond_ten_minutes_is_refused_before_it_starts() {
     ]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
     let e = stderr(&o);
-    assert!(e.contains("120000 measured rows"), "{e}");
+    assert!(e.contains("50000 measured rows"), "{e}");
     assert!(e.contains("--no-work-limit"), "{e}");
     assert!(!fitted.exists());
 }

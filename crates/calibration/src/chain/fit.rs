@@ -401,8 +401,8 @@ pub fn cross_validate_chain(
 /// The time of a chain arm's `calibrate --fit` per measured row, every servo direction
 /// tried, link lengths and frame free \[s\]: measured on this project's 2-core machine,
 /// release build, on 400 synthetic SO-101 rows (0.2 mm of noise, one servo reversed):
-/// 2.02 s for the fit, 2.10 s with 5 folds; 40 rows took 0.34 s.
-pub const CHAIN_FIT_S_PER_ROW: f64 = 5.1e-3;
+/// 4.7–5.2 s for the fit, 4.9–5.4 s with 5 folds (three runs); 40 rows took 0.75 s.
+pub const CHAIN_FIT_S_PER_ROW: f64 = 12.5e-3;
 
 /// The estimated time of a chain arm's `calibrate --fit` of `rows` measured rows with
 /// `folds` folds of held-out error on this project's 2-core machine \[s\] (each fold
