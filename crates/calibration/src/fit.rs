@@ -380,6 +380,18 @@ pub(crate) fn solve<M: PoseModel>(
     free: &[usize],
     loss: Loss,
 ) -> Solved<M::Theta> {
+    solve_capped(model, theta0, free, loss, None)
+}
+
+/// [`solve`] with LM's patience (its evaluations per free parameter + 1) capped where
+/// given.
+pub(crate) fn solve_capped<M: PoseModel>(
+    model: &M,
+    theta0: M::Theta,
+    free: &[usize],
+    loss: Loss,
+    patience: Option<usize>,
+) -> Solved<M::Theta> {
     const MAX_ROUNDS: usize = 12;
     let n = model.pose_count();
     let mut weights = vec![1.0; n];
@@ -393,6 +405,10 @@ pub(crate) fn solve<M: PoseModel>(
         .with_ftol(1e-12)
         .with_xtol(1e-12)
         .with_gtol(1e-12);
+    let solver = match patience {
+        Some(p) => solver.with_patience(p),
+        None => solver,
+    };
     // One weighted LM solve of the free parameters from `theta` (none when nothing is free).
     let mut minimize = |theta: M::Theta, weights: &[f64]| {
         if free.is_empty() {

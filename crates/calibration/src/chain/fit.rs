@@ -23,6 +23,7 @@ use super::{CHAIN_PARAMS, ChainGroups, ChainModel, ChainParam, ChainTheta, arm_o
 use crate::crossval::CrossValidation;
 use crate::fit::{
     FitError, Loss, OUTLIER_THRESHOLD, PoseModel, Solved, align, rms_per_coordinate, solve,
+    solve_capped,
 };
 use crate::identify::{Reason, Undetermined, identify_with, standard_errors_with};
 use crate::measurements::Measurements;
@@ -211,6 +212,8 @@ fn attempt(
     }
 }
 
+/// The LM patience of the ranking fits (evaluations per free parameter + 1).
+const QUICK_PATIENCE: usize = 20;
 /// How many of the best-ranked other directions are fitted in full.
 const RANKED: usize = 3;
 /// The largest change of a link's length a fit may make \[m\]: beyond it the solution is
@@ -245,7 +248,15 @@ fn quick_rms(
 ) -> f64 {
     let theta_start = start_theta(start, &signs, data, opts.groups);
     let model = ChainModel::new(start, signs, &data.poses);
-    let solved = solve(&model, theta_start, &opts.groups.free(), Loss::LeastSquares);
+    // A ranking, not a fit: LM stops after about 20 evaluations per parameter (a wrong
+    // direction does not converge, and would take 100 a parameter).
+    let solved = solve_capped(
+        &model,
+        theta_start,
+        &opts.groups.free(),
+        Loss::LeastSquares,
+        Some(QUICK_PATIENCE),
+    );
     let (point, _) = model.pose_norms(&solved.theta);
     rms_per_coordinate(&point, &vec![true; point.len()])
 }
@@ -401,7 +412,8 @@ pub fn cross_validate_chain(
 /// The time of a chain arm's `calibrate --fit` per measured row, every servo direction
 /// tried, link lengths and frame free \[s\]: measured on this project's 2-core machine,
 /// release build, on 400 synthetic SO-101 rows (0.2 mm of noise, one servo reversed):
-/// 4.7–5.2 s for the fit, 4.9–5.4 s with 5 folds (three runs); 40 rows took 0.75 s.
+/// 4.5–5.2 s for the fit, 4.6–5.4 s with 5 folds (three runs each); the worked
+/// example's 30 rows take 229 ms (`benches/calibration.rs`).
 pub const CHAIN_FIT_S_PER_ROW: f64 = 12.5e-3;
 
 /// The estimated time of a chain arm's `calibrate --fit` of `rows` measured rows with
