@@ -5,14 +5,14 @@
 
 use std::fmt::Write as _;
 
-use arm::chain::{CHAIN_JOINTS, ChainArm};
+use arm::chain::{CHAIN_JOINTS, ChainArm, StructureError};
 use nalgebra::Point3;
 use rand::SeedableRng;
 use rand::rngs::StdRng;
 
 use super::plan::{chain_program, plan_chain};
 use super::{CHAIN_PARAMS, ChainGroups, arm_of};
-use crate::plan::{PlanError, PlanOptions, pose_label};
+use crate::plan::{PlanOptions, pose_label};
 use crate::synthetic::{EXAMPLE_SEED, gaussian, turned_frame};
 
 /// The zero errors of the example's joints \[deg\].
@@ -24,8 +24,9 @@ pub const REVERSED: usize = 3;
 /// The noise per coordinate \[m\].
 pub const NOISE_M: f64 = 0.2e-3;
 
-/// The arm "as built" of the example, from `start`.
-pub fn example_truth(start: &ChainArm) -> ChainArm {
+/// The arm "as built" of the example, from `start` (its structure kept; the error names
+/// the joint where it is not).
+pub fn example_truth(start: &ChainArm) -> Result<ChainArm, StructureError> {
     let mut theta = [0.0; CHAIN_PARAMS];
     for (t, z) in theta.iter_mut().zip(ZERO_ERROR_DEG) {
         *t = z.to_radians();
@@ -35,15 +36,14 @@ pub fn example_truth(start: &ChainArm) -> ChainArm {
     }
     let mut signs = start.joints.each_ref().map(|j| j.servo.sign);
     signs[REVERSED] = -signs[REVERSED];
-    // The description's own geometry, changed: the structure stays.
-    arm_of(start, &signs, &theta).unwrap_or_else(|_| start.clone())
+    arm_of(start, &signs, &theta)
 }
 
 /// The worked example as committed: the text of `programs/so101-calibration-poses.csv`
 /// (the plan of `calibrate --plan 30` for `start`) and of
 /// `programs/so101-calibration-measurements.csv` ([`example_truth`] measured at those
 /// poses in [`turned_frame`], Gaussian noise of [`NOISE_M`]).
-pub fn so101_worked_example(start: &ChainArm) -> Result<(String, String), PlanError> {
+pub fn so101_worked_example(start: &ChainArm) -> Result<(String, String), String> {
     let opts = PlanOptions {
         poses: 30,
         ..PlanOptions::default()
@@ -52,11 +52,11 @@ pub fn so101_worked_example(start: &ChainArm) -> Result<(String, String), PlanEr
         geometry: true,
         frame: true,
     };
-    let planned = plan_chain(start, &opts, groups)?;
+    let planned = plan_chain(start, &opts, groups).map_err(|e| e.to_string())?;
     let source = "30 -o programs/so101-calibration-poses.csv";
     let prog =
         chain_program(start, &planned, opts.dwell_s, opts.clearance_m, source).to_csv_for(start);
-    let truth = example_truth(start);
+    let truth = example_truth(start).map_err(|e| e.to_string())?;
     let frame = turned_frame();
     let mut rng = StdRng::seed_from_u64(EXAMPLE_SEED);
     let names: Vec<&str> = start.joints.iter().map(|j| j.name.as_str()).collect();
