@@ -387,6 +387,9 @@ fn simulate_samples_a_chain_program_through_its_fk_and_checks_its_labels() {
                 arm.tool_point_and_approach(&q).0.z
             })
             .fold(f64::INFINITY, f64::min);
+        // Every commanded state keeps the joints and the tool point above the desk.
+        assert_eq!(doc["desk"]["above_desk"], true, "{}", doc["desk"]);
+        assert!(doc["desk"]["states"].as_u64().unwrap() > 100);
         let above_doc = &doc["above"][0];
         assert!((above_doc["lowest_m"].as_f64().unwrap() - lowest).abs() < 1e-12);
         assert_eq!(above_doc["violated"], !holds);

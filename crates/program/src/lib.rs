@@ -37,6 +37,7 @@
 mod check;
 mod commanded;
 mod constraint;
+mod desk;
 mod error;
 mod file;
 mod hash;
@@ -48,6 +49,7 @@ mod written_for;
 pub use check::{AboveCheck, Checks, LineCheck, distance_to_segment};
 pub use commanded::{commanded_at, commanded_states, commanded_tick, is_step};
 pub use constraint::Constraint;
+pub use desk::{DeskCheck, MAX_DESK_STATES};
 pub use error::{Fault, ProgramError};
 pub use file::{
     COUNT_KEY, END, HEADER, LINE_TOLERANCE_KEY, MAGIC, MAGIC_V2, MAX_DURATION_S, header,

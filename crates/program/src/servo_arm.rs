@@ -82,6 +82,13 @@ pub trait ProgramArm: Sync {
     /// Where the vertical axis the arm turns about (the base's yaw, a chain's pan)
     /// crosses z = 0 \[m\]: what a side view measures its distances from.
     fn yaw_axis_xy(&self) -> [f64; 2];
+    /// The lowest height of the arm's joint origins and tool point with the servos at
+    /// `ticks` \[m\], for an arm whose programs are checked against the desk this way (a
+    /// chain arm, which has no solids yet); `None` for the Pioneer, whose programs the
+    /// collision crate checks against its solids.
+    fn skeleton_lowest_m(&self, _ticks: &[f64; SERVO_COUNT]) -> Option<f64> {
+        None
+    }
 }
 
 impl ProgramArm for Arm {
@@ -170,5 +177,17 @@ impl ProgramArm for ChainArm {
 
     fn yaw_axis_xy(&self) -> [f64; 2] {
         self.structure().pan_point_m()
+    }
+
+    fn skeleton_lowest_m(&self, ticks: &[f64; SERVO_COUNT]) -> Option<f64> {
+        let q: [f64; CHAIN_JOINTS] = std::array::from_fn(|i| self.joints[i].servo.angle(ticks[i]));
+        let f = self.frames(&q);
+        Some(
+            f.joint_points()
+                .iter()
+                .map(|p| p.z)
+                .chain([f.tool_point().z])
+                .fold(f64::INFINITY, f64::min),
+        )
     }
 }

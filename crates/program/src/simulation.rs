@@ -7,7 +7,7 @@ use serde_json::{Value, json};
 
 use crate::check::Checks;
 use crate::trace::Trace;
-use crate::{Program, ProgramArm, Tick};
+use crate::{DeskCheck, Program, ProgramArm, Tick};
 
 /// The sampling rates a simulation takes \[Hz\]: the fastest is one sample per servo step
 /// (the servos step at most once a millisecond).
@@ -43,23 +43,38 @@ pub struct Simulation {
     pub checks: Checks,
     /// The program's straight-line tolerance \[m\], when it states one.
     pub line_tolerance_m: Option<f64>,
+    /// The desk check of every commanded state, for an arm that gives one
+    /// ([`DeskCheck::measure`]).
+    pub desk: Option<DeskCheck>,
+    /// The label of the keyframe the desk check names (empty without one).
+    pub desk_label: String,
 }
 
 impl Simulation {
     /// Samples `program` on `arm` at `rate_hz` and checks it.
     pub fn run<A: ProgramArm>(program: &Program<A::Tick>, arm: &A, rate_hz: f64) -> Simulation {
         let trace = Trace::sample(program, arm, rate_hz);
+        let desk = DeskCheck::measure(program, arm);
+        let desk_label = match &desk {
+            Some(DeskCheck::Measured { keyframe, .. }) => program
+                .keyframes
+                .get(*keyframe)
+                .map_or(String::new(), |k| k.label.clone()),
+            _ => String::new(),
+        };
         Simulation {
             rate_hz: Trace::rate_for(program, rate_hz),
             checks: Checks::measure(program, &trace),
             trace,
             line_tolerance_m: program.line_tolerance_m(),
+            desk,
+            desk_label,
         }
     }
 
     /// Whether the program keeps what its labels ask for ([`Checks::hold`]).
     pub fn holds(&self) -> bool {
-        self.checks.hold(self.line_tolerance_m)
+        self.checks.hold(self.line_tolerance_m) && self.desk.as_ref().is_none_or(DeskCheck::holds)
     }
 
     /// The simulation of `program` as JSON (`simulate --json`, beside its files): the
@@ -74,6 +89,7 @@ impl Simulation {
             "lines": c.lines.iter().map(|l| json!({"label": l.label, "from_keyframe": l.from_keyframe, "to_keyframe": l.to_keyframe, "max_deviation_m": l.max_deviation_m})).collect::<Vec<_>>(),
             "line_tolerance_m": self.line_tolerance_m,
             "above": c.above.iter().map(|a| json!({"label": a.label, "keyframe": a.keyframe, "required_m": a.required_m, "lowest_m": a.lowest_m, "violated": a.violated()})).collect::<Vec<_>>(),
+            "desk": self.desk.as_ref().map(DeskCheck::to_json),
         })
     }
 }
@@ -117,6 +133,9 @@ impl fmt::Display for Simulation {
                 "clearance violated: {} dips to {:.4} m, below {:.4} m",
                 v.label, v.lowest_m, v.required_m
             )?;
+        }
+        if let Some(d) = &self.desk {
+            writeln!(f, "{}", d.describe(&self.desk_label))?;
         }
         Ok(())
     }

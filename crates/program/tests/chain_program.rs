@@ -1,3 +1,4 @@
+#![allow(clippy::unwrap_used)] // test code: a panic is a test failure
 //! Programs for a chain arm (the SO-101): file version 2, 12-bit ticks, the joints' names
 //! as columns, checked against the description's servos and sampled through its FK.
 
@@ -213,10 +214,10 @@ fn the_trace_is_the_chains_fk_of_the_interpolated_ticks() {
     p.keyframes[2].label = "move [above -1]".into();
     let sim = Simulation::run(&p, &arm, 10.0);
     assert_eq!(sim.trace, Trace::sample(&p, &arm, 10.0));
-    assert!(sim.holds());
+    assert!(sim.checks.hold(None));
     p.keyframes[2].label = "move [above 1]".into();
     assert!(
-        !Simulation::run(&p, &arm, 10.0).holds(),
+        !Simulation::run(&p, &arm, 10.0).checks.hold(None),
         "nothing reaches 1 m"
     );
 }
@@ -234,4 +235,115 @@ fn a_program_names_what_changed_in_the_description_it_was_written_for() {
     assert_eq!(changed[0].key, "joint.elbow_flex.servo.sign");
     assert_eq!(changed[0].recorded.as_deref(), Some("1"));
     assert_eq!(changed[0].now.as_deref(), Some("-1"));
+}
+
+/// The lowest joint origin or tool point of `arm` at `ticks`, from its frames.
+fn lowest(arm: &ChainArm, ticks: &[u16; 6]) -> f64 {
+    let t: [u16; CHAIN_JOINTS] = std::array::from_fn(|j| ticks[j]);
+    let f = arm.frames(&arm.angles_from_ticks(&t));
+    f.joint_points()
+        .iter()
+        .map(|p| p.z)
+        .chain([f.tool_point().z])
+        .fold(f64::INFINITY, f64::min)
+}
+
+#[test]
+fn the_desk_check_is_the_lowest_point_over_every_commanded_state() {
+    use program::{DeskCheck, commanded_states};
+    let arm = so101();
+    let p = random_program(&arm, 8, 8);
+    let sim = Simulation::run(&p, &arm, 10.0);
+    let Some(DeskCheck::Measured {
+        lowest_m,
+        keyframe,
+        states,
+        ..
+    }) = sim.desk
+    else {
+        panic!("a chain arm's program is checked against the desk")
+    };
+    // Brute force over the same states.
+    let mut all = vec![(lowest(&arm, &p.keyframes[0].ticks), 0)];
+    for (i, w) in p.keyframes.windows(2).enumerate() {
+        for s in commanded_states(&w[0].ticks, &w[1].ticks).iter().skip(1) {
+            all.push((lowest(&arm, s), i + 1));
+        }
+    }
+    let (want, at) = all
+        .iter()
+        .copied()
+        .min_by(|a, b| a.0.total_cmp(&b.0))
+        .unwrap();
+    assert_eq!(states as usize, all.len());
+    assert_eq!(lowest_m, want);
+    assert_eq!(keyframe, at);
+    // Random poses of the SO-101 reach below its desk: the check says so, and fails.
+    assert_eq!(sim.holds(), want >= 0.0 && sim.checks.hold(None));
+    let text = sim.to_string();
+    if want < 0.0 {
+        assert!(text.contains("desk violated"), "{text}");
+    }
+    // The Pioneer's programs have no such check (its solids are the collision crate's).
+    let pioneer = arm::Arm::nominal();
+    let pp = Program {
+        keyframes: vec![Keyframe {
+            time_s: 0.0,
+            ticks: pioneer.home_ticks(),
+            label: "home".into(),
+        }],
+        ..Program::default()
+    };
+    assert!(Simulation::run(&pp, &pioneer, 10.0).desk.is_none());
+}
+
+#[test]
+fn a_program_that_stays_above_the_desk_holds_and_one_that_dips_does_not() {
+    let arm = so101();
+    let home: [u16; 6] = std::array::from_fn(|j| {
+        if j < CHAIN_JOINTS {
+            arm.joints[j].servo.home
+        } else {
+            arm.gripper.as_ref().map_or(0, |g| g.servo.home)
+        }
+    });
+    let mut p = Program::<u16> {
+        keyframes: vec![
+            Keyframe {
+                time_s: 0.0,
+                ticks: home,
+                label: "home".into(),
+            },
+            Keyframe {
+                time_s: 2.0,
+                ticks: home,
+                label: "stay".into(),
+            },
+        ],
+        ..Program::default()
+    };
+    assert!(lowest(&arm, &home) > 0.0);
+    assert!(Simulation::run(&p, &arm, 10.0).holds());
+    // A pose with a joint or the tool point under the desk: the lift and the elbow
+    // searched over their ranges.
+    let (l, e) = (&arm.joints[1].servo, &arm.joints[2].servo);
+    let down = (l.min..=l.max)
+        .step_by(50)
+        .flat_map(|a| (e.min..=e.max).step_by(50).map(move |b| (a, b)))
+        .map(|(a, b)| {
+            let mut t = home;
+            t[1] = a;
+            t[2] = b;
+            t
+        })
+        .find(|t| lowest(&arm, t) < -0.01)
+        .expect("some pose of the lift and the elbow is under the desk");
+    p.keyframes[1].ticks = down;
+    p.keyframes[1].time_s = 4.0;
+    p.keyframes[1].label = "into the desk".into();
+    let sim = Simulation::run(&p, &arm, 10.0);
+    assert!(!sim.holds());
+    let text = sim.to_string();
+    assert!(text.contains("desk violated"), "{text}");
+    assert!(text.contains("(into the desk)"), "{text}");
 }

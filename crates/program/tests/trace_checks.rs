@@ -395,6 +395,8 @@ fn an_above_move_that_dips_below_its_height_is_violated_with_its_lowest_point() 
         trace: tr.clone(),
         checks: c.clone(),
         line_tolerance_m: None,
+        desk: None,
+        desk_label: String::new(),
     };
     assert!(!sim.holds());
     assert_eq!(

@@ -1,0 +1,131 @@
+//! The desk check of a program: the lowest point of the arm's skeleton (its joint
+//! origins and the tool point) over every state the servos are commanded through
+//! ([`crate::commanded_states`]), for an arm whose model gives it
+//! ([`ProgramArm::skeleton_lowest_m`]: a chain arm; the Pioneer's programs are checked
+//! against its solids by the collision crate).
+
+use serde_json::{Value, json};
+
+use crate::{Program, ProgramArm, Tick, commanded_states};
+
+/// The most commanded states the check visits (at about 0.15 µs of FK each, 1.5 s): a
+/// longer program is reported unchecked, with its count.
+pub const MAX_DESK_STATES: u64 = 10_000_000;
+
+/// What the desk check found.
+#[derive(Debug, Clone, PartialEq)]
+pub enum DeskCheck {
+    /// Every commanded state was measured.
+    Measured {
+        /// The lowest height of a joint origin or the tool point \[m\].
+        lowest_m: f64,
+        /// The keyframe that ends the move where it is (0: the first keyframe).
+        keyframe: usize,
+        /// The commanded state there.
+        ticks: Vec<u32>,
+        /// How many states were measured.
+        states: u64,
+    },
+    /// Too many states to measure.
+    TooLong {
+        /// How many there are.
+        states: u64,
+    },
+}
+
+impl DeskCheck {
+    /// Measures `program` on `arm`; `None` when the arm's model gives no skeleton.
+    pub fn measure<A: ProgramArm>(program: &Program<A::Tick>, arm: &A) -> Option<DeskCheck> {
+        let k = &program.keyframes;
+        let first = k.first()?;
+        let lowest_at = |t: &[A::Tick; 6]| arm.skeleton_lowest_m(&t.map(Tick::to_f64));
+        let mut best = (lowest_at(&first.ticks)?, 0usize, first.ticks);
+        let states: u64 = 1 + k
+            .windows(2)
+            .map(|w| {
+                (0..6)
+                    .map(|j| {
+                        let (a, b): (u32, u32) = (w[0].ticks[j].into(), w[1].ticks[j].into());
+                        u64::from(a.abs_diff(b))
+                    })
+                    .max()
+                    .unwrap_or(0)
+            })
+            .sum::<u64>();
+        if states > MAX_DESK_STATES {
+            return Some(DeskCheck::TooLong { states });
+        }
+        for (i, w) in k.windows(2).enumerate() {
+            for s in commanded_states(&w[0].ticks, &w[1].ticks).iter().skip(1) {
+                if let Some(z) = lowest_at(s)
+                    && z < best.0
+                {
+                    best = (z, i + 1, *s);
+                }
+            }
+        }
+        Some(DeskCheck::Measured {
+            lowest_m: best.0,
+            keyframe: best.1,
+            ticks: best.2.iter().map(|t| (*t).into()).collect(),
+            states,
+        })
+    }
+
+    /// Whether every state keeps the skeleton at or above the desk (z ≥ 0).
+    pub fn holds(&self) -> bool {
+        match self {
+            DeskCheck::Measured { lowest_m, .. } => *lowest_m >= 0.0,
+            DeskCheck::TooLong { .. } => true,
+        }
+    }
+
+    /// As JSON.
+    pub fn to_json(&self) -> Value {
+        match self {
+            DeskCheck::Measured {
+                lowest_m,
+                keyframe,
+                ticks,
+                states,
+            } => json!({
+                "lowest_m": lowest_m,
+                "keyframe": keyframe,
+                "ticks": ticks,
+                "states": states,
+                "above_desk": *lowest_m >= 0.0,
+            }),
+            DeskCheck::TooLong { states } => json!({
+                "checked": false,
+                "states": states,
+                "limit": MAX_DESK_STATES,
+            }),
+        }
+    }
+
+    /// In words, one line without its newline, naming the keyframe by `label`.
+    pub fn describe(&self, label: &str) -> String {
+        match self {
+            DeskCheck::Measured {
+                lowest_m,
+                keyframe,
+                states,
+                ..
+            } if *lowest_m >= 0.0 => format!(
+                "desk: every one of the {states} commanded states keeps the joints and the tool \
+                 point above it (lowest {:.1} mm, in the move to keyframe {keyframe}, {label})",
+                lowest_m * 1e3
+            ),
+            DeskCheck::Measured {
+                lowest_m, keyframe, ..
+            } => format!(
+                "desk violated: a joint or the tool point goes {:.1} mm below the desk in the \
+                 move to keyframe {keyframe} ({label})",
+                -lowest_m * 1e3
+            ),
+            DeskCheck::TooLong { states } => format!(
+                "desk: not checked ({states} commanded states, more than {MAX_DESK_STATES})"
+            ),
+        }
+    }
+}
