@@ -758,6 +758,29 @@ fn calibrate_fit_finds_the_zeros_and_a_reversed_servo_of_an_so101() {
         stderr(&o)
     );
     assert!(!dir.join("x.toml").exists());
+    // A plan the desk leaves too few poses for says what it kept them from.
+    let plan = dir.join("plan.csv");
+    let o = run(&[
+        "--arm",
+        SO101,
+        "calibrate",
+        "--plan",
+        "10",
+        "--clearance",
+        "0.39",
+        "--candidates",
+        "200",
+        "-o",
+        plan.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o)
+            .contains("keep the elbow, wrist, roll joint and tool point 0.39 m above the desk"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!plan.exists());
 }
 
 #[test]

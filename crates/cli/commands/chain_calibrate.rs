@@ -347,7 +347,21 @@ pub(crate) fn plan(
         geometry: true,
         frame: true,
     };
-    let planned = plan_chain(arm, &opts, groups).map_err(|e| bad("--plan", e.to_string()))?;
+    let planned = plan_chain(arm, &opts, groups).map_err(|e| match e {
+        calibration::plan::PlanError::TooFewCandidates {
+            clear,
+            drawn,
+            wanted,
+        } => bad(
+            "--plan",
+            format!(
+                "only {clear} of {drawn} random poses keep the elbow, wrist, roll joint and \
+                 tool point {} m above the desk, there and on the way from home; {wanted} \
+                 are needed (draw more --candidates or lower --clearance)",
+                c.clearance
+            ),
+        ),
+    })?;
     let source = format!("{poses} -o {}", output.display());
     let prog = chain_program(arm, &planned, c.dwell, c.clearance, &source);
     let mut outputs = Outputs::new();
