@@ -17,7 +17,7 @@ use report::calibration::{mm, value};
 use serde::Serialize;
 
 use crate::Outcome;
-use crate::args::CalibrateArgs;
+use crate::args::{CalibrateArgs, CalibrationArgs};
 use crate::error::CliError;
 use crate::outputs::Outputs;
 use crate::table::Table;
@@ -51,21 +51,8 @@ fn table(rows: &[Row]) -> String {
     t.render()
 }
 
-pub(crate) fn run(
-    start: &Arm,
-    a: &CalibrateArgs,
-    path: &Path,
-    json: bool,
-    out: &mut dyn Write,
-) -> Result<Outcome, CliError> {
-    let c = &a.calibration;
-    let written = a.output.as_deref().map(crate::outputs::as_written);
-    let Some(output) = &written else {
-        return Err(CliError::BadArgument {
-            flag: "-o",
-            reason: "--fit needs -o FITTED.toml".to_string(),
-        });
-    };
+/// The fit's loss (`--loss`), after checking `--max-rms`.
+pub(crate) fn loss_and_max_rms(c: &CalibrationArgs) -> Result<Loss, CliError> {
     let loss: Loss = c
         .loss
         .parse()
@@ -82,6 +69,25 @@ pub(crate) fn run(
             ),
         });
     }
+    Ok(loss)
+}
+
+pub(crate) fn run(
+    start: &Arm,
+    a: &CalibrateArgs,
+    path: &Path,
+    json: bool,
+    out: &mut dyn Write,
+) -> Result<Outcome, CliError> {
+    let c = &a.calibration;
+    let written = a.output.as_deref().map(crate::outputs::as_written);
+    let Some(output) = &written else {
+        return Err(CliError::BadArgument {
+            flag: "-o",
+            reason: "--fit needs -o FITTED.toml".to_string(),
+        });
+    };
+    let loss = loss_and_max_rms(c)?;
     let text = super::read_input(path)?;
     let file = path.display().to_string();
     let data = Measurements::parse(&text, &file)?;

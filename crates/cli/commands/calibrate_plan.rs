@@ -10,7 +10,7 @@ use calibration::plan::{Criterion, OptionsError, PlanOptions, plan, program, tem
 use serde::Serialize;
 
 use crate::Outcome;
-use crate::args::CalibrateArgs;
+use crate::args::{CalibrateArgs, CalibrationArgs};
 use crate::error::CliError;
 use crate::outputs::Outputs;
 
@@ -35,6 +35,59 @@ fn bad(flag: &'static str, reason: String) -> CliError {
 fn default_template(program: &Path) -> PathBuf {
     let stem = super::stem(program, "calibration");
     program.with_file_name(format!("{stem}-measurements.csv"))
+}
+
+/// Refuses plan options out of their bounds, naming the flag.
+pub(crate) fn check_options(opts: &PlanOptions) -> Result<(), CliError> {
+    opts.check().map_err(|e| {
+        let flag = match e {
+            OptionsError::Poses(_) => "--plan",
+            OptionsError::Candidates { .. } => "--candidates",
+            OptionsError::Dwell(_) => "--dwell",
+            OptionsError::Clearance(_) => "--clearance",
+        };
+        bad(flag, e.to_string())
+    })
+}
+
+/// Where the measurement template goes (`--template`, or beside the program); refused
+/// when it is the program.
+pub(crate) fn template_path(c: &CalibrationArgs, output: &Path) -> Result<PathBuf, CliError> {
+    let template_path = c.template.clone().map_or_else(
+        || default_template(output),
+        |t| crate::outputs::as_written(&t),
+    );
+    if template_path == *output {
+        return Err(bad(
+            "--template",
+            "the template must not overwrite the program".to_string(),
+        ));
+    }
+    Ok(template_path)
+}
+
+/// The lines naming a plan's program and template.
+pub(crate) fn print_files(
+    out: &mut dyn Write,
+    program: &Path,
+    template: &Path,
+    poses: usize,
+    keyframes: usize,
+    duration_s: f64,
+    dwell_s: f64,
+) -> std::io::Result<()> {
+    writeln!(
+        out,
+        "program: {} ({poses} poses, {keyframes} keyframes, {duration_s:.1} s with a \
+         {dwell_s:.1} s dwell at each pose)",
+        program.display(),
+    )?;
+    writeln!(
+        out,
+        "template: {} (fill in x,y,z [m] at each pose, then: calibrate --fit {} -o FITTED.toml)",
+        template.display(),
+        template.display()
+    )
 }
 
 pub(crate) fn run(
@@ -63,15 +116,7 @@ pub(crate) fn run(
         criterion: Criterion::A,
         ..PlanOptions::default()
     };
-    opts.check().map_err(|e| {
-        let flag = match e {
-            OptionsError::Poses(_) => "--plan",
-            OptionsError::Candidates { .. } => "--candidates",
-            OptionsError::Dwell(_) => "--dwell",
-            OptionsError::Clearance(_) => "--clearance",
-        };
-        bad(flag, e.to_string())
-    })?;
+    check_options(&opts)?;
     crate::work::check(
         "--candidates",
         &format!("the plan of {poses} poses from {} candidates", c.candidates),
@@ -81,16 +126,7 @@ pub(crate) fn run(
     )?;
     opts.obstacles =
         super::workspace::scene(c.scene.as_deref(), c.deck.as_deref(), false)?.obstacles;
-    let template_path = c.template.clone().map_or_else(
-        || default_template(output),
-        |t| crate::outputs::as_written(&t),
-    );
-    if template_path == *output {
-        return Err(bad(
-            "--template",
-            "the template must not overwrite the program".to_string(),
-        ));
-    }
+    let template_path = template_path(c, output)?;
     let planned = plan(arm, &opts)?;
     let source = format!("{poses} -o {}", output.display());
     let prog = program(arm, &planned, c.dwell, &source);
@@ -122,20 +158,14 @@ pub(crate) fn run(
         };
         super::print_json(out, &doc)?;
     } else {
-        writeln!(
+        print_files(
             out,
-            "program: {} ({} poses, {} keyframes, {:.1} s with a {:.1} s dwell at each pose)",
-            output.display(),
+            output,
+            &template_path,
             planned.poses.len(),
             prog.keyframes.len(),
             prog.duration_s(),
-            c.dwell
-        )?;
-        writeln!(
-            out,
-            "template: {} (fill in x,y,z [m] at each pose, then: calibrate --fit {} -o FITTED.toml)",
-            template_path.display(),
-            template_path.display()
+            c.dwell,
         )?;
         writeln!(
             out,

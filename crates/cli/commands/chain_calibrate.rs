@@ -12,7 +12,6 @@ use calibration::chain::ChainGroups;
 use calibration::chain::fit::{
     ChainFitOptions, chain_work_estimate_s, cross_validate_chain, fit_chain,
 };
-use calibration::fit::{Loss, UnknownLoss};
 use calibration::measurements::Measurements;
 use calibration::output::utc_now;
 use report::calibration::chain::{ChainCalibration, ChainRow, chain_page, chain_rows};
@@ -62,19 +61,7 @@ pub(crate) fn fit(
     let Some(output) = &written else {
         return Err(bad("-o", "--fit needs -o FITTED.toml".to_string()));
     };
-    let loss: Loss = c
-        .loss
-        .parse()
-        .map_err(|e: UnknownLoss| bad("--loss", e.to_string()))?;
-    if !(c.max_rms.is_finite() && c.max_rms > 0.0) {
-        return Err(bad(
-            "--max-rms",
-            format!(
-                "must be a positive number of millimetres, got {:?}",
-                c.max_rms
-            ),
-        ));
-    }
+    let loss = super::calibrate_fit::loss_and_max_rms(c)?;
     let text = super::read_input(path)?;
     let file = path.display().to_string();
     let names: [&str; CHAIN_JOINTS] = std::array::from_fn(|j| start.joints[j].name.as_str());
@@ -287,7 +274,7 @@ pub(crate) fn plan(
     out: &mut dyn Write,
 ) -> Result<Outcome, CliError> {
     use calibration::chain::plan::{chain_program, chain_template, plan_chain};
-    use calibration::plan::{OptionsError, PlanOptions};
+    use calibration::plan::PlanOptions;
     let c = &a.calibration;
     let written = a.output.as_deref().map(crate::outputs::as_written);
     let Some(output) = &written else {
@@ -313,15 +300,7 @@ pub(crate) fn plan(
         dwell_s: c.dwell,
         ..PlanOptions::default()
     };
-    opts.check().map_err(|e| {
-        let flag = match e {
-            OptionsError::Poses(_) => "--plan",
-            OptionsError::Candidates { .. } => "--candidates",
-            OptionsError::Dwell(_) => "--dwell",
-            OptionsError::Clearance(_) => "--clearance",
-        };
-        bad(flag, e.to_string())
-    })?;
+    super::calibrate_plan::check_options(&opts)?;
     crate::work::check(
         "--candidates",
         &format!("the plan of {poses} poses from {} candidates", c.candidates),
@@ -329,19 +308,7 @@ pub(crate) fn plan(
         c.no_work_limit,
         "give fewer --candidates or fewer poses",
     )?;
-    let template_path = c.template.clone().map_or_else(
-        || {
-            let stem = super::stem(output, "calibration");
-            output.with_file_name(format!("{stem}-measurements.csv"))
-        },
-        |t| crate::outputs::as_written(&t),
-    );
-    if template_path == *output {
-        return Err(bad(
-            "--template",
-            "the template must not overwrite the program".to_string(),
-        ));
-    }
+    let template_path = super::calibrate_plan::template_path(c, output)?;
     // Planned for every parameter, so that the same poses serve any --fit.
     let groups = ChainGroups {
         geometry: true,
@@ -392,20 +359,14 @@ pub(crate) fn plan(
         super::print_json(out, &doc)?;
         return Ok(Outcome::Success);
     }
-    writeln!(
+    super::calibrate_plan::print_files(
         out,
-        "program: {} ({} poses, {} keyframes, {:.1} s with a {:.1} s dwell at each pose)",
-        output.display(),
+        output,
+        &template_path,
         planned.poses.len(),
         prog.keyframes.len(),
         prog.duration_s(),
-        c.dwell
-    )?;
-    writeln!(
-        out,
-        "template: {} (fill in x,y,z [m] at each pose, then: calibrate --fit {} -o FITTED.toml)",
-        template_path.display(),
-        template_path.display()
+        c.dwell,
     )?;
     writeln!(
         out,
