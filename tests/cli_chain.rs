@@ -387,7 +387,7 @@ fn simulate_samples_a_chain_program_through_its_fk_and_checks_its_labels() {
                 arm.tool_point_and_approach(&q).0.z
             })
             .fold(f64::INFINITY, f64::min);
-        // Every commanded state keeps the joints and the tool point above the desk.
+        // Every commanded state keeps the arm (joints, tool point, boxes) above the desk.
         assert_eq!(doc["desk"]["above_desk"], true, "{}", doc["desk"]);
         assert!(doc["desk"]["states"].as_u64().unwrap() > 100);
         let above_doc = &doc["above"][0];
@@ -775,8 +775,7 @@ fn calibrate_fit_finds_the_zeros_and_a_reversed_servo_of_an_so101() {
     ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(
-        stderr(&o)
-            .contains("keep the elbow, wrist, roll joint and tool point 0.39 m above the desk"),
+        stderr(&o).contains("tool point and links' boxes) 0.39 m above the desk"),
         "{}",
         stderr(&o)
     );

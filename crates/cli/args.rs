@@ -532,7 +532,8 @@ pub(crate) struct CalibrationArgs {
     #[arg(long, default_value_t = 3000)]
     pub candidates: usize,
 
-    /// Lowest height of the elbow, wrist and tool point in a planned pose [m].
+    /// Lowest height of the elbow, wrist and tool point in a planned pose [m] (for a chain
+    /// arm, of every point that moves: its joints, tool point and links' boxes).
     #[arg(long, default_value_t = 0.03, allow_hyphen_values = true)]
     pub clearance: f64,
 

@@ -36,15 +36,31 @@ fn all_groups() -> ChainGroups {
     }
 }
 
-/// The lowest of the elbow, wrist, roll joint and tool point at `ticks` \[m\], from the
-/// chain's frames.
+/// The lowest of the elbow, wrist, roll joint, tool point and the moving links' box
+/// corners at `ticks` \[m\], from the chain's frames and each body's corners.
 fn lowest_m(arm: &ChainArm, ticks: &[u16]) -> f64 {
     let t: [u16; CHAIN_JOINTS] = std::array::from_fn(|j| ticks[j]);
-    let f = arm.frames(&arm.angles_from_ticks(&t));
+    let q = arm.angles_from_ticks(&t);
+    let f = arm.frames(&q);
+    let jaw = arm.jaw_angle(f64::from(ticks[CHAIN_JOINTS]));
+    let corners = arm
+        .bodies()
+        .iter()
+        .zip(arm.body_boxes(&q, jaw))
+        .enumerate()
+        .filter(|&(i, _)| arm.body_moves_vertically(i))
+        .flat_map(|(_, (b, (r, c)))| {
+            let h = b.half_extents();
+            (0..8).map(move |k| {
+                let s = |bit: usize| if k >> bit & 1 == 1 { 1.0 } else { -1.0 };
+                (c + r * nalgebra::Vector3::new(s(0) * h.x, s(1) * h.y, s(2) * h.z)).z
+            })
+        });
     f.links[2..]
         .iter()
         .map(|(_, o)| o.z)
         .chain([f.tool_point().z])
+        .chain(corners)
         .fold(f64::INFINITY, f64::min)
 }
 

@@ -322,8 +322,9 @@ pub(crate) fn plan(
         } => bad(
             "--plan",
             format!(
-                "only {clear} of {drawn} random poses keep the elbow, wrist, roll joint and \
-                 tool point {} m above the desk, there and on the way from home; {wanted} \
+                "only {clear} of {drawn} random poses keep the arm (its joints from the elbow \
+                 on, tool point and links' boxes) {} m above the desk, there and on the way \
+                 from home; {wanted} \
                  are needed (draw more --candidates or lower --clearance)",
                 c.clearance
             ),

@@ -13,8 +13,10 @@ pub(crate) fn run(
 ) -> Result<Outcome, CliError> {
     let text = super::read_input(&a.urdf)?;
     let file = a.urdf.display().to_string();
-    let arm = arm::chain::import_urdf(&text, &file, a.tool_link.as_deref(), a.name.as_deref())?;
-    let toml = arm.to_toml();
+    let imported =
+        arm::chain::import_urdf_report(&text, &file, a.tool_link.as_deref(), a.name.as_deref())?;
+    let toml = imported.to_toml();
+    let arm = &imported.arm;
     let s = arm.structure();
     match &a.output {
         Some(path) => {
@@ -33,6 +35,11 @@ pub(crate) fn run(
                     "joints": arm.joints.iter().map(|j| j.name.as_str()).collect::<Vec<_>>(),
                     "tool_link": arm.tool.link,
                     "gripper": arm.gripper.as_ref().map(|g| g.name.as_str()),
+                    "bodies": arm.bodies().iter().map(|b| b.link.as_str()).collect::<Vec<_>>(),
+                    "bodies_left_out": imported.left_out.iter().map(|l| serde_json::json!({
+                        "link": l.link,
+                        "reason": l.reason.to_string(),
+                    })).collect::<Vec<_>>(),
                     "description": path.display().to_string(),
                     "written": crate::outputs::written_json(&written),
                 });
@@ -47,6 +54,9 @@ pub(crate) fn run(
                     names.join(", "),
                     arm.tool.link
                 )?;
+                for l in &imported.left_out {
+                    writeln!(out, "no body for {}: {}", l.link, l.reason)?;
+                }
                 crate::outputs::print_written(out, &written)?;
             }
         }

@@ -1,5 +1,5 @@
 //! Collisions of the Pioneer Arm: its solids from forward kinematics (the same ones the
-//! animation draws), the distance between convex solids (GJK), the state of the blocks a
+//! animation draws; a chain arm's are its links' boxes, [`chain_solids`]), the distance between convex solids (GJK), the state of the blocks a
 //! task moves and the rules each pair keeps (a clearance margin, or no contact), the
 //! bounded sweep of the commanded motion between keyframes, and the check of a whole servo
 //! program.
@@ -13,6 +13,7 @@
 //! assert!(world.violation(&arm, &[0.0; 5], 0.02).is_none());
 //! ```
 
+mod chain;
 mod check;
 mod distance;
 mod links;
@@ -20,6 +21,7 @@ mod shape;
 mod sweep;
 mod world;
 
+pub use chain::{BodySolid, chain_solids};
 pub use check::{
     Checker, Contact, GRASP_DISTANCE_M, GRASP_MARGIN_M, MoveCheck, ProgramCheck,
     SUPPORT_TOLERANCE_M, check_program,

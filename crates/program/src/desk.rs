@@ -1,15 +1,16 @@
-//! The desk check of a program: the lowest point of the arm's skeleton (its joint
-//! origins and the tool point) over every state the servos are commanded through
-//! ([`crate::commanded_states`]), for an arm whose model gives it
-//! ([`ProgramArm::skeleton_lowest_m`]: a chain arm; the Pioneer's programs are checked
+//! The desk check of a program: the lowest point of the arm (its joint origins, the tool
+//! point and the corners of its links' boxes) over every state the servos are commanded
+//! through ([`crate::commanded_states`]), for an arm whose model gives it
+//! ([`ProgramArm::lowest_point_m`]: a chain arm; the Pioneer's programs are checked
 //! against its solids by the collision crate).
 
 use serde_json::{Value, json};
 
 use crate::{Program, ProgramArm, Tick, commanded_states};
 
-/// The most commanded states the check visits (at about 0.15 µs of FK each, 1.5 s): a
-/// longer program is reported unchecked, with its count.
+/// The most commanded states the check visits (at about 0.5 µs each for the SO-101's
+/// FK and seven boxes, some seconds): a longer program is reported unchecked, with its
+/// count.
 pub const MAX_DESK_STATES: u64 = 10_000_000;
 
 /// What the desk check found.
@@ -17,8 +18,10 @@ pub const MAX_DESK_STATES: u64 = 10_000_000;
 pub enum DeskCheck {
     /// Every commanded state was measured.
     Measured {
-        /// The lowest height of a joint origin or the tool point \[m\].
+        /// The lowest height of the arm \[m\].
         lowest_m: f64,
+        /// What is there: a joint, the tool point or a body (`the wrist_link body`).
+        part: String,
         /// The keyframe that ends the move where it is (0: the first keyframe).
         keyframe: usize,
         /// The commanded state there.
@@ -38,7 +41,7 @@ impl DeskCheck {
     pub fn measure<A: ProgramArm>(program: &Program<A::Tick>, arm: &A) -> Option<DeskCheck> {
         let k = &program.keyframes;
         let first = k.first()?;
-        let lowest_at = |t: &[A::Tick; 6]| arm.skeleton_lowest_m(&t.map(Tick::to_f64));
+        let lowest_at = |t: &[A::Tick; 6]| arm.lowest_point_m(&t.map(Tick::to_f64));
         let mut best = (lowest_at(&first.ticks)?, 0usize, first.ticks);
         let states: u64 = 1 + k
             .windows(2)
@@ -58,21 +61,23 @@ impl DeskCheck {
         for (i, w) in k.windows(2).enumerate() {
             for s in commanded_states(&w[0].ticks, &w[1].ticks).iter().skip(1) {
                 if let Some(z) = lowest_at(s)
-                    && z < best.0
+                    && z.0 < best.0.0
                 {
                     best = (z, i + 1, *s);
                 }
             }
         }
+        let ((lowest_m, part), keyframe, ticks) = best;
         Some(DeskCheck::Measured {
-            lowest_m: best.0,
-            keyframe: best.1,
-            ticks: best.2.iter().map(|t| (*t).into()).collect(),
+            lowest_m,
+            part,
+            keyframe,
+            ticks: ticks.iter().map(|t| (*t).into()).collect(),
             states,
         })
     }
 
-    /// Whether every state keeps the skeleton at or above the desk (z ≥ 0).
+    /// Whether every state keeps the arm at or above the desk (z ≥ 0).
     pub fn holds(&self) -> bool {
         match self {
             DeskCheck::Measured { lowest_m, .. } => *lowest_m >= 0.0,
@@ -85,11 +90,13 @@ impl DeskCheck {
         match self {
             DeskCheck::Measured {
                 lowest_m,
+                part,
                 keyframe,
                 ticks,
                 states,
             } => json!({
                 "lowest_m": lowest_m,
+                "lowest_part": part,
                 "keyframe": keyframe,
                 "ticks": ticks,
                 "states": states,
@@ -108,19 +115,23 @@ impl DeskCheck {
         match self {
             DeskCheck::Measured {
                 lowest_m,
+                part,
                 keyframe,
                 states,
                 ..
             } if *lowest_m >= 0.0 => format!(
-                "desk: every one of the {states} commanded states keeps the joints and the tool \
-                 point above it (lowest {:.1} mm, in the move to keyframe {keyframe}, {label})",
+                "desk: every one of the {states} commanded states keeps the arm above it \
+                 (lowest {:.1} mm, {part}, in the move to keyframe {keyframe}, {label})",
                 lowest_m * 1e3
             ),
             DeskCheck::Measured {
-                lowest_m, keyframe, ..
+                lowest_m,
+                part,
+                keyframe,
+                ..
             } => format!(
-                "desk violated: a joint or the tool point goes {:.1} mm below the desk in the \
-                 move to keyframe {keyframe} ({label})",
+                "desk violated: {part} goes {:.1} mm below the desk in the move to keyframe \
+                 {keyframe} ({label})",
                 -lowest_m * 1e3
             ),
             DeskCheck::TooLong { states } => format!(

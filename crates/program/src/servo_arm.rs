@@ -82,11 +82,11 @@ pub trait ProgramArm: Sync {
     /// Where the vertical axis the arm turns about (the base's yaw, a chain's pan)
     /// crosses z = 0 \[m\]: what a side view measures its distances from.
     fn yaw_axis_xy(&self) -> [f64; 2];
-    /// The lowest height of the arm's joint origins and tool point with the servos at
-    /// `ticks` \[m\], for an arm whose programs are checked against the desk this way (a
-    /// chain arm, which has no solids yet); `None` for the Pioneer, whose programs the
-    /// collision crate checks against its solids.
-    fn skeleton_lowest_m(&self, _ticks: &[f64; SERVO_COUNT]) -> Option<f64> {
+    /// The lowest height of the arm with the servos at `ticks` \[m\] and what is there
+    /// (a joint, the tool point or a body), for an arm whose programs are checked against
+    /// the desk this way (a chain arm: its skeleton and its links' boxes); `None` for the
+    /// Pioneer, whose programs the collision crate checks against its solids and scene.
+    fn lowest_point_m(&self, _ticks: &[f64; SERVO_COUNT]) -> Option<(f64, String)> {
         None
     }
 }
@@ -179,15 +179,9 @@ impl ProgramArm for ChainArm {
         self.structure().pan_point_m()
     }
 
-    fn skeleton_lowest_m(&self, ticks: &[f64; SERVO_COUNT]) -> Option<f64> {
+    fn lowest_point_m(&self, ticks: &[f64; SERVO_COUNT]) -> Option<(f64, String)> {
         let q: [f64; CHAIN_JOINTS] = std::array::from_fn(|i| self.joints[i].servo.angle(ticks[i]));
-        let f = self.frames(&q);
-        Some(
-            f.joint_points()
-                .iter()
-                .map(|p| p.z)
-                .chain([f.tool_point().z])
-                .fold(f64::INFINITY, f64::min),
-        )
+        let (z, part) = self.lowest_point(&q, self.jaw_angle(ticks[CHAIN_JOINTS]));
+        Some((z, self.part_name(part)))
     }
 }

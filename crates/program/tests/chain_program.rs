@@ -237,14 +237,31 @@ fn a_program_names_what_changed_in_the_description_it_was_written_for() {
     assert_eq!(changed[0].now.as_deref(), Some("-1"));
 }
 
-/// The lowest joint origin or tool point of `arm` at `ticks`, from its frames.
+/// The lowest point that moves of `arm` at `ticks`: the joint origins from the elbow on,
+/// the tool point and the corners of the moving links' boxes, from its frames and boxes.
 fn lowest(arm: &ChainArm, ticks: &[u16; 6]) -> f64 {
     let t: [u16; CHAIN_JOINTS] = std::array::from_fn(|j| ticks[j]);
-    let f = arm.frames(&arm.angles_from_ticks(&t));
-    f.joint_points()
+    let q = arm.angles_from_ticks(&t);
+    let f = arm.frames(&q);
+    let boxes = arm.body_boxes(&q, arm.jaw_angle(f64::from(ticks[CHAIN_JOINTS])));
+    let corners = arm
+        .bodies()
+        .iter()
+        .zip(boxes)
+        .enumerate()
+        .filter(|&(i, _)| arm.body_moves_vertically(i))
+        .flat_map(|(_, (b, (r, c)))| {
+            let h = b.half_extents();
+            (0..8).map(move |k| {
+                let s = |bit: usize| if k >> bit & 1 == 1 { 1.0 } else { -1.0 };
+                (c + r * nalgebra::Vector3::new(s(0) * h.x, s(1) * h.y, s(2) * h.z)).z
+            })
+        });
+    f.joint_points()[2..]
         .iter()
         .map(|p| p.z)
         .chain([f.tool_point().z])
+        .chain(corners)
         .fold(f64::INFINITY, f64::min)
 }
 
@@ -276,7 +293,7 @@ fn the_desk_check_is_the_lowest_point_over_every_commanded_state() {
         .min_by(|a, b| a.0.total_cmp(&b.0))
         .unwrap();
     assert_eq!(states as usize, all.len());
-    assert_eq!(lowest_m, want);
+    assert!((lowest_m - want).abs() < 1e-15, "{lowest_m} vs {want}");
     assert_eq!(keyframe, at);
     // Random poses of the SO-101 reach below its desk: the check says so, and fails.
     assert_eq!(sim.holds(), want >= 0.0 && sim.checks.hold(None));

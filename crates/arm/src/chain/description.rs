@@ -23,6 +23,7 @@ use serde::Deserialize;
 use toml::Spanned;
 use toml_input::Vec3;
 
+use super::body::{LinkBody, MAX_BODY_EDGE_M, MAX_BODY_MASS_KG, MIN_BODY_EDGE_M};
 use super::servo::{MAX_TICK, TurnServo};
 use super::{CHAIN_JOINTS, ChainArm, ChainJoint, ToolFrame};
 use crate::error::{DescriptionError, DescriptionErrorKind as Kind};
@@ -42,6 +43,18 @@ struct RawArm {
     tool: RawTool,
     #[serde(default)]
     gripper: Option<RawJoint>,
+    #[serde(default)]
+    body: Vec<RawBody>,
+}
+
+#[derive(Deserialize)]
+#[serde(deny_unknown_fields)]
+struct RawBody {
+    link: Spanned<String>,
+    mass_kg: Spanned<f64>,
+    xyz: Spanned<Vec3>,
+    rpy: Spanned<Vec3>,
+    size: Spanned<Vec3>,
 }
 
 #[derive(Deserialize)]
@@ -197,6 +210,38 @@ impl Source<'_> {
         Ok(s.clone())
     }
 
+    fn body(&self, prefix: &str, raw: &RawBody) -> Result<LinkBody, DescriptionError> {
+        let k = |n: &str| format!("{prefix}.{n}");
+        let mass = *raw.mass_kg.get_ref();
+        if !(mass.is_finite() && mass > 0.0 && mass <= MAX_BODY_MASS_KG) {
+            return Err(self.error(
+                &k("mass_kg"),
+                &raw.mass_kg,
+                format!("must be in (0, {MAX_BODY_MASS_KG}] kg, got {mass:?}"),
+            ));
+        }
+        let size = raw.size.get_ref().0;
+        if !size
+            .iter()
+            .all(|e| (MIN_BODY_EDGE_M..=MAX_BODY_EDGE_M).contains(e))
+        {
+            return Err(self.error(
+                &k("size"),
+                &raw.size,
+                format!(
+                    "each edge must be from {MIN_BODY_EDGE_M} to {MAX_BODY_EDGE_M} m, got {size:?}"
+                ),
+            ));
+        }
+        Ok(LinkBody {
+            link: self.link_name(&k("link"), &raw.link)?,
+            mass_kg: mass,
+            xyz: self.vector(&k("xyz"), &raw.xyz, MAX_OFFSET_M, "m")?,
+            rpy: self.vector(&k("rpy"), &raw.rpy, MAX_RPY_RAD, "rad")?,
+            size,
+        })
+    }
+
     fn joint(&self, prefix: &str, raw: &RawJoint) -> Result<ChainJoint, DescriptionError> {
         let k = |n: &str| format!("{prefix}.{n}");
         let axis = self.vector(&k("axis"), &raw.axis, 1.0, "")?;
@@ -314,7 +359,11 @@ impl ChainArm {
             .map(|g| src.joint("gripper", g))
             .transpose()?;
         let base_link = src.link_name("urdf.base_link", &raw.urdf.base_link)?;
-        ChainArm::new(
+        let mut bodies = Vec::with_capacity(raw.body.len());
+        for (i, b) in raw.body.iter().enumerate() {
+            bodies.push(src.body(&format!("body[{}]", i + 1), b)?);
+        }
+        let arm = ChainArm::new(
             raw.name.into_inner(),
             raw.urdf.file,
             base_link,
@@ -327,6 +376,23 @@ impl ChainArm {
             line: Some(src.inner.line_of(raw.joint.span().start)),
             key: Some("joint".into()),
             kind: Kind::Chain(e.to_string()),
+        })?;
+        arm.with_bodies(bodies).map_err(|e| {
+            // The body named: the first whose link is refused.
+            let i = raw
+                .body
+                .iter()
+                .position(|b| e.at.contains(&format!("`{}`", b.link.get_ref())))
+                .unwrap_or(0);
+            DescriptionError {
+                file: file.to_string(),
+                line: raw
+                    .body
+                    .get(i)
+                    .map(|b| src.inner.line_of(b.link.span().start)),
+                key: Some(format!("body[{}].link", i + 1)),
+                kind: Kind::Chain(e.to_string()),
+            }
         })
     }
 
@@ -371,6 +437,15 @@ impl ChainArm {
             ("tool.xyz".to_string(), v3(&self.tool.xyz)),
             ("tool.rpy".to_string(), v3(&self.tool.rpy)),
         ]);
+        for b in self.bodies() {
+            let k = |field: &str| format!("body.{}.{field}", b.link);
+            out.extend([
+                (k("mass_kg"), format!("{:?}", b.mass_kg)),
+                (k("xyz"), v3(&b.xyz)),
+                (k("rpy"), v3(&b.rpy)),
+                (k("size"), v3(&b.size)),
+            ]);
+        }
         out.sort();
         out
     }
@@ -441,6 +516,22 @@ impl ChainArm {
         if let Some(g) = &self.gripper {
             let _ = writeln!(s, "\n[gripper]  # the jaw's joint");
             joint(&mut s, "gripper", g);
+        }
+        if !self.bodies().is_empty() {
+            let _ = writeln!(
+                s,
+                "# The links' bodies: a box fixed in each link's frame (centre xyz [m], rpy [rad],\n\
+                 # edge lengths size [m]), for the collision checks and the animation. Imported:\n\
+                 # the box of uniform density with the link's URDF mass and inertia tensor."
+            );
+        }
+        for b in self.bodies() {
+            let _ = writeln!(s, "[[body]]");
+            let _ = writeln!(s, "link = {}", q(&b.link));
+            let _ = writeln!(s, "mass_kg = {:?}", b.mass_kg);
+            let _ = writeln!(s, "xyz = {}", v3(&b.xyz));
+            let _ = writeln!(s, "rpy = {}", v3(&b.rpy));
+            let _ = writeln!(s, "size = {}\n", v3(&b.size));
         }
         s.truncate(s.trim_end().len());
         s.push('\n');

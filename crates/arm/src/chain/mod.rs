@@ -13,6 +13,7 @@
 //! with a Newton step on the exact chain, so every answer is the URDF's to 1e-9 m.
 
 mod answer;
+mod body;
 mod description;
 mod fk;
 mod ik;
@@ -24,6 +25,10 @@ pub use answer::{
     ChainDescription, ChainFkAnswer, ChainFrameAnswer, ChainGeometry, ChainIkAnswer, ChainIkBranch,
     ChainJointAnswer, ChainJointDescription,
 };
+pub use body::{
+    InertialError, LinkBody, MAX_BODY_EDGE_M, MAX_BODY_MASS_KG, MIN_BODY_DENSITY_KG_M3,
+    MIN_BODY_EDGE_M, MIN_BODY_MASS_KG,
+};
 pub use description::{as_stored_angle, is_chain_description};
 pub use fk::{ChainFrames, rpy_matrix};
 pub use ik::{
@@ -31,7 +36,9 @@ pub use ik::{
 };
 pub use servo::{MAX_TICK, TurnServo};
 pub use structure::{Structure, StructureError};
-pub use urdf::{DEFAULT_TOOL_LINK, ImportError, import_urdf};
+pub use urdf::{
+    DEFAULT_TOOL_LINK, ImportError, Imported, LeftOut, import_urdf, import_urdf_report,
+};
 
 use nalgebra::{Matrix3, Vector3};
 
@@ -72,6 +79,30 @@ pub struct ToolFrame {
     pub rpy: [f64; 3],
 }
 
+/// A point of a chain arm that can be its lowest ([`ChainArm::lowest_point`]).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LowestPart {
+    /// The tool point.
+    ToolPoint,
+    /// Joint i's origin.
+    Joint(usize),
+    /// A corner of body i (of [`ChainArm::bodies`]).
+    Body(usize),
+}
+
+/// Where a body's link is in the chain.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum BodyPlace {
+    /// The base link.
+    Base,
+    /// The child link of joint i (0-based).
+    Joint(usize),
+    /// The tool link (fixed to the last joint's child).
+    Tool,
+    /// The gripper's moving link.
+    Jaw,
+}
+
 /// A chain arm: joints, tool frame, gripper, and what the URDF was.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ChainArm {
@@ -87,6 +118,14 @@ pub struct ChainArm {
     pub tool: ToolFrame,
     /// The gripper's joint (its parent is a link of the chain), if the arm has one.
     pub gripper: Option<ChainJoint>,
+    /// The links' bodies (boxes), set by [`ChainArm::with_bodies`]; none by default.
+    bodies: Vec<LinkBody>,
+    places: Vec<BodyPlace>,
+    /// Per body: whether the desk check measures it (`body_moves_vertically`).
+    desk_checked: Vec<bool>,
+    pan_vertical: bool,
+    /// The tool point's distance from the gripper joint's axis \[m\] (0 without one).
+    jaw_radius_m: f64,
     compiled: fk::Compiled,
     structure: Structure,
     limits: [(f64, f64); CHAIN_JOINTS],
@@ -134,19 +173,208 @@ impl ChainArm {
             }
         }
         let compiled = fk::Compiled::new(&joints, &tool);
+        let pan_axis = compiled.frames(&[0.0; CHAIN_JOINTS]).axes[0];
+        // Within 1e-4 rad: the URDFs round π to 3.14159, which tilts the SO-101's pan
+        // axis by 2.7e-6 rad (a height change under a micrometre on its links).
+        let pan_vertical = pan_axis.x.hypot(pan_axis.y) <= 1e-4;
         let structure = Structure::recognise(&joints, &tool, &compiled)?;
         let limits = joints.each_ref().map(|j| j.servo.limits());
-        Ok(ChainArm {
+        let mut arm = ChainArm {
             name,
             source,
             base_link,
             joints,
             tool,
             gripper,
+            bodies: Vec::new(),
+            places: Vec::new(),
+            desk_checked: Vec::new(),
+            pan_vertical,
+            jaw_radius_m: 0.0,
             compiled,
             structure,
             limits,
-        })
+        };
+        arm.jaw_radius_m = arm.jaw_axis_distance();
+        Ok(arm)
+    }
+
+    /// The tool point's distance from the gripper joint's axis \[m\] (0 without one).
+    fn jaw_axis_distance(&self) -> f64 {
+        let Some(g) = &self.gripper else {
+            return 0.0;
+        };
+        let f = self.frames(&[0.0; CHAIN_JOINTS]);
+        let (r, p) = self.link_pose(&f, self.place_of(&g.parent).unwrap_or(BodyPlace::Base));
+        let o = p + r * Vector3::from(g.xyz);
+        let a = (r * fk::rpy_matrix(g.rpy) * Vector3::from(g.axis)).normalize();
+        let d = f.tool_point() - o;
+        (d - a * d.dot(&a)).norm()
+    }
+
+    /// The arm with these bodies (a link may have several boxes). Each body's link must be the
+    /// base link, a joint's child, the tool link or the gripper's moving link; the error
+    /// names the body that is not.
+    pub fn with_bodies(mut self, bodies: Vec<LinkBody>) -> Result<ChainArm, StructureError> {
+        let mut places = Vec::with_capacity(bodies.len());
+        for b in &bodies {
+            places.push(self.place_of(&b.link).ok_or_else(|| {
+                StructureError {
+                    at: format!("body of `{}`", b.link),
+                    reason: "not a link of the arm (the base link, a joint's child, the tool \
+                         link or the gripper's moving link)"
+                        .into(),
+                }
+            })?);
+        }
+        self.bodies = bodies;
+        self.places = places;
+        self.desk_checked = (0..self.bodies.len())
+            .map(|i| self.body_moves_vertically(i))
+            .collect();
+        Ok(self)
+    }
+
+    /// The links' bodies.
+    pub fn bodies(&self) -> &[LinkBody] {
+        &self.bodies
+    }
+
+    /// Where body `i`'s link is in the chain.
+    pub fn body_place(&self, i: usize) -> Option<BodyPlace> {
+        self.places.get(i).copied()
+    }
+
+    /// The gap between the jaws at the tool point with the gripper's joint at `jaw`
+    /// \[rad\] \[m\]: the chord the tool point sweeps turning about the jaw's axis from
+    /// the URDF's zero (the jaws closed, LeRobot's convention) to `jaw`, opening toward
+    /// the side of the zero with the larger range of the joint's limits (the SO-101's
+    /// −10°..100°: positive opens); 0 without a gripper or past closed.
+    pub fn jaw_gap_m(&self, jaw: f64) -> f64 {
+        let Some(g) = &self.gripper else {
+            return 0.0;
+        };
+        let (lo, hi) = g.servo.limits();
+        let opening = if hi.abs() >= lo.abs() { jaw } else { -jaw };
+        if opening.is_nan() || opening <= 0.0 {
+            return 0.0;
+        }
+        2.0 * self.jaw_radius_m * (opening.min(std::f64::consts::PI) / 2.0).sin()
+    }
+
+    fn place_of(&self, link: &str) -> Option<BodyPlace> {
+        if link == self.base_link {
+            return Some(BodyPlace::Base);
+        }
+        if let Some(i) = self.joints.iter().position(|j| j.child == link) {
+            return Some(BodyPlace::Joint(i));
+        }
+        if link == self.tool.link {
+            return Some(BodyPlace::Tool);
+        }
+        self.gripper
+            .as_ref()
+            .filter(|g| g.child == link)
+            .map(|_| BodyPlace::Jaw)
+    }
+
+    /// The gripper joint's angle \[rad\] at a (fractional) tick of its servo; 0 without a
+    /// gripper.
+    pub fn jaw_angle(&self, tick: f64) -> f64 {
+        self.gripper.as_ref().map_or(0.0, |g| g.servo.angle(tick))
+    }
+
+    /// Each body's box in the base frame at the angles `q` with the jaw at `jaw` \[rad\]:
+    /// (rotation, centre), in the order of [`ChainArm::bodies`].
+    pub fn body_boxes(&self, q: &ChainAngles, jaw: f64) -> Vec<(Matrix3<f64>, Vector3<f64>)> {
+        self.body_boxes_in(&self.frames(q), jaw)
+    }
+
+    fn body_boxes_in(&self, f: &ChainFrames, jaw: f64) -> Vec<(Matrix3<f64>, Vector3<f64>)> {
+        let jaw_frame = self.gripper.as_ref().map(|g| {
+            let (r, p) = self.link_pose(f, self.place_of(&g.parent).unwrap_or(BodyPlace::Base));
+            let a = Vector3::from(g.axis).normalize();
+            let turn = nalgebra::Rotation3::from_axis_angle(&nalgebra::Unit::new_unchecked(a), jaw);
+            (
+                r * fk::rpy_matrix(g.rpy) * turn.matrix(),
+                p + r * Vector3::from(g.xyz),
+            )
+        });
+        self.bodies
+            .iter()
+            .zip(&self.places)
+            .map(|(b, &place)| {
+                let (r, p) = match place {
+                    BodyPlace::Jaw => jaw_frame.unwrap_or((Matrix3::identity(), Vector3::zeros())),
+                    other => self.link_pose(f, other),
+                };
+                (r * b.rotation(), p + r * Vector3::from(b.xyz))
+            })
+            .collect()
+    }
+
+    /// Whether the height of a body changes as the arm moves: not for the base link's,
+    /// nor, when the first joint turns about the vertical (a pan), for its link's.
+    pub fn body_moves_vertically(&self, body: usize) -> bool {
+        match self.places.get(body) {
+            Some(BodyPlace::Base) | None => false,
+            Some(BodyPlace::Joint(0)) => !self.pan_is_vertical(),
+            Some(_) => true,
+        }
+    }
+
+    /// Whether the first joint turns about the vertical, within 1e-4 rad (its axis is
+    /// fixed in the base frame): then nothing on its link changes height.
+    pub fn pan_is_vertical(&self) -> bool {
+        self.pan_vertical
+    }
+
+    /// The lowest point of the arm at the angles `q` with the jaw at `jaw` \[rad\] among
+    /// the points whose height changes as it moves: the tool point, the joint origins
+    /// after the first (after the second when the first is a pan about the vertical) and
+    /// the corners of every body whose height changes
+    /// ([`ChainArm::body_moves_vertically`]); with what it is.
+    pub fn lowest_point(&self, q: &ChainAngles, jaw: f64) -> (f64, LowestPart) {
+        let f = self.frames(q);
+        let mut best = (f.tool_point().z, LowestPart::ToolPoint);
+        let fixed_joints = if self.pan_is_vertical() { 2 } else { 1 };
+        for (i, p) in f.joint_points().iter().enumerate().skip(fixed_joints) {
+            if p.z < best.0 {
+                best = (p.z, LowestPart::Joint(i));
+            }
+        }
+        if self.bodies.is_empty() {
+            return best;
+        }
+        for (i, (r, c)) in self.body_boxes_in(&f, jaw).iter().enumerate() {
+            if !self.desk_checked[i] {
+                continue;
+            }
+            // The lowest corner of a box: its centre less each half edge's drop.
+            let h = self.bodies[i].half_extents();
+            let z = c.z - (0..3).map(|k| r[(2, k)].abs() * h[k]).sum::<f64>();
+            if z < best.0 {
+                best = (z, LowestPart::Body(i));
+            }
+        }
+        best
+    }
+
+    /// The name of a [`LowestPart`] in messages.
+    pub fn part_name(&self, part: LowestPart) -> String {
+        match part {
+            LowestPart::ToolPoint => "the tool point".into(),
+            LowestPart::Joint(i) => format!("the {} joint", self.joints[i].name),
+            LowestPart::Body(i) => format!("the {} body", self.bodies[i].link),
+        }
+    }
+
+    fn link_pose(&self, f: &ChainFrames, place: BodyPlace) -> (Matrix3<f64>, Vector3<f64>) {
+        match place {
+            BodyPlace::Base | BodyPlace::Jaw => (Matrix3::identity(), Vector3::zeros()),
+            BodyPlace::Joint(i) => f.links[i],
+            BodyPlace::Tool => f.tool,
+        }
     }
 
     /// The recognised structure and its ideal model.

@@ -292,6 +292,13 @@ fn the_urdf_export_imports_to_the_same_joints() {
         assert_eq!(back.joints, arm.joints);
         assert_eq!(back.tool, arm.tool);
         assert_eq!(back.gripper, arm.gripper);
+        // The same boxes: each corner set equal to rounding.
+        assert_eq!(back.bodies().len(), arm.bodies().len());
+        for (a, b) in arm.bodies().iter().zip(back.bodies()) {
+            assert_eq!(a.link, b.link);
+            assert_relative_eq!(a.mass_kg, b.mass_kg, max_relative = 1e-12);
+            assert!(same_box(a, b), "{a:?} vs {b:?}");
+        }
         let q = [0.1, -0.2, 0.3, -0.4, 0.5];
         let expected = urdf_fk(&urdf, &arm.tool.link, &q);
         assert!((arm.tool_pose(&q).1 - expected.translation.vector).norm() < 1e-12);
@@ -473,4 +480,181 @@ fn the_tick_error_bound_is_the_sum_of_each_servos_half_tick_swing() {
         }
         assert!(worst <= bound * (1.0 + 1e-4), "{worst} > {bound}");
     }
+}
+
+/// Whether two bodies are the same box: every corner of one is a corner of the other.
+fn same_box(a: &LinkBody, b: &LinkBody) -> bool {
+    let cb = b.corners();
+    a.corners()
+        .iter()
+        .all(|p| cb.iter().any(|q| (p - q).norm() < 1e-9))
+}
+
+/// Each link's `<inertial>` read from the XML alone: (mass, origin xyz, origin rpy,
+/// [ixx, ixy, ixz, iyy, iyz, izz]).
+fn urdf_inertial(text: &str, link: &str) -> (f64, [f64; 3], [f64; 3], [f64; 6]) {
+    let doc = roxmltree::Document::parse(text).expect("XML");
+    let l = doc
+        .descendants()
+        .find(|n| n.has_tag_name("link") && n.attribute("name") == Some(link))
+        .expect("the link");
+    let i = l
+        .children()
+        .find(|c| c.has_tag_name("inertial"))
+        .expect("inertial");
+    let child = |t: &str| i.children().find(|c| c.has_tag_name(t)).expect(t);
+    let three = |s: Option<&str>| -> [f64; 3] {
+        let v: Vec<f64> = s
+            .unwrap_or("0 0 0")
+            .split_whitespace()
+            .map(|x| x.parse().expect("number"))
+            .collect();
+        [v[0], v[1], v[2]]
+    };
+    let o = child("origin");
+    let t = child("inertia");
+    let a = |k: &str| t.attribute(k).expect(k).parse::<f64>().expect("number");
+    (
+        child("mass")
+            .attribute("value")
+            .expect("mass")
+            .parse()
+            .expect("number"),
+        three(o.attribute("xyz")),
+        three(o.attribute("rpy")),
+        ["ixx", "ixy", "ixz", "iyy", "iyz", "izz"].map(a),
+    )
+}
+
+/// Every imported body, placed by the arm at random angles and jaw openings, has the
+/// URDF link's centre of mass and inertia tensor in the base frame, as the URDF's own
+/// FK (computed from the XML) places them; and each box is a solid of the link's mass
+/// and that tensor.
+#[test]
+fn the_bodies_carry_each_links_urdf_mass_centre_and_inertia() {
+    let mut rng = StdRng::seed_from_u64(7);
+    let arm = so101();
+    let names: Vec<&str> = arm.bodies().iter().map(|b| b.link.as_str()).collect();
+    assert_eq!(
+        names,
+        [
+            "base_link",
+            "shoulder_link",
+            "upper_arm_link",
+            "lower_arm_link",
+            "wrist_link",
+            "gripper_link",
+            "moving_jaw_so101_v1_link"
+        ]
+    );
+    for _ in 0..50 {
+        let q = random_q(&arm, &mut rng);
+        let jaw = rng.random_range(-0.2..=1.7);
+        let boxes = arm.body_boxes(&q, jaw);
+        for (b, (r, centre)) in arm.bodies().iter().zip(&boxes) {
+            let (mass, xyz, rpy, t) = urdf_inertial(SO101_URDF, &b.link);
+            assert_eq!(b.mass_kg, mass);
+            let mut qs = q.to_vec();
+            qs.push(jaw);
+            let link = urdf_fk(SO101_URDF, &b.link, &qs);
+            let com = link * nalgebra::Point3::from(Vector3::from(xyz));
+            assert!((centre - com.coords).norm() < 1e-12, "{}", b.link);
+            let ri = link.rotation.to_rotation_matrix().into_inner() * rpy_matrix(rpy);
+            let local =
+                nalgebra::Matrix3::new(t[0], t[1], t[2], t[1], t[3], t[4], t[2], t[4], t[5]);
+            let want = ri * local * ri.transpose();
+            let h = b.half_extents() * 2.0;
+            let (a2, b2, c2) = (h.x * h.x, h.y * h.y, h.z * h.z);
+            let principal =
+                nalgebra::Matrix3::from_diagonal(&Vector3::new(b2 + c2, a2 + c2, a2 + b2))
+                    * (mass / 12.0);
+            let got = r * principal * r.transpose();
+            assert!(
+                (got - want).norm() < 1e-9 * want.norm(),
+                "{}: {got} vs {want}",
+                b.link
+            );
+        }
+    }
+    // The SO-100's base has a placeholder inertia and no body; its other links have one.
+    let imported = import_urdf_report(SO100_URDF, "so100.urdf", Some("gripper"), Some("SO-100"))
+        .expect("SO-100");
+    assert_eq!(imported.left_out.len(), 1);
+    assert_eq!(imported.left_out[0].link, "base");
+    assert_eq!(imported.arm.bodies().len(), 6);
+}
+
+/// A description's bodies are checked: a link not of the arm, an edge of zero or over a
+/// metre, a mass of NaN are refused with the body's key and line.
+#[test]
+fn bad_bodies_in_a_description_are_located() {
+    let text = so101().to_toml();
+    for (from, to, key) in [
+        (
+            "link = \"upper_arm_link\"",
+            "link = \"elsewhere\"",
+            "body[3].link",
+        ),
+        ("mass_kg = 0.103", "mass_kg = nan", "body[3].mass_kg"),
+        ("mass_kg = 0.103", "mass_kg = 1e308", "body[3].mass_kg"),
+    ] {
+        assert!(text.contains(from), "{from}");
+        let bad = text.replacen(from, to, 1);
+        let e = ChainArm::from_toml_str(&bad, "a.toml").expect_err(to);
+        assert_eq!(e.key.as_deref(), Some(key), "{e}");
+        let line = bad.lines().position(|l| l == to).expect("the bad line") + 1;
+        assert_eq!(e.line, Some(line), "{e}");
+    }
+    let size = arm_size_line(&text, "upper_arm_link");
+    for edge in ["0.0", "1.5", "-0.1", "inf"] {
+        let bad = text.replacen(&size, &format!("size = [{edge}, 0.05, 0.04]"), 1);
+        let e = ChainArm::from_toml_str(&bad, "a.toml").expect_err(edge);
+        assert_eq!(e.key.as_deref(), Some("body[3].size"), "{e}");
+    }
+}
+
+fn arm_size_line(text: &str, link: &str) -> String {
+    let at = text.find(&format!("link = \"{link}\"")).expect("the body");
+    text[at..]
+        .lines()
+        .find(|l| l.starts_with("size = "))
+        .expect("its size")
+        .to_string()
+}
+
+/// The lowest point is the lowest of the tool point, the joint origins from the elbow on
+/// and the eight corners of each moving body, each placed by the URDF's own FK (the XML's
+/// link frames and the inertials' boxes), over random configurations.
+#[test]
+fn the_lowest_point_is_the_lowest_corner_the_urdf_places() {
+    let mut rng = StdRng::seed_from_u64(11);
+    let arm = so101();
+    assert!(arm.pan_is_vertical());
+    let mut body_lowest = 0;
+    for _ in 0..200 {
+        let q = random_q(&arm, &mut rng);
+        let jaw = rng.random_range(-0.17..=1.7);
+        let mut qs = q.to_vec();
+        qs.push(jaw);
+        let mut want = urdf_fk(SO101_URDF, &arm.tool.link, &qs).translation.z;
+        for j in &arm.joints[2..] {
+            want = want.min(urdf_fk(SO101_URDF, &j.child, &qs).translation.z);
+        }
+        for b in arm.bodies() {
+            if b.link == "base_link" || b.link == "shoulder_link" {
+                continue;
+            }
+            let link = urdf_fk(SO101_URDF, &b.link, &qs);
+            for c in b.corners() {
+                want = want.min((link * nalgebra::Point3::from(c)).z);
+            }
+        }
+        let (got, part) = arm.lowest_point(&q, jaw);
+        assert!((got - want).abs() < 1e-12, "{got} vs {want}");
+        if matches!(part, LowestPart::Body(_)) {
+            body_lowest += 1;
+        }
+    }
+    // The boxes are wider than the skeleton: they are the lowest in most poses.
+    assert!(body_lowest > 100, "{body_lowest}");
 }

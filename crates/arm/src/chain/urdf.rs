@@ -13,6 +13,7 @@ use std::fmt::Write;
 
 use nalgebra::{Matrix3, Rotation3, Vector3};
 
+use super::body::{InertialError, LinkBody};
 use super::fk::rpy_matrix;
 use super::servo::{MAX_TICK, TurnServo};
 use super::structure::StructureError;
@@ -81,15 +82,57 @@ fn servo(id: u8, lower: f64, upper: f64) -> TurnServo {
     }
 }
 
+/// A link whose body an import left out, and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct LeftOut {
+    /// The URDF link.
+    pub link: String,
+    /// Why its inertial gives no box.
+    pub reason: InertialError,
+}
+
+/// What an import made: the arm, and the links with a mass whose inertial gave no body.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Imported {
+    /// The arm, with a body for each link on the chain (and the gripper's moving link)
+    /// whose inertial gives one.
+    pub arm: ChainArm,
+    /// The links left without a body.
+    pub left_out: Vec<LeftOut>,
+}
+
+impl Imported {
+    /// The description ([`ChainArm::to_toml`]) with a comment for each body left out.
+    pub fn to_toml(&self) -> String {
+        let mut s = self.arm.to_toml();
+        for l in &self.left_out {
+            let _ = writeln!(s, "\n# No body for `{}`: {}.", l.link, l.reason);
+        }
+        s
+    }
+}
+
 /// Reads a URDF and builds the chain arm from its root link to `tool_link` (by default
 /// [`DEFAULT_TOOL_LINK`]). `file` names the source in errors and in the description;
-/// `name` is the arm's name (the URDF's robot name when `None`).
+/// `name` is the arm's name (the URDF's robot name when `None`). The links' bodies are
+/// their inertia-equivalent boxes ([`LinkBody::from_inertial`]); see
+/// [`import_urdf_report`] for the links left without one.
 pub fn import_urdf(
     text: &str,
     file: &str,
     tool_link: Option<&str>,
     name: Option<&str>,
 ) -> Result<ChainArm, ImportError> {
+    import_urdf_report(text, file, tool_link, name).map(|i| i.arm)
+}
+
+/// [`import_urdf`], with the links whose inertial gave no body.
+pub fn import_urdf_report(
+    text: &str,
+    file: &str,
+    tool_link: Option<&str>,
+    name: Option<&str>,
+) -> Result<Imported, ImportError> {
     let robot = urdf_rs::read_from_string(text).map_err(|e| ImportError::Parse {
         file: file.to_string(),
         message: e.to_string(),
@@ -206,6 +249,25 @@ pub fn import_urdf(
     for j in path.iter().copied().chain(gripper_candidate(&robot, &path)) {
         check_numbers(j).map_err(|reason| fail(format!("joint `{}`", j.name), reason))?;
     }
+    let link_of: HashMap<&str, &urdf_rs::Link> =
+        robot.links.iter().map(|l| (l.name.as_str(), l)).collect();
+    // Each link's body, in the frame of the arm link it is fixed to (its host).
+    let mut bodies = Vec::new();
+    let mut left_out = Vec::new();
+    let mut body = |link: &str, host: &str, to_host: Option<(Matrix3<f64>, Vector3<f64>)>| {
+        let Some(l) = link_of.get(link) else {
+            return;
+        };
+        match body_of(l, host, to_host) {
+            Ok(Some(b)) => bodies.push(b),
+            Ok(None) => {}
+            Err(e) => left_out.push(LeftOut {
+                link: link.to_string(),
+                reason: e,
+            }),
+        }
+    };
+    body(root, root, None);
     for j in &path {
         let (xyz, rpy) = (*j.origin.xyz, *j.origin.rpy);
         if movable(j) {
@@ -225,10 +287,15 @@ pub fn import_urdf(
                 servo: servo(joints.len() as u8 + 1, lower, upper),
             });
             parent = j.child.link.clone();
+            body(&parent, &parent, None);
         } else {
             let (r0, t0) = pending.unwrap_or((Matrix3::identity(), Vector3::zeros()));
             pending = Some((r0 * rpy_matrix(rpy), t0 + r0 * Vector3::from(xyz)));
+            body(&j.child.link, &parent, pending);
         }
+    }
+    if let Some(g) = gripper_candidate(&robot, &path) {
+        body(&g.child.link, &g.child.link, None);
     }
     let (tool_xyz, tool_rpy) = fold(&mut pending, [0.0; 3], [0.0; 3]);
     let gripper = gripper_candidate(&robot, &path).map(|j| ChainJoint {
@@ -252,12 +319,11 @@ pub fn import_urdf(
     let source = std::path::Path::new(file)
         .file_name()
         .map(|f| f.to_string_lossy().into_owned());
-    let arm =
-        ChainArm::new(name, source, root.to_string(), joints, tool, gripper).map_err(|error| {
-            ImportError::Chain {
-                file: file.to_string(),
-                error,
-            }
+    let arm = ChainArm::new(name, source, root.to_string(), joints, tool, gripper)
+        .and_then(|arm| arm.with_bodies(bodies))
+        .map_err(|error| ImportError::Chain {
+            file: file.to_string(),
+            error,
         })?;
     // What is written must read back (fixed joints folded together could reach beyond
     // a description's bounds).
@@ -268,7 +334,40 @@ pub fn import_urdf(
             e.kind.to_string(),
         )
     })?;
-    Ok(arm)
+    Ok(Imported { arm, left_out })
+}
+
+/// The inertia-equivalent box of a URDF link ([`LinkBody::from_inertial`]), carried into
+/// the frame of its host link by `to_host` (a link on fixed joints from the host); `None`
+/// for a link with no mass.
+fn body_of(
+    link: &urdf_rs::Link,
+    host: &str,
+    to_host: Option<(Matrix3<f64>, Vector3<f64>)>,
+) -> Result<Option<LinkBody>, InertialError> {
+    let i = &link.inertial;
+    let t = &i.inertia;
+    let Some(mut b) = LinkBody::from_inertial(
+        host,
+        i.mass.value,
+        *i.origin.xyz,
+        *i.origin.rpy,
+        [t.ixx, t.ixy, t.ixz, t.iyy, t.iyz, t.izz],
+    )?
+    else {
+        return Ok(None);
+    };
+    if let Some((r, p)) = to_host {
+        b.xyz = (p + r * Vector3::from(b.xyz)).into();
+        b.rpy = rpy_of(&(r * b.rotation()));
+    }
+    if b.xyz.iter().any(|x| x.abs() > 1.0) {
+        return Err(InertialError::Number(format!(
+            "its centre of mass {:?} m is not within ±1 m of its link's origin",
+            b.xyz
+        )));
+    }
+    Ok(Some(b))
 }
 
 /// Whether a joint can move (revolute or continuous).
@@ -329,9 +428,11 @@ fn check_numbers(j: &urdf_rs::Joint) -> Result<(), String> {
 }
 
 impl ChainArm {
-    /// The arm as a URDF: its links (without geometry), the five joints with the servos'
-    /// limits, the tool link on a fixed joint, and the gripper. [`import_urdf`] of it gives
-    /// this arm's joints back.
+    /// The arm as a URDF: its links with their bodies (each box as the visual and the
+    /// collision geometry, the boxes' inertia as the link's inertial), the five joints
+    /// with the servos' limits, the tool link on a fixed joint, and the gripper.
+    /// [`import_urdf`] of it gives this arm's joints back, and its bodies where a link has
+    /// one box (several become their inertia-equivalent box).
     pub fn to_urdf(&self) -> String {
         let mut s = String::new();
         let esc = |t: &str| {
@@ -344,7 +445,7 @@ impl ChainArm {
         let _ = writeln!(s, "<?xml version=\"1.0\"?>");
         let _ = writeln!(
             s,
-            "<!-- {} as pioneer-arm describes it (links without geometry) -->",
+            "<!-- {} as pioneer-arm describes it (its links' bodies as boxes) -->",
             esc(&self.name).replace("--", "- -")
         );
         let _ = writeln!(s, "<robot name=\"{}\">", esc(&self.name));
@@ -360,7 +461,64 @@ impl ChainArm {
             links.push(g.child.as_str());
         }
         for l in links {
-            let _ = writeln!(s, "  <link name=\"{}\"/>", esc(l));
+            let bodies: Vec<&LinkBody> = self.bodies().iter().filter(|b| b.link == l).collect();
+            if bodies.is_empty() {
+                let _ = writeln!(s, "  <link name=\"{}\"/>", esc(l));
+                continue;
+            }
+            let _ = writeln!(s, "  <link name=\"{}\">", esc(l));
+            // One inertial for the link: its boxes' mass, centre of mass and tensor about
+            // it (the parallel-axis theorem for each box).
+            let mass: f64 = bodies.iter().map(|b| b.mass_kg).sum();
+            let com = bodies
+                .iter()
+                .map(|b| Vector3::from(b.xyz) * b.mass_kg)
+                .sum::<Vector3<f64>>()
+                / mass;
+            let tensor = bodies
+                .iter()
+                .map(|b| {
+                    let d = Vector3::from(b.xyz) - com;
+                    b.inertia()
+                        + (Matrix3::identity() * d.norm_squared() - d * d.transpose()) * b.mass_kg
+                })
+                .sum::<Matrix3<f64>>();
+            let _ = writeln!(s, "    <inertial>");
+            let _ = writeln!(
+                s,
+                "      <origin xyz=\"{}\" rpy=\"0 0 0\"/>",
+                v(&com.into())
+            );
+            let _ = writeln!(s, "      <mass value=\"{mass:?}\"/>");
+            let _ = writeln!(
+                s,
+                "      <inertia ixx=\"{:?}\" ixy=\"{:?}\" ixz=\"{:?}\" iyy=\"{:?}\" iyz=\"{:?}\" izz=\"{:?}\"/>",
+                tensor[(0, 0)],
+                tensor[(0, 1)],
+                tensor[(0, 2)],
+                tensor[(1, 1)],
+                tensor[(1, 2)],
+                tensor[(2, 2)]
+            );
+            let _ = writeln!(s, "    </inertial>");
+            for b in bodies {
+                for tag in ["visual", "collision"] {
+                    let _ = writeln!(s, "    <{tag}>");
+                    let _ = writeln!(
+                        s,
+                        "      <origin xyz=\"{}\" rpy=\"{}\"/>",
+                        v(&b.xyz),
+                        v(&b.rpy)
+                    );
+                    let _ = writeln!(
+                        s,
+                        "      <geometry><box size=\"{}\"/></geometry>",
+                        v(&b.size)
+                    );
+                    let _ = writeln!(s, "    </{tag}>");
+                }
+            }
+            let _ = writeln!(s, "  </link>");
         }
         let joint = |s: &mut String, j: &ChainJoint| {
             let (lo, hi) = j.servo.limits();

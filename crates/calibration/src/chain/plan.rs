@@ -49,11 +49,16 @@ fn home(arm: &ChainArm) -> [u16; CHAIN_JOINTS] {
     arm.joints.each_ref().map(|j| j.servo.home)
 }
 
-/// Whether the arm at `ticks` has its elbow, wrist, roll joint and tool point at least
-/// `clearance_m` above the desk (z = 0 of the base frame).
+/// Whether the arm at `ticks`, with the gripper at its home tick, has every point whose
+/// height changes (the joints from the elbow on, the tool point and the corners of the
+/// links' bodies: [`ChainArm::lowest_point`]) at least `clearance_m` above the desk
+/// (z = 0 of the base frame).
 pub fn pose_clear(arm: &ChainArm, ticks: &[u16; CHAIN_JOINTS], clearance_m: f64) -> bool {
-    let f = arm.frames(&arm.angles_from_ticks(ticks));
-    f.links[2..].iter().all(|(_, o)| o.z >= clearance_m) && f.tool_point().z >= clearance_m
+    let jaw = arm
+        .gripper
+        .as_ref()
+        .map_or(0.0, |g| arm.jaw_angle(f64::from(g.servo.home)));
+    arm.lowest_point(&arm.angles_from_ticks(ticks), jaw).0 >= clearance_m
 }
 
 /// Whether every commanded state of the move from `a` to `b` is clear (the states the
