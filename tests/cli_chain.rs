@@ -253,9 +253,7 @@ fn every_other_command_refuses_a_chain_arm_naming_the_file_and_what_it_can_do() 
         vec!["run", "programs/stacking.csv", "--dry-run"],
         vec!["calibrate", "--port", "/dev/null"],
         vec!["emulate"],
-        vec!["animate", "programs/stacking.csv", "-o", out],
         vec!["weld", "programs/weld-line.toml", "-o", out],
-        vec!["report", "--task", "programs/stacking.toml", "-o", out],
         vec!["demo", "-o", out],
     ];
     for case in cases {
@@ -277,7 +275,8 @@ fn every_other_command_refuses_a_chain_arm_naming_the_file_and_what_it_can_do() 
         );
         assert!(
             msg.contains(
-                "calibrate --fit and --plan, describe, fk, ik, limits, reach, simulate, urdf, workspace"
+                "animate, calibrate --fit and --plan, describe, fk, ik, limits, reach, \
+                 report --program, simulate, urdf, workspace"
             ),
             "{msg}"
         );
@@ -970,4 +969,117 @@ fn limits_compares_the_so101_maps_before_and_after_a_change() {
     let o = run(&["limits", "--set", "base.min=10", "--heights", "0.02"]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("--heights"), "{}", stderr(&o));
+}
+
+/// `animate` and `report --program` draw a chain program with its links' boxes; the
+/// page's tool path and desk line are the program's, recomputed here; a task or a weld is
+/// refused for a chain arm with nothing written.
+#[test]
+fn animate_and_report_draw_a_chain_program() {
+    let arm = so101();
+    let dir = scratch("cli-chain", "animate-report");
+    let csv = dir.join("desk.csv");
+    let p = desk_program(&arm, 0.01);
+    std::fs::write(&csv, p.to_csv_for(&arm)).unwrap();
+    let gif = dir.join("a.gif");
+    let o = run(&[
+        "--arm",
+        SO101,
+        "--json",
+        "animate",
+        csv.to_str().unwrap(),
+        "--speed",
+        "4",
+        "-o",
+        gif.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let doc = json(&o);
+    let opts = report::AnimationOptions {
+        speed: 4.0,
+        ..Default::default()
+    };
+    assert_eq!(doc["frames"], report::frame_times(&p, &opts).len());
+    assert!(gif.exists() && dir.join("a-keyframes.png").exists());
+
+    let page = dir.join("page");
+    let o = run(&[
+        "--arm",
+        SO101,
+        "--json",
+        "report",
+        "--program",
+        csv.to_str().unwrap(),
+        "--speed",
+        "4",
+        "-o",
+        page.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let doc = json(&o);
+    let headline: Vec<(String, String)> = serde_json::from_value(doc["headline"].clone()).unwrap();
+    let get = |k: &str| {
+        headline
+            .iter()
+            .find(|(n, _)| n == k)
+            .map(|(_, v)| v.clone())
+            .unwrap_or_else(|| panic!("no {k} in {headline:?}"))
+    };
+    assert_eq!(get("arm"), "SO-101");
+    let trace = program::Trace::sample(&p, &arm, 100.0);
+    let length: f64 = trace
+        .samples
+        .windows(2)
+        .map(|w| (w[1].base_p_tool - w[0].base_p_tool).norm())
+        .sum();
+    assert!(
+        get("tool path").starts_with(&format!("{length:.3} m")),
+        "{}",
+        get("tool path")
+    );
+    let Some(program::DeskCheck::Measured { lowest_m, part, .. }) =
+        program::DeskCheck::measure(&p, &arm)
+    else {
+        panic!("a chain program is checked against the desk")
+    };
+    let desk = get("desk");
+    assert!(
+        desk.contains(&format!("lowest {:.1} mm, {part}", lowest_m * 1e3)),
+        "{desk}"
+    );
+    for f in [
+        "index.html",
+        "animation.gif",
+        "keyframes.png",
+        "program.csv",
+        "inputs.png",
+    ] {
+        assert!(page.join(f).exists(), "{f}");
+    }
+    // The page's program is the file, byte for byte.
+    assert_eq!(
+        std::fs::read(page.join("program.csv")).unwrap(),
+        std::fs::read(&csv).unwrap()
+    );
+    let html = std::fs::read_to_string(page.join("index.html")).unwrap();
+    assert!(html.contains("SO-101") && html.contains("desk"));
+
+    let out = dir.join("refused");
+    for flag in [
+        ["--task", "programs/stacking.toml"],
+        ["--weld", "programs/weld-line.toml"],
+    ] {
+        let o = run(&[
+            "--arm",
+            SO101,
+            "report",
+            flag[0],
+            flag[1],
+            "-o",
+            out.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains("is a chain arm"), "{}", stderr(&o));
+        assert!(!out.exists());
+    }
 }

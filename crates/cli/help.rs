@@ -100,7 +100,8 @@ pub(crate) const EXAMPLES: &[(&str, &str, bool)] = &[
         "animate",
         "pioneer-arm animate programs/stacking.csv --task programs/stacking.toml\n\
          pioneer-arm animate programs/weld-arc.csv --weld programs/weld-arc.toml\n\
-         pioneer-arm animate programs/stacking.csv --view side -o /tmp/stacking.gif",
+         pioneer-arm animate programs/stacking.csv --view side -o /tmp/stacking.gif\n\
+         pioneer-arm --arm so101.toml animate programs/so101-calibration-poses.csv --speed 10",
         true,
     ),
     (

@@ -1,10 +1,9 @@
 //! `pioneer-arm animate program.csv`: the program as a 3D animation of the arm (GIF) and a
-//! PNG strip of key frames (the paper's Figs. 7 and 9).
+//! PNG strip of key frames (the paper's Figs. 7 and 9), for the Pioneer and a chain arm.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use arm::Arm;
 use planning::pick_place::Task;
 use report::{AnimationOptions, Framing, Overlay, View};
 
@@ -76,8 +75,8 @@ fn options(a: &AnimateArgs) -> Result<AnimationOptions, CliError> {
     Ok(opts)
 }
 
-pub(crate) fn run(
-    arm: &Arm,
+pub(crate) fn run<A: report::AnimatedArm>(
+    arm: &A,
     a: &AnimateArgs,
     json: bool,
     out: &mut dyn Write,

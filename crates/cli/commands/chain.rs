@@ -1,6 +1,6 @@
 //! The commands for an arm described as a URDF chain (`--arm` naming a description with
-//! a `structure`): describe, fk, ik, urdf and workspace; every other command refuses it
-//! clearly.
+//! a `structure`): describe, fk, ik and urdf here, and the dispatch of the others it
+//! takes; every other command refuses it clearly.
 
 use std::io::Write;
 use std::path::Path;
@@ -15,8 +15,8 @@ use crate::parse;
 use crate::table::{Table, f};
 
 /// The commands a chain arm supports, as the refusal lists them.
-const SUPPORTED: &str =
-    "calibrate --fit and --plan, describe, fk, ik, limits, reach, simulate, urdf, workspace";
+const SUPPORTED: &str = "animate, calibrate --fit and --plan, describe, fk, ik, limits, reach, \
+     report --program, simulate, urdf, workspace";
 
 /// Runs `command` for the chain arm read from `path`.
 pub(crate) fn run(
@@ -33,6 +33,8 @@ pub(crate) fn run(
         Command::Urdf(a) => urdf(arm, &a, json, out),
         Command::Workspace(a) => super::chain_workspace::run(arm, &a, json, out),
         Command::Simulate(a) => super::simulate::run(arm, &a, json, out),
+        Command::Animate(a) => super::animate::run(arm, &a, json, out),
+        Command::Report(a) => super::report::run_chain(arm, &a, json, out),
         Command::Reach(a) => super::chain_reach::run(arm, &a, json, out),
         Command::Limits(a) => super::chain_limits::run(arm, &a, json, out),
         Command::Calibrate(a) => match (&a.fit, a.plan) {

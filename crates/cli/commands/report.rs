@@ -2,11 +2,12 @@
 //! numbers, the charts of the planning and simulation commands, and the animation.
 
 use std::io::Write;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use arm::Arm;
-use report::AnimationOptions;
-use report::job::{Job, page_in};
+use arm::chain::ChainArm;
+use report::job::{Job, Page, PageError, Parts, page_in, program_page};
+use report::{AnimationOptions, Overlay};
 
 use crate::Outcome;
 use crate::args::ReportArgs;
@@ -45,24 +46,96 @@ pub(crate) fn run(
         }
     };
     let name = job.name();
+    let env = crate::commands::pick_place::environment(a.scene.as_deref(), a.deck.as_deref())?;
+    let steps = job.steps();
+    write_page(a, &name, steps, json, out, |dir, opts, progress, frames| {
+        page_in(arm, job, &env, (dir, None), opts, progress, frames)
+    })
+}
+
+/// `report --program` for a chain arm: the program's page (a task or a weld is planned
+/// for the Pioneer's structure only, and refused).
+pub(crate) fn run_chain(
+    arm: &ChainArm,
+    a: &ReportArgs,
+    json: bool,
+    out: &mut dyn Write,
+) -> Result<Outcome, CliError> {
+    let path = match (&a.task, &a.weld, &a.program) {
+        (None, None, Some(p)) => p,
+        (Some(_), None, None) | (None, Some(_), None) => {
+            return Err(CliError::BadArgument {
+                flag: "--task/--weld",
+                reason: format!(
+                    "{} is a chain arm: `report` makes the page of a program for it \
+                     (--program); tasks and welds are planned for the Pioneer Arm",
+                    arm.name
+                ),
+            });
+        }
+        _ => {
+            return Err(CliError::BadArgument {
+                flag: "--task/--weld/--program",
+                reason: "give exactly one of them".to_string(),
+            });
+        }
+    };
+    let program = super::read_program(path, arm)?;
+    let name = program
+        .meta("task")
+        .map(str::to_string)
+        .unwrap_or_else(|| super::stem(path, "program"));
+    let env = crate::commands::pick_place::environment(a.scene.as_deref(), a.deck.as_deref())?;
+    let parts = Parts {
+        headline: vec![("arm".to_string(), arm.name.clone())],
+        ..Parts::default()
+    };
+    write_page(a, &name, 3, json, out, |dir, opts, progress, frames| {
+        // As the Pioneer's page of a program: the arm alone.
+        program_page(
+            arm,
+            &name,
+            &program,
+            Overlay::default(),
+            &env,
+            (dir, None),
+            opts,
+            parts,
+            progress,
+            frames,
+        )
+    })
+}
+
+/// Makes the page `page` draws into the staged directory of job `name` (`--out`, or
+/// reports/<name>/), with a progress bar of `steps`, and prints its headline and files.
+fn write_page(
+    a: &ReportArgs,
+    name: &str,
+    steps: u64,
+    json: bool,
+    out: &mut dyn Write,
+    page: impl FnOnce(
+        &Path,
+        &AnimationOptions,
+        &dyn Fn(&str),
+        &(dyn Fn(usize, usize) + Sync),
+    ) -> Result<Page, PageError>,
+) -> Result<Outcome, CliError> {
     let source = [&a.task, &a.weld, &a.program]
         .into_iter()
         .flatten()
         .next()
         .map_or_else(PathBuf::new, Clone::clone);
-    let dir = crate::outputs::side_dir(a.out.as_deref(), None, &name, &source)?;
+    let dir = crate::outputs::side_dir(a.out.as_deref(), None, name, &source)?;
     let opts = animation_options(a.speed)?;
     // The program, the charts, the animation and the page land together, or not at all.
     let mut outputs = Outputs::new();
     let staged = outputs.dir(&dir, &crate::outputs::label("the report", "--out", &dir))?;
-    let bar = crate::progress::steps(job.steps());
+    let bar = crate::progress::steps(steps);
     let step = std::sync::Mutex::new(String::new());
-    let env = crate::commands::pick_place::environment(a.scene.as_deref(), a.deck.as_deref())?;
-    let page = page_in(
-        arm,
-        job,
-        &env,
-        (&staged, None),
+    let page = page(
+        &staged,
         &opts,
         &|m| {
             if let Ok(mut s) = step.lock() {

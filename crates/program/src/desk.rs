@@ -77,6 +77,18 @@ impl DeskCheck {
         })
     }
 
+    /// The label of the keyframe that ends the move where the lowest point is, in
+    /// `program` (empty when unchecked).
+    pub fn label_in<T: Tick>(&self, program: &Program<T>) -> String {
+        match self {
+            DeskCheck::Measured { keyframe, .. } => program
+                .keyframes
+                .get(*keyframe)
+                .map_or(String::new(), |k| k.label.clone()),
+            DeskCheck::TooLong { .. } => String::new(),
+        }
+    }
+
     /// Whether every state keeps the arm at or above the desk (z ≥ 0).
     pub fn holds(&self) -> bool {
         match self {

@@ -55,13 +55,7 @@ impl Simulation {
     pub fn run<A: ProgramArm>(program: &Program<A::Tick>, arm: &A, rate_hz: f64) -> Simulation {
         let trace = Trace::sample(program, arm, rate_hz);
         let desk = DeskCheck::measure(program, arm);
-        let desk_label = match &desk {
-            Some(DeskCheck::Measured { keyframe, .. }) => program
-                .keyframes
-                .get(*keyframe)
-                .map_or(String::new(), |k| k.label.clone()),
-            _ => String::new(),
-        };
+        let desk_label = desk.as_ref().map_or(String::new(), |d| d.label_in(program));
         Simulation {
             rate_hz: Trace::rate_for(program, rate_hz),
             checks: Checks::measure(program, &trace),

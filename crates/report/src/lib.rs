@@ -25,14 +25,14 @@ pub mod weld;
 pub mod workspace;
 
 pub use animation::{
-    AnimationOptions, AnimationSummary, BASE_RADIUS_M, CAMERA_PADDING_M, Camera, CarriedObject,
-    Caster, Crossing, FINGER_THICKNESS_M, FINGER_WIDTH_M, FOREARM_SECTION_M, Framing,
-    GRASP_DISTANCE_M, GRASP_MARGIN_M, HAND_SECTION_M, HeightGuide, LABEL_PX, Link, MAX_FPS,
-    MAX_FRAMES, MAX_STRIP_FRAMES, Overlay, OverlaySim, OverlayState, PALM_SECTION_M, POINT_MARK_M,
-    Part, Polyline, SEAM_MARGIN_M, SHOULDER_OFFSET_WIDTH_M, SPEED_RANGE, STRIP_COLUMNS, Scene,
-    Shape, Solid, StripSummary, TARGET_MARGIN_M, UPPER_ARM_SECTION_M, View, WIRE_RADIUS_M,
-    WRIST_SECTION_M, animate_gif, animate_gif_with_progress, drawn_solids, fit_camera, frame_times,
-    key_frame_strip, keyframe_label, scenes, shown_span, tool_path,
+    AnimatedArm, AnimationOptions, AnimationSummary, BASE_RADIUS_M, CAMERA_PADDING_M, Camera,
+    CarriedObject, Caster, Crossing, FINGER_THICKNESS_M, FINGER_WIDTH_M, FOREARM_SECTION_M,
+    Framing, GRASP_DISTANCE_M, GRASP_MARGIN_M, HAND_SECTION_M, HeightGuide, LABEL_PX, Link,
+    MAX_FPS, MAX_FRAMES, MAX_STRIP_FRAMES, Overlay, OverlaySim, OverlayState, PALM_SECTION_M,
+    POINT_MARK_M, Part, Polyline, SEAM_MARGIN_M, SHOULDER_OFFSET_WIDTH_M, SPEED_RANGE,
+    STRIP_COLUMNS, Scene, Shape, Solid, StripSummary, TARGET_MARGIN_M, UPPER_ARM_SECTION_M, View,
+    WIRE_RADIUS_M, WRIST_SECTION_M, animate_gif, animate_gif_with_progress, drawn_solids,
+    fit_camera, frame_times, key_frame_strip, keyframe_label, scenes, shown_span, tool_path,
 };
 pub use chart::{Chart, Series, SeriesStyle};
 pub use error::ReportError;

@@ -658,3 +658,29 @@ fn the_lowest_point_is_the_lowest_corner_the_urdf_places() {
     // The boxes are wider than the skeleton: they are the lowest in most poses.
     assert!(body_lowest > 100, "{body_lowest}");
 }
+
+/// The jaw gap is the distance the tool point's place on the moving jaw travels from the
+/// jaw's zero, as the URDF's own FK of the jaw link moves it; nothing past closed.
+#[test]
+fn the_jaw_gap_is_the_chord_the_urdf_jaw_sweeps_at_the_tool_point() {
+    let arm = so101();
+    let q = [0.3, -0.4, 0.6, 0.2, -0.9];
+    let jaw_link = &arm.gripper.as_ref().expect("a gripper").child;
+    let mut qs = q.to_vec();
+    qs.push(0.0);
+    let closed = urdf_fk(SO101_URDF, jaw_link, &qs);
+    let tool = urdf_fk(SO101_URDF, &arm.tool.link, &qs).translation.vector;
+    let on_jaw = closed.inverse() * nalgebra::Point3::from(tool);
+    for jaw in [0.1, 0.5, 1.0, 1.7] {
+        qs[5] = jaw;
+        let open = urdf_fk(SO101_URDF, jaw_link, &qs) * on_jaw;
+        let want = (open.coords - tool).norm();
+        assert!((arm.jaw_gap_m(jaw) - want).abs() < 1e-12, "{jaw}");
+    }
+    assert_eq!(arm.jaw_gap_m(0.0), 0.0);
+    assert_eq!(arm.jaw_gap_m(-0.17), 0.0);
+    assert_eq!(arm.jaw_gap_m(f64::NAN), 0.0);
+    // Fully open, the SO-101's jaw is about 11 cm from the fixed one at the tool point.
+    let full = arm.jaw_gap_m(arm.gripper.as_ref().map_or(0.0, |g| g.servo.limits().1));
+    assert!((0.08..0.14).contains(&full), "{full}");
+}

@@ -10,7 +10,6 @@
 use std::borrow::Cow;
 use std::path::{Path, PathBuf};
 
-use arm::Arm;
 use plotters::backend::RGBPixel;
 use plotters::prelude::*;
 use program::Program;
@@ -22,7 +21,8 @@ use super::palette::{Palette, TRANSPARENT_INDEX};
 use super::render::{self, Caption};
 use super::strip::StripSummary;
 use super::{
-    AnimationOptions, Overlay, OverlaySim, Scene, fit_camera, frame_times, keyframe_label,
+    AnimatedArm, AnimationOptions, Overlay, OverlaySim, Scene, fit_camera, frame_times,
+    keyframe_label,
 };
 use crate::ReportError;
 
@@ -92,9 +92,9 @@ impl AnimationSummary {
 
 /// Renders `program` on `arm` (with `overlay`) as an animated GIF at `path` and returns
 /// what it wrote. The file is written only when every frame was drawn.
-pub fn animate_gif(
-    arm: &Arm,
-    program: &Program,
+pub fn animate_gif<A: AnimatedArm>(
+    arm: &A,
+    program: &Program<A::Tick>,
     overlay: &Overlay,
     opts: &AnimationOptions,
     path: &Path,
@@ -104,9 +104,9 @@ pub fn animate_gif(
 
 /// [`animate_gif`], calling `progress(frames done, frames in all)` as frames are finished
 /// (from the calling thread, in order).
-pub fn animate_gif_with_progress(
-    arm: &Arm,
-    program: &Program,
+pub fn animate_gif_with_progress<A: AnimatedArm>(
+    arm: &A,
+    program: &Program<A::Tick>,
     overlay: &Overlay,
     opts: &AnimationOptions,
     path: &Path,

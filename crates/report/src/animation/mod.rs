@@ -19,11 +19,11 @@ mod guides;
 mod mesh;
 mod overlay;
 mod palette;
+mod posed;
 mod render;
 mod scene;
 mod strip;
 
-use arm::Arm;
 use nalgebra::Vector3;
 use program::Program;
 
@@ -34,6 +34,7 @@ pub use self::guides::{Caster, HeightGuide, POINT_MARK_M};
 pub use self::overlay::{
     CarriedObject, GRASP_DISTANCE_M, GRASP_MARGIN_M, Overlay, OverlaySim, OverlayState,
 };
+pub use self::posed::AnimatedArm;
 pub use self::render::LABEL_PX;
 pub use self::scene::{Part, Polyline, Scene, Shape, Solid, TARGET_MARGIN_M, WIRE_RADIUS_M};
 pub use self::strip::{MAX_STRIP_FRAMES, STRIP_COLUMNS, StripSummary, key_frame_strip};
@@ -151,7 +152,7 @@ impl AnimationOptions {
 
     /// Why `program` cannot be animated with these options, if it cannot: more than
     /// [`MAX_FRAMES`] frames (the message says which speed would do).
-    pub fn check_program(&self, program: &Program) -> Result<(), String> {
+    pub fn check_program<T: program::Tick>(&self, program: &Program<T>) -> Result<(), String> {
         self.check()?;
         let frames = program.duration_s() / self.frame_step_s() + 1.0;
         if frames > MAX_FRAMES as f64 {
@@ -189,7 +190,7 @@ impl AnimationOptions {
 /// The span of program time an animation shows \[s\]: all of it, or, in the seam
 /// close-up of a program of more than two keyframes, from the end of its first move to
 /// the start of its last.
-pub fn shown_span(program: &Program, opts: &AnimationOptions) -> (f64, f64) {
+pub fn shown_span<T: program::Tick>(program: &Program<T>, opts: &AnimationOptions) -> (f64, f64) {
     let k = &program.keyframes;
     match (opts.framing, k.len()) {
         (Framing::Seam, n) if n > 2 => (k[1].time_s, k[n - 2].time_s),
@@ -200,7 +201,7 @@ pub fn shown_span(program: &Program, opts: &AnimationOptions) -> (f64, f64) {
 /// The program times of the frames \[s\]: the start of [`shown_span`], one frame step
 /// later, two, … (see [`AnimationOptions::frame_step_s`]) while before its end, then the
 /// end itself (for the whole program: 0, …, its duration).
-pub fn frame_times(program: &Program, opts: &AnimationOptions) -> Vec<f64> {
+pub fn frame_times<T: program::Tick>(program: &Program<T>, opts: &AnimationOptions) -> Vec<f64> {
     let (start, end) = shown_span(program, opts);
     let step = opts.frame_step_s();
     let mut times = Vec::new();
@@ -220,7 +221,7 @@ pub fn frame_times(program: &Program, opts: &AnimationOptions) -> Vec<f64> {
 
 /// The label of the keyframe that ends the move under way at `t` \[s\] (at a keyframe's
 /// time, that keyframe's), or "" for an empty program.
-pub fn keyframe_label(program: &Program, t: f64) -> &str {
+pub fn keyframe_label<T: program::Tick>(program: &Program<T>, t: f64) -> &str {
     let k = &program.keyframes;
     let i = k
         .partition_point(|f| f.time_s < t - 1e-9)
@@ -230,7 +231,12 @@ pub fn keyframe_label(program: &Program, t: f64) -> &str {
 
 /// The scenes at `times_s` (non-decreasing, program time \[s\]), stepping the overlay
 /// through them in order: the geometry a renderer is handed.
-pub fn scenes(arm: &Arm, program: &Program, overlay: &Overlay, times_s: &[f64]) -> Vec<Scene> {
+pub fn scenes<A: AnimatedArm>(
+    arm: &A,
+    program: &Program<A::Tick>,
+    overlay: &Overlay,
+    times_s: &[f64],
+) -> Vec<Scene> {
     let mut sim = OverlaySim::new(overlay);
     times_s
         .iter()
@@ -243,19 +249,13 @@ pub fn scenes(arm: &Arm, program: &Program, overlay: &Overlay, times_s: &[f64]) 
 
 /// The tool point's path through `program` \[m\]: every keyframe and, between them, one
 /// point per tick of the servo that moves most (what [`Overlay::tool_path`] draws).
-pub fn tool_path(arm: &Arm, program: &Program) -> Vec<nalgebra::Vector3<f64>> {
-    let point = |t: &[f64; 6]| {
-        let q: [f64; arm::JOINT_COUNT] = std::array::from_fn(|i| arm.joints[i].angle(t[i]));
-        arm.tool_point_and_approach(&q).0
-    };
+pub fn tool_path<A: AnimatedArm>(arm: &A, program: &Program<A::Tick>) -> Vec<Vector3<f64>> {
+    let point = |t: &[f64; 6]| arm.tool_point(t);
     let k = &program.keyframes;
-    let mut out: Vec<nalgebra::Vector3<f64>> = k
-        .first()
-        .map(|f| point(&f.ticks.map(f64::from)))
-        .into_iter()
-        .collect();
+    let ticks = |f: &program::Keyframe<A::Tick>| f.ticks.map(program::Tick::to_f64);
+    let mut out: Vec<Vector3<f64>> = k.first().map(|f| point(&ticks(f))).into_iter().collect();
     for w in k.windows(2) {
-        let (a, b) = (w[0].ticks.map(f64::from), w[1].ticks.map(f64::from));
+        let (a, b) = (ticks(&w[0]), ticks(&w[1]));
         let n = (0..5)
             .map(|j| (b[j] - a[j]).abs().ceil() as usize)
             .max()
@@ -269,13 +269,6 @@ pub fn tool_path(arm: &Arm, program: &Program) -> Vec<nalgebra::Vector3<f64>> {
     out
 }
 
-/// The parts of the gripper the seam close-up holds whole where the wire welds.
-const WELDING_PARTS: [Part; 3] = [
-    Part::Wire,
-    Part::Arm(Link::FingerMinus),
-    Part::Arm(Link::FingerPlus),
-];
-
 /// How far the seam close-up's box reaches beyond the gripper it holds \[m\].
 const GRIPPER_PADDING_M: f64 = 0.004;
 
@@ -283,9 +276,9 @@ const GRIPPER_PADDING_M: f64 = 0.004;
 /// length above it, and the wire and the fingers whole at every keyframe it
 /// shows (from the approach to the retreat); solids that cross its walls are left out
 /// (cut there, the gripper would read as flat sheets).
-fn seam_camera(
-    arm: &Arm,
-    program: &Program,
+fn seam_camera<A: AnimatedArm>(
+    arm: &A,
+    program: &Program<A::Tick>,
     overlay: &Overlay,
     seam: &[Vector3<f64>],
     view: View,
@@ -309,12 +302,15 @@ fn seam_camera(
         &k[..]
     };
     let times: Vec<f64> = shown.iter().map(|k| k.time_s).collect();
+    // The parts the close-up holds whole where the wire welds.
+    let mut welding = arm.gripper_parts();
+    welding.push(Part::Wire);
     let gripper: Vec<Vector3<f64>> = scenes(arm, program, overlay, &times)
         .iter()
         .flat_map(|s| {
             s.solids
                 .iter()
-                .filter(|w| WELDING_PARTS.contains(&w.part))
+                .filter(|w| welding.contains(&w.part))
                 .flat_map(|w| mesh::faces(&w.shape))
                 .flat_map(|f| f.points)
                 .collect::<Vec<_>>()
@@ -332,9 +328,9 @@ const CAMERA_SAMPLE_HZ: f64 = 10.0;
 /// `opts.framing` frames, fitted to the scenes at every keyframe and ten times a second
 /// of program, independent of the frame rate, so that the GIF and the strip of one
 /// program share it.
-pub fn fit_camera(
-    arm: &Arm,
-    program: &Program,
+pub fn fit_camera<A: AnimatedArm>(
+    arm: &A,
+    program: &Program<A::Tick>,
     overlay: &Overlay,
     opts: &AnimationOptions,
 ) -> Camera {

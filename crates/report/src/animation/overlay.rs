@@ -10,9 +10,10 @@
 //! T; it is released when the gap opens beyond that threshold again and then stays where
 //! it was let go (there is no gravity).
 
-use arm::{Arm, JOINT_COUNT};
 use nalgebra::{Isometry3, Translation3, UnitQuaternion, Vector3};
 use program::Program;
+
+use super::posed::AnimatedArm;
 
 /// How much wider than an object the finger gap may be for a grasp \[m\] (the fingers of a
 /// planned program close a few millimetres narrower than the object, see the task's
@@ -100,10 +101,9 @@ impl<'a> OverlaySim<'a> {
     /// Advances by one step, to servo positions `ticks` \[fractional ticks\]: grasps,
     /// carries or releases objects and extends the wire trace. Returns the new state.
     /// (Frames of a program go through [`OverlaySim::advance_to`].)
-    pub fn step(&mut self, arm: &Arm, ticks: &[f64; 6]) -> &OverlayState {
-        let q: [f64; JOINT_COUNT] = std::array::from_fn(|i| arm.joints[i].angle(ticks[i]));
-        let base_t_tool = arm.tool_pose(&q);
-        let gap = arm.gripper.gap(ticks[5]);
+    pub fn step<A: AnimatedArm>(&mut self, arm: &A, ticks: &[f64; 6]) -> &OverlayState {
+        let base_t_tool = arm.tool_frame(ticks);
+        let gap = arm.gap_m(ticks);
         let threshold = |i: usize| self.overlay.objects[i].size_m + GRASP_MARGIN_M;
         match self.state.held {
             Some(i) => {
@@ -145,12 +145,17 @@ impl<'a> OverlaySim<'a> {
     /// every keyframe of `program` after the previous time and before `t`, then `t`
     /// itself. The gripper starts and stops at keyframes, so grasps and releases happen
     /// where the program has them, whatever the frame rate.
-    pub fn advance_to(&mut self, arm: &Arm, program: &Program, t: f64) -> &OverlayState {
+    pub fn advance_to<A: AnimatedArm>(
+        &mut self,
+        arm: &A,
+        program: &Program<A::Tick>,
+        t: f64,
+    ) -> &OverlayState {
         let after = self.time_s.unwrap_or(f64::NEG_INFINITY);
         let k = &program.keyframes;
         let first = k.partition_point(|f| f.time_s <= after + 1e-12);
         for f in k[first..].iter().take_while(|f| f.time_s < t - 1e-12) {
-            let ticks = f.ticks.map(f64::from);
+            let ticks = f.ticks.map(program::Tick::to_f64);
             self.step(arm, &ticks);
         }
         self.time_s = Some(t);

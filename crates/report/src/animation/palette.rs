@@ -79,6 +79,8 @@ pub(crate) fn part_color(part: Part) -> RGBColor {
         Part::Arm(Link::Hand) => (180, 180, 192),
         Part::Arm(Link::Palm) => (215, 180, 110),
         Part::Arm(Link::FingerMinus | Link::FingerPlus) => (70, 150, 150),
+        // A chain arm's body: the colour of the Pioneer's link in its place.
+        Part::Body { like, .. } => return part_color(Part::Arm(like)),
         // The scene's boxes (a deck, a wall): a warm light grey, apart from the arm.
         Part::SceneBox => (200, 188, 165),
         // A target in its object's colour, at full brightness (a palette entry).

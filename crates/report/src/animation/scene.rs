@@ -6,10 +6,10 @@
 //! oriented by the frame of that link, so the solids follow FK exactly: a link's
 //! [`Solid::axis_ends`] are the joint points of `arm.joint_points(&q)`, and the fingertips
 //! straddle the tool point of `arm.tool_pose(&q)`. The cross-sections are not in the
-//! arm description; they are the documented constants below.
+//! arm description; they are the documented constants below. A chain arm's solids are its
+//! links' boxes, from its description ([`AnimatedArm`]).
 
-use arm::{Arm, JOINT_COUNT};
-use collision::{Link, arm_solids};
+use collision::Link;
 use nalgebra::Vector3;
 
 pub use collision::Shape;
@@ -17,6 +17,7 @@ pub use collision::Shape;
 use super::guides::{Caster, HeightGuide};
 use super::mesh::cube_edges;
 use super::overlay::{Overlay, OverlayState};
+use super::posed::AnimatedArm;
 
 /// Radius of the welding wire \[m\].
 pub const WIRE_RADIUS_M: f64 = 0.0015;
@@ -30,6 +31,14 @@ pub const TARGET_MARGIN_M: f64 = 0.002;
 pub enum Part {
     /// A solid of the arm (the two fingers share one colour).
     Arm(Link),
+    /// A body of a chain arm: its index in `ChainArm::bodies`, coloured like the
+    /// Pioneer's link in its place (the jaw like the fingers).
+    Body {
+        /// The body's index.
+        index: usize,
+        /// The Pioneer's link whose colour it takes.
+        like: Link,
+    },
     /// A pick-and-place object, by its index in [`Overlay::objects`].
     Object(usize),
     /// The welding wire held in the fingers.
@@ -104,9 +113,10 @@ impl Scene {
     /// [`OverlaySim`](super::OverlaySim)).
     ///
     /// Ticks become model angles through the calibration (`arm.joints[i].angle`), the
-    /// gripper tick a finger gap through `arm.gripper.gap`. Solids, in this order: base,
-    /// shoulder offset, upper arm, forearm, wrist, hand, palm, the two fingers (−y_T then
-    /// +y_T), the objects (in overlay order), the wire (with a stick-out), the scene's
+    /// gripper tick a finger gap through `arm.gripper.gap`. Solids, in this order: the
+    /// arm's ([`AnimatedArm::solids_at`]: the Pioneer's base, shoulder offset, upper arm,
+    /// forearm, wrist, hand, palm, the two fingers (−y_T then +y_T); a chain arm's bodies
+    /// in its description's order), the objects (in overlay order), the wire (with a stick-out), the scene's
     /// boxes; lines: the tool path, the seam, the wire-tip trace, the edges of each
     /// object's place target (12 two-point lines per target, in overlay order); guides:
     /// see [`Scene::guides`].
@@ -122,20 +132,17 @@ impl Scene {
     /// let [shoulder, elbow] = upper.axis_ends();
     /// assert_relative_eq!(elbow - shoulder, nalgebra::Vector3::z() * 0.16, epsilon = 1e-12);
     /// ```
-    pub fn at(arm: &Arm, ticks: &[f64; 6], overlay: &Overlay, state: &OverlayState) -> Scene {
-        let q: [f64; JOINT_COUNT] = std::array::from_fn(|i| arm.joints[i].angle(ticks[i]));
-        let gap = arm.gripper.gap(ticks[5]);
+    pub fn at<A: AnimatedArm>(
+        arm: &A,
+        ticks: &[f64; 6],
+        overlay: &Overlay,
+        state: &OverlayState,
+    ) -> Scene {
         // The collision checks use these very solids.
-        let (links, tool) = arm_solids(arm, &q, gap);
+        let mut solids = arm.solids_at(ticks);
+        let tool = arm.tool_frame(ticks);
         let x_t = tool.rotation * Vector3::x();
         let tool_point = tool.translation.vector;
-        let mut solids: Vec<Solid> = links
-            .iter()
-            .map(|l| Solid {
-                part: Part::Arm(l.link),
-                shape: l.shape,
-            })
-            .collect();
         for (i, (o, pose)) in overlay
             .objects
             .iter()

@@ -5,7 +5,6 @@
 
 use std::path::{Path, PathBuf};
 
-use arm::Arm;
 use plotters::prelude::*;
 use program::Program;
 use rayon::prelude::*;
@@ -14,7 +13,9 @@ use super::backdrop;
 use super::gif::draw_into;
 use super::palette::BACKGROUND;
 use super::render::Caption;
-use super::{AnimationOptions, Overlay, OverlaySim, Scene, fit_camera, frame_times, shown_span};
+use super::{
+    AnimatedArm, AnimationOptions, Overlay, OverlaySim, Scene, fit_camera, frame_times, shown_span,
+};
 use crate::ReportError;
 
 /// The most key frames in a strip.
@@ -69,9 +70,9 @@ fn spread(count: usize, n: usize) -> Vec<usize> {
 /// `opts.size` into a PNG at `path` (the same camera as [`animate_gif`](super::animate_gif)
 /// with these options; the overlay is stepped through the animation's frames up to each
 /// keyframe). The file is written only when every tile was drawn.
-pub fn key_frame_strip(
-    arm: &Arm,
-    program: &Program,
+pub fn key_frame_strip<A: AnimatedArm>(
+    arm: &A,
+    program: &Program<A::Tick>,
     overlay: &Overlay,
     opts: &AnimationOptions,
     path: &Path,

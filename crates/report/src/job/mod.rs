@@ -15,7 +15,7 @@ use planning::weld::WeldJob;
 use program::{Checks, Program, Trace};
 
 use crate::PathView;
-use crate::animation::{AnimationOptions, Overlay};
+use crate::animation::{AnimatedArm, AnimationOptions, Overlay};
 use crate::html::{HtmlReport, HtmlSection};
 
 pub use error::PageError;
@@ -24,7 +24,7 @@ pub use overlay::{task_overlay, weld_overlay};
 /// The chart size \[px\].
 const SIZE: (u32, u32) = (1000, 600);
 /// A weld's seam and the wire tip's path \[m\], drawn on the tool-path charts.
-type WeldPaths = (Vec<Vector3<f64>>, Vec<Vector3<f64>>);
+pub type WeldPaths = (Vec<Vector3<f64>>, Vec<Vector3<f64>>);
 /// Seam samples of a weld's tool-path charts.
 const SEAM_SAMPLES: usize = 400;
 
@@ -283,6 +283,69 @@ pub fn page_in(
         }
         Job::Program(p, name) => (name, p, Overlay::default()),
     };
+    let done = Parts {
+        headline,
+        sections,
+        weld_paths,
+        weld_charts_written,
+        terms,
+    };
+    program_page(
+        arm,
+        &name,
+        &program,
+        overlay,
+        env,
+        (dir, up),
+        opts,
+        done,
+        progress,
+        frames,
+    )
+}
+
+/// What a page has before its program is simulated and animated: the headline and the
+/// sections so far, a weld's paths for the tool-path charts and whether the weld charts
+/// drew the inputs already, and the terms beside the headline.
+#[derive(Default)]
+pub struct Parts {
+    /// The headline numbers so far (the arm first).
+    pub headline: Vec<(String, String)>,
+    /// The sections so far.
+    pub sections: Vec<HtmlSection>,
+    /// A weld's seam and wire-tip path.
+    pub weld_paths: Option<WeldPaths>,
+    /// Whether the inputs chart is written already.
+    pub weld_charts_written: bool,
+    /// What the headline's quantities measure.
+    pub terms: String,
+}
+
+/// The page of `program` on any arm the animation draws, named `name`, into `dir`:
+/// the program file, its simulation (the tool path, `[line]` labels and, for a chain
+/// arm, the desk at every commanded state), the charts, the animation with `overlay`
+/// (and the boxes of `env`), and `dir/index.html`, after what `parts` holds already.
+#[allow(clippy::too_many_arguments)] // each is a separate input of the page; a struct would only rename them
+pub fn program_page<A: AnimatedArm>(
+    arm: &A,
+    name: &str,
+    program: &Program<A::Tick>,
+    overlay: Overlay,
+    env: &Environment,
+    (dir, up): (&Path, Option<(String, PathBuf)>),
+    opts: &AnimationOptions,
+    parts: Parts,
+    progress: &dyn Fn(&str),
+    frames: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Page, PageError> {
+    let Parts {
+        mut headline,
+        mut sections,
+        weld_paths,
+        weld_charts_written,
+        terms,
+    } = parts;
+    let program_path = dir.join("program.csv");
     let mut overlay = overlay;
     overlay.boxes = env.fixed.iter().map(|f| f.shape).collect();
     // As `animate` frames it by default: a weld's seam in close-up.
@@ -290,11 +353,11 @@ pub fn page_in(
         framing: crate::Framing::for_overlay(&overlay),
         ..*opts
     };
-    opts.check_program(&program).map_err(PageError::Speed)?;
+    opts.check_program(program).map_err(PageError::Speed)?;
     program.write(&program_path, arm)?;
     progress(&format!("{name}: simulating"));
-    let trace = Trace::sample(&program, arm, 100.0);
-    let checks = Checks::measure(&program, &trace);
+    let trace = Trace::sample(program, arm, 100.0);
+    let checks = Checks::measure(program, &trace);
     headline.push((
         "tool path".to_string(),
         format!(
@@ -303,6 +366,11 @@ pub fn page_in(
             program.duration_s()
         ),
     ));
+    if let Some(desk) = program::DeskCheck::measure(program, arm) {
+        let line = desk.describe(&desk.label_in(program));
+        let (what, words) = line.split_once(": ").unwrap_or(("desk", line.as_str()));
+        headline.push((what.to_string(), words.to_string()));
+    }
     if let Some(w) = checks.worst_line() {
         headline.push((
             "worst straight-line deviation".to_string(),
@@ -310,7 +378,7 @@ pub fn page_in(
         ));
     }
     let mut sim = Vec::new();
-    for (file, mut chart) in crate::simulation_charts(&program, &trace, &name) {
+    for (file, mut chart) in crate::arm_simulation_charts(arm, program, &trace, name) {
         let view = match file {
             "path-side" => Some(PathView::Side),
             "path-top" => Some(PathView::Top),
@@ -329,8 +397,8 @@ pub fn page_in(
     progress(&format!("{name}: animating"));
     let gif = dir.join("animation.gif");
     let strip = dir.join("keyframes.png");
-    let a = crate::animate_gif_with_progress(arm, &program, &overlay, &opts, &gif, frames)?;
-    let k = crate::key_frame_strip(arm, &program, &overlay, &opts, &strip)?;
+    let a = crate::animate_gif_with_progress(arm, program, &overlay, &opts, &gif, frames)?;
+    let k = crate::key_frame_strip(arm, program, &overlay, &opts, &strip)?;
     headline.push((
         "animation".to_string(),
         format!(
@@ -364,9 +432,12 @@ pub fn page_in(
     let page = HtmlReport {
         title: format!("{name}: pioneer-arm report"),
         intro: if terms.is_empty() {
-            format!("Generated by pioneer-arm for {}.", arm.name)
+            format!("Generated by pioneer-arm for {}.", arm.arm_name())
         } else {
-            format!("Generated by pioneer-arm for {}.\n\n{terms}", arm.name)
+            format!(
+                "Generated by pioneer-arm for {}.\n\n{terms}",
+                arm.arm_name()
+            )
         },
         headline: headline.clone(),
         sections,
@@ -374,7 +445,7 @@ pub fn page_in(
     };
     let index = crate::write_index(&page, dir)?;
     Ok(Page {
-        name,
+        name: name.to_string(),
         index,
         headline,
         strip: PathBuf::from("keyframes.png"),
