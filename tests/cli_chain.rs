@@ -249,7 +249,6 @@ fn every_other_command_refuses_a_chain_arm_naming_the_file_and_what_it_can_do() 
     let out = dir.join("out");
     let out = out.to_str().unwrap();
     let cases: Vec<Vec<&str>> = vec![
-        vec!["pick-place", "programs/stacking.toml", "-o", out],
         vec!["run", "programs/stacking.csv", "--dry-run"],
         vec!["calibrate", "--port", "/dev/null"],
         vec!["emulate"],
@@ -275,8 +274,8 @@ fn every_other_command_refuses_a_chain_arm_naming_the_file_and_what_it_can_do() 
         );
         assert!(
             msg.contains(
-                "animate, calibrate --fit and --plan, describe, fk, ik, limits, reach, \
-                 report --program, simulate, urdf, workspace"
+                "animate, calibrate --fit and --plan, describe, fk, ik, limits, pick-place, \
+                 reach, report --program, simulate, urdf, workspace"
             ),
             "{msg}"
         );
@@ -1082,4 +1081,78 @@ fn animate_and_report_draw_a_chain_program() {
         assert!(stderr(&o).contains("is a chain arm"), "{}", stderr(&o));
         assert!(!out.exists());
     }
+}
+
+/// `pick-place` for the SO-101 writes a program that the independent program check and
+/// `simulate` pass, with the numbers it prints recomputed here; `--order auto` is refused
+/// with nothing written.
+#[test]
+fn pick_place_plans_the_so101_stacking_with_the_gripper_down() {
+    let arm = so101();
+    let dir = scratch("cli-chain", "pick-place");
+    let csv = dir.join("stack.csv");
+    let o = run(&[
+        "--arm",
+        SO101,
+        "--json",
+        "pick-place",
+        "programs/so101-pick-place.toml",
+        "-o",
+        csv.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let doc = json(&o);
+    assert_eq!(doc["holds"], true, "{doc}");
+    let p = program::Program::read(&csv, &arm).unwrap();
+    assert_eq!(doc["keyframes"], p.keyframes.len());
+    assert!((doc["cycle_time_s"].as_f64().unwrap() - p.duration_s()).abs() < 1e-12);
+    // The check of the file as written, here.
+    let text = std::fs::read_to_string(root().join("programs/so101-pick-place.toml")).unwrap();
+    let task = planning::pick_place::Task::from_toml_str(&text, "t").unwrap();
+    let env = collision::Environment {
+        mounting_plane: true,
+        fixed: Vec::new(),
+    };
+    let check = collision::check_program(
+        &arm,
+        &p,
+        &env,
+        &planning::pick_place::blocks(&task),
+        task.motion.clearance_m,
+    );
+    assert!(check.contacts.is_empty());
+    assert_eq!(doc["grasps"], 3);
+    assert_eq!(doc["checked_configurations"], check.samples);
+    let least = check
+        .moves
+        .iter()
+        .map(|m| m.margin_clearance_m)
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(doc["least_margin_clearance_m"].as_f64().unwrap(), least);
+    // simulate passes it: its [line] labels and the desk.
+    let o = run(&[
+        "--arm",
+        SO101,
+        "--json",
+        "simulate",
+        csv.to_str().unwrap(),
+        "-o",
+        dir.join("sim").to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let sim = json(&o);
+    assert_eq!(sim["desk"]["above_desk"], true);
+    let other = dir.join("auto.csv");
+    let o = run(&[
+        "--arm",
+        SO101,
+        "pick-place",
+        "programs/so101-pick-place.toml",
+        "--order",
+        "auto",
+        "-o",
+        other.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(!other.exists());
 }

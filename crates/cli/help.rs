@@ -101,7 +101,7 @@ pub(crate) const EXAMPLES: &[(&str, &str, bool)] = &[
         "pioneer-arm animate programs/stacking.csv --task programs/stacking.toml\n\
          pioneer-arm animate programs/weld-arc.csv --weld programs/weld-arc.toml\n\
          pioneer-arm animate programs/stacking.csv --view side -o /tmp/stacking.gif\n\
-         pioneer-arm --arm so101.toml animate programs/so101-calibration-poses.csv --speed 10",
+         pioneer-arm --arm so101.toml animate so101-poses.csv --speed 10",
         true,
     ),
     (

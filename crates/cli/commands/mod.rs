@@ -7,6 +7,7 @@ pub(crate) mod calibrate_plan;
 pub(crate) mod chain;
 pub(crate) mod chain_calibrate;
 pub(crate) mod chain_limits;
+pub(crate) mod chain_pick_place;
 pub(crate) mod chain_reach;
 pub(crate) mod chain_workspace;
 pub(crate) mod completions;

@@ -14,7 +14,7 @@ use crate::outputs::Outputs;
 use crate::table::{Table, f};
 
 /// The output path: `-o`, or the task file with the extension `.csv`.
-fn output_path(a: &PickPlaceArgs) -> PathBuf {
+pub(crate) fn output_path(a: &PickPlaceArgs) -> PathBuf {
     a.output
         .clone()
         .unwrap_or_else(|| a.task.with_extension("csv"))

@@ -22,12 +22,48 @@
 
 use std::ops::Range;
 
-use arm::{Arm, Ticks};
+use arm::Arm;
 use nalgebra::{Isometry3, Vector3};
-use program::Program;
+use program::{Program, Tick};
 
-use crate::sweep::sweep;
+use crate::sweep::{Swept, sweep};
 use crate::world::{Block, Clearances, Environment, Other, World};
+
+/// What the check of a program needs of an arm: its tool frame and finger gap at a
+/// keyframe's ticks, and the sweep of a move (every commanded state, and a bound between
+/// them) through a world. The Pioneer Arm's sweep splits boxes of servo positions
+/// ([`crate::sweep`]); a chain arm's bounds the motion between its states by the lever arms
+/// of its joints ([`crate::chain_sweep`]).
+pub trait CheckedArm: Sync {
+    /// The width of its ticks.
+    type Tick: Tick;
+    /// The tool frame at the ticks of the joints (the gripper's aside).
+    fn tool_at(&self, ticks: &[Self::Tick; 6]) -> Isometry3<f64>;
+    /// The finger gap at a tick of the gripper's servo \[m\].
+    fn gap_at(&self, tick: Self::Tick) -> f64;
+    /// The sweep of the commanded motion from `a` to `b` through `world`.
+    fn sweep_move(&self, world: &World<'_>, a: &[Self::Tick; 6], b: &[Self::Tick; 6]) -> Swept;
+    /// The names of its bodies by index, for messages (none for the Pioneer's links).
+    fn body_names(&self) -> Vec<String> {
+        Vec::new()
+    }
+}
+
+impl CheckedArm for Arm {
+    type Tick = u8;
+
+    fn tool_at(&self, t: &[u8; 6]) -> Isometry3<f64> {
+        self.tool_pose_from_ticks(&[t[0], t[1], t[2], t[3], t[4]])
+    }
+
+    fn gap_at(&self, tick: u8) -> f64 {
+        self.gripper.gap(f64::from(tick))
+    }
+
+    fn sweep_move(&self, world: &World<'_>, a: &[u8; 6], b: &[u8; 6]) -> Swept {
+        sweep(self, world, a, b)
+    }
+}
 
 /// How much wider than a block the finger gap may be for a grasp \[m\].
 pub const GRASP_MARGIN_M: f64 = 0.002;
@@ -169,10 +205,8 @@ struct Roles {
 }
 
 /// The tool point of keyframe `i`'s ticks.
-fn tool_point(arm: &Arm, t: &Ticks) -> Vector3<f64> {
-    arm.tool_pose_from_ticks(&[t[0], t[1], t[2], t[3], t[4]])
-        .translation
-        .vector
+fn tool_point<A: CheckedArm>(arm: &A, t: &[A::Tick; 6]) -> Vector3<f64> {
+    arm.tool_at(t).translation.vector
 }
 
 /// What a grasp or release gives the moves after it that stay in its column.
@@ -217,13 +251,13 @@ struct Standing {
 /// can check each step as it goes, or later, and [`Checker::finish`] always equals
 /// [`check_program`] of the keyframes appended.
 #[derive(Debug, Clone)]
-pub struct Checker<'a> {
-    arm: &'a Arm,
+pub struct Checker<'a, A: CheckedArm = Arm> {
+    arm: &'a A,
     env: &'a Environment,
     blocks: &'a [Block],
     margin_m: f64,
     /// The tick vectors so far, and their labels.
-    ticks: Vec<Ticks>,
+    ticks: Vec<[A::Tick; 6]>,
     labels: Vec<String>,
     /// The rules of each move (index i for the move ending at keyframe i; 0 unused).
     roles: Vec<Roles>,
@@ -241,16 +275,16 @@ pub struct Checker<'a> {
     grasps: Vec<(usize, usize)>,
 }
 
-impl<'a> Checker<'a> {
+impl<'a, A: CheckedArm> Checker<'a, A> {
     /// A check of an empty program on `arm` among `blocks` (at their start) and `env`,
     /// keeping `margin_m` from scene boxes and other blocks.
     pub fn new(
-        arm: &'a Arm,
+        arm: &'a A,
         env: &'a Environment,
         blocks: &'a [Block],
         margin_m: f64,
-    ) -> Checker<'a> {
-        let world = World::new(env, blocks);
+    ) -> Checker<'a, A> {
+        let world = World::new(env, blocks).with_body_names(arm.body_names());
         let standing = Standing {
             poses: world.poses.clone(),
             held: None,
@@ -277,7 +311,7 @@ impl<'a> Checker<'a> {
     /// whose rules became final (to be given to [`Checker::measure`]).
     pub fn extend<'k>(
         &mut self,
-        keyframes: impl IntoIterator<Item = (&'k Ticks, &'k str)>,
+        keyframes: impl IntoIterator<Item = (&'k [A::Tick; 6], &'k str)>,
     ) -> Range<usize> {
         let old = self.ticks.len();
         for (t, l) in keyframes {
@@ -292,10 +326,7 @@ impl<'a> Checker<'a> {
             // The move's end changes what is carried.
             let r = &self.roles[i];
             if r.grasped.is_some() || r.gripping.is_some() {
-                let b = self.ticks[i];
-                let tool = self
-                    .arm
-                    .tool_pose_from_ticks(&[b[0], b[1], b[2], b[3], b[4]]);
+                let tool = self.arm.tool_at(&self.ticks[i]);
                 let mut world = self.world_at(i);
                 if let Some(j) = r.grasped {
                     world.grasp(j, &tool);
@@ -379,11 +410,8 @@ impl<'a> Checker<'a> {
             return;
         }
         let arm = self.arm;
-        let (gap_a, gap_b) = (
-            arm.gripper.gap(f64::from(a[5])),
-            arm.gripper.gap(f64::from(b[5])),
-        );
-        let tool = arm.tool_pose_from_ticks(&[b[0], b[1], b[2], b[3], b[4]]);
+        let (gap_a, gap_b) = (arm.gap_at(a[5]), arm.gap_at(b[5]));
+        let tool = arm.tool_at(&b);
         match self.inferred.held {
             Some((h, tool_t_block)) => {
                 let w = self.blocks[h].size_m + GRASP_MARGIN_M;
@@ -428,7 +456,9 @@ impl<'a> Checker<'a> {
     fn world_at(&self, i: usize) -> World<'a> {
         let s = &self.standing[self.standing_at[i - 1]];
         let r = &self.roles[i];
-        let mut world = World::new(self.env, self.blocks).with_margin(self.margin_m);
+        let mut world = World::new(self.env, self.blocks)
+            .with_margin(self.margin_m)
+            .with_body_names(self.inferred.body_names.clone());
         world.poses.clone_from(&s.poses);
         world.held = s.held;
         world.gripping = r.gripping;
@@ -442,7 +472,7 @@ impl<'a> Checker<'a> {
         let world = self.world_at(i);
         let (a, b) = (self.ticks[i - 1], self.ticks[i]);
         let nb = self.blocks.len();
-        let swept = sweep(self.arm, &world, &a, &b);
+        let swept = self.arm.sweep_move(&world, &a, &b);
         let c: &Clearances = &swept.at_states;
         let label = &self.labels[i];
         let contact = c.violation.or(swept.bound.violation).map(|v| Contact {
@@ -452,7 +482,7 @@ impl<'a> Checker<'a> {
             other: world.other_name(world.other(v.other)),
             distance_m: v.distance_m,
             required_m: v.required_m,
-            ticks: v.ticks.unwrap_or(a.map(f64::from)),
+            ticks: v.ticks.unwrap_or(a.map(Tick::to_f64)),
             description: world.describe(&v),
         });
         let block_clearance_m = (0..nb)
@@ -569,7 +599,12 @@ impl<'a> Checker<'a> {
             first -= 1;
         }
         k.push((n - first) as u64);
-        k.extend(self.ticks[first..].iter().flatten().map(|&t| u64::from(t)));
+        k.extend(
+            self.ticks[first..]
+                .iter()
+                .flatten()
+                .map(|&t| u64::from(t.into())),
+        );
         k
     }
 
@@ -587,9 +622,9 @@ impl<'a> Checker<'a> {
 /// Checks `program` on `arm` among `blocks` (at their start) and `env`, keeping
 /// `margin_m` from scene boxes and other blocks: every commanded state and the motion
 /// between them (see the module documentation).
-pub fn check_program(
-    arm: &Arm,
-    program: &Program,
+pub fn check_program<A: CheckedArm>(
+    arm: &A,
+    program: &Program<A::Tick>,
     env: &Environment,
     blocks: &[Block],
     margin_m: f64,

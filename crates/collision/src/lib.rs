@@ -21,9 +21,9 @@ mod shape;
 mod sweep;
 mod world;
 
-pub use chain::{BodySolid, chain_solids};
+pub use chain::{chain_levers, chain_solids, chain_sweep};
 pub use check::{
-    Checker, Contact, GRASP_DISTANCE_M, GRASP_MARGIN_M, MoveCheck, ProgramCheck,
+    CheckedArm, Checker, Contact, GRASP_DISTANCE_M, GRASP_MARGIN_M, MoveCheck, ProgramCheck,
     SUPPORT_TOLERANCE_M, check_program,
 };
 pub use distance::{DISTANCE_TOLERANCE_M, distance, plane_clearance};

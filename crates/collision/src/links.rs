@@ -55,10 +55,19 @@ pub enum Link {
     FingerMinus,
     /// The finger on the +y_T side.
     FingerPlus,
+    /// A body of a chain arm, by its index in `ChainArm::bodies` (a chain arm's base body
+    /// is [`Link::Base`]); `grips`: it is part of the gripper (the moving jaw, or the link
+    /// that carries the fixed jaw), and like a finger may touch the block it grips.
+    Body {
+        /// The body's index.
+        index: u16,
+        /// Whether it grips.
+        grips: bool,
+    },
 }
 
 impl Link {
-    /// Every solid, in the order [`arm_solids`] returns them.
+    /// Every solid of the Pioneer Arm, in the order [`arm_solids`] returns them.
     pub const ALL: [Link; 9] = [
         Link::Base,
         Link::ShoulderOffset,
@@ -83,12 +92,17 @@ impl Link {
             Link::Palm => "palm",
             Link::FingerMinus => "finger (−y)",
             Link::FingerPlus => "finger (+y)",
+            Link::Body { grips: true, .. } => "gripper body",
+            Link::Body { .. } => "link body",
         }
     }
 
-    /// Whether it is one of the two fingers.
+    /// Whether it is one of the two fingers (or a chain arm's gripping body).
     pub fn is_finger(self) -> bool {
-        matches!(self, Link::FingerMinus | Link::FingerPlus)
+        matches!(
+            self,
+            Link::FingerMinus | Link::FingerPlus | Link::Body { grips: true, .. }
+        )
     }
 }
 

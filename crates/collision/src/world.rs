@@ -136,6 +136,8 @@ pub struct World<'a> {
     /// How far the links, the fingers and the carried block keep from every scene box and
     /// every other block \[m\].
     pub margin_m: f64,
+    /// A chain arm's bodies' names, by index ([`Link::Body`]), for messages.
+    pub body_names: Vec<String>,
 }
 
 /// How one pair of a moving body and an obstacle is checked.
@@ -286,7 +288,14 @@ impl<'a> World<'a> {
             handled: None,
             supports: Vec::new(),
             margin_m: DEFAULT_CLEARANCE_M,
+            body_names: Vec::new(),
         }
+    }
+
+    /// The same world naming a chain arm's bodies (by index) in messages.
+    pub fn with_body_names(mut self, names: Vec<String>) -> World<'a> {
+        self.body_names = names;
+        self
     }
 
     /// The same world keeping `margin_m` from scene boxes and other blocks.
@@ -396,6 +405,10 @@ impl<'a> World<'a> {
     /// The name of a moving body in messages.
     pub fn body_name(&self, b: Body) -> String {
         match b {
+            Body::Link(Link::Body { index, .. }) => self
+                .body_names
+                .get(usize::from(index))
+                .map_or_else(|| format!("body {index}"), |n| format!("the {n} body")),
             Body::Link(l) => format!("the {}", l.name()),
             Body::Carried(i) => format!("the carried object `{}`", self.blocks[i].name),
         }
@@ -441,21 +454,22 @@ impl<'a> World<'a> {
     /// they can lower nothing and break nothing.
     pub fn measure_solids(
         &self,
-        solids: &[LinkSolid; 9],
+        solids: &[LinkSolid],
         tool: &Isometry3<f64>,
         slack_m: f64,
         out: &mut Clearances,
     ) {
-        self.measure_solids_each(solids, tool, &[slack_m; 9], slack_m, out);
+        let slacks = vec![slack_m; solids.len()];
+        self.measure_solids_each(solids, tool, &slacks, slack_m, out);
     }
 
     /// [`World::measure_solids`] with a slack of its own for each solid (in the order of
     /// `solids`) and for the carried block \[m\].
     pub fn measure_solids_each(
         &self,
-        solids: &[LinkSolid; 9],
+        solids: &[LinkSolid],
         tool: &Isometry3<f64>,
-        slacks: &[f64; 9],
+        slacks: &[f64],
         carried_slack_m: f64,
         out: &mut Clearances,
     ) {

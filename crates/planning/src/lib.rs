@@ -11,6 +11,7 @@
 //!   straight lines and heights a task asks for.
 
 pub mod chain_limits;
+pub mod chain_pick_place;
 pub mod chain_reach;
 pub mod chain_workspace;
 pub mod limits;

@@ -76,7 +76,9 @@ pub(crate) fn part_color(part: Part) -> RGBColor {
         Part::Arm(Link::UpperArm) => (60, 110, 190),
         Part::Arm(Link::Forearm) => (95, 165, 230),
         Part::Arm(Link::Wrist) => (140, 95, 185),
-        Part::Arm(Link::Hand) => (180, 180, 192),
+        // A chain body is drawn as `Part::Body`, coloured by its place; as a bare link,
+        // like the hand.
+        Part::Arm(Link::Hand | Link::Body { .. }) => (180, 180, 192),
         Part::Arm(Link::Palm) => (215, 180, 110),
         Part::Arm(Link::FingerMinus | Link::FingerPlus) => (70, 150, 150),
         // A chain arm's body: the colour of the Pioneer's link in its place.

@@ -72,10 +72,11 @@ impl AnimatedArm for ChainArm {
         let q = chain_angles(self, ticks);
         chain_solids(self, &q, self.jaw_angle(ticks[CHAIN_JOINTS]))
             .into_iter()
-            .map(|s| Solid {
+            .enumerate()
+            .map(|(index, s)| Solid {
                 part: Part::Body {
-                    index: s.body,
-                    like: like(self.body_place(s.body)),
+                    index,
+                    like: like(self.body_place(index)),
                 },
                 shape: s.shape,
             })
