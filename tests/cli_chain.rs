@@ -971,8 +971,8 @@ fn limits_compares_the_so101_maps_before_and_after_a_change() {
 }
 
 /// `animate` and `report --program` draw a chain program with its links' boxes; the
-/// page's tool path and desk line are the program's, recomputed here; a task or a weld is
-/// refused for a chain arm with nothing written.
+/// page's tool path and desk line are the program's, recomputed here; `report --task`
+/// plans as `pick-place` does; a weld is refused for a chain arm with nothing written.
 #[test]
 fn animate_and_report_draw_a_chain_program() {
     let arm = so101();
@@ -1063,24 +1063,49 @@ fn animate_and_report_draw_a_chain_program() {
     let html = std::fs::read_to_string(page.join("index.html")).unwrap();
     assert!(html.contains("SO-101") && html.contains("desk"));
 
+    // A task's page: planned as `pick-place` plans it (the committed program).
+    let task_page = dir.join("task");
+    let o = run(&[
+        "--arm",
+        SO101,
+        "--json",
+        "report",
+        "--task",
+        "programs/so101-pick-place.toml",
+        "--speed",
+        "8",
+        "-o",
+        task_page.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let doc = json(&o);
+    let verdict = doc["headline"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .find(|kv| kv[0] == "verdict")
+        .unwrap()[1]
+        .as_str()
+        .unwrap()
+        .to_string();
+    assert!(verdict.starts_with("holds"), "{verdict}");
+    assert_eq!(
+        std::fs::read_to_string(task_page.join("program.csv")).unwrap(),
+        std::fs::read_to_string(root().join("programs/so101-pick-place.csv")).unwrap()
+    );
     let out = dir.join("refused");
-    for flag in [
-        ["--task", "programs/stacking.toml"],
-        ["--weld", "programs/weld-line.toml"],
-    ] {
-        let o = run(&[
-            "--arm",
-            SO101,
-            "report",
-            flag[0],
-            flag[1],
-            "-o",
-            out.to_str().unwrap(),
-        ]);
-        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-        assert!(stderr(&o).contains("is a chain arm"), "{}", stderr(&o));
-        assert!(!out.exists());
-    }
+    let o = run(&[
+        "--arm",
+        SO101,
+        "report",
+        "--weld",
+        "programs/weld-line.toml",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("is a chain arm"), "{}", stderr(&o));
+    assert!(!out.exists());
 }
 
 /// `pick-place` for the SO-101 writes a program that the independent program check and

@@ -28,6 +28,30 @@ fn stacking_program_is_regenerated_byte_for_byte() {
     );
 }
 
+/// The SO-101's stacking: what `pick-place` makes of programs/so101-pick-place.toml with
+/// programs/arms/so101.toml, byte for byte.
+#[test]
+fn the_so101_stacking_program_is_regenerated_byte_for_byte() {
+    let text = std::fs::read_to_string(root().join("programs/arms/so101.toml")).unwrap();
+    let arm = arm::chain::ChainArm::from_toml_str(&text, "so101.toml").unwrap();
+    let text = std::fs::read_to_string(root().join("programs/so101-pick-place.toml")).unwrap();
+    let task = Task::from_toml_str(&text, "programs/so101-pick-place.toml").unwrap();
+    let env = collision::Environment {
+        mounting_plane: true,
+        fixed: Vec::new(),
+    };
+    let planned =
+        planning::chain_pick_place::plan_chain(&arm, &task, &env, "so101-pick-place.toml").unwrap();
+    assert!(planned.holds(&task));
+    let committed = std::fs::read_to_string(root().join("programs/so101-pick-place.csv")).unwrap();
+    assert!(
+        planned.program.to_csv_for(&arm) == committed,
+        "programs/so101-pick-place.csv differs from what the planner makes; regenerate it \
+         with `cargo run --release -- --arm programs/arms/so101.toml pick-place \
+         programs/so101-pick-place.toml -o programs/so101-pick-place.csv`"
+    );
+}
+
 /// The wall example: the stacking task planned around programs/wall-scene.toml (what
 /// `pick-place --scene` reads), one transfer passing over the wall.
 #[test]

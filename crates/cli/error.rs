@@ -146,6 +146,10 @@ impl From<report::job::PageError> for CliError {
                 flag: "--speed",
                 reason,
             },
+            PageError::ChainPlan(e) => CliError::BadArgument {
+                flag: "--task",
+                reason: e.to_string(),
+            },
         }
     }
 }

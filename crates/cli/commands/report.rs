@@ -53,58 +53,91 @@ pub(crate) fn run(
     })
 }
 
-/// `report --program` for a chain arm: the program's page (a task or a weld is planned
-/// for the Pioneer's structure only, and refused).
+/// `report` for a chain arm: a task's page (planned with the gripper down) or a
+/// program's; a weld is planned for the Pioneer's structure only, and refused.
 pub(crate) fn run_chain(
     arm: &ChainArm,
     a: &ReportArgs,
     json: bool,
     out: &mut dyn Write,
 ) -> Result<Outcome, CliError> {
-    let path = match (&a.task, &a.weld, &a.program) {
-        (None, None, Some(p)) => p,
-        (Some(_), None, None) | (None, Some(_), None) => {
-            return Err(CliError::BadArgument {
-                flag: "--task/--weld",
-                reason: format!(
-                    "{} is a chain arm: `report` makes the page of a program for it \
-                     (--program); tasks and welds are planned for the Pioneer Arm",
-                    arm.name
-                ),
-            });
-        }
-        _ => {
-            return Err(CliError::BadArgument {
-                flag: "--task/--weld/--program",
-                reason: "give exactly one of them".to_string(),
-            });
-        }
-    };
-    let program = super::read_program(path, arm)?;
-    let name = program
-        .meta("task")
-        .map(str::to_string)
-        .unwrap_or_else(|| super::stem(path, "program"));
     let env = crate::commands::pick_place::environment(a.scene.as_deref(), a.deck.as_deref())?;
-    let parts = Parts {
-        headline: vec![("arm".to_string(), arm.name.clone())],
-        ..Parts::default()
-    };
-    write_page(a, &name, 3, json, out, |dir, opts, progress, frames| {
-        // As the Pioneer's page of a program: the arm alone.
-        program_page(
-            arm,
-            &name,
-            &program,
-            Overlay::default(),
-            &env,
-            (dir, None),
-            opts,
-            parts,
-            progress,
-            frames,
-        )
-    })
+    match (&a.task, &a.weld, &a.program) {
+        (Some(t), None, None) => {
+            let task = animate::load_task(t)?;
+            let plan =
+                planning::chain_pick_place::plan_chain(arm, &task, &env, &super::file_name(t))
+                    .map_err(|e| CliError::BadArgument {
+                        flag: "--task",
+                        reason: format!("{}: {e}", t.display()),
+                    })?;
+            let parts = Parts {
+                headline: report::job::chain_task_headline(arm, &task, &plan, &env),
+                ..Parts::default()
+            };
+            let mut overlay = report::job::task_overlay(&task);
+            overlay.tool_path = Some(report::tool_path(arm, &plan.program));
+            write_page(
+                a,
+                &task.name,
+                3,
+                json,
+                out,
+                |dir, opts, progress, frames| {
+                    program_page(
+                        arm,
+                        &task.name,
+                        &plan.program,
+                        overlay,
+                        &env,
+                        (dir, None),
+                        opts,
+                        parts,
+                        progress,
+                        frames,
+                    )
+                },
+            )
+        }
+        (None, None, Some(path)) => {
+            let program = super::read_program(path, arm)?;
+            let name = program
+                .meta("task")
+                .map(str::to_string)
+                .unwrap_or_else(|| super::stem(path, "program"));
+            let parts = Parts {
+                headline: vec![("arm".to_string(), arm.name.clone())],
+                ..Parts::default()
+            };
+            write_page(a, &name, 3, json, out, |dir, opts, progress, frames| {
+                // As the Pioneer's page of a program: the arm alone.
+                program_page(
+                    arm,
+                    &name,
+                    &program,
+                    Overlay::default(),
+                    &env,
+                    (dir, None),
+                    opts,
+                    parts,
+                    progress,
+                    frames,
+                )
+            })
+        }
+        (None, Some(_), None) => Err(CliError::BadArgument {
+            flag: "--weld",
+            reason: format!(
+                "{} is a chain arm: `report` makes the page of a task (--task) or a program \
+                 (--program) for it; welds are planned for the Pioneer Arm",
+                arm.name
+            ),
+        }),
+        _ => Err(CliError::BadArgument {
+            flag: "--task/--weld/--program",
+            reason: "give exactly one of them".to_string(),
+        }),
+    }
 }
 
 /// Makes the page `page` draws into the staged directory of job `name` (`--out`, or

@@ -10,9 +10,10 @@
 //! description ([`ChainArm::jaw_gap_m`]).
 //!
 //! - Descents and lifts are straight vertical lines within the task's line tolerance at
-//!   every commanded state (keyframes are inserted where the joint-interpolated motion
-//!   strays); they start as high as the task's clearance height where the arm reaches it
-//!   pointing down, and lower where it does not.
+//!   every commanded state and along the servos' linear path (keyframes are inserted
+//!   where the motion strays; the program's `[line]` check measures the same); they start
+//!   as high as the task's clearance height where the arm reaches it pointing down, and
+//!   lower where it does not.
 //! - A transfer is a straight move in ticks where it is clear, and otherwise goes through
 //!   the home pose; if that is not clear either, the plan fails naming what strikes what.
 //! - The whole program is checked by [`collision::check_program`], which knows only the
@@ -24,7 +25,7 @@ use collision::{
     Block, Checker, Contact, Environment, GRASP_MARGIN_M, ProgramCheck, check_program,
 };
 use nalgebra::Vector3;
-use program::{Keyframe, Program, ProgramArm, commanded_states, record_arm};
+use program::{Keyframe, Program, ProgramArm, commanded_states, distance_to_segment, record_arm};
 
 use crate::pick_place::{Task, blocks};
 
@@ -88,8 +89,9 @@ pub struct ChainPlan {
     /// Per object: the tool point's distance from its pick and its place point at the
     /// written ticks \[m\].
     pub target_errors_m: Vec<(String, f64, f64)>,
-    /// The farthest any commanded state of a descent or lift strays from its vertical
-    /// line \[m\].
+    /// The farthest a descent or lift strays from the segment between its first and last
+    /// keyframes' tool points, at its commanded states and along the servos' linear path
+    /// \[m\].
     pub max_line_deviation_m: f64,
     /// The transfers that go through the home pose (their labels).
     pub via_home: Vec<String>,
@@ -223,9 +225,36 @@ impl<'a> Builder<'a> {
         Ok(())
     }
 
+    /// How far the arm strays from the segment `a`–`b` moving from `ta` to `tb`: at every
+    /// commanded state, and along the servos' linear path between the keyframes at every
+    /// eighth of a tick of the servo that moves most (what a simulation samples lies on
+    /// that path).
+    fn stray(&self, ta: &[u16; 6], tb: &[u16; 6], a: &Vector3<f64>, b: &Vector3<f64>) -> f64 {
+        let at = |t: &[f64; 6]| distance_to_segment(&self.arm.tool_point(t), a, b);
+        let states = commanded_states(ta, tb)
+            .iter()
+            .map(|s| at(&s.map(f64::from)))
+            .fold(0.0, f64::max);
+        let (fa, fb) = (ta.map(f64::from), tb.map(f64::from));
+        let n = 8
+            * (0..CHAIN_JOINTS)
+                .map(|j| ta[j].abs_diff(tb[j]))
+                .max()
+                .unwrap_or(0)
+                .max(1) as usize;
+        (0..=n)
+            .map(|i| {
+                let f = i as f64 / n as f64;
+                at(&std::array::from_fn(|j| fa[j] + (fb[j] - fa[j]) * f))
+            })
+            .fold(states, f64::max)
+    }
+
     /// A straight vertical line from the last keyframe's tool point to `to`, with the
-    /// jaw at the last keyframe's tick: keyframes are bisected until every commanded
-    /// state lies within the line tolerance of the vertical through `to`.
+    /// jaw at the last keyframe's tick, its keyframes labelled `[line]`: keyframes on the
+    /// vertical are bisected in until every commanded state, and the servos' linear path,
+    /// lies within the line tolerance of the segment between the tool points of the
+    /// line's first and last keyframes (the program's `[line]` check).
     fn line(&mut self, to: Vector3<f64>, roll: f64, label: String) -> Result<(), ChainPickError> {
         let a = self.last();
         let jaw = a[5];
@@ -246,7 +275,9 @@ impl<'a> Builder<'a> {
             }))
         };
         let end = ticks_at(to, &a).ok_or_else(fail)?;
-        // The segments: split where a commanded state strays.
+        let end_point = self.arm.tool_point(&end.map(f64::from));
+        // The keyframes on the line (their target points and ticks): split where the
+        // motion strays.
         let mut points = vec![(from, a), (to, end)];
         for _ in 0..=MAX_LINE_DEPTH {
             let mut out = vec![points[0]];
@@ -254,14 +285,7 @@ impl<'a> Builder<'a> {
             for w in points.windows(2) {
                 let (pa, ta) = w[0];
                 let (pb, tb) = w[1];
-                let worst = commanded_states(&ta, &tb)
-                    .iter()
-                    .map(|s| {
-                        let p = self.arm.tool_point(&s.map(f64::from));
-                        (p.x - to.x).hypot(p.y - to.y)
-                    })
-                    .fold(0.0, f64::max);
-                if worst > tol {
+                if self.stray(&ta, &tb, &from, &end_point) > tol {
                     let mid = (pa + pb) / 2.0;
                     let tm = ticks_at(mid, &ta).ok_or_else(fail)?;
                     if tm != ta && tm != tb {
@@ -277,13 +301,7 @@ impl<'a> Builder<'a> {
             }
         }
         for w in points.windows(2) {
-            let worst = commanded_states(&w[0].1, &w[1].1)
-                .iter()
-                .map(|s| {
-                    let p = self.arm.tool_point(&s.map(f64::from));
-                    (p.x - to.x).hypot(p.y - to.y)
-                })
-                .fold(0.0, f64::max);
+            let worst = self.stray(&w[0].1, &w[1].1, &from, &end_point);
             if worst > tol {
                 return Err(fail());
             }

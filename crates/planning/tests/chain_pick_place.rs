@@ -45,31 +45,44 @@ fn the_shipped_task_plans_straight_lines_and_puts_every_block_where_it_goes() {
         program::Program::parse(&csv, "p.csv", &arm).unwrap(),
         plan.program
     );
-    // Every [line] move: each commanded state's tool point within the tolerance of the
-    // vertical through its object's pick or place point.
+    // Every [line] run: each commanded state's tool point within the tolerance of the
+    // segment between the run's first and last keyframes; and the program's own [line]
+    // check of a 100 Hz simulation agrees.
     let k = &plan.program.keyframes;
-    let mut lines = 0;
+    let point = |f: &program::Keyframe<u16>| arm.tool_point(&f.ticks.map(f64::from));
+    let mut runs = 0;
     let mut worst: f64 = 0.0;
-    for w in k.windows(2) {
-        if !w[1].label.ends_with("[line]") {
+    let mut i = 1;
+    while i < k.len() {
+        if !k[i].label.ends_with("[line]") {
+            i += 1;
             continue;
         }
-        lines += 1;
-        let (name, what) = w[1].label.split_once(": ").unwrap();
-        let o = task.objects.iter().find(|o| o.name == name).unwrap();
-        let end = Vector3::from(if what.contains("pick") {
-            o.pick
-        } else {
-            o.place
-        });
-        for s in commanded_states(&w[0].ticks, &w[1].ticks) {
-            let p = arm.tool_point(&s.map(f64::from));
-            worst = worst.max((p.x - end.x).hypot(p.y - end.y));
+        let start = i - 1;
+        let mut end = i;
+        while end + 1 < k.len() && k[end + 1].label.ends_with("[line]") {
+            end += 1;
         }
+        runs += 1;
+        let (a, b) = (point(&k[start]), point(&k[end]));
+        for w in k[start..=end].windows(2) {
+            for s in commanded_states(&w[0].ticks, &w[1].ticks) {
+                let p = arm.tool_point(&s.map(f64::from));
+                worst = worst.max(program::distance_to_segment(&p, &a, &b));
+            }
+        }
+        i = end + 1;
     }
-    assert!(lines >= 12, "{lines}");
-    assert!(worst <= task.motion.line_tolerance_m, "{worst}");
-    assert!((worst - plan.max_line_deviation_m).abs() < 1e-12);
+    assert_eq!(runs, 12);
+    assert!(worst <= plan.max_line_deviation_m + 1e-12, "{worst}");
+    assert!(plan.max_line_deviation_m <= task.motion.line_tolerance_m);
+    let trace = program::Trace::sample(&plan.program, &arm, 100.0);
+    let checks = program::Checks::measure(&plan.program, &trace);
+    assert_eq!(checks.lines.len(), 12);
+    let simulated = checks.worst_line().unwrap().max_deviation_m;
+    // The simulation samples the path the planner measured every eighth of a tick.
+    assert!(simulated <= plan.max_line_deviation_m + 5e-5, "{simulated}");
+    assert!(checks.hold(None), "{checks:?}");
     // One grasp per object, in order, and each block ends at its place point (within
     // the target tolerance: the ticks are quantised).
     let grasped: Vec<usize> = plan.check.grasps.iter().map(|g| g.0).collect();

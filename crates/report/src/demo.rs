@@ -13,7 +13,7 @@ use toml_input::InputError;
 
 use crate::error::ReportError;
 use crate::html::{HtmlReport, HtmlSection, write_index};
-use crate::job::{Job, Page};
+use crate::job::{Job, Page, PageError};
 
 /// The example jobs, embedded so that the demo runs from any directory.
 const STACKING: &str = include_str!("../../../programs/stacking.toml");
@@ -33,6 +33,49 @@ pub const SO101_HEIGHTS_M: [f64; 3] = [0.02, 0.05, 0.08];
 
 /// The SO-101's directory below the demo's index.
 pub const SO101_DIR: &str = "so101-workspace";
+/// The SO-101's stacking task (`programs/so101-pick-place.toml`), embedded.
+const SO101_STACKING: &str = include_str!("../../../programs/so101-pick-place.toml");
+
+/// The SO-101's stacking task: three cubes moved into a stack, the gripper down.
+pub fn so101_task() -> Result<Task, InputError> {
+    Task::from_toml_str(SO101_STACKING, "programs/so101-pick-place.toml")
+}
+
+/// The page of the SO-101's stacking `task` ([`so101_task`]: planned with the gripper
+/// down, checked, simulated and animated) in `dir`, one level below the demo's index.
+pub fn so101_stacking_page(
+    arm: &ChainArm,
+    task: &Task,
+    dir: &Path,
+    opts: &crate::AnimationOptions,
+    progress: &dyn Fn(&str),
+    frames: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Page, PageError> {
+    let env = collision::Environment {
+        mounting_plane: true,
+        fixed: Vec::new(),
+    };
+    progress(&format!("{}: planning", task.name));
+    let plan = planning::chain_pick_place::plan_chain(arm, task, &env, "so101-pick-place.toml")?;
+    let mut overlay = crate::job::task_overlay(task);
+    overlay.tool_path = Some(crate::tool_path(arm, &plan.program));
+    let parts = crate::job::Parts {
+        headline: crate::job::chain_task_headline(arm, task, &plan, &env),
+        ..crate::job::Parts::default()
+    };
+    crate::job::program_page(
+        arm,
+        &task.name,
+        &plan.program,
+        overlay,
+        &env,
+        (dir, up()),
+        opts,
+        parts,
+        progress,
+        frames,
+    )
+}
 
 /// The demo's jobs: the stacking task, the weld along a line and along an arc (the
 /// committed examples of `programs/`).
@@ -84,7 +127,7 @@ pub fn index(
     arm: &Arm,
     pages: &[Page],
     ws: &Summary,
-    so101: (&ChainArm, &ChainMap),
+    so101: (&ChainArm, &ChainMap, &Page),
     elapsed_s: f64,
     dir: &Path,
 ) -> Result<PathBuf, ReportError> {
@@ -141,7 +184,7 @@ pub fn index(
             ),
         ],
     });
-    let (chain, map) = so101;
+    let (chain, map, stacking) = so101;
     let desk = map.tops.iter().find(|t| t.accuracy_m.is_some()).map(|t| {
         PathBuf::from(SO101_DIR).join(format!(
             "accuracy-down-z{}mm.png",
@@ -164,10 +207,29 @@ pub fn index(
             PathBuf::from(SO101_DIR).join("index.html"),
         )],
     });
+    sections.push(HtmlSection {
+        heading: format!("{}: {}", chain.name, stacking.name),
+        text: format!(
+            "Three cubes moved into a stack by the {}, the gripper pointing down: poses from its closed-form IK, straight descents and lifts, the jaws' ticks from the gripper's geometry in its description, and every commanded state and the motion between them checked for collisions with its links' boxes.",
+            chain.name
+        ),
+        table: stacking.headline.iter().skip(1).cloned().collect(),
+        images: vec![PathBuf::from(&stacking.name).join(&stacking.strip)],
+        links: vec![
+            (
+                format!("the {} report: charts, animation, every number", stacking.name),
+                PathBuf::from(&stacking.name).join("index.html"),
+            ),
+            (
+                format!("the {} program (CSV)", stacking.name),
+                PathBuf::from(&stacking.name).join("program.csv"),
+            ),
+        ],
+    });
     write_index(
         &HtmlReport {
             title: "pioneer-arm demo: the paper's cases end to end".to_string(),
-            intro: "Stacking (pick and place, the paper's section 6), welding along a line and along an arc (section 7: the sweep of the gripper direction, refined by a continuous fit), and the workspace with its orientation limits, all on the embedded nominal arm description; then the SO-101, modelled from its URDF.".to_string(),
+            intro: "Stacking (pick and place, the paper's section 6), welding along a line and along an arc (section 7: the sweep of the gripper direction, refined by a continuous fit), and the workspace with its orientation limits, all on the embedded nominal arm description; then the SO-101, modelled from its URDF: its workspace and a stacking.".to_string(),
             headline: vec![
                 ("arm".to_string(), arm.name.clone()),
                 ("programs".to_string(), pages.len().to_string()),

@@ -6,6 +6,9 @@ pub enum PageError {
     /// A pick-and-place task cannot be planned.
     #[error("{0}")]
     Plan(#[from] planning::pick_place::PlanError),
+    /// A chain arm's pick-and-place task cannot be planned.
+    #[error("{0}")]
+    ChainPlan(#[from] planning::chain_pick_place::ChainPickError),
     /// A weld cannot be planned.
     #[error("{0}")]
     Weld(#[from] planning::weld::plan::WeldError),

@@ -304,6 +304,123 @@ pub fn page_in(
     )
 }
 
+/// The headline of a chain arm's pick and place `plan` of `task` among `env`, after the
+/// arm: the verdict, the cycle time, the jaws, the lines, the targets, the transfers and
+/// the clearances, as `pick-place` prints them.
+pub fn chain_task_headline(
+    arm: &arm::chain::ChainArm,
+    task: &Task,
+    plan: &planning::chain_pick_place::ChainPlan,
+    env: &Environment,
+) -> Vec<(String, String)> {
+    let mm = |d: f64| {
+        if d.is_finite() {
+            format!("{:.1} mm", d * 1e3)
+        } else {
+            "nothing near".to_string()
+        }
+    };
+    let (states, bound) = plan.least_margin_m();
+    let worst = plan
+        .target_errors_m
+        .iter()
+        .map(|(o, p, q)| (o.clone(), p.max(*q)))
+        .max_by(|x, y| x.1.total_cmp(&y.1));
+    let mut h = vec![
+        ("arm".to_string(), arm.name.clone()),
+        (
+            "verdict".to_string(),
+            if plan.holds(task) {
+                format!(
+                    "holds: every pick and place point within {:.1} mm, no contact",
+                    task.motion.target_tolerance_m * 1e3
+                )
+            } else {
+                format!(
+                    "misses its target tolerance {:.1} mm",
+                    task.motion.target_tolerance_m * 1e3
+                )
+            },
+        ),
+        (
+            "cycle time".to_string(),
+            format!("{:.3} s", plan.cycle_time_s()),
+        ),
+        (
+            "keyframes".to_string(),
+            plan.program.keyframes.len().to_string(),
+        ),
+        (
+            "straight descents and lifts within".to_string(),
+            format!("{:.3} mm", plan.max_line_deviation_m * 1e3),
+        ),
+        (
+            "jaws".to_string(),
+            format!(
+                "open at tick {}, {:.1} mm",
+                plan.jaw_open,
+                arm.jaw_gap_m(arm.jaw_angle(f64::from(plan.jaw_open))) * 1e3
+            ),
+        ),
+    ];
+    if let Some((o, e)) = worst {
+        h.push((
+            "worst tool point error at a pick or place point".to_string(),
+            format!("{:.3} mm ({o})", e * 1e3),
+        ));
+    }
+    h.push((
+        "transfers".to_string(),
+        if plan.via_home.is_empty() {
+            "straight in ticks".to_string()
+        } else {
+            format!("through home: {}", plan.via_home.join("; "))
+        },
+    ));
+    h.push((
+        "scene".to_string(),
+        if env.fixed.is_empty() {
+            "no boxes".to_string()
+        } else {
+            env.fixed
+                .iter()
+                .map(|f| format!("`{}`", f.name))
+                .collect::<Vec<_>>()
+                .join(", ")
+        },
+    ));
+    h.push((
+        "clearance margin".to_string(),
+        format!(
+            "kept: {} at the nearest commanded state, at least {} between states (margin {:.1} mm, from scene boxes and other objects)",
+            mm(states),
+            mm(bound),
+            plan.check.margin_m * 1e3
+        ),
+    ));
+    for (c, o) in plan.check.block_clearances().iter().zip(&task.objects) {
+        if let Some((d, at)) = c {
+            h.push((
+                format!("smallest clearance to {}", o.name),
+                format!("{} ({at})", mm(*d)),
+            ));
+        }
+    }
+    h.push((
+        "collision check".to_string(),
+        format!(
+            "every commanded state and the motion between them, {} configurations measured: {}",
+            plan.check.samples,
+            if plan.check.contacts.is_empty() {
+                "clear"
+            } else {
+                "contact"
+            }
+        ),
+    ));
+    h
+}
+
 /// What a page has before its program is simulated and animated: the headline and the
 /// sections so far, a weld's paths for the tool-path charts and whether the weld charts
 /// drew the inputs already, and the terms beside the headline.
