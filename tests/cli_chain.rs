@@ -252,7 +252,6 @@ fn every_other_command_refuses_a_chain_arm_naming_the_file_and_what_it_can_do() 
         vec!["run", "programs/stacking.csv", "--dry-run"],
         vec!["calibrate", "--port", "/dev/null"],
         vec!["emulate"],
-        vec!["weld", "programs/weld-line.toml", "-o", out],
         vec!["demo", "-o", out],
     ];
     for case in cases {
@@ -275,7 +274,7 @@ fn every_other_command_refuses_a_chain_arm_naming_the_file_and_what_it_can_do() 
         assert!(
             msg.contains(
                 "animate, calibrate --fit and --plan, describe, fk, ik, limits, pick-place, \
-                 reach, report --program, simulate, urdf, workspace"
+                 reach, report, simulate, urdf, weld, workspace"
             ),
             "{msg}"
         );
@@ -972,7 +971,7 @@ fn limits_compares_the_so101_maps_before_and_after_a_change() {
 
 /// `animate` and `report --program` draw a chain program with its links' boxes; the
 /// page's tool path and desk line are the program's, recomputed here; `report --task`
-/// plans as `pick-place` does; a weld is refused for a chain arm with nothing written.
+/// plans as `pick-place` does.
 #[test]
 fn animate_and_report_draw_a_chain_program() {
     let arm = so101();
@@ -1093,19 +1092,75 @@ fn animate_and_report_draw_a_chain_program() {
         std::fs::read_to_string(task_page.join("program.csv")).unwrap(),
         std::fs::read_to_string(root().join("programs/so101-pick-place.csv")).unwrap()
     );
-    let out = dir.join("refused");
+}
+
+/// `weld` for the SO-101: the program and its two charts, the JSON's numbers those of
+/// the plan; the Pioneer's θ-sweep options refused; a cone too narrow refused naming the
+/// angle needed, with nothing written.
+#[test]
+fn weld_plans_the_so101_seam_within_its_cone() {
+    let arm = so101();
+    let dir = scratch("cli-chain", "weld");
+    let csv = dir.join("w.csv");
+    let charts = dir.join("charts");
     let o = run(&[
         "--arm",
         SO101,
-        "report",
-        "--weld",
-        "programs/weld-line.toml",
+        "--json",
+        "weld",
+        "programs/so101-weld.toml",
         "-o",
-        out.to_str().unwrap(),
+        csv.to_str().unwrap(),
+        "--out",
+        charts.to_str().unwrap(),
     ]);
-    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
-    assert!(stderr(&o).contains("is a chain arm"), "{}", stderr(&o));
-    assert!(!out.exists());
+    assert!(o.status.success(), "{}", stderr(&o));
+    let doc = json(&o);
+    assert_eq!(doc["holds"], true);
+    let text = std::fs::read_to_string(root().join("programs/so101-weld.toml")).unwrap();
+    let job = planning::weld::WeldJob::from_toml_str(&text, "j").unwrap();
+    let plan = planning::chain_weld::plan_chain_weld(&arm, &job, "so101-weld.toml").unwrap();
+    assert_eq!(
+        doc["max_tip_error_m"].as_f64().unwrap(),
+        plan.max_tip_error_m
+    );
+    assert_eq!(doc["seam_states"], plan.seam_states.len());
+    assert_eq!(program::Program::read(&csv, &arm).unwrap(), {
+        let mut p = plan.program.clone();
+        p.set_meta("generator", "pioneer-arm weld so101-weld.toml");
+        p
+    });
+    for f in ["wire-tip-error.png", "wire-angle.png"] {
+        assert!(charts.join(f).exists(), "{f}");
+    }
+    let other = dir.join("other.csv");
+    let o = run(&[
+        "--arm",
+        SO101,
+        "weld",
+        "programs/so101-weld.toml",
+        "--points",
+        "-o",
+        other.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    let narrow = dir.join("narrow.toml");
+    std::fs::write(&narrow, text.replace("cone_deg = 8", "cone_deg = 2")).unwrap();
+    let o = run(&[
+        "--arm",
+        SO101,
+        "weld",
+        narrow.to_str().unwrap(),
+        "-o",
+        other.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(
+        stderr(&o).contains("widen torch.cone_deg"),
+        "{}",
+        stderr(&o)
+    );
+    assert!(!other.exists());
 }
 
 /// `pick-place` for the SO-101 writes a program that the independent program check and

@@ -172,12 +172,12 @@ fn the_demo_makes_every_report_and_links_only_what_exists() {
         "{}",
         String::from_utf8_lossy(&o.stderr)
     );
-    // The top page, three program pages, the workspace page and the SO-101's workspace
-    // and stacking pages; every page below the top one links back to it; every figure
-    // says what it shows.
+    // The top page, three program pages, the workspace page and the SO-101's workspace,
+    // stacking and weld pages; every page below the top one links back to it; every
+    // figure says what it shows.
     let pages = check_pages(&dir);
-    assert_eq!(pages.pages, 7);
-    assert_eq!(pages.with_up, 6);
+    assert_eq!(pages.pages, 8);
+    assert_eq!(pages.with_up, 7);
     assert!(pages.images.len() > 20, "{pages:?}");
     for (file, alt) in &pages.images {
         assert!(
@@ -191,8 +191,8 @@ fn the_demo_makes_every_report_and_links_only_what_exists() {
     let index = std::fs::read_to_string(dir.join("index.html")).unwrap();
     assert_eq!(
         index.matches("<table").count(),
-        7,
-        "the headline, 3 jobs, the workspace and the SO-101's workspace and stacking"
+        8,
+        "the headline, 3 jobs, the workspace and the SO-101's workspace, stacking and weld"
     );
     // The SO-101's part: its figures, its desk, its page (which links back).
     assert!(index.contains("href=\"so101-workspace/index.html\""));
@@ -203,12 +203,21 @@ fn the_demo_makes_every_report_and_links_only_what_exists() {
     // The SO-101's stacking: its page, its strip, and its program the committed one.
     assert!(index.contains("href=\"so101-stacking/index.html\""));
     assert!(index.contains("src=\"so101-stacking/keyframes.png\""));
-    let made = std::fs::read_to_string(dir.join("so101-stacking/program.csv")).unwrap();
-    let committed = std::fs::read_to_string(
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("programs/so101-pick-place.csv"),
-    )
-    .unwrap();
-    assert_eq!(made, committed);
+    for (page, program) in [
+        ("so101-stacking", "so101-pick-place.csv"),
+        ("so101-weld", "so101-weld.csv"),
+    ] {
+        assert!(index.contains(&format!("href=\"{page}/index.html\"")));
+        let made = std::fs::read_to_string(dir.join(page).join("program.csv")).unwrap();
+        let committed = std::fs::read_to_string(
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("programs")
+                .join(program),
+        )
+        .unwrap();
+        assert_eq!(made, committed, "{page}");
+    }
+    assert!(index.contains("src=\"so101-weld/keyframes.png\""));
     assert!(index.contains("href=\"workspace/reach-map.txt\""));
     let ws = std::fs::read_to_string(dir.join("workspace/index.html")).unwrap();
     assert!(ws.contains("href=\"reach-map.txt\""));

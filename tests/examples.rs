@@ -52,6 +52,25 @@ fn the_so101_stacking_program_is_regenerated_byte_for_byte() {
     );
 }
 
+/// The SO-101's weld: what `weld` makes of programs/so101-weld.toml with
+/// programs/arms/so101.toml, byte for byte.
+#[test]
+fn the_so101_weld_program_is_regenerated_byte_for_byte() {
+    let text = std::fs::read_to_string(root().join("programs/arms/so101.toml")).unwrap();
+    let arm = arm::chain::ChainArm::from_toml_str(&text, "so101.toml").unwrap();
+    let text = std::fs::read_to_string(root().join("programs/so101-weld.toml")).unwrap();
+    let job = planning::weld::WeldJob::from_toml_str(&text, "programs/so101-weld.toml").unwrap();
+    let planned = planning::chain_weld::plan_chain_weld(&arm, &job, "so101-weld.toml").unwrap();
+    assert!(planned.holds(&job));
+    let committed = std::fs::read_to_string(root().join("programs/so101-weld.csv")).unwrap();
+    assert!(
+        planned.program.to_csv_for(&arm) == committed,
+        "programs/so101-weld.csv differs from what the planner makes; regenerate it with \
+         `cargo run --release -- --arm programs/arms/so101.toml weld programs/so101-weld.toml \
+         -o programs/so101-weld.csv --no-charts`"
+    );
+}
+
 /// The wall example: the stacking task planned around programs/wall-scene.toml (what
 /// `pick-place --scene` reads), one transfer passing over the wall.
 #[test]

@@ -150,6 +150,10 @@ impl From<report::job::PageError> for CliError {
                 flag: "--task",
                 reason: e.to_string(),
             },
+            PageError::ChainWeld(e) => CliError::BadArgument {
+                flag: "--weld",
+                reason: e.to_string(),
+            },
         }
     }
 }

@@ -16,7 +16,7 @@ use crate::table::{Table, f};
 
 /// The commands a chain arm supports, as the refusal lists them.
 const SUPPORTED: &str = "animate, calibrate --fit and --plan, describe, fk, ik, limits, \
-     pick-place, reach, report --program, simulate, urdf, workspace";
+     pick-place, reach, report, simulate, urdf, weld, workspace";
 
 /// Runs `command` for the chain arm read from `path`.
 pub(crate) fn run(
@@ -36,6 +36,7 @@ pub(crate) fn run(
         Command::Animate(a) => super::animate::run(arm, &a, json, out),
         Command::Report(a) => super::report::run_chain(arm, &a, json, out),
         Command::PickPlace(a) => super::chain_pick_place::run(arm, &a, json, out),
+        Command::Weld(a) => super::chain_weld::run(arm, &a, json, out),
         Command::Reach(a) => super::chain_reach::run(arm, &a, json, out),
         Command::Limits(a) => super::chain_limits::run(arm, &a, json, out),
         Command::Calibrate(a) => match (&a.fit, a.plan) {

@@ -1,6 +1,7 @@
 //! `pioneer-arm demo`: the paper's cases end to end on the embedded arm — stacking, a weld
 //! along a line and along an arc, each planned, simulated, charted and animated; the
-//! workspace report; the SO-101's workspace and stacking; and one page linking them all.
+//! workspace report; the SO-101's workspace, stacking and weld; and one page linking them
+//! all.
 
 use std::io::Write;
 use std::time::Instant;
@@ -15,9 +16,9 @@ use crate::commands::workspace;
 use crate::error::CliError;
 use crate::outputs::Outputs;
 
-/// Steps of the demo (three jobs, the workspace, the SO-101's workspace and stacking, the
-/// index).
-const STEPS: usize = 7;
+/// Steps of the demo (three jobs, the workspace, the SO-101's workspace, stacking and
+/// weld, the index).
+const STEPS: usize = 8;
 
 pub(crate) fn run(
     arm: &Arm,
@@ -111,40 +112,59 @@ pub(crate) fn run(
     bar.set_position(5);
     bar.set_message("the SO-101's stacking");
     let task = report::demo::so101_task()?;
-    let step = std::sync::Mutex::new(String::new());
-    let stacking = report::demo::so101_stacking_page(
-        &so101,
-        &task,
-        &out_dir.join(&task.name),
-        &opts,
-        &|m| {
+    let weld_job = report::demo::so101_weld_job()?;
+    let mut so101_pages = Vec::new();
+    for which in 0..2 {
+        let step = std::sync::Mutex::new(String::new());
+        let progress = |m: &str| {
             if let Ok(mut s) = step.lock() {
                 *s = m.to_string();
             }
             bar.set_message(m.to_string());
-        },
-        &|done, all| {
+        };
+        let frames = |done: usize, all: usize| {
             if let Ok(s) = step.lock() {
                 bar.set_message(format!("{s} {done}/{all} frames"));
             }
-        },
-    );
-    let mut stacking = match outputs.check(stacking.map_err(CliError::from)) {
-        Ok(p) => p,
-        Err(e) => {
-            bar.finish_and_clear();
-            return Err(e);
-        }
-    };
-    stacking.index = outputs.dest(&stacking.index);
-    bar.set_position(6);
+        };
+        let page = if which == 0 {
+            report::demo::so101_stacking_page(
+                &so101,
+                &task,
+                &out_dir.join(&task.name),
+                &opts,
+                &progress,
+                &frames,
+            )
+        } else {
+            bar.set_position(6);
+            report::demo::so101_weld_page(
+                &so101,
+                &weld_job,
+                &out_dir.join(&weld_job.name),
+                &opts,
+                &progress,
+                &frames,
+            )
+        };
+        let mut page = match outputs.check(page.map_err(CliError::from)) {
+            Ok(p) => p,
+            Err(e) => {
+                bar.finish_and_clear();
+                return Err(e);
+            }
+        };
+        page.index = outputs.dest(&page.index);
+        so101_pages.push(page);
+    }
+    bar.set_position(7);
     bar.set_message("index");
     let elapsed = started.elapsed().as_secs_f64();
     let index = report::demo::index(
         arm,
         &pages,
         &ws.analysis.map.summary(),
-        (&so101, &so101_map, &stacking),
+        (&so101, &so101_map, &so101_pages),
         elapsed,
         &out_dir,
     );
@@ -166,7 +186,7 @@ pub(crate) fn run(
                 "index": a.out.join(report::demo::SO101_DIR).join("index.html").display().to_string(),
                 "map": &so101_map,
             },
-            "so101_stacking": stacking.to_json(),
+            "so101_pages": so101_pages.iter().map(Page::to_json).collect::<Vec<_>>(),
             "elapsed_s": elapsed,
             "written": crate::outputs::written_json(&written),
         });
@@ -186,7 +206,9 @@ pub(crate) fn run(
             .join("index.html")
             .display()
     )?;
-    writeln!(out, "{}: {}", stacking.name, stacking.index.display())?;
+    for p in &so101_pages {
+        writeln!(out, "{}: {}", p.name, p.index.display())?;
+    }
     writeln!(out, "demo: {} ({elapsed:.1} s)", index.display())?;
     crate::outputs::print_written(out, &written)?;
     Ok(Outcome::Success)

@@ -9,6 +9,7 @@ pub(crate) mod chain_calibrate;
 pub(crate) mod chain_limits;
 pub(crate) mod chain_pick_place;
 pub(crate) mod chain_reach;
+pub(crate) mod chain_weld;
 pub(crate) mod chain_workspace;
 pub(crate) mod completions;
 pub(crate) mod demo;

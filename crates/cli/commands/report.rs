@@ -53,8 +53,8 @@ pub(crate) fn run(
     })
 }
 
-/// `report` for a chain arm: a task's page (planned with the gripper down) or a
-/// program's; a weld is planned for the Pioneer's structure only, and refused.
+/// `report` for a chain arm: a task's page (planned with the gripper down), a weld's
+/// (the wire along the roll axis, within the job's cone) or a program's.
 pub(crate) fn run_chain(
     arm: &ChainArm,
     a: &ReportArgs,
@@ -125,14 +125,31 @@ pub(crate) fn run_chain(
                 )
             })
         }
-        (None, Some(_), None) => Err(CliError::BadArgument {
-            flag: "--weld",
-            reason: format!(
-                "{} is a chain arm: `report` makes the page of a task (--task) or a program \
-                 (--program) for it; welds are planned for the Pioneer Arm",
-                arm.name
-            ),
-        }),
+        (None, Some(w), None) => {
+            let job = weld::load_job(w)?;
+            let plan = planning::chain_weld::plan_chain_weld(arm, &job, &super::file_name(w))
+                .map_err(|e| CliError::BadArgument {
+                    flag: "--weld",
+                    reason: format!("{}: {e}", w.display()),
+                })?;
+            let overlay = report::job::weld_overlay(&job);
+            write_page(a, &job.name, 4, json, out, |dir, opts, progress, frames| {
+                progress(&format!("{}: weld charts", job.name));
+                let parts = report::job::chain_weld_parts(arm, &job, &plan, dir)?;
+                program_page(
+                    arm,
+                    &job.name,
+                    &plan.program,
+                    overlay,
+                    &env,
+                    (dir, None),
+                    opts,
+                    parts,
+                    progress,
+                    frames,
+                )
+            })
+        }
         _ => Err(CliError::BadArgument {
             flag: "--task/--weld/--program",
             reason: "give exactly one of them".to_string(),

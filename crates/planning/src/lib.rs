@@ -13,6 +13,7 @@
 pub mod chain_limits;
 pub mod chain_pick_place;
 pub mod chain_reach;
+pub mod chain_weld;
 pub mod chain_workspace;
 pub mod limits;
 pub mod path;

@@ -12,7 +12,7 @@ const KNOWN: &[(&str, &str)] = &[
     ),
     (
         "inputs",
-        "The six servo inputs (base, shoulder, elbow, wrist roll, wrist pitch, gripper) in ticks over the program's time, as the paper's Fig. 5",
+        "The six servo inputs in ticks over the program's time, each named by its servo (the Pioneer's base, shoulder, elbow, wrist roll, wrist pitch and gripper; a chain arm's joints), as the paper's Fig. 5",
     ),
     (
         "path-side",
@@ -21,6 +21,14 @@ const KNOWN: &[(&str, &str)] = &[
     (
         "path-top",
         "The tool point's path seen from above (x against y in the base frame); for a weld also the seam and the wire tip",
+    ),
+    (
+        "wire-tip-error",
+        "A chain arm's weld: the wire tip's distance from the seam at every commanded state of the seam's moves, against the arc length of the nearest seam point, with the job's tolerance",
+    ),
+    (
+        "wire-angle",
+        "A chain arm's weld: the angle between the wire (along the roll axis) and the torch direction at every commanded state of the seam, with the job's cone; a pitch–roll wrist aims only within the arm's vertical plane",
     ),
     (
         "animation",

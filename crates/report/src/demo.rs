@@ -35,6 +35,45 @@ pub const SO101_HEIGHTS_M: [f64; 3] = [0.02, 0.05, 0.08];
 pub const SO101_DIR: &str = "so101-workspace";
 /// The SO-101's stacking task (`programs/so101-pick-place.toml`), embedded.
 const SO101_STACKING: &str = include_str!("../../../programs/so101-pick-place.toml");
+/// The SO-101's weld job (`programs/so101-weld.toml`), embedded.
+const SO101_WELD: &str = include_str!("../../../programs/so101-weld.toml");
+
+/// The SO-101's weld job: a straight seam, the wire along the roll axis within a cone.
+pub fn so101_weld_job() -> Result<WeldJob, InputError> {
+    WeldJob::from_toml_str(SO101_WELD, "programs/so101-weld.toml")
+}
+
+/// The page of the SO-101's weld `job` ([`so101_weld_job`]) in `dir`, one level below
+/// the demo's index.
+pub fn so101_weld_page(
+    arm: &ChainArm,
+    job: &WeldJob,
+    dir: &Path,
+    opts: &crate::AnimationOptions,
+    progress: &dyn Fn(&str),
+    frames: &(dyn Fn(usize, usize) + Sync),
+) -> Result<Page, PageError> {
+    progress(&format!("{}: planning the weld", job.name));
+    let plan = planning::chain_weld::plan_chain_weld(arm, job, "so101-weld.toml")?;
+    progress(&format!("{}: weld charts", job.name));
+    let parts = crate::job::chain_weld_parts(arm, job, &plan, dir)?;
+    let env = collision::Environment {
+        mounting_plane: true,
+        fixed: Vec::new(),
+    };
+    crate::job::program_page(
+        arm,
+        &job.name,
+        &plan.program,
+        crate::job::weld_overlay(job),
+        &env,
+        (dir, up()),
+        opts,
+        parts,
+        progress,
+        frames,
+    )
+}
 
 /// The SO-101's stacking task: three cubes moved into a stack, the gripper down.
 pub fn so101_task() -> Result<Task, InputError> {
@@ -115,6 +154,12 @@ pub fn about(name: &str) -> &'static str {
             "Welding along a straight seam (the paper's section 7): the sweep of the gripper direction θ, refined by a continuous fit; the program is the chain of one-tick steps that keeps the wire tip nearest the seam, found by an exact search on the tick lattice."
         }
         "weld-arc" => "Welding along an arc (the paper's section 7), planned as the line is.",
+        "so101-stacking" => {
+            "Three cubes moved into a stack by the SO-101, the gripper pointing down: poses from its closed-form IK, straight descents and lifts, the jaws' ticks from the gripper's geometry in its description, and every commanded state and the motion between them checked for collisions with its links' boxes."
+        }
+        "so101-weld" => {
+            "A straight seam welded by the SO-101 with the wire held along its roll axis: a pitch–roll wrist aims that axis only within the arm's vertical plane, and the job's cone lets the wire lean off the torch direction as far as the plane needs; the wire tip and the wire's angle measured at every commanded state."
+        }
         _ => "",
     }
 }
@@ -127,7 +172,7 @@ pub fn index(
     arm: &Arm,
     pages: &[Page],
     ws: &Summary,
-    so101: (&ChainArm, &ChainMap, &Page),
+    so101: (&ChainArm, &ChainMap, &[Page]),
     elapsed_s: f64,
     dir: &Path,
 ) -> Result<PathBuf, ReportError> {
@@ -184,7 +229,7 @@ pub fn index(
             ),
         ],
     });
-    let (chain, map, stacking) = so101;
+    let (chain, map, so101_pages) = so101;
     let desk = map.tops.iter().find(|t| t.accuracy_m.is_some()).map(|t| {
         PathBuf::from(SO101_DIR).join(format!(
             "accuracy-down-z{}mm.png",
@@ -207,25 +252,24 @@ pub fn index(
             PathBuf::from(SO101_DIR).join("index.html"),
         )],
     });
-    sections.push(HtmlSection {
-        heading: format!("{}: {}", chain.name, stacking.name),
-        text: format!(
-            "Three cubes moved into a stack by the {}, the gripper pointing down: poses from its closed-form IK, straight descents and lifts, the jaws' ticks from the gripper's geometry in its description, and every commanded state and the motion between them checked for collisions with its links' boxes.",
-            chain.name
-        ),
-        table: stacking.headline.iter().skip(1).cloned().collect(),
-        images: vec![PathBuf::from(&stacking.name).join(&stacking.strip)],
-        links: vec![
-            (
-                format!("the {} report: charts, animation, every number", stacking.name),
-                PathBuf::from(&stacking.name).join("index.html"),
-            ),
-            (
-                format!("the {} program (CSV)", stacking.name),
-                PathBuf::from(&stacking.name).join("program.csv"),
-            ),
-        ],
-    });
+    for page in so101_pages {
+        sections.push(HtmlSection {
+            heading: format!("{}: {}", chain.name, page.name),
+            text: about(&page.name).to_string(),
+            table: page.headline.iter().skip(1).cloned().collect(),
+            images: vec![PathBuf::from(&page.name).join(&page.strip)],
+            links: vec![
+                (
+                    format!("the {} report: charts, animation, every number", page.name),
+                    PathBuf::from(&page.name).join("index.html"),
+                ),
+                (
+                    format!("the {} program (CSV)", page.name),
+                    PathBuf::from(&page.name).join("program.csv"),
+                ),
+            ],
+        });
+    }
     write_index(
         &HtmlReport {
             title: "pioneer-arm demo: the paper's cases end to end".to_string(),

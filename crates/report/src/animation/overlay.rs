@@ -134,8 +134,8 @@ impl<'a> OverlaySim<'a> {
             }
         }
         if let Some(stick_out) = self.overlay.wire_stick_out_m {
-            let tip = base_t_tool * nalgebra::Point3::new(stick_out, 0.0, 0.0);
-            self.state.wire_trace.push(tip.coords);
+            let tip = base_t_tool.translation.vector + arm.wire_axis(&base_t_tool) * stick_out;
+            self.state.wire_trace.push(tip);
         }
         self.previous_gap_m = Some(gap);
         &self.state

@@ -21,6 +21,11 @@ pub trait AnimatedArm: ProgramArm {
     fn gap_m(&self, ticks: &[f64; 6]) -> f64;
     /// The parts of the gripper (a seam close-up holds them whole).
     fn gripper_parts(&self) -> Vec<Part>;
+    /// The direction a welding wire held in the gripper runs, grip → tip, in the tool
+    /// frame `tool` (the base frame): the Pioneer holds it across its fingers along x_T.
+    fn wire_axis(&self, tool: &Isometry3<f64>) -> nalgebra::Vector3<f64> {
+        tool.rotation * nalgebra::Vector3::x()
+    }
 }
 
 impl AnimatedArm for Arm {
@@ -93,6 +98,17 @@ impl AnimatedArm for ChainArm {
 
     fn gap_m(&self, ticks: &[f64; 6]) -> f64 {
         self.jaw_gap_m(self.jaw_angle(ticks[CHAIN_JOINTS]))
+    }
+
+    /// A chain arm holds the wire along its roll axis, out of the wrist (the tool
+    /// frame's z on the SO-101: `planning::chain_weld`).
+    fn wire_axis(&self, tool: &Isometry3<f64>) -> nalgebra::Vector3<f64> {
+        // The roll axis is fixed in the last link, and so in the tool frame: its
+        // direction there, from the home pose.
+        let q = self.home_angles();
+        let (r, _) = self.tool_pose(&q);
+        let (_, a) = self.tool_point_and_approach(&q);
+        tool.rotation * (r.transpose() * a)
     }
 
     fn gripper_parts(&self) -> Vec<Part> {

@@ -141,7 +141,7 @@ impl Scene {
         // The collision checks use these very solids.
         let mut solids = arm.solids_at(ticks);
         let tool = arm.tool_frame(ticks);
-        let x_t = tool.rotation * Vector3::x();
+        let wire = arm.wire_axis(&tool);
         let tool_point = tool.translation.vector;
         for (i, (o, pose)) in overlay
             .objects
@@ -163,7 +163,7 @@ impl Scene {
                 part: Part::Wire,
                 shape: Shape::Cylinder {
                     start: tool_point,
-                    end: tool_point + x_t * stick_out,
+                    end: tool_point + wire * stick_out,
                     radius: WIRE_RADIUS_M,
                 },
             });
@@ -209,7 +209,9 @@ impl Scene {
             })
             .collect();
         guides.push(match overlay.wire_stick_out_m {
-            Some(stick_out) => HeightGuide::of_point(Caster::WireTip, tool_point + x_t * stick_out),
+            Some(stick_out) => {
+                HeightGuide::of_point(Caster::WireTip, tool_point + wire * stick_out)
+            }
             None => HeightGuide::of_point(Caster::ToolPoint, tool_point),
         });
         Scene {

@@ -9,6 +9,9 @@ pub enum PageError {
     /// A chain arm's pick-and-place task cannot be planned.
     #[error("{0}")]
     ChainPlan(#[from] planning::chain_pick_place::ChainPickError),
+    /// A chain arm's weld cannot be planned.
+    #[error("{0}")]
+    ChainWeld(#[from] planning::chain_weld::ChainWeldError),
     /// A weld cannot be planned.
     #[error("{0}")]
     Weld(#[from] planning::weld::plan::WeldError),

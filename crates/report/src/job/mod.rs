@@ -421,6 +421,91 @@ pub fn chain_task_headline(
     h
 }
 
+/// The parts of a chain arm's weld page before its program is simulated: the headline
+/// (after the arm: the verdict, the tip's error, the wire's angle, the speed) and the
+/// section of its two charts, written into `dir`.
+pub fn chain_weld_parts(
+    arm: &arm::chain::ChainArm,
+    job: &WeldJob,
+    plan: &planning::chain_weld::ChainWeldPlan,
+    dir: &Path,
+) -> Result<Parts, PageError> {
+    let headline = vec![
+        ("arm".to_string(), arm.name.clone()),
+        (
+            "verdict".to_string(),
+            if plan.holds(job) {
+                format!(
+                    "holds: the wire tip within {:.2} mm of the seam and the wire within {:.1}° of the torch at every commanded state",
+                    job.tolerance_m * 1e3,
+                    job.cone_rad.to_degrees()
+                )
+            } else {
+                "misses its tolerance".to_string()
+            },
+        ),
+        (
+            "wire tip to seam".to_string(),
+            format!(
+                "at most {:.3} mm over {} commanded states",
+                plan.max_tip_error_m * 1e3,
+                plan.seam_states.len()
+            ),
+        ),
+        (
+            "wire to torch".to_string(),
+            format!(
+                "at most {:.2}° (the arm's plane forces up to {:.2}°; cone {:.1}°)",
+                plan.max_wire_angle_rad.to_degrees(),
+                plan.max_plane_angle_rad.to_degrees(),
+                job.cone_rad.to_degrees()
+            ),
+        ),
+        (
+            "travel speed".to_string(),
+            format!(
+                "{:.2} to {:.2} mm/s (the job asks {:.2})",
+                plan.travel_speed_m_s.0 * 1e3,
+                plan.travel_speed_m_s.1 * 1e3,
+                job.travel_speed_m_s * 1e3
+            ),
+        ),
+        (
+            "keyframes".to_string(),
+            format!(
+                "{} ({} on the seam)",
+                plan.program.keyframes.len(),
+                plan.seam_keyframes
+            ),
+        ),
+    ];
+    let mut images = Vec::new();
+    for (name, chart) in crate::weld::chain_weld_charts(job, plan) {
+        crate::render(&chart, &dir.join(name), SIZE)?;
+        images.push(PathBuf::from(name).with_extension("png"));
+    }
+    let seam: Vec<Vector3<f64>> = planning::weld::figures::seam_samples(job, SEAM_SAMPLES);
+    let tip = plan
+        .program
+        .keyframes
+        .iter()
+        .map(|k| planning::chain_weld::wire_tip(arm, &k.ticks.map(f64::from), job.stick_out_m).0)
+        .collect();
+    Ok(Parts {
+        headline,
+        sections: vec![HtmlSection {
+            heading: "Welding with a cone".to_string(),
+            text: "The wire is held along the roll axis, which a pitch–roll wrist aims only within the arm's vertical plane: at each seam point the wire takes the plane's direction nearest the torch, within the job's cone. Measured at every commanded state of the seam: the wire tip's distance from the seam, and the wire's angle to the torch direction.".to_string(),
+            images,
+            links: Vec::new(),
+            ..Default::default()
+        }],
+        weld_paths: Some((seam, tip)),
+        weld_charts_written: false,
+        terms: String::new(),
+    })
+}
+
 /// What a page has before its program is simulated and animated: the headline and the
 /// sections so far, a weld's paths for the tool-path charts and whether the weld charts
 /// drew the inputs already, and the terms beside the headline.

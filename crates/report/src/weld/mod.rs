@@ -3,6 +3,7 @@
 //! the seam, the six inputs, the wire-tip path against the seam, the errors and θ along
 //! the seam; and the weld's headline numbers.
 
+mod chain;
 mod fig11;
 mod points;
 mod seam;
@@ -19,6 +20,7 @@ use crate::error::ReportError;
 use crate::heatmap::render_heatmap;
 use crate::render::render;
 
+pub use chain::chain_weld_charts;
 pub use fig11::{fig11_chart, strip_chart};
 pub use points::{TERMS, headline, path_csv, points_csv};
 pub use seam::{PATH_SERIES, errors, path_views, programmed};
