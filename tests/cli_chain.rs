@@ -1236,3 +1236,47 @@ fn pick_place_plans_the_so101_stacking_with_the_gripper_down() {
     assert_eq!(o.status.code(), Some(2));
     assert!(!other.exists());
 }
+
+/// `import-urdf --json` names the bodies it made and the links it left without one, and
+/// why: the SO-100's base has a placeholder inertia.
+#[test]
+fn import_urdf_names_the_bodies_and_the_links_left_without_one() {
+    let dir = scratch("cli-chain", "import-bodies");
+    let out = dir.join("so100.toml");
+    let o = run(&[
+        "--json",
+        "import-urdf",
+        "programs/arms/urdf/so100.urdf",
+        "--tool-link",
+        "gripper",
+        "-o",
+        out.to_str().unwrap(),
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let doc = json(&o);
+    let bodies: Vec<&str> = doc["bodies"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|b| b.as_str().unwrap())
+        .collect();
+    assert_eq!(
+        bodies,
+        [
+            "shoulder",
+            "upper_arm",
+            "lower_arm",
+            "wrist",
+            "gripper",
+            "jaw"
+        ]
+    );
+    let left = doc["bodies_left_out"].as_array().unwrap();
+    assert_eq!(left.len(), 1);
+    assert_eq!(left[0]["link"], "base");
+    assert!(left[0]["reason"].as_str().unwrap().contains("placeholder"));
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.contains("# No body for `base`"));
+    let arm = ChainArm::from_toml_str(&text, "so100.toml").unwrap();
+    assert_eq!(arm.bodies().len(), 6);
+}
