@@ -81,7 +81,8 @@ pub(crate) fn run(
                 job.cone_rad.to_degrees()
             )
         } else {
-            "verdict: misses its tolerance (written all the same)".to_string()
+            "verdict: misses its tolerance or goes below the desk (written all the same)"
+                .to_string()
         }
     )?;
     writeln!(
@@ -112,6 +113,9 @@ pub(crate) fn run(
         plan.travel_speed_m_s.1 * 1e3,
         job.travel_speed_m_s * 1e3
     )?;
+    if let Some(desk) = &plan.desk {
+        writeln!(out, "{}", desk.describe(&desk.label_in(&plan.program)))?;
+    }
     crate::outputs::print_written(out, &written)?;
     Ok(Outcome::Success)
 }

@@ -97,6 +97,9 @@ pub struct ChainWeldPlan {
     /// The commanded states of the seam's moves, each as (arc length of the nearest seam
     /// point \[m\], tip error \[m\], wire angle \[rad\]): the path error along the seam.
     pub seam_states: Vec<(f64, f64, f64)>,
+    /// The whole program against the desk: the arm's lowest point over every commanded
+    /// state (`None` only for a program of no keyframes).
+    pub desk: Option<program::DeskCheck>,
 }
 
 /// The wire tip and direction of `arm` at fractional ticks: the tool point plus the
@@ -341,7 +344,9 @@ pub fn plan_chain_weld(
     program.set_meta("task", &job.name);
     record_arm(&mut program, arm);
     program.set_meta("generator", &format!("pioneer-arm weld {source}"));
+    let desk = program::DeskCheck::measure(&program, arm);
     Ok(ChainWeldPlan {
+        desk,
         program,
         max_tip_error_m,
         max_wire_angle_rad,
@@ -354,9 +359,12 @@ pub fn plan_chain_weld(
 
 impl ChainWeldPlan {
     /// Whether the plan keeps its job: the tip within the tolerance and the wire within
-    /// the cone at every commanded state of the seam.
+    /// the cone at every commanded state of the seam, and the arm above the desk at every
+    /// commanded state of the program.
     pub fn holds(&self, job: &WeldJob) -> bool {
-        self.max_tip_error_m <= job.tolerance_m && self.max_wire_angle_rad <= job.cone_rad + 1e-9
+        self.max_tip_error_m <= job.tolerance_m
+            && self.max_wire_angle_rad <= job.cone_rad + 1e-9
+            && self.desk.as_ref().is_none_or(program::DeskCheck::holds)
     }
 
     /// The plan's numbers as JSON (`weld --json` for a chain arm).
@@ -374,6 +382,7 @@ impl ChainWeldPlan {
             "cone_deg": job.cone_rad.to_degrees(),
             "travel_speed_m_s": [self.travel_speed_m_s.0, self.travel_speed_m_s.1],
             "seam_states": self.seam_states.len(),
+            "desk": self.desk.as_ref().map(program::DeskCheck::to_json),
         })
     }
 }

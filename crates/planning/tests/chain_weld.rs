@@ -87,6 +87,7 @@ fn every_commanded_state_of_the_seam_keeps_the_tolerance_and_the_cone() {
     );
     let desk = program::DeskCheck::measure(&plan.program, &arm).unwrap();
     assert!(desk.holds());
+    assert_eq!(plan.desk.as_ref(), Some(&desk));
 }
 
 #[test]

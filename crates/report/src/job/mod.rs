@@ -183,18 +183,7 @@ pub fn page_in(
                     )
                 },
             ));
-            headline.push((
-                "scene".to_string(),
-                if env.fixed.is_empty() {
-                    "no boxes".to_string()
-                } else {
-                    env.fixed
-                        .iter()
-                        .map(|f| format!("`{}`", f.name))
-                        .collect::<Vec<_>>()
-                        .join(", ")
-                },
-            ));
+            headline.push(("scene".to_string(), scene_words(env)));
             headline.push(("cycle time".to_string(), format!("{:.3} s", s.cycle_time_s)));
             headline.push(("keyframes".to_string(), s.keyframes.to_string()));
             headline.push((
@@ -304,6 +293,19 @@ pub fn page_in(
     )
 }
 
+/// The scene's boxes by name for a headline (`no boxes` without any).
+fn scene_words(env: &Environment) -> String {
+    if env.fixed.is_empty() {
+        "no boxes".to_string()
+    } else {
+        env.fixed
+            .iter()
+            .map(|f| format!("`{}`", f.name))
+            .collect::<Vec<_>>()
+            .join(", ")
+    }
+}
+
 /// The headline of a chain arm's pick and place `plan` of `task` among `env`, after the
 /// arm: the verdict, the cycle time, the jaws, the lines, the targets, the transfers and
 /// the clearances, as `pick-place` prints them.
@@ -377,18 +379,7 @@ pub fn chain_task_headline(
             format!("through home: {}", plan.via_home.join("; "))
         },
     ));
-    h.push((
-        "scene".to_string(),
-        if env.fixed.is_empty() {
-            "no boxes".to_string()
-        } else {
-            env.fixed
-                .iter()
-                .map(|f| format!("`{}`", f.name))
-                .collect::<Vec<_>>()
-                .join(", ")
-        },
-    ));
+    h.push(("scene".to_string(), scene_words(env)));
     h.push((
         "clearance margin".to_string(),
         format!(
