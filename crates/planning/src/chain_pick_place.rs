@@ -164,6 +164,11 @@ impl<'a> Builder<'a> {
 
     /// Appends a keyframe after `dt_s`; returns the contact its move makes, if any.
     fn push(&mut self, ticks: [u16; 6], dt_s: f64, label: String) -> Option<Contact> {
+        // A move of no length and no time (a line from a point to itself, where the arm
+        // cannot point down above it) is no keyframe.
+        if !self.keyframes.is_empty() && ticks == self.last() && (dt_s * 1e3).round() <= 0.0 {
+            return None;
+        }
         // Whole milliseconds, as the file holds them.
         let time_s = self
             .keyframes

@@ -175,6 +175,10 @@ impl Builder<'_> {
     }
 
     fn push(&mut self, t: [u16; 6], dt: f64, label: String) {
+        // A move of no length and no time is no keyframe.
+        if self.keyframes.last().is_some_and(|k| k.ticks == t) && (dt * 1e3).round() <= 0.0 {
+            return;
+        }
         let time_s = self
             .keyframes
             .last()
@@ -247,11 +251,18 @@ pub fn plan_chain_weld(
     let back = seam.point(0.0) - start_wire * job.approach_m;
     let (q_back, _) = pose(0.0, back, &start_q)?;
     let t_back = b.ticks(&q_back);
-    let dt = b.duration(&t_back, job.joint_speed_fraction, 0.0);
-    b.push(t_back, dt, "approach".into());
-    // In along the wire, at the travel speed.
     let t_start = b.ticks(&start_q);
-    let dt = b.duration(&t_start, 1.0, job.approach_m / job.travel_speed_m_s);
+    if t_back != t_start {
+        let dt = b.duration(&t_back, job.joint_speed_fraction, 0.0);
+        b.push(t_back, dt, "approach".into());
+    }
+    // In along the wire, at the travel speed (from home at the joints' pace without an
+    // approach).
+    let dt = if t_back != t_start {
+        b.duration(&t_start, 1.0, job.approach_m / job.travel_speed_m_s)
+    } else {
+        b.duration(&t_start, job.joint_speed_fraction, 0.0)
+    };
     b.push(t_start, dt, "seam start".into());
     // The seam: bisected until every commanded state keeps the tolerance and the cone.
     let within = |ta: &[u16; 6], tb: &[u16; 6], s0: f64, s1: f64| -> bool {

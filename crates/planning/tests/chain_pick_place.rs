@@ -267,3 +267,24 @@ fn the_sweep_bounds_every_configuration_between_commanded_states() {
         }
     }
 }
+
+/// A clearance height at the pick and place points themselves: no descent or lift (no
+/// keyframe of zero length), and the transfer drags the cube along the desk, which the
+/// check names.
+#[test]
+fn a_clearance_height_at_the_points_drags_the_cube_and_is_refused() {
+    let arm = so101();
+    let mut low = task();
+    low.objects.truncate(1);
+    low.clearance_height_m = 0.0;
+    match plan_chain(&arm, &low, &desk(), "t") {
+        Err(ChainPickError::Contact { label, description }) => {
+            assert_eq!(label, "red: to above place (carrying it)");
+            assert!(
+                description.contains("strikes the mounting plane"),
+                "{description}"
+            );
+        }
+        other => panic!("{other:?}"),
+    }
+}

@@ -135,3 +135,30 @@ fn a_cone_narrower_than_the_plane_allows_is_refused_with_the_angle_needed() {
         Err(ChainWeldError::Unreachable { .. })
     ));
 }
+
+/// No approach: the program goes from home to the seam's start and leaves from its end,
+/// with no keyframe of zero length (the file stays valid).
+#[test]
+fn an_approach_of_nothing_leaves_no_empty_move() {
+    let arm = so101();
+    let mut job = job();
+    job.approach_m = 0.0;
+    let plan = plan_chain_weld(&arm, &job, "t").unwrap();
+    assert!(plan.holds(&job));
+    let labels: Vec<&str> = plan
+        .program
+        .keyframes
+        .iter()
+        .map(|k| k.label.as_str())
+        .collect();
+    assert!(
+        !labels.contains(&"approach") && !labels.contains(&"retreat"),
+        "{labels:?}"
+    );
+    assert_eq!(labels[1], "seam start");
+    let csv = plan.program.checked_csv(&arm, "w.csv").unwrap();
+    assert_eq!(
+        program::Program::parse(&csv, "w.csv", &arm).unwrap(),
+        plan.program
+    );
+}
