@@ -273,7 +273,7 @@ pub fn index(
     write_index(
         &HtmlReport {
             title: "pioneer-arm demo: the paper's cases end to end".to_string(),
-            intro: "Stacking (pick and place, the paper's section 6), welding along a line and along an arc (section 7: the sweep of the gripper direction, refined by a continuous fit), and the workspace with its orientation limits, all on the embedded nominal arm description; then the SO-101, modelled from its URDF: its workspace and a stacking.".to_string(),
+            intro: "Stacking (pick and place, the paper's section 6), welding along a line and along an arc (section 7: the sweep of the gripper direction, refined by a continuous fit), and the workspace with its orientation limits, all on the embedded nominal arm description; then the SO-101, modelled from its URDF: its workspace, a stacking and a weld.".to_string(),
             headline: vec![
                 ("arm".to_string(), arm.name.clone()),
                 ("programs".to_string(), pages.len().to_string()),
