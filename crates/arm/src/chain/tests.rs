@@ -680,7 +680,7 @@ fn the_jaw_gap_is_the_chord_the_urdf_jaw_sweeps_at_the_tool_point() {
     assert_eq!(arm.jaw_gap_m(0.0), 0.0);
     assert_eq!(arm.jaw_gap_m(-0.17), 0.0);
     assert_eq!(arm.jaw_gap_m(f64::NAN), 0.0);
-    // Fully open, the SO-101's jaw is about 11 cm from the fixed one at the tool point.
+    // Fully open, the SO-101's jaw is 122 mm from the fixed one at the tool point.
     let full = arm.jaw_gap_m(arm.gripper.as_ref().map_or(0.0, |g| g.servo.limits().1));
-    assert!((0.08..0.14).contains(&full), "{full}");
+    assert!((full - 0.1223).abs() < 5e-4, "{full}");
 }
