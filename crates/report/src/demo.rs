@@ -38,6 +38,14 @@ const SO101_STACKING: &str = include_str!("../../../programs/so101-pick-place.to
 /// The SO-101's weld job (`programs/so101-weld.toml`), embedded.
 const SO101_WELD: &str = include_str!("../../../programs/so101-weld.toml");
 
+/// The SO-101's surroundings in the demo: the desk it stands on, no boxes.
+fn desk() -> collision::Environment {
+    collision::Environment {
+        mounting_plane: true,
+        fixed: Vec::new(),
+    }
+}
+
 /// The SO-101's weld job: a straight seam, the wire along the roll axis within a cone.
 pub fn so101_weld_job() -> Result<WeldJob, InputError> {
     WeldJob::from_toml_str(SO101_WELD, "programs/so101-weld.toml")
@@ -57,10 +65,7 @@ pub fn so101_weld_page(
     let plan = planning::chain_weld::plan_chain_weld(arm, job, "so101-weld.toml")?;
     progress(&format!("{}: weld charts", job.name));
     let parts = crate::job::chain_weld_parts(arm, job, &plan, dir)?;
-    let env = collision::Environment {
-        mounting_plane: true,
-        fixed: Vec::new(),
-    };
+    let env = desk();
     crate::job::program_page(
         arm,
         &job.name,
@@ -90,10 +95,7 @@ pub fn so101_stacking_page(
     progress: &dyn Fn(&str),
     frames: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<Page, PageError> {
-    let env = collision::Environment {
-        mounting_plane: true,
-        fixed: Vec::new(),
-    };
+    let env = desk();
     progress(&format!("{}: planning", task.name));
     let plan = planning::chain_pick_place::plan_chain(arm, task, &env, "so101-pick-place.toml")?;
     let mut overlay = crate::job::task_overlay(task);

@@ -123,6 +123,8 @@ pub struct ChainArm {
     places: Vec<BodyPlace>,
     /// Per body: whether the desk check measures it (`body_moves_vertically`).
     desk_checked: Vec<bool>,
+    /// Per body: its box's rotation and centre in its link's frame (from `bodies`).
+    body_frames: Vec<(Matrix3<f64>, Vector3<f64>)>,
     pan_vertical: bool,
     /// The tool point's distance from the gripper joint's axis \[m\] (0 without one).
     jaw_radius_m: f64,
@@ -189,6 +191,7 @@ impl ChainArm {
             bodies: Vec::new(),
             places: Vec::new(),
             desk_checked: Vec::new(),
+            body_frames: Vec::new(),
             pan_vertical,
             jaw_radius_m: 0.0,
             compiled,
@@ -227,6 +230,10 @@ impl ChainArm {
                 }
             })?);
         }
+        self.body_frames = bodies
+            .iter()
+            .map(|b| (b.rotation(), Vector3::from(b.xyz)))
+            .collect();
         self.bodies = bodies;
         self.places = places;
         self.desk_checked = (0..self.bodies.len())
@@ -291,6 +298,17 @@ impl ChainArm {
     }
 
     fn body_boxes_in(&self, f: &ChainFrames, jaw: f64) -> Vec<(Matrix3<f64>, Vector3<f64>)> {
+        self.boxes_iter(f, jaw).collect()
+    }
+
+    /// Each body's box (rotation, centre) in the base frame, from the frames `f` with the
+    /// jaw at `jaw` \[rad\], in the order of the bodies (without allocating: the desk
+    /// check visits millions of states).
+    fn boxes_iter<'a>(
+        &'a self,
+        f: &'a ChainFrames,
+        jaw: f64,
+    ) -> impl Iterator<Item = (Matrix3<f64>, Vector3<f64>)> + 'a {
         let jaw_frame = self.gripper.as_ref().map(|g| {
             let (r, p) = self.link_pose(f, self.place_of(&g.parent).unwrap_or(BodyPlace::Base));
             let a = Vector3::from(g.axis).normalize();
@@ -300,17 +318,16 @@ impl ChainArm {
                 p + r * Vector3::from(g.xyz),
             )
         });
-        self.bodies
+        self.places
             .iter()
-            .zip(&self.places)
-            .map(|(b, &place)| {
+            .zip(&self.body_frames)
+            .map(move |(&place, (rb, pb))| {
                 let (r, p) = match place {
                     BodyPlace::Jaw => jaw_frame.unwrap_or((Matrix3::identity(), Vector3::zeros())),
                     other => self.link_pose(f, other),
                 };
-                (r * b.rotation(), p + r * Vector3::from(b.xyz))
+                (r * rb, p + r * pb)
             })
-            .collect()
     }
 
     /// Whether the height of a body changes as the arm moves: not for the base link's,
@@ -346,7 +363,7 @@ impl ChainArm {
         if self.bodies.is_empty() {
             return best;
         }
-        for (i, (r, c)) in self.body_boxes_in(&f, jaw).iter().enumerate() {
+        for (i, (r, c)) in self.boxes_iter(&f, jaw).enumerate() {
             if !self.desk_checked[i] {
                 continue;
             }

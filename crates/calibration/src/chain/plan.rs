@@ -266,10 +266,10 @@ pub fn chain_template(arm: &ChainArm, plan: &ChainPlan, source: &str) -> String 
 /// The time of a chain arm's `calibrate --plan` per candidate drawn \[s\] (its path from
 /// home checked state by state, the links' boxes with the skeleton), measured on this
 /// project's 2-core machine, release build, SO-101: one pose from 30 000 candidates took
-/// 11.2 s (criterion: 30 from 3 000, 1.09 s).
-const PLAN_S_PER_CANDIDATE: f64 = 3.7e-4;
-/// … and per candidate and pose chosen \[s\]: 200 poses from 30 000 took 10.7 s, within
-/// the noise of one pose; 50 ns bounds what the scan adds.
+/// 6.5 s (criterion: 30 from 3 000, 0.53 s).
+const PLAN_S_PER_CANDIDATE: f64 = 2.2e-4;
+/// … and per candidate and pose chosen \[s\]: 50 ns bounds what the scan adds (200
+/// poses from 30 000 took as long as one, within the noise).
 const PLAN_S_PER_CANDIDATE_POSE: f64 = 5e-8;
 
 /// The estimated time of a chain arm's `calibrate --plan` \[s\]: each candidate's path
