@@ -331,13 +331,15 @@ pub(crate) struct LimitsArgs {
 
 #[derive(Debug, Args)]
 pub(crate) struct EmulateArgs {
-    /// The controller to emulate.
+    /// The controller to emulate (feetech: six STS3215 bus servos of a chain arm's
+    /// description, --arm).
     #[arg(long, value_enum, default_value_t = ProtocolArg::Arcos)]
     pub protocol: ProtocolArg,
 
-    /// The line speed it paces bytes at [baud, 300–115200].
-    #[arg(long, default_value_t = 9600, value_parser = baud)]
-    pub baud: u32,
+    /// The line speed it paces bytes at [baud; ARCOS and SSC 300–115200, default 9600;
+    /// feetech one of the STS3215's, default 1000000].
+    #[arg(long, value_parser = baud)]
+    pub baud: Option<u32>,
 
     /// Stop after this many seconds [0–1e6] (default: at Ctrl-C, SIGTERM or SIGHUP).
     #[arg(long, value_name = "S", value_parser = emulator_seconds)]
@@ -371,6 +373,19 @@ pub(crate) struct EmulateArgs {
     /// Seed of the fault injection.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+
+    /// Fault (feetech): servo ID stops answering S seconds after the first packet.
+    #[arg(long, value_name = "ID@S", value_parser = id_at_seconds)]
+    pub silent_servo: Option<(u8, f64)>,
+
+    /// Fault (feetech): servo ID stalls (stops moving, reports an overload) S seconds
+    /// after the first packet.
+    #[arg(long, value_name = "ID@S", value_parser = id_at_seconds)]
+    pub stall_servo: Option<(u8, f64)>,
+
+    /// Fault (feetech): servo ID answers with the ID OTHER in its status packets.
+    #[arg(long, value_name = "ID:OTHER", value_parser = id_pair)]
+    pub wrong_id: Option<(u8, u8)>,
 }
 
 /// The serial protocol.
@@ -380,6 +395,46 @@ pub(crate) enum ProtocolArg {
     Arcos,
     /// The standalone arm's SSC controller.
     Ssc,
+    /// A chain arm's Feetech STS3215 bus servos (the SO-101), with read-back.
+    Feetech,
+}
+
+impl ProtocolArg {
+    /// The line speed when --baud is not given \[baud\].
+    pub(crate) fn default_baud(self) -> u32 {
+        match self {
+            ProtocolArg::Arcos | ProtocolArg::Ssc => executor::link::DEFAULT_BAUD,
+            ProtocolArg::Feetech => executor::feetech::registers::DEFAULT_BAUD,
+        }
+    }
+
+    /// `given`, or the default, checked against what this protocol's line runs at.
+    pub(crate) fn baud(self, given: Option<u32>) -> Result<u32, crate::error::CliError> {
+        let b = given.unwrap_or_else(|| self.default_baud());
+        let ok = match self {
+            ProtocolArg::Arcos | ProtocolArg::Ssc => executor::link::BAUD_RANGE.contains(&b),
+            ProtocolArg::Feetech => executor::feetech::registers::BAUDS.contains(&b),
+        };
+        if ok {
+            return Ok(b);
+        }
+        Err(crate::error::CliError::BadArgument {
+            flag: "--baud",
+            reason: match self {
+                ProtocolArg::Feetech => format!(
+                    "an STS3215 bus runs at one of {} baud, not {b}",
+                    executor::feetech::registers::BAUDS
+                        .map(|b| b.to_string())
+                        .join(", ")
+                ),
+                _ => format!(
+                    "ARCOS and SSC lines run at {}–{} baud, not {b}",
+                    executor::link::BAUD_RANGE.start(),
+                    executor::link::BAUD_RANGE.end()
+                ),
+            },
+        })
+    }
 }
 
 /// The ARMpac status byte layout.
@@ -401,13 +456,14 @@ pub(crate) struct RunArgs {
     #[arg(long, value_name = "PATH", required_unless_present = "dry_run")]
     pub port: Option<String>,
 
-    /// The controller's protocol.
+    /// The controller's protocol (feetech: a chain arm's bus servos, --arm).
     #[arg(long, value_enum, default_value_t = ProtocolArg::Arcos)]
     pub protocol: ProtocolArg,
 
-    /// Line speed [baud, 300–115200].
-    #[arg(long, default_value_t = 9600, value_parser = baud)]
-    pub baud: u32,
+    /// Line speed [baud; ARCOS and SSC 300–115200, default 9600; feetech one of the
+    /// STS3215's, default 1000000].
+    #[arg(long, value_parser = baud)]
+    pub baud: Option<u32>,
 
     /// Everything but the port: timing, speeds and the bytes that would be sent.
     #[arg(long)]
@@ -434,9 +490,31 @@ pub(crate) struct RunArgs {
     #[arg(long, value_name = "S", default_value_t = 2.0, value_parser = power_up_wait)]
     pub power_up_wait: f64,
 
-    /// Keep the arm powered where the program ends, instead of parking it.
+    /// Keep the arm powered where the program ends, instead of parking it (ARCOS).
     #[arg(long)]
     pub no_park: bool,
+
+    /// Feetech: at the end (once held), move to the description's rest pose, hold there,
+    /// then switch torque off. Without it the arm is held where the program ends.
+    #[arg(long, conflicts_with = "torque_off_at_end")]
+    pub park: bool,
+
+    /// Feetech: switch torque off where the program ends, once held. An SO-101 falls
+    /// under gravity without torque: only for an arm that rests on something there.
+    #[arg(long)]
+    pub torque_off_at_end: bool,
+
+    /// Feetech: the measurements template of the `calibrate --plan` that wrote this
+    /// program; at each pose the servos' ticks are read back, and the template with the
+    /// ticks the arm reached (its x, y, z kept) is written beside it as
+    /// <stem>-read-back.csv, the file to measure into and fit.
+    #[arg(long, value_name = "MEASUREMENTS.csv")]
+    pub read_back: Option<PathBuf>,
+
+    /// Feetech: how far a servo may stray from its commanded positions before the run
+    /// stops [ticks, 1–1024].
+    #[arg(long, value_name = "TICKS", default_value_t = 48.0, value_parser = tolerance_ticks)]
+    pub tolerance: f64,
 
     /// Run a program written for another arm description than --arm as it is (refused
     /// otherwise, naming the values that differ): the same ticks put the other arm
@@ -451,9 +529,15 @@ pub(crate) struct CalibrateArgs {
     #[arg(long, value_name = "PATH", required_unless_present_any = ["fit", "plan"], conflicts_with_all = ["fit", "plan"])]
     pub port: Option<String>,
 
-    /// Line speed [baud, 300–115200].
-    #[arg(long, default_value_t = 9600, value_parser = baud)]
-    pub baud: u32,
+    /// The protocol of the port (arcos: the Pioneer's ARMINFO; feetech: each bus
+    /// servo's registers, for a chain arm's description).
+    #[arg(long, value_enum, default_value_t = ProtocolArg::Arcos)]
+    pub protocol: ProtocolArg,
+
+    /// Line speed [baud; ARCOS 300–115200, default 9600; feetech one of the STS3215's,
+    /// default 1000000].
+    #[arg(long, value_parser = baud)]
+    pub baud: Option<u32>,
 
     /// Fit the arm description (--arm, or the nominal arm) to measured poses (CSV, see
     /// docs/calibration.md): servo centres and ticks per 90°, with --geometry and --frame.
@@ -830,9 +914,10 @@ fn probability(s: &str) -> Result<f64, String> {
     number_in(s, 0.0, 1.0, "")
 }
 
-/// A line speed in `executor::link::BAUD_RANGE`.
+/// A line speed any protocol may run at (each protocol then checks its own, with
+/// [`ProtocolArg::baud`]).
 fn baud(s: &str) -> Result<u32, String> {
-    let range = executor::link::BAUD_RANGE;
+    let range = *executor::link::BAUD_RANGE.start()..=executor::feetech::registers::DEFAULT_BAUD;
     s.trim()
         .parse::<u32>()
         .ok()
@@ -844,4 +929,34 @@ fn baud(s: &str) -> Result<u32, String> {
                 range.end()
             )
         })
+}
+
+/// A bus servo's tolerance \[ticks\].
+fn tolerance_ticks(s: &str) -> Result<f64, String> {
+    number_in(s, 1.0, 1024.0, " ticks")
+}
+
+/// A bus ID (1–253).
+fn bus_id(s: &str) -> Result<u8, String> {
+    s.trim()
+        .parse::<u8>()
+        .ok()
+        .filter(|id| (1..=253).contains(id))
+        .ok_or_else(|| format!("{s:?} is not a bus ID (1–253)"))
+}
+
+/// `ID@S`: a servo and a time \[s, 0–1e6\].
+fn id_at_seconds(s: &str) -> Result<(u8, f64), String> {
+    let (id, t) = s
+        .split_once('@')
+        .ok_or_else(|| "must be ID@SECONDS, e.g. 3@2.5".to_string())?;
+    Ok((bus_id(id)?, emulator_seconds(t)?))
+}
+
+/// `ID:OTHER`: a servo and the ID it answers as.
+fn id_pair(s: &str) -> Result<(u8, u8), String> {
+    let (a, b) = s
+        .split_once(':')
+        .ok_or_else(|| "must be ID:OTHER, e.g. 3:7".to_string())?;
+    Ok((bus_id(a)?, bus_id(b)?))
 }

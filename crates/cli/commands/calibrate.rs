@@ -35,12 +35,14 @@ pub(crate) fn run(
         let label = crate::outputs::label("the description", "-o", path);
         crate::outputs::Outputs::new().check_file(path, &label)?;
     }
-    let mut port = executor::link::open(port_name, a.baud).map_err(|e| CliError::Port {
+    super::run::pioneer_protocol(a.protocol)?;
+    let baud = a.protocol.baud(a.baud)?;
+    let mut port = executor::link::open(port_name, baud).map_err(|e| CliError::Port {
         port: port_name.clone(),
         reason: e.to_string(),
     })?;
     let opts = RunOptions {
-        baud: a.baud,
+        baud,
         ..RunOptions::default()
     };
     let info = read_arm_info(&mut port, &opts).map_err(|e| CliError::Arm(e.to_string()))?;

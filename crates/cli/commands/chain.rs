@@ -15,8 +15,9 @@ use crate::parse;
 use crate::table::{Table, f};
 
 /// The commands a chain arm supports, as the refusal lists them.
-const SUPPORTED: &str = "animate, calibrate --fit and --plan, describe, fk, ik, limits, \
-     pick-place, reach, report, simulate, urdf, weld, workspace";
+const SUPPORTED: &str = "animate, calibrate (--fit, --plan, --port with --protocol feetech), \
+     describe, emulate and run (--protocol feetech), fk, ik, limits, pick-place, reach, report, \
+     simulate, urdf, weld, workspace";
 
 /// Runs `command` for the chain arm read from `path`.
 pub(crate) fn run(
@@ -42,8 +43,10 @@ pub(crate) fn run(
         Command::Calibrate(a) => match (&a.fit, a.plan) {
             (Some(fit), _) => super::chain_calibrate::fit(arm, &a, fit, json, out),
             (None, Some(n)) => super::chain_calibrate::plan(arm, &a, n, json, out),
-            (None, None) => Err(unsupported(Command::Calibrate(a), arm, path)),
+            (None, None) => super::feetech::calibrate(arm, &a, json, out),
         },
+        Command::Run(a) => super::feetech::run(arm, &a, json, out),
+        Command::Emulate(a) => super::feetech::emulate(arm, &a, out),
         Command::Completions(a) => super::completions::run(&a, out),
         Command::Man(a) => super::man::run(&a, json, out),
         Command::ImportUrdf(a) => super::import_urdf::run(&a, json, out),
@@ -55,21 +58,10 @@ pub(crate) fn run(
 fn unsupported(command: Command, arm: &ChainArm, path: &Path) -> CliError {
     CliError::Unsupported {
         command: command.name(),
-        why: why_unsupported(&command),
+        why: "",
         arm: path.to_path_buf(),
         structure: arm.structure().kind(),
         supported: SUPPORTED,
-    }
-}
-
-/// What more there is to say about a command a chain arm cannot take than its structure.
-fn why_unsupported(command: &Command) -> &'static str {
-    match command {
-        Command::Run(_) | Command::Emulate(_) | Command::Calibrate(_) => {
-            " (its protocols, ARCOS and SSC, carry a servo position in one byte, 0..255; a \
-             chain arm's bus servos take ticks up to 4095 on their own bus protocol)"
-        }
-        _ => "",
     }
 }
 

@@ -8,18 +8,18 @@ use arm::Arm;
 use executor::emulator::{Emulator, EmulatorConfig, Faults, Protocol};
 
 use crate::Outcome;
-use crate::args::{EmulateArgs, ProtocolArg};
+use crate::args::EmulateArgs;
 use crate::error::CliError;
 
 pub(crate) fn run(arm: &Arm, a: &EmulateArgs, out: &mut dyn Write) -> Result<Outcome, CliError> {
     // Every number is bounded as it is parsed (args.rs), so the emulator's own checks
     // cannot fail on a flag.
-    let protocol = match a.protocol {
-        ProtocolArg::Arcos => Protocol::Arcos,
-        ProtocolArg::Ssc => Protocol::Ssc,
+    let protocol = match super::run::pioneer_protocol(a.protocol)? {
+        executor::run::Protocol::Arcos => Protocol::Arcos,
+        executor::run::Protocol::Ssc => Protocol::Ssc,
     };
     let mut config = EmulatorConfig::new(protocol, arm.clone());
-    config.baud = a.baud;
+    config.baud = a.protocol.baud(a.baud)?;
     config.faults = Faults {
         seed: a.seed,
         drop_rate: a.drop_rate,

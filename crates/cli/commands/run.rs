@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 use arm::Arm;
 use executor::arcos::StatusLayout;
 use executor::log::Log;
-use executor::run::{Progress, RunOptions, run_arcos, run_ssc};
+use executor::run::{Progress, Protocol, RunOptions, run_arcos, run_ssc};
 use executor::schedule;
 
 use crate::Outcome;
@@ -14,7 +14,7 @@ use crate::args::{LayoutArg, ProtocolArg, RunArgs};
 use crate::error::CliError;
 
 /// The log without `-o`: `reports/<program stem>/execution-log.csv`.
-fn default_log(program: &Path) -> Result<PathBuf, CliError> {
+pub(crate) fn default_log(program: &Path) -> Result<PathBuf, CliError> {
     let name = super::stem(program, "program");
     let dir = crate::outputs::reports_dir(Path::new(""), &name, program, "-o")?;
     Ok(dir.join("execution-log.csv"))
@@ -24,9 +24,42 @@ fn default_log(program: &Path) -> Result<PathBuf, CliError> {
 /// run's inputs (the program, the arm description, the port itself, through any path or
 /// link), a regular file or a new one (not a directory, a terminal or a device), and not
 /// under a regular file. Resolved as the system resolves it.
-fn log_destination(log: &Path) -> Result<PathBuf, CliError> {
+pub(crate) fn log_destination(log: &Path) -> Result<PathBuf, CliError> {
     let label = crate::outputs::label("the execution log", "-o/--log", log);
     crate::outputs::Outputs::new().check_file(log, &label)
+}
+
+/// The Pioneer's protocol named by `--protocol`: the Feetech bus is a chain arm's.
+pub(crate) fn pioneer_protocol(p: ProtocolArg) -> Result<Protocol, CliError> {
+    match p {
+        ProtocolArg::Arcos => Ok(Protocol::Arcos),
+        ProtocolArg::Ssc => Ok(Protocol::Ssc),
+        ProtocolArg::Feetech => Err(CliError::BadArgument {
+            flag: "--protocol",
+            reason: "the Pioneer Arm's RC servos are not on a Feetech bus: feetech runs a \
+                     chain arm's description (--arm programs/arms/so101.toml)"
+                .to_string(),
+        }),
+    }
+}
+
+/// The Feetech bus's own flags, refused for the Pioneer's protocols.
+fn refuse_bus_flags(a: &RunArgs) -> Result<(), CliError> {
+    for (given, flag) in [
+        (a.park, "--park"),
+        (a.torque_off_at_end, "--torque-off-at-end"),
+        (a.read_back.is_some(), "--read-back"),
+    ] {
+        if given {
+            return Err(CliError::BadArgument {
+                flag,
+                reason: "is for a chain arm's Feetech bus (--protocol feetech); ARCOS parks \
+                         at the end unless --no-park, SSC holds the last keyframe"
+                    .to_string(),
+            });
+        }
+    }
+    Ok(())
 }
 
 pub(crate) fn run(
@@ -54,9 +87,12 @@ pub(crate) fn run(
             })?,
         None => 0,
     };
-    // --baud and --power-up-wait are bounded as they are parsed (args.rs).
+    // --power-up-wait is bounded as it is parsed (args.rs), --baud by its protocol.
+    let protocol = pioneer_protocol(a.protocol)?;
+    refuse_bus_flags(a)?;
+    let baud = a.protocol.baud(a.baud)?;
     let opts = RunOptions {
-        baud: a.baud,
+        baud,
         layout: match a.layout {
             LayoutArg::Aria => StatusLayout::Aria,
             LayoutArg::Manual => StatusLayout::Manual,
@@ -70,19 +106,18 @@ pub(crate) fn run(
     // ARCOS at a slow line: the program slowed to what the line and the servos carry
     // (said before anything is sent), or refused. SSC's stream fits the line; where a
     // one-tick step finds no room on it, that is said.
-    let (schedule, slowing, running) = match a.protocol {
-        ProtocolArg::Arcos => {
-            let fitted = schedule::arcos_fitted(&program, arm, a.baud).map_err(|e| {
-                CliError::BadArgument {
+    let (schedule, slowing, running) = match protocol {
+        Protocol::Arcos => {
+            let fitted =
+                schedule::arcos_fitted(&program, arm, baud).map_err(|e| CliError::BadArgument {
                     flag: "--baud",
                     reason: e.to_string(),
-                }
-            })?;
-            let slowing = fitted.describe(a.baud);
+                })?;
+            let slowing = fitted.describe(baud);
             (fitted.schedule, slowing, fitted.program)
         }
-        ProtocolArg::Ssc => {
-            let schedule = schedule::ssc(&program, a.baud, opts.ssc_rate_hz);
+        Protocol::Ssc => {
+            let schedule = schedule::ssc(&program, baud, opts.ssc_rate_hz);
             let words = schedule.unsent_words();
             (schedule, words, program.clone())
         }
@@ -111,7 +146,7 @@ pub(crate) fn run(
     let stop = crate::interrupt::stop_flag();
     // The port first: a run that cannot start leaves an existing log as it was and creates
     // no directory.
-    let mut port = executor::link::open(&port_path, a.baud).map_err(|e| CliError::Port {
+    let mut port = executor::link::open(&port_path, baud).map_err(|e| CliError::Port {
         port: port_path.clone(),
         reason: e.to_string(),
     })?;
@@ -122,7 +157,7 @@ pub(crate) fn run(
         path: log_path.clone(),
         source,
     })?;
-    if a.protocol == ProtocolArg::Ssc {
+    if protocol == Protocol::Ssc {
         if json {
             // Standard output stays one JSON document (it has "read_back": false).
             eprintln!("{}", executor::ssc::NO_READ_BACK);
@@ -148,23 +183,54 @@ pub(crate) fn run(
             label,
         ));
     };
-    let report = match a.protocol {
-        ProtocolArg::Arcos => run_arcos(&mut port, &program, arm, &opts, log, &stop, &mut progress),
-        ProtocolArg::Ssc => run_ssc(&mut port, &program, arm, &opts, log, &stop, &mut progress),
+    let report = match protocol {
+        Protocol::Arcos => run_arcos(&mut port, &program, arm, &opts, log, &stop, &mut progress),
+        Protocol::Ssc => run_ssc(&mut port, &program, arm, &opts, log, &stop, &mut progress),
     };
+    print_report(
+        out,
+        json,
+        &report,
+        &bar,
+        &program,
+        &a.program,
+        std::slice::from_ref(&log_path),
+        protocol == Protocol::Arcos,
+    )?;
+    Ok(if report.fault.is_some() {
+        Outcome::NoSolution
+    } else {
+        Outcome::Success
+    })
+}
+
+/// Ends the progress bar and prints what a run did (`--json`: one document), for any
+/// protocol.
+#[allow(clippy::too_many_arguments)] // the report and what it is about, once each
+pub(crate) fn print_report<T: program::Tick>(
+    out: &mut dyn Write,
+    json: bool,
+    report: &executor::run::RunReport,
+    bar: &indicatif::ProgressBar,
+    program: &program::Program<T>,
+    program_path: &Path,
+    written: &[PathBuf],
+    read_back: bool,
+) -> Result<(), CliError> {
+    let log_path = written.first().map_or(Path::new(""), PathBuf::as_path);
     // Full only when every keyframe was reached; a stopped run keeps where it stopped.
     if report.fault.is_none() {
-        crate::progress::finish(&bar);
+        crate::progress::finish(bar);
     } else {
-        crate::progress::abandon(&bar);
+        crate::progress::abandon(bar);
     }
     let k = &program.keyframes;
     if json {
         let mut doc = report.to_json();
-        doc["program"] = serde_json::json!(a.program.display().to_string());
+        doc["program"] = serde_json::json!(program_path.display().to_string());
         doc["log"] = serde_json::json!(log_path.display().to_string());
-        doc["read_back"] = serde_json::json!(a.protocol == ProtocolArg::Arcos);
-        doc["written"] = crate::outputs::written_json(std::slice::from_ref(&log_path));
+        doc["read_back"] = serde_json::json!(read_back);
+        doc["written"] = crate::outputs::written_json(written);
         super::print_json(out, &doc)?;
     } else {
         writeln!(
@@ -177,6 +243,13 @@ pub(crate) fn run(
         )?;
         if let Some(h) = report.holds_summary() {
             writeln!(out, "{h}")?;
+        }
+        if report.retries > 0 {
+            writeln!(
+                out,
+                "{} bus transaction(s) needed a second attempt (a packet lost or garbled)",
+                report.retries
+            )?;
         }
         if let Some(f) = &report.fault {
             writeln!(out, "stopped: {f}")?;
@@ -192,11 +265,7 @@ pub(crate) fn run(
                 None => writeln!(out, "nothing was reached; run again from the start")?,
             }
         }
-        crate::outputs::print_written(out, std::slice::from_ref(&log_path))?;
+        crate::outputs::print_written(out, written)?;
     }
-    Ok(if report.fault.is_some() {
-        Outcome::NoSolution
-    } else {
-        Outcome::Success
-    })
+    Ok(())
 }

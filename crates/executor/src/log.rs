@@ -22,8 +22,8 @@ pub struct Row {
     pub label: String,
     /// Commanded positions (the program's interpolation at `program_s`) \[ticks\].
     pub commanded: Option<[f64; 6]>,
-    /// Reported positions (last status) \[ticks\].
-    pub reported: Option<[u8; 6]>,
+    /// Reported positions (last status, or the servos' read-back) \[ticks\].
+    pub reported: Option<[u16; 6]>,
 }
 
 impl Row {
@@ -53,8 +53,8 @@ impl Row {
     }
 
     /// The row with the reported positions \[ticks\].
-    pub fn reported(mut self, reported: Option<[u8; 6]>) -> Row {
-        self.reported = reported;
+    pub fn reported<T: Copy + Into<u16>>(mut self, reported: Option<[T; 6]>) -> Row {
+        self.reported = reported.map(|r| r.map(Into::into));
         self
     }
 }
@@ -85,8 +85,32 @@ impl Log {
 
     /// A log written to `path` (created or truncated) and kept in memory.
     pub fn to_file(path: &Path) -> std::io::Result<Log> {
+        Log::to_file_with(path, HEADER)
+    }
+
+    /// The column header of a log of servos named `servos` (a chain arm's joints):
+    /// `cmd_<name>` and `rep_<name>` for each.
+    pub fn header_for(servos: &[&str; 6]) -> String {
+        let mut h = "wall_s,program_s,event,keyframe,label".to_string();
+        for prefix in ["cmd", "rep"] {
+            for s in servos {
+                h.push_str(&format!(",{prefix}_{}", csv_field(s)));
+            }
+        }
+        h
+    }
+
+    /// [`Log::create`] with the columns named for `servos` ([`Log::header_for`]).
+    pub fn create_for(path: &Path, servos: &[&str; 6]) -> std::io::Result<Log> {
+        if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+            std::fs::create_dir_all(dir)?;
+        }
+        Log::to_file_with(path, &Log::header_for(servos))
+    }
+
+    fn to_file_with(path: &Path, header: &str) -> std::io::Result<Log> {
         let mut f = BufWriter::new(File::create(path)?);
-        writeln!(f, "{HEADER}")?;
+        writeln!(f, "{header}")?;
         f.flush()?;
         Ok(Log {
             file: Some(f),
@@ -111,7 +135,7 @@ impl Log {
             );
             let rep = row.reported.map_or_else(
                 || vec![String::new(); 6],
-                |r| r.iter().map(u8::to_string).collect(),
+                |r| r.iter().map(u16::to_string).collect(),
             );
             let line = format!(
                 "{:.3},{:.3},{},{},{},{},{}",

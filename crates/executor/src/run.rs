@@ -210,9 +210,9 @@ pub enum Fault {
     )]
     Diverged {
         /// The servo.
-        servo: &'static str,
+        servo: String,
         /// Reported position \[ticks\].
-        reported: u8,
+        reported: u16,
         /// Expected position \[ticks\].
         expected: f64,
         /// The allowed difference \[ticks\].
@@ -247,6 +247,39 @@ pub enum Fault {
     /// The user interrupted the run (Ctrl-C, SIGTERM or SIGHUP raise the stop flag).
     #[error("interrupted")]
     Interrupted,
+    /// A bus servo did not answer, answered garbled, reported an error, or the port failed
+    /// (Feetech).
+    #[error("{servo}: {error}")]
+    Bus {
+        /// The servo (its joint's name).
+        servo: String,
+        /// What went wrong.
+        error: crate::feetech::bus::BusError,
+    },
+    /// The hold at the rest pose did not take, so torque was left on (Feetech).
+    #[error("at the rest pose the hold did not take ({0}): torque left on")]
+    NotHeld(String),
+    /// A bus servo is not the servo the description names (Feetech).
+    #[error("{0}")]
+    WrongServo(String),
+    /// The program goes beyond a bus servo's own position limits (Feetech, nothing moved).
+    #[error(
+        "keyframe {keyframe} ({label}): {servo} tick {tick} is outside the servo's own limits [{min}, {max}] (its Min/Max_Position_Limit registers)"
+    )]
+    OutsideServoLimits {
+        /// The keyframe.
+        keyframe: usize,
+        /// Its label.
+        label: String,
+        /// The servo.
+        servo: String,
+        /// The tick.
+        tick: u16,
+        /// The servo's min.
+        min: u16,
+        /// The servo's max.
+        max: u16,
+    },
 }
 
 /// A hold of an SSC run's program clock: the stream was held up (the process paused or
@@ -282,6 +315,8 @@ pub const SSC_HOLD_AFTER_S: f64 = 0.010;
 /// What a run did.
 #[derive(Debug)]
 pub struct RunReport {
+    /// Bus transactions that needed more than one attempt (Feetech; 0 otherwise).
+    pub retries: usize,
     /// The log (also written to a file if one was given).
     pub log: Log,
     /// Keyframes reached (index, program time it was due \[s\], when it was reached \[s\]).
@@ -338,6 +373,7 @@ impl RunReport {
     pub fn to_json(&self) -> serde_json::Value {
         serde_json::json!({
             "slowed_by": self.slowed_by,
+            "retries": self.retries,
             "holds": self.holds.iter().map(|h| serde_json::json!({"wall_s": h.wall_s, "program_s": h.program_s, "keyframe": h.keyframe, "held_s": h.held_s})).collect::<Vec<_>>(),
             "held_s": self.held_s(),
             "reached": self.reached.iter().map(|(i, due, at)| serde_json::json!({"keyframe": i, "due_s": due, "at_s": at})).collect::<Vec<_>>(),
@@ -697,6 +733,7 @@ pub fn run_arcos(
     }
     let last_reached = reached.last().map(|r| r.0);
     RunReport {
+        retries: 0,
         log,
         reached,
         fault,
@@ -817,8 +854,8 @@ fn execute(
         if Instant::now() > until {
             let j = off.unwrap_or(0);
             return Err(Fault::Diverged {
-                servo: Servo::ALL[j].name(),
-                reported: rep[j],
+                servo: Servo::ALL[j].name().to_string(),
+                reported: u16::from(rep[j]),
                 expected: f64::from(target[j]),
                 tolerance: tol,
             });
@@ -920,8 +957,8 @@ fn execute(
                     strikes += 1;
                     if strikes >= 2 {
                         return Err(Fault::Diverged {
-                            servo: servo.name(),
-                            reported: st.positions[j],
+                            servo: servo.name().to_string(),
+                            reported: u16::from(st.positions[j]),
                             expected: commanded[j],
                             tolerance: tol,
                         });
@@ -948,8 +985,8 @@ fn execute(
             let last = k[k.len() - 1].ticks;
             return Err(match beyond(&rep, &last, tol) {
                 Some(j) => Fault::Diverged {
-                    servo: Servo::ALL[j].name(),
-                    reported: rep[j],
+                    servo: Servo::ALL[j].name().to_string(),
+                    reported: u16::from(rep[j]),
                     expected: f64::from(last[j]),
                     tolerance: tol,
                 },
@@ -1153,6 +1190,7 @@ pub fn run_ssc(
     }
     let last_reached = reached.last().map(|r| r.0);
     RunReport {
+        retries: 0,
         log,
         reached,
         fault,

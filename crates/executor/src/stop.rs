@@ -7,6 +7,10 @@
 //! | any other fault once connected | ARM_STOP all, CLOSE | servo power off |
 //! | a program or options refused | nothing | nothing |
 //!
+//! A chain arm's Feetech bus never cuts torque (an SO-101 falls without it): every way out
+//! holds the arm, goal = present, confirmed by reading the goals back
+//! ([`crate::feetech::run`]), and reports it as a [`StopOutcome`] too.
+//!
 //! Once a fault is seen no further position is sent; the stop goes after the last one, so
 //! the controller holds no target the program did not reach. SSC power off is `255 12 0`
 //! (protocol notes §2): its first byte is the sync byte, so it is decoded whole even after
@@ -58,7 +62,7 @@ pub fn ssc_sequence() -> Vec<StopCommand> {
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct StopFailure {
     /// The command.
-    pub name: &'static str,
+    pub name: String,
     /// Bytes of it the port accepted.
     pub accepted: usize,
     /// Bytes in it.
@@ -71,11 +75,11 @@ pub struct StopFailure {
 #[derive(Debug, Clone, PartialEq, Eq, Default)]
 pub struct StopOutcome {
     /// The commands the port accepted whole, in order.
-    pub sent: Vec<&'static str>,
+    pub sent: Vec<String>,
     /// The first command the port did not take whole, if any.
     pub failed: Option<StopFailure>,
     /// The commands not tried after that failure.
-    pub not_tried: Vec<&'static str>,
+    pub not_tried: Vec<String>,
     /// Bytes the port accepted in all.
     pub bytes: usize,
 }
@@ -101,11 +105,16 @@ impl std::fmt::Display for StopOutcome {
                 if !self.sent.is_empty() {
                     write!(f, "sent {}; ", self.sent.join(", "))?;
                 }
-                write!(
-                    f,
-                    "could not send {} ({} of {} bytes accepted: {})",
-                    e.name, e.accepted, e.len, e.reason
-                )?;
+                if e.len == 0 {
+                    // A step that is not a packet of its own (a bus hold's read-back).
+                    write!(f, "could not send {}: {}", e.name, e.reason)?;
+                } else {
+                    write!(
+                        f,
+                        "could not send {} ({} of {} bytes accepted: {})",
+                        e.name, e.accepted, e.len, e.reason
+                    )?;
+                }
                 if !self.not_tried.is_empty() {
                     write!(f, "; not tried: {}", self.not_tried.join(", "))?;
                 }
@@ -124,16 +133,16 @@ pub(crate) fn send(port: &mut dyn std::io::Write, sequence: Vec<StopCommand>) ->
     let mut out = StopOutcome::default();
     for c in sequence {
         if out.failed.is_some() {
-            out.not_tried.push(c.name);
+            out.not_tried.push(c.name.to_string());
             continue;
         }
         let (n, result) = write_counted(port, &c.bytes);
         out.bytes += n;
         match result {
-            Ok(()) => out.sent.push(c.name),
+            Ok(()) => out.sent.push(c.name.to_string()),
             Err(e) => {
                 out.failed = Some(StopFailure {
-                    name: c.name,
+                    name: c.name.to_string(),
                     accepted: n,
                     len: c.bytes.len(),
                     reason: e.to_string(),
@@ -201,7 +210,7 @@ mod tests {
         assert_eq!(out.bytes, 13);
         assert_eq!(port.got.len(), 13);
         let e = out.failed.clone().unwrap_or_else(|| panic!("no failure"));
-        assert_eq!((e.name, e.accepted, e.len), ("ARM_POWER 0", 4, 9));
+        assert_eq!((e.name.as_str(), e.accepted, e.len), ("ARM_POWER 0", 4, 9));
         assert_eq!(out.not_tried, ["CLOSE"]);
         let text = out.to_string();
         assert!(

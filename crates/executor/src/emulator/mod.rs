@@ -58,6 +58,10 @@
 //! moves on the first command. `255 128` → `"SSC emulated 1.0\r\n"`, `255 133` →
 //! `"0\r\n"`. There is no read-back, no watchdog and no AutoPark.
 //!
+//! # Feetech
+//! The SO-101's bus of Feetech STS3215 servos has its own emulator, [`feetech`]: a
+//! [`feetech::FeetechEmulator`] plays the servos of a chain arm, register by register.
+//!
 //! # The record
 //! [`Emulator::record`] returns every servo step ([`Motion`]), every decoded command
 //! ([`Received`]) and the events (see [`event`] for their names). Times are seconds since
@@ -65,6 +69,7 @@
 
 mod arcos;
 mod faults;
+pub mod feetech;
 mod line;
 mod servos;
 mod ssc;
