@@ -119,7 +119,10 @@ impl Template {
             let Some(k) = at(&format!("{label} done")).or_else(|| at(&label)) else {
                 return Err(bad(
                     i,
-                    format!("{label:?} is not a keyframe of the program (nor {label:?} done)"),
+                    format!(
+                        "{label:?} is not a keyframe of the program (nor {:?})",
+                        format!("{label} done")
+                    ),
                 ));
             };
             rows.push((i, label, k));
