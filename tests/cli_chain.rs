@@ -248,47 +248,43 @@ fn every_other_command_refuses_a_chain_arm_naming_the_file_and_what_it_can_do() 
     let dir = scratch("cli-chain", "refusals");
     let out = dir.join("out");
     let out = out.to_str().unwrap();
-    let cases: Vec<Vec<&str>> = vec![
-        vec!["run", "programs/stacking.csv", "--dry-run"],
+    let mut args = vec!["--arm", SO101, "--json", "demo", "-o", out];
+    let o = run(&args);
+    let e = stderr(&o);
+    assert_eq!(o.status.code(), Some(2), "{e}");
+    assert!(o.stdout.is_empty());
+    let doc: serde_json::Value = serde_json::from_str(e.trim()).unwrap_or_else(|_| panic!("{e}"));
+    let msg = doc["error"].as_str().unwrap();
+    assert!(msg.starts_with("demo works on the Pioneer Arm's"), "{msg}");
+    assert!(
+        msg.contains(
+            "animate, calibrate (--fit, --plan, --port with --protocol feetech), describe, \
+             emulate and run (--protocol feetech), fk, ik, limits, pick-place, reach, report, \
+             simulate, urdf, weld, workspace"
+        ),
+        "{msg}"
+    );
+    assert_eq!(doc["file"], SO101);
+    assert_eq!(doc["flag"], "--arm");
+    assert!(!std::path::Path::new(out).exists(), "nothing is written");
+    // The commands that drive a controller take the chain's own bus, and say so for
+    // the Pioneer's protocols.
+    for case in [
+        vec!["run", "programs/so101-weld.csv", "--dry-run"],
         vec!["calibrate", "--port", "/dev/null"],
-        vec!["emulate"],
-        vec!["demo", "-o", out],
-    ];
-    for case in cases {
-        let mut args = vec!["--arm", SO101, "--json"];
+        vec!["emulate", "--seconds", "0"],
+    ] {
+        args = vec!["--arm", SO101, "--json"];
         args.extend(&case);
         let o = run(&args);
         let e = stderr(&o);
         assert_eq!(o.status.code(), Some(2), "{case:?}: {e}");
-        assert!(o.stdout.is_empty(), "{case:?}");
         let doc: serde_json::Value =
             serde_json::from_str(e.trim()).unwrap_or_else(|_| panic!("{case:?}: {e}"));
         let msg = doc["error"].as_str().unwrap();
-        if msg.contains("required") || msg.contains("unexpected") {
-            panic!("{case:?}: the arguments did not parse: {msg}");
-        }
-        assert!(
-            msg.starts_with(&format!("{} works on the Pioneer Arm's", case[0])),
-            "{case:?}: {msg}"
-        );
-        assert!(
-            msg.contains(
-                "animate, calibrate --fit and --plan, describe, fk, ik, limits, pick-place, \
-                 reach, report, simulate, urdf, weld, workspace"
-            ),
-            "{msg}"
-        );
-        assert_eq!(doc["file"], SO101);
-        assert_eq!(doc["flag"], "--arm");
-        // The commands that drive a controller say why it cannot drive this arm.
-        if ["run", "emulate"].contains(&case[0]) {
-            assert!(
-                msg.contains("ARCOS and SSC, carry a servo position in one byte"),
-                "{msg}"
-            );
-        }
+        assert!(msg.contains("use --protocol feetech"), "{case:?}: {msg}");
+        assert!(msg.contains("one byte, 0..255"), "{case:?}: {msg}");
     }
-    assert!(!std::path::Path::new(out).exists(), "nothing is written");
 }
 
 /// A program for the SO-101 through four gripper-down poses over a desk, from the
