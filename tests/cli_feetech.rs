@@ -230,14 +230,10 @@ fn calibrate_reads_the_servos_limits_and_rest_pose_into_the_description() {
         assert_eq!(joint.servo.home, presents[j], "joint {j}");
     }
     assert_eq!(mine.gripper.as_ref().unwrap().servo.home, presents[5]);
-    assert!(
-        text.contains("shoulder_pan (ID 1): Homing_Offset 100"),
-        "{text}"
-    );
-    assert!(
-        text.contains("shoulder_lift (ID 2): Homing_Offset -5"),
-        "{text}"
-    );
+    assert_eq!(mine.joints[0].servo.homing_offset, Some(100));
+    assert_eq!(mine.joints[1].servo.homing_offset, Some(-5));
+    assert_eq!(mine.joints[2].servo.homing_offset, Some(0));
+    assert!(text.contains("homing_offset = 100"), "{text}");
     // Nothing was written to the servos: a calibration only reads.
     let record = emu.stop();
     assert!(

@@ -350,6 +350,7 @@ fn calibrated(servo: &TurnServo, read: &ServoRead, name: &str) -> Result<TurnSer
         min: read.min,
         max: read.max,
         home: read.present,
+        homing_offset: Some(read.homing_offset),
         ..*servo
     })
 }
@@ -399,18 +400,11 @@ pub(crate) fn calibrate(
     }
     calibrated_arm.name = format!("{} (limits and rest pose from its servos)", arm.name);
     let mut text = String::from(
-        "# Limits (Min/Max_Position_Limit) and rest pose (the present position) read from\n\
-         # the servos by `pioneer-arm calibrate --port … --protocol feetech`. Their\n\
-         # Homing_Offset registers (Present_Position = actual − Homing_Offset) then read:\n",
-    );
-    for (name, id, r) in &reads {
-        text.push_str(&format!(
-            "#   {name} (ID {id}): Homing_Offset {}\n",
-            r.homing_offset
-        ));
-    }
-    text.push_str(
-        "# Re-homing a servo moves its zero: calibrate again and re-plan its programs.\n",
+        "# Limits (Min/Max_Position_Limit), rest pose (the present position) and\n\
+         # Homing_Offset read from the servos by `pioneer-arm calibrate --port …\n\
+         # --protocol feetech`. Present_Position = actual − Homing_Offset: `run` refuses a\n\
+         # servo re-homed since (its ticks now point elsewhere); calibrate again and\n\
+         # re-plan its programs.\n",
     );
     text.push_str(&calibrated_arm.to_toml());
     // The same checks as a description file gets.

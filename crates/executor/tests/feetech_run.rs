@@ -267,6 +267,7 @@ fn a_wrong_id_is_refused_before_torque_is_on() {
     let (report, record, emu) = run(&arm, &short_program(), faults);
     let text = report.fault.clone().unwrap().to_string();
     assert!(text.contains("wrist_flex (ID 4)"), "{text}");
+    assert!(text.contains("servo 4 answers as ID 9"), "{text}");
     assert!(report.reached.is_empty());
     assert!(
         record.torque_writes().is_empty(),
@@ -462,4 +463,41 @@ fn a_sync_write_of_two_goals_is_the_documented_packet() {
         .map(|&b| u32::from(b))
         .sum();
     assert_eq!(!(sum as u8), 0x01);
+}
+
+/// A servo re-homed since the description was calibrated is refused at connect, before
+/// torque goes on; the offset the description records runs.
+#[test]
+fn a_re_homed_servo_is_refused_and_a_matching_one_runs() {
+    let mut arm = so101();
+    arm.joints[0].servo.homing_offset = Some(100);
+    for (offset, runs) in [(0i16, false), (100, true)] {
+        let mut config = FeetechConfig::new(so101());
+        config.homing_offsets = [offset, 0, 0, 0, 0, 0];
+        let emu = FeetechEmulator::start(config).unwrap();
+        let mut port = serialport::new(emu.path(), reg::DEFAULT_BAUD)
+            .timeout(Duration::from_millis(20))
+            .open()
+            .unwrap();
+        let report = run_feetech(
+            &mut *port,
+            &short_program(),
+            &arm,
+            &FeetechOptions::default(),
+            Log::memory(),
+            &Arc::new(AtomicBool::new(false)),
+            &mut |_| {},
+        );
+        if runs {
+            assert!(report.fault.is_none(), "{:?}", report.fault);
+        } else {
+            let text = report.fault.clone().unwrap().to_string();
+            assert!(
+                text.contains("shoulder_pan (ID 1) has been re-homed"),
+                "{text}"
+            );
+            assert!(text.contains("-100 ticks (-8.8°)"), "{text}");
+            assert!(emu.record().torque_writes().is_empty());
+        }
+    }
 }

@@ -89,6 +89,8 @@ struct RawServo {
     sign: Spanned<i64>,
     angle_at_center_deg: Spanned<f64>,
     max_speed_ticks_per_s: Spanned<f64>,
+    #[serde(default)]
+    homing_offset: Option<Spanned<i64>>,
 }
 
 #[derive(Deserialize)]
@@ -185,6 +187,11 @@ impl Source<'_> {
                 format!("must be in [1, 10000] ticks/s, got {speed:?}"),
             ));
         }
+        // The register holds ±2047 (sign-magnitude, 12 bits).
+        let homing_offset = match &raw.homing_offset {
+            Some(h) => Some(self.int(&k("homing_offset"), h, -2047, 2047)? as i16),
+            None => None,
+        };
         Ok(TurnServo {
             id,
             ticks_per_turn: per_turn,
@@ -195,6 +202,7 @@ impl Source<'_> {
             sign,
             angle_at_center: deg.to_radians(),
             max_speed_ticks_per_s: speed,
+            homing_offset,
         })
     }
 
@@ -431,6 +439,10 @@ impl ChainArm {
                     format!("{:?}", s.max_speed_ticks_per_s),
                 ),
             ]);
+            // Only when calibrated from the servos: older descriptions keep their hash.
+            if let Some(h) = s.homing_offset {
+                out.push((k("servo.homing_offset"), h.to_string()));
+            }
         }
         out.extend([
             ("tool.link".to_string(), self.tool.link.clone()),
@@ -501,9 +513,16 @@ impl ChainArm {
             );
             let _ = writeln!(
                 s,
-                "max_speed_ticks_per_s = {:?}  # fastest allowed motion\n",
+                "max_speed_ticks_per_s = {:?}  # fastest allowed motion",
                 sv.max_speed_ticks_per_s
             );
+            if let Some(h) = sv.homing_offset {
+                let _ = writeln!(
+                    s,
+                    "homing_offset = {h}  # the servo's Homing_Offset register when calibrated"
+                );
+            }
+            let _ = writeln!(s);
         };
         for j in &self.joints {
             let _ = writeln!(s, "[[joint]]");

@@ -32,6 +32,11 @@ pub struct TurnServo {
     pub angle_at_center: f64,
     /// The fastest allowed motion \[ticks/s\].
     pub max_speed_ticks_per_s: f64,
+    /// The servo's Homing_Offset register when its ticks were calibrated (`calibrate
+    /// --port … --protocol feetech`), if they were: `Present_Position = actual −
+    /// Homing_Offset`, so a servo re-homed since puts every tick elsewhere, and `run`
+    /// refuses it.
+    pub homing_offset: Option<i16>,
 }
 
 impl TurnServo {
@@ -90,6 +95,7 @@ mod tests {
             sign: 1,
             angle_at_center: 0.0,
             max_speed_ticks_per_s: 2048.0,
+            homing_offset: None,
         }
     }
 

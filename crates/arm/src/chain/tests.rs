@@ -396,6 +396,42 @@ fn bad_numbers_in_a_description_are_located() {
     assert!(e.to_string().contains("within ±1 m"), "{e}");
 }
 
+/// A servo's Homing_Offset from `calibrate --port` is kept through the file and the
+/// description's values; without one the text and the hash are as before.
+#[test]
+fn a_calibrated_homing_offset_round_trips_and_is_bounded() {
+    let plain = so101();
+    assert!(plain.joints.iter().all(|j| j.servo.homing_offset.is_none()));
+    assert!(!plain.to_toml().contains("homing_offset"));
+    assert!(
+        !plain
+            .fields()
+            .iter()
+            .any(|(k, _)| k.contains("homing_offset"))
+    );
+    let mut homed = plain.clone();
+    homed.joints[0].servo.homing_offset = Some(-5);
+    homed.joints[3].servo.homing_offset = Some(2047);
+    let text = homed.to_toml();
+    let back = ChainArm::from_toml_str(&text, "homed.toml").expect("reads back");
+    assert_eq!(back.joints[0].servo.homing_offset, Some(-5));
+    assert_eq!(back.joints[3].servo.homing_offset, Some(2047));
+    assert_eq!(back.joints[1].servo.homing_offset, None);
+    assert_eq!(back.to_toml(), text);
+    assert!(back.fields().contains(&(
+        "joint.shoulder_pan.servo.homing_offset".to_string(),
+        "-5".to_string()
+    )));
+    let bad = text.replacen("homing_offset = -5", "homing_offset = 2048", 1);
+    let e = ChainArm::from_toml_str(&bad, "bad.toml").expect_err("2048");
+    assert_eq!(
+        e.key.as_deref(),
+        Some("joint[1].servo.homing_offset"),
+        "{e}"
+    );
+    assert!(e.line.is_some());
+}
+
 #[test]
 fn poses_at_the_ideal_models_edges_are_solved() {
     // Found by the ikpy comparison's 10 000 poses: tool points within a micrometre of the

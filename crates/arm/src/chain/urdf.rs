@@ -79,6 +79,7 @@ fn servo(id: u8, lower: f64, upper: f64) -> TurnServo {
         sign: 1,
         angle_at_center: 0.0,
         max_speed_ticks_per_s: IMPORT_SPEED_TICKS_PER_S,
+        homing_offset: None,
     }
 }
 

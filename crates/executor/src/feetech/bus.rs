@@ -45,6 +45,16 @@ pub enum BusError {
         /// The error byte.
         error: u8,
     },
+    /// A status packet came back for the servo, carrying another ID.
+    #[error(
+        "servo {id} answers as ID {answered}: two servos share an ID, or this one was renumbered"
+    )]
+    WrongId {
+        /// The ID asked.
+        id: u8,
+        /// The ID its status packet carries.
+        answered: u8,
+    },
     /// The port itself failed: a write was refused, or the line hung up.
     #[error("the serial port failed during {what}: {reason}")]
     Port {
@@ -53,13 +63,6 @@ pub enum BusError {
         /// Why.
         reason: String,
     },
-}
-
-impl BusError {
-    /// Whether the servo did not answer at all (the bus, or that servo, is lost).
-    pub fn is_silence(&self) -> bool {
-        matches!(self, BusError::NoStatus { .. } | BusError::Port { .. })
-    }
 }
 
 /// The STS error byte in words: bit 0 voltage, 1 the angle sensor, 2 temperature,
@@ -228,15 +231,55 @@ impl<'a> Bus<'a> {
     /// # Errors
     /// Silence after every attempt, a garbled answer, or the port failing.
     pub fn ping(&mut self, id: u8) -> Result<(), BusError> {
-        self.transact(id, &|| "PING".to_string(), packet_len(0), |h, p| {
-            // rustypot's ping hides why it failed: a READ of nothing would not do either,
-            // so the status is read as rustypot reads it, and a `false` is silence.
+        let result = self.transact(id, &|| "PING".to_string(), packet_len(0), |h, p| {
+            // rustypot's ping says only whether a status for `id` parsed: a `false` is
+            // silence, unless the probe below finds a status with another ID.
             if h.ping(p, id)? {
                 Ok(((), 0))
             } else {
                 Err(Box::new(std::io::Error::from(std::io::ErrorKind::TimedOut)))
             }
-        })
+        });
+        match result {
+            Err(BusError::NoStatus { .. }) => match self.answering_id(id) {
+                Some(answered) => Err(BusError::WrongId { id, answered }),
+                None => result,
+            },
+            other => other,
+        }
+    }
+
+    /// Sends one PING to `id` by hand and returns the ID of a well-formed status packet
+    /// that came back carrying another ID (protocol 1 parsers, rustypot's among them,
+    /// drop such a packet as unparsable).
+    fn answering_id(&mut self, id: u8) -> Option<u8> {
+        let packet = [0xFF, 0xFF, id, 0x02, 0x01, !id.wrapping_add(3)];
+        let mut buf = [0u8; 64];
+        // Stale input first, as before every instruction.
+        while self.port.bytes_to_read().is_ok_and(|n| n > 0) {
+            if self.port.read(&mut buf).is_err() {
+                break;
+            }
+        }
+        self.port.write_all(&packet).ok()?;
+        self.bytes_sent += packet.len();
+        let mut got = Vec::new();
+        let until = std::time::Instant::now() + self.port.timeout();
+        while std::time::Instant::now() < until && got.len() < 256 {
+            if let Ok(n) = self.port.read(&mut buf) {
+                got.extend_from_slice(&buf[..n]);
+            }
+            // FF FF ID 02 ERR CHK with its checksum right and another ID.
+            if let Some(w) = got.windows(6).find(|w| {
+                w[0] == 0xFF
+                    && w[1] == 0xFF
+                    && w[3] == 0x02
+                    && w[5] == !w[2].wrapping_add(2).wrapping_add(w[4])
+            }) {
+                return (w[2] != id).then_some(w[2]);
+            }
+        }
+        None
     }
 
     /// READ of `len` bytes at `addr` from servo `id`.

@@ -4,8 +4,9 @@
 //! 1. Before the first byte: the options, and the program against the description
 //!    (every tick within the description's limits, every move within its speeds).
 //! 2. Connect: PING every servo of the description (IDs in joint order), read its model
-//!    (an STS3215, 777), its Min/Max_Position_Limit (the program must fit them) and its
-//!    present position. Nothing has moved yet.
+//!    (an STS3215, 777), its Homing_Offset (the one the description was calibrated at,
+//!    when it records one), its Min/Max_Position_Limit (the program must fit them) and
+//!    its present position. Nothing has moved yet.
 //! 3. Goal = present, Goal_Velocity = the description's speed of each servo (the servo
 //!    itself then never moves faster than the description allows, whatever it is sent),
 //!    then torque on: the arm stiffens where it is.
@@ -323,6 +324,24 @@ impl Runner<'_, '_> {
                     "the servo at ID {id} ({}) is model {model}, not an STS3215 ({})",
                     self.names[j],
                     reg::STS3215_MODEL
+                )));
+            }
+            let offset = reg::homing_offset_from_raw(
+                self.bus
+                    .read_u16(id, reg::HOMING_OFFSET, "Homing_Offset")
+                    .map_err(|e| self.on(j, e))?,
+            );
+            if let Some(h) = self.servos[j].homing_offset
+                && h != offset
+            {
+                let d = i32::from(offset) - i32::from(h);
+                return Err(Fault::WrongServo(format!(
+                    "{} (ID {id}) has been re-homed: its Homing_Offset is {offset}, the \
+                     description was calibrated at {h}, so every tick is {d} ticks ({:.1}°) \
+                     from where the description puts it; calibrate again (calibrate --port \
+                     … --protocol feetech) and re-plan",
+                    self.names[j],
+                    f64::from(d) * 360.0 / f64::from(self.servos[j].ticks_per_turn)
                 )));
             }
             let min = self
