@@ -7,67 +7,19 @@
 
 mod common;
 
-use std::io::Read;
-use std::process::{Child, Command, ExitStatus, Stdio};
 use std::time::{Duration, Instant};
 
 use arm::chain::ChainArm;
 use executor::emulator::feetech::{BusRecord, FeetechConfig, FeetechEmulator};
 use executor::feetech::registers as reg;
 
-use common::{root, run, scratch, stderr};
+use common::{HANG_GUARD, finish, root, run, scratch, signal, spawn, stderr};
 
 const SO101: &str = "programs/arms/so101.toml";
-
-/// Long enough for any of these commands on a loaded machine; only a hang reaches it.
-const HANG_GUARD: Duration = Duration::from_secs(120);
 
 fn so101() -> ChainArm {
     let text = std::fs::read_to_string(root().join(SO101)).unwrap();
     ChainArm::from_toml_str(&text, "so101.toml").unwrap()
-}
-
-fn spawn(args: &[&str]) -> Child {
-    Command::new(env!("CARGO_BIN_EXE_pioneer-arm"))
-        .args(args)
-        .current_dir(root())
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap()
-}
-
-fn finish(mut child: Child, what: &str) -> (ExitStatus, String, String) {
-    let until = Instant::now() + HANG_GUARD;
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if Instant::now() > until {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("{what} hung for {HANG_GUARD:?}");
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    };
-    let (mut out, mut err) = (String::new(), String::new());
-    if let Some(mut o) = child.stdout.take() {
-        o.read_to_string(&mut out).unwrap();
-    }
-    if let Some(mut e) = child.stderr.take() {
-        e.read_to_string(&mut err).unwrap();
-    }
-    (status, out, err)
-}
-
-fn signal(child: &Child, name: &str) {
-    let ok = Command::new("kill")
-        .args([&format!("-{name}"), &child.id().to_string()])
-        .status()
-        .unwrap()
-        .success();
-    assert!(ok, "kill -{name} failed");
 }
 
 /// The SYNC_WRITEs to Goal_Position: (time, the six goals).

@@ -9,9 +9,8 @@
 
 mod common;
 
-use std::io::Read;
 use std::path::Path;
-use std::process::{Child, Command, ExitStatus, Stdio};
+use std::process::Child;
 use std::time::{Duration, Instant};
 
 use arm::Arm;
@@ -19,46 +18,7 @@ use executor::arcos::Command as Arcos;
 use executor::emulator::{Emulator, EmulatorConfig, Protocol, ReceivedCommand, Record};
 use executor::ssc::SscCommand;
 
-use common::{root, run, scratch, stderr};
-
-/// Long enough for any of these commands on a loaded machine; only a hang reaches it.
-const HANG_GUARD: Duration = Duration::from_secs(120);
-
-/// Waits for `child` to exit (killing it at the hang guard: a test failure); returns its
-/// status, standard output and standard error.
-fn finish(mut child: Child, what: &str) -> (ExitStatus, String, String) {
-    let until = Instant::now() + HANG_GUARD;
-    let status = loop {
-        if let Some(s) = child.try_wait().unwrap() {
-            break s;
-        }
-        if Instant::now() > until {
-            let _ = child.kill();
-            let _ = child.wait();
-            panic!("{what} hung for {HANG_GUARD:?}");
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    };
-    let (mut out, mut err) = (String::new(), String::new());
-    if let Some(mut o) = child.stdout.take() {
-        o.read_to_string(&mut out).unwrap();
-    }
-    if let Some(mut e) = child.stderr.take() {
-        e.read_to_string(&mut err).unwrap();
-    }
-    (status, out, err)
-}
-
-fn spawn(args: &[&str]) -> Child {
-    Command::new(env!("CARGO_BIN_EXE_pioneer-arm"))
-        .args(args)
-        .current_dir(root())
-        .stdin(Stdio::null())
-        .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
-        .spawn()
-        .unwrap()
-}
+use common::{HANG_GUARD, finish, root, run, scratch, signal, spawn, stderr};
 
 /// Waits (at most the hang guard) until `ready` holds for the emulator's record.
 fn wait_for(emu: &Emulator, what: &str, ready: impl Fn(&Record) -> bool) {
@@ -67,15 +27,6 @@ fn wait_for(emu: &Emulator, what: &str, ready: impl Fn(&Record) -> bool) {
         assert!(Instant::now() < until, "the emulator never saw {what}");
         std::thread::sleep(Duration::from_millis(10));
     }
-}
-
-fn signal(child: &Child, name: &str) {
-    let ok = Command::new("kill")
-        .args([&format!("-{name}"), &child.id().to_string()])
-        .status()
-        .unwrap()
-        .success();
-    assert!(ok, "kill -{name} failed");
 }
 
 fn arcos_commands(record: &Record) -> Vec<Arcos> {

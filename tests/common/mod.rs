@@ -3,8 +3,10 @@
 // Each test binary includes this module and uses a different part of it.
 #![allow(dead_code)]
 
+use std::io::Read;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Child, Command, ExitStatus, Output, Stdio};
+use std::time::{Duration, Instant};
 
 /// The repository's root (the package directory).
 pub fn root() -> &'static Path {
@@ -39,4 +41,54 @@ pub fn scratch(group: &str, name: &str) -> PathBuf {
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::create_dir_all(&dir).expect("the scratch directory can be made");
     dir
+}
+
+/// Long enough for any command of these tests on a loaded machine; only a hang reaches it.
+pub const HANG_GUARD: Duration = Duration::from_secs(120);
+
+/// Starts the binary with `args` in the repository's root, its output piped.
+pub fn spawn(args: &[&str]) -> Child {
+    Command::new(env!("CARGO_BIN_EXE_pioneer-arm"))
+        .args(args)
+        .current_dir(root())
+        .stdin(Stdio::null())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("the binary starts")
+}
+
+/// Waits for `child` to exit (killing it at the hang guard: a test failure); returns its
+/// status, standard output and standard error.
+pub fn finish(mut child: Child, what: &str) -> (ExitStatus, String, String) {
+    let until = Instant::now() + HANG_GUARD;
+    let status = loop {
+        if let Some(s) = child.try_wait().expect("the child can be waited for") {
+            break s;
+        }
+        if Instant::now() > until {
+            let _ = child.kill();
+            let _ = child.wait();
+            panic!("{what} hung for {HANG_GUARD:?}");
+        }
+        std::thread::sleep(Duration::from_millis(10));
+    };
+    let (mut out, mut err) = (String::new(), String::new());
+    if let Some(mut o) = child.stdout.take() {
+        o.read_to_string(&mut out).expect("standard output is text");
+    }
+    if let Some(mut e) = child.stderr.take() {
+        e.read_to_string(&mut err).expect("standard error is text");
+    }
+    (status, out, err)
+}
+
+/// Sends the signal `name` (`TERM`, `STOP`…) to `child`.
+pub fn signal(child: &Child, name: &str) {
+    let ok = Command::new("kill")
+        .args([&format!("-{name}"), &child.id().to_string()])
+        .status()
+        .expect("kill runs")
+        .success();
+    assert!(ok, "kill -{name} failed");
 }
