@@ -244,6 +244,11 @@ fn a_calibration_plan_is_read_back_into_its_measurements_file() {
         out.contains("read back the servos' ticks at all 3 poses"),
         "{out}"
     );
+    // The chart of the run beside its log.
+    let chart = dir.join("log-following.png");
+    assert!(out.contains(&format!("wrote {}", chart.display())), "{out}");
+    assert!(std::fs::metadata(&chart).unwrap().len() > 10_000);
+    assert!(std::fs::read(&chart).unwrap().starts_with(b"\x89PNG"));
     let filled = std::fs::read_to_string(dir.join("measurements-read-back.csv")).unwrap();
     // The template stays as it was.
     assert_eq!(std::fs::read_to_string(&template).unwrap(), planned);

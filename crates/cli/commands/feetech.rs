@@ -123,6 +123,13 @@ pub(crate) fn run(
             });
         }
     }
+    // The chart of how far each servo strayed, beside the log.
+    let chart_path = crate::outputs::as_written(&following_path(&log_path));
+    let mut chart_outputs = crate::outputs::Outputs::new();
+    let staged_chart = chart_outputs.file(
+        &chart_path,
+        &crate::outputs::label("the following chart", "-o/--log", &chart_path),
+    )?;
     let stop = crate::interrupt::stop_flag();
     let mut port = executor::link::open(&port_path, baud).map_err(|e| CliError::Port {
         port: port_path.clone(),
@@ -147,6 +154,13 @@ pub(crate) fn run(
     };
     let report = run_feetech(&mut *port, &program, arm, &opts, log, &stop, &mut progress);
     let mut written = vec![log_path.clone()];
+    // The run is over and its log written: a chart that cannot be drawn is said, and
+    // changes nothing else.
+    let chart = following_chart(&program, report.log.rows(), &opts, &columns);
+    match report::render_png(&chart, &staged_chart, (1100, 560)) {
+        Ok(()) => written.extend(chart_outputs.commit()?),
+        Err(e) => eprintln!("warning: the following chart was not drawn: {e}"),
+    }
     let mut read_back_words = None;
     if let (Some(t), Some(p)) = (template, &read_back_path) {
         // What was read is kept even after a fault: the poses reached are measured.
@@ -170,6 +184,81 @@ pub(crate) fn run(
     } else {
         Outcome::Success
     })
+}
+
+/// The following chart beside a log: `<log stem>-following.png`.
+fn following_path(log: &Path) -> std::path::PathBuf {
+    let stem = log
+        .file_stem()
+        .map_or_else(|| "execution-log".into(), |s| s.to_string_lossy());
+    log.with_file_name(format!("{stem}-following.png"))
+}
+
+/// How far each servo strayed from its commanded positions, cycle by cycle: the quantity
+/// the run stops on ([`executor::feetech::run::straying_ticks`]), with the tolerance.
+fn following_chart(
+    program: &program::Program<u16>,
+    rows: &[executor::log::Row],
+    opts: &FeetechOptions,
+    names: &[String; SERVO_COUNT],
+) -> report::Chart {
+    use report::{Chart, Series, SeriesStyle};
+    let status: Vec<_> = rows
+        .iter()
+        .filter(|r| r.event == "status" && r.program_s.is_finite())
+        .filter_map(|r| Some((r.program_s, r.reported?)))
+        .collect();
+    let mut series: Vec<Series> = (0..SERVO_COUNT)
+        .map(|j| Series {
+            name: names[j].clone(),
+            points: status
+                .iter()
+                .map(|(t, p)| {
+                    let s =
+                        executor::feetech::run::straying_ticks(program, j, *t, opts.lag_s, p[j]);
+                    (*t, s)
+                })
+                .collect(),
+            style: SeriesStyle::Line,
+            color: j,
+        })
+        .collect();
+    let (t0, t1) = status
+        .first()
+        .zip(status.last())
+        .map_or((0.0, program.duration_s()), |(a, b)| (a.0, b.0));
+    let tol = opts.tolerance_ticks;
+    for (sign, name) in [
+        (1.0, format!("±{tol:.0} ticks: the run stops beyond")),
+        (-1.0, String::new()),
+    ] {
+        series.push(Series {
+            name,
+            points: vec![(t0, sign * tol), (t1, sign * tol)],
+            style: SeriesStyle::Dashed,
+            color: 7,
+        });
+    }
+    let worst = series[..SERVO_COUNT]
+        .iter()
+        .flat_map(|s| s.points.iter().map(|p| p.1.abs()))
+        .fold(0.0, f64::max);
+    let mut notes = vec![format!(
+        "0 while a servo reads within the positions it was commanded over the last {:.1} s          (it lags by its own motion); read back every cycle at {:.0} Hz. Largest: {worst:.0} ticks.",
+        opts.lag_s, opts.rate_hz
+    )];
+    if let Some(f) = rows.iter().rfind(|r| r.event == "fault") {
+        notes.push(format!("The run stopped: {}", f.label));
+    }
+    Chart {
+        title: "How far each servo strayed from its commanded positions".to_string(),
+        x_label: "program time [s]".to_string(),
+        y_label: "beyond the commanded positions [ticks]".to_string(),
+        series,
+        y_range: Some((-1.3 * tol.max(worst), 1.3 * tol.max(worst))),
+        notes,
+        ..Chart::default()
+    }
 }
 
 /// `run --dry-run --protocol feetech`: what would be streamed.

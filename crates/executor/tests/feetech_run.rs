@@ -196,13 +196,33 @@ fn the_planned_so101_weld_runs_end_to_end() {
     }
     // The end: held where it ends, torque on.
     assert_held(&emu, &record, &[0, 1, 2, 3, 4, 5]);
-    let reported = report
+    // Every cycle of a run that completed read every servo within the tolerance of what
+    // it was commanded lately (what the run's chart plots), recomputed from the log.
+    let status: Vec<_> = report
         .log
         .rows()
         .iter()
         .filter(|r| r.event == "status")
-        .count();
-    assert!(reported > 1000);
+        .collect();
+    assert!(status.len() > 1000);
+    let opts = FeetechOptions::default();
+    for r in &status {
+        let present = r.reported.unwrap();
+        for (j, &p) in present.iter().enumerate() {
+            let s = executor::feetech::run::straying_ticks(&program, j, r.program_s, opts.lag_s, p);
+            assert!(
+                s.abs() <= opts.tolerance_ticks,
+                "{} s: servo {j} {s}",
+                r.program_s
+            );
+            // Independently: within the tolerance of some commanded tick of the last 0.3 s.
+            let near = (0..=30).any(|m| {
+                let t = r.program_s - opts.lag_s * f64::from(m) / 30.0;
+                (program.ticks_at(t)[j] - f64::from(p)).abs() <= opts.tolerance_ticks + 1.0
+            });
+            assert!(near, "{} s: servo {j} at {p}", r.program_s);
+        }
+    }
 }
 
 #[test]

@@ -256,6 +256,22 @@ fn window(program: &Program<u16>, j: usize, t: f64, lag: f64) -> (f64, f64) {
     (lo, hi)
 }
 
+/// How far servo `j`, reading `present` at program time `t` \[s\], strays from the
+/// positions it was commanded over the last `lag_s` \[ticks\]: 0 within them, positive
+/// above the highest, negative below the lowest. The run stops when this exceeds the
+/// tolerance twice running; the `run` chart of a Feetech run plots it.
+pub fn straying_ticks(program: &Program<u16>, j: usize, t: f64, lag_s: f64, present: u16) -> f64 {
+    let (lo, hi) = window(program, j, t, lag_s);
+    let p = f64::from(present);
+    if p > hi {
+        p - hi
+    } else if p < lo {
+        p - lo
+    } else {
+        0.0
+    }
+}
+
 /// The run in progress.
 struct Runner<'p, 'a> {
     bus: Bus<'p>,
@@ -464,8 +480,10 @@ impl Runner<'_, '_> {
                 })?;
             let present = self.read_presents()?;
             let wall = self.wall();
+            // A safe move's rows are on its own clock, not the program's.
+            let status = if record { "status" } else { "safe move status" };
             self.log.push(
-                Row::new(wall, t, "status", None, String::new())
+                Row::new(wall, t, status, None, String::new())
                     .commanded(Some(program.ticks_at(t)))
                     .reported(Some(present)),
             );
@@ -500,11 +518,8 @@ impl Runner<'_, '_> {
                 return Ok(());
             }
             // The servo follows within the tolerance of what it was told lately.
-            let off = (0..SERVO_COUNT).find(|&j| {
-                let (lo, hi) = window(program, j, t, self.opts.lag_s);
-                let p = f64::from(present[j]);
-                p < lo - tol || p > hi + tol
-            });
+            let off = (0..SERVO_COUNT)
+                .find(|&j| straying_ticks(program, j, t, self.opts.lag_s, present[j]).abs() > tol);
             match off {
                 Some(j) => {
                     strikes += 1;
