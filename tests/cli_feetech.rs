@@ -186,6 +186,22 @@ fn calibrate_reads_the_servos_limits_and_rest_pose_into_the_description() {
     assert_eq!(mine.joints[1].servo.homing_offset, Some(-5));
     assert_eq!(mine.joints[2].servo.homing_offset, Some(0));
     assert!(text.contains("homing_offset = 100"), "{text}");
+    // Without -o, --json gives the servos' registers and the description's text.
+    let o = run(&[
+        "--arm",
+        SO101,
+        "--json",
+        "calibrate",
+        "--port",
+        emu.path(),
+        "--protocol",
+        "feetech",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let doc: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(doc["servos"][0]["homing_offset"], 100);
+    assert_eq!(doc["servos"][0]["min"], 1000);
+    assert_eq!(doc["description_toml"].as_str().unwrap(), text);
     // Nothing was written to the servos: a calibration only reads.
     let record = emu.stop();
     assert!(

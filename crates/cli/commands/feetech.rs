@@ -533,6 +533,10 @@ pub(crate) fn calibrate(
                 crate::outputs::print_written(out, &written)?;
             }
         }
+        None if json => {
+            let doc = serde_json::json!({"servos": servos_json, "description_toml": text});
+            super::print_json(out, &doc)?;
+        }
         None => write!(out, "{text}")?,
     }
     Ok(Outcome::Success)
