@@ -53,15 +53,7 @@ pub(crate) fn run(arm: &Arm, a: &EmulateArgs, out: &mut dyn Write) -> Result<Out
     )?;
     writeln!(out, "Ctrl-C, SIGTERM or SIGHUP stops the emulator.")?;
     out.flush()?;
-    // Ctrl-C, SIGTERM and SIGHUP raise this flag: the arm is stopped in order.
-    let stop = crate::interrupt::stop_flag();
-    // `--seconds` is at most 1e6 (args.rs); a deadline that would not fit is no deadline.
-    let deadline = a
-        .seconds
-        .and_then(|s| std::time::Instant::now().checked_add(Duration::try_from_secs_f64(s).ok()?));
-    while !stop.load(Ordering::SeqCst) && deadline.is_none_or(|d| std::time::Instant::now() < d) {
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    wait_until_stopped(a.seconds);
     let record = emulator.stop();
     writeln!(
         out,
@@ -74,4 +66,15 @@ pub(crate) fn run(arm: &Arm, a: &EmulateArgs, out: &mut dyn Write) -> Result<Out
         writeln!(out, "  {t:8.3} s  {e}")?;
     }
     Ok(Outcome::Success)
+}
+
+/// Waits for Ctrl-C, SIGTERM or SIGHUP, or `seconds` (`--seconds`, at most 1e6 by
+/// args.rs; a deadline that would not fit is no deadline).
+pub(crate) fn wait_until_stopped(seconds: Option<f64>) {
+    let stop = crate::interrupt::stop_flag();
+    let deadline = seconds
+        .and_then(|s| std::time::Instant::now().checked_add(Duration::try_from_secs_f64(s).ok()?));
+    while !stop.load(Ordering::SeqCst) && deadline.is_none_or(|d| std::time::Instant::now() < d) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
 }

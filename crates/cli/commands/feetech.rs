@@ -3,7 +3,6 @@
 
 use std::io::Write;
 use std::path::Path;
-use std::sync::atomic::Ordering;
 use std::time::Duration;
 
 use arm::SERVO_COUNT;
@@ -56,14 +55,7 @@ pub(crate) fn run(
     }
     let baud = a.protocol.baud(a.baud)?;
     // Everything is checked before the port is touched: an invalid program sends nothing.
-    let program = super::read_program(&a.program, arm)?;
-    if let Some(other) = program.written_for_other(arm) {
-        let what = format!("{} was {other}", a.program.display());
-        if !a.allow_other_arm {
-            return Err(CliError::OtherArm(what));
-        }
-        eprintln!("warning: {what}; running it as it is (--allow-other-arm)");
-    }
+    let (program, from) = super::run::runnable(arm, a)?;
     let faults = program.validate(arm);
     if let Some(f) = faults.first() {
         return Err(CliError::Arm(format!(
@@ -72,15 +64,6 @@ pub(crate) fn run(
             faults.len()
         )));
     }
-    let from = match &a.resume_from {
-        Some(spec) => program
-            .keyframe_index(spec)
-            .map_err(|e| CliError::BadArgument {
-                flag: "--resume-from",
-                reason: e.to_string(),
-            })?,
-        None => 0,
-    };
     let opts = FeetechOptions {
         baud,
         resume_from: a.resume_from.as_ref().map(|_| from),
@@ -141,17 +124,8 @@ pub(crate) fn run(
         path: log_path.clone(),
         source,
     })?;
-    let bar = crate::progress::keyframes(program.keyframes.len() as u64);
-    let mut progress = |p: Progress| {
-        bar.set_position(p.reached as u64);
-        let next = p.reached.min(program.keyframes.len().saturating_sub(1));
-        let label = program.keyframes.get(next).map_or("", |k| k.label.as_str());
-        bar.set_message(crate::progress::keyframe_message(
-            p.program_s,
-            p.duration_s,
-            label,
-        ));
-    };
+    let bar = super::run::keyframe_bar(&program, program.duration_s());
+    let mut progress = |p: Progress| super::run::show_progress(&bar, &program, p);
     let report = run_feetech(&mut *port, &program, arm, &opts, log, &stop, &mut progress);
     let mut written = vec![log_path.clone()];
     // The run is over and its log written: a chart that cannot be drawn is said, and
@@ -360,13 +334,7 @@ pub(crate) fn emulate(
     )?;
     writeln!(out, "Ctrl-C, SIGTERM or SIGHUP stops the emulator.")?;
     out.flush()?;
-    let stop = crate::interrupt::stop_flag();
-    let deadline = a
-        .seconds
-        .and_then(|s| std::time::Instant::now().checked_add(Duration::try_from_secs_f64(s).ok()?));
-    while !stop.load(Ordering::SeqCst) && deadline.is_none_or(|d| std::time::Instant::now() < d) {
-        std::thread::sleep(Duration::from_millis(50));
-    }
+    super::emulate::wait_until_stopped(a.seconds);
     let presents = emulator.presents();
     let record = emulator.stop();
     writeln!(

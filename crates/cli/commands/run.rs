@@ -69,24 +69,7 @@ pub(crate) fn run(
     out: &mut dyn Write,
 ) -> Result<Outcome, CliError> {
     // Everything is checked before the port is touched: an invalid program sends nothing.
-    let program = super::read_program(&a.program, arm)?;
-    // A program planned for another description moves this arm elsewhere.
-    if let Some(other) = program.written_for_other(arm) {
-        let what = format!("{} was {other}", a.program.display());
-        if !a.allow_other_arm {
-            return Err(CliError::OtherArm(what));
-        }
-        eprintln!("warning: {what}; running it as it is (--allow-other-arm)");
-    }
-    let from = match &a.resume_from {
-        Some(spec) => program
-            .keyframe_index(spec)
-            .map_err(|e| CliError::BadArgument {
-                flag: "--resume-from",
-                reason: e.to_string(),
-            })?,
-        None => 0,
-    };
+    let (program, from) = runnable(arm, a)?;
     // --power-up-wait is bounded as it is parsed (args.rs), --baud by its protocol.
     let protocol = pioneer_protocol(a.protocol)?;
     refuse_bus_flags(a)?;
@@ -166,23 +149,8 @@ pub(crate) fn run(
             out.flush()?;
         }
     }
-    let bar = crate::progress::keyframes(program.keyframes.len() as u64);
-    bar.set_message(crate::progress::keyframe_message(
-        0.0,
-        running.duration_s(),
-        program.keyframes.first().map_or("", |k| k.label.as_str()),
-    ));
-    let mut progress = |p: Progress| {
-        bar.set_position(p.reached as u64);
-        // The keyframe the arm is heading to (the last one once it is there).
-        let next = p.reached.min(program.keyframes.len().saturating_sub(1));
-        let label = program.keyframes.get(next).map_or("", |k| k.label.as_str());
-        bar.set_message(crate::progress::keyframe_message(
-            p.program_s,
-            p.duration_s,
-            label,
-        ));
-    };
+    let bar = keyframe_bar(&program, running.duration_s());
+    let mut progress = |p: Progress| show_progress(&bar, &program, p);
     let report = match protocol {
         Protocol::Arcos => run_arcos(&mut port, &program, arm, &opts, log, &stop, &mut progress),
         Protocol::Ssc => run_ssc(&mut port, &program, arm, &opts, log, &stop, &mut progress),
@@ -202,6 +170,65 @@ pub(crate) fn run(
     } else {
         Outcome::Success
     })
+}
+
+/// The program `run` is given, read and checked against `arm` (a program recorded for
+/// another description refused unless `--allow-other-arm`), and the keyframe it starts
+/// at (`--resume-from`), for any arm.
+pub(crate) fn runnable<A: program::ProgramArm>(
+    arm: &A,
+    a: &RunArgs,
+) -> Result<(program::Program<A::Tick>, usize), CliError> {
+    let program = super::read_program(&a.program, arm)?;
+    // A program planned for another description moves this arm elsewhere.
+    if let Some(other) = program.written_for_other(arm) {
+        let what = format!("{} was {other}", a.program.display());
+        if !a.allow_other_arm {
+            return Err(CliError::OtherArm(what));
+        }
+        eprintln!("warning: {what}; running it as it is (--allow-other-arm)");
+    }
+    let from = match &a.resume_from {
+        Some(spec) => program
+            .keyframe_index(spec)
+            .map_err(|e| CliError::BadArgument {
+                flag: "--resume-from",
+                reason: e.to_string(),
+            })?,
+        None => 0,
+    };
+    Ok((program, from))
+}
+
+/// A run's progress bar, at its first keyframe.
+pub(crate) fn keyframe_bar<T: program::Tick>(
+    program: &program::Program<T>,
+    duration_s: f64,
+) -> indicatif::ProgressBar {
+    let bar = crate::progress::keyframes(program.keyframes.len() as u64);
+    bar.set_message(crate::progress::keyframe_message(
+        0.0,
+        duration_s,
+        program.keyframes.first().map_or("", |k| k.label.as_str()),
+    ));
+    bar
+}
+
+/// Moves a run's progress bar to `p`, naming the keyframe the arm is heading to (the
+/// last one once it is there).
+pub(crate) fn show_progress<T: program::Tick>(
+    bar: &indicatif::ProgressBar,
+    program: &program::Program<T>,
+    p: Progress,
+) {
+    bar.set_position(p.reached as u64);
+    let next = p.reached.min(program.keyframes.len().saturating_sub(1));
+    let label = program.keyframes.get(next).map_or("", |k| k.label.as_str());
+    bar.set_message(crate::progress::keyframe_message(
+        p.program_s,
+        p.duration_s,
+        label,
+    ));
 }
 
 /// Ends the progress bar and prints what a run did (`--json`: one document), for any

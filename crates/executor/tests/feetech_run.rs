@@ -50,6 +50,17 @@ fn run_with(
 ) -> (RunReport, BusRecord, FeetechEmulator) {
     let mut config = FeetechConfig::new(arm.clone());
     config.faults = faults;
+    run_on(config, arm, program, opts, stop)
+}
+
+/// Runs `program`, written for `arm`, on an emulated bus of `config`.
+fn run_on(
+    config: FeetechConfig,
+    arm: &ChainArm,
+    program: &Program<u16>,
+    opts: &FeetechOptions,
+    stop: &Arc<AtomicBool>,
+) -> (RunReport, BusRecord, FeetechEmulator) {
     let emu = FeetechEmulator::start(config).unwrap();
     let mut port = serialport::new(emu.path(), reg::DEFAULT_BAUD)
         .timeout(Duration::from_millis(20))
@@ -364,26 +375,17 @@ fn a_program_beyond_a_servos_own_limits_moves_nothing() {
     let arm = so101();
     let mut narrow = arm.clone();
     narrow.joints[1].servo.min = 2400;
-    let mut config = FeetechConfig::new(narrow);
-    config.faults = BusFaults::default();
-    let emu = FeetechEmulator::start(config).unwrap();
-    let mut port = serialport::new(emu.path(), reg::DEFAULT_BAUD)
-        .timeout(Duration::from_millis(20))
-        .open()
-        .unwrap();
-    let report = run_feetech(
-        &mut *port,
-        &short_program(),
+    let (report, record, _emu) = run_on(
+        FeetechConfig::new(narrow),
         &arm,
+        &short_program(),
         &FeetechOptions::default(),
-        Log::memory(),
         &Arc::new(AtomicBool::new(false)),
-        &mut |_| {},
     );
     let text = report.fault.clone().unwrap().to_string();
     assert!(text.contains("shoulder_lift tick 2048"), "{text}");
     assert!(text.contains("[2400, "), "{text}");
-    assert!(emu.record().torque_writes().is_empty());
+    assert!(record.torque_writes().is_empty());
 }
 
 #[test]
@@ -494,19 +496,12 @@ fn a_re_homed_servo_is_refused_and_a_matching_one_runs() {
     for (offset, runs) in [(0i16, false), (100, true)] {
         let mut config = FeetechConfig::new(so101());
         config.homing_offsets = [offset, 0, 0, 0, 0, 0];
-        let emu = FeetechEmulator::start(config).unwrap();
-        let mut port = serialport::new(emu.path(), reg::DEFAULT_BAUD)
-            .timeout(Duration::from_millis(20))
-            .open()
-            .unwrap();
-        let report = run_feetech(
-            &mut *port,
-            &short_program(),
+        let (report, record, _emu) = run_on(
+            config,
             &arm,
+            &short_program(),
             &FeetechOptions::default(),
-            Log::memory(),
             &Arc::new(AtomicBool::new(false)),
-            &mut |_| {},
         );
         if runs {
             assert!(report.fault.is_none(), "{:?}", report.fault);
@@ -517,7 +512,7 @@ fn a_re_homed_servo_is_refused_and_a_matching_one_runs() {
                 "{text}"
             );
             assert!(text.contains("-100 ticks (-8.8°)"), "{text}");
-            assert!(emu.record().torque_writes().is_empty());
+            assert!(record.torque_writes().is_empty());
         }
     }
 }
